@@ -75,10 +75,11 @@ def _info(ship: Airship) -> dict:
     mass_total = mp["mass"]
     if ship.payload_free:
         mass_total += float(m.body_mass[ship.payload_id])
-    # Weights as Table 1 gives them: without the gas inside the envelope (its weight
-    # is in the gross lift), which is nevertheless part of the inertia below.
-    weight_lb = (mass_total - v.gas_mass) * v.g / units.LBF
-    buoy_lb = v.buoyancy / units.LBF
+    # Weights as the vehicle file (Table 1) gives them: with or without the gas
+    # inside the envelope, buoyancy to match (the displaced air's weight, or the
+    # gross lift); the gas is part of the inertia below either way.
+    weight_lb = v.reported_weight(mass_total) / units.LBF
+    buoy_lb = v.reported_buoyancy / units.LBF
     am = v.added_mass
     out = {
         "vehicle": v.name,
@@ -86,7 +87,8 @@ def _info(ship: Airship) -> dict:
         "reference": "hull nose on the hull axis; body axes x forward, y right, z down; c.g. and "
                      "inertia include the gas inside the envelope",
         "weight_lb": weight_lb,
-        "vehicle_weight_lb": (mp["mass"] - v.gas_mass) * v.g / units.LBF,
+        "vehicle_weight_lb": v.reported_weight(mp["mass"]) / units.LBF,
+        "weight_includes_lifting_gas": v.weight_includes_gas,
         "lifting_gas_slug": v.gas_mass / units.SLUG,
         "inertial_mass_slug": mass_total / units.SLUG,
         "buoyancy_lb": buoy_lb,

@@ -50,10 +50,20 @@ class PowerCurve:
     propeller_power: np.ndarray  #: W
     power_available: float      #: W
     failures: dict
+    #: Speed beyond which no trim exists within the control limits (m/s; nan if
+    #: the sweep met none above the minimum-power speed), and the reason.
+    control_limit_speed: float = float("nan")
+    control_limit_reason: str = ""
+    control_limit_power: float = float("nan")   #: W, power required at that speed
 
     def _interp_max_speed(self) -> float:
-        """Largest speed where power equals the power available (linear interpolation)."""
+        """Largest speed where power equals the power available (linear interpolation
+        over the sweep and, where trim ends at a control limit, the last trimmed point)."""
         p, v = self.power, self.speeds
+        if math.isfinite(self.control_limit_speed) and math.isfinite(self.control_limit_power):
+            k = int(np.searchsorted(v, self.control_limit_speed))
+            v = np.insert(v, k, self.control_limit_speed)
+            p = np.insert(p, k, self.control_limit_power)
         ok = np.isfinite(p)
         above = np.flatnonzero(ok & (p > self.power_available))
         below = np.flatnonzero(ok & (p <= self.power_available))
@@ -69,9 +79,24 @@ class PowerCurve:
         return float(v[i] + (self.power_available - p[i]) * (v[j] - v[i]) / (p[j] - p[i]))
 
     @property
-    def max_speed(self) -> float:
-        """Maximum speed at the power available, m/s (nan if not reached in the sweep)."""
+    def power_limited_speed(self) -> float:
+        """Speed at which the power required reaches the power available, m/s."""
         return self._interp_max_speed()
+
+    @property
+    def max_speed(self) -> float:
+        """Maximum trimmed speed, m/s: the power-limited speed or, if lower, the
+        control-limited one (:attr:`max_speed_limited_by` says which); nan if
+        neither is reached within the sweep."""
+        return float(np.fmin(self.power_limited_speed, self.control_limit_speed))
+
+    @property
+    def max_speed_limited_by(self) -> str:
+        """``"power"``, the control limit's reason, or ``""`` (not reached)."""
+        pw, cl = self.power_limited_speed, self.control_limit_speed
+        if math.isfinite(cl) and not pw <= cl:
+            return self.control_limit_reason
+        return "power" if math.isfinite(pw) else ""
 
     @property
     def max_endurance_speed(self) -> float:
@@ -97,6 +122,9 @@ class PowerCurve:
             "power_available_hp": self.power_available * hp,
             "hover_power_hp": float(self.power[0] * hp) if self.speeds[0] == 0 else None,
             "max_speed_ft_s": _nan_none(self.max_speed * ft),
+            "max_speed_limited_by": self.max_speed_limited_by,
+            "power_limited_speed_ft_s": _nan_none(self.power_limited_speed * ft),
+            "control_limited_speed_ft_s": _nan_none(self.control_limit_speed * ft),
             "max_range_speed_ft_s": _nan_none(self.max_range_speed * ft),
             "max_endurance_speed_ft_s": _nan_none(self.max_endurance_speed * ft),
             "trim_failures": {f"{k / units.FT:g}": v for k, v in self.failures.items()},
@@ -165,9 +193,37 @@ def power_curve(vehicle: Vehicle | None = None, config: str = "unloaded",
                 P[i], Pr[i], Pp[i] = op.total_power, op.rotor_power.sum(), op.propeller_power.sum()
             except TrimError as e:
                 fails[float(v[i])] = str(e)
-        return PowerCurve(config, v, P, Pr, Pp, ship.vehicle.lpu.total_power_available, fails)
+        limit, reason, p_limit = _control_limit(ship, v, P, fails)
+        return PowerCurve(config, v, P, Pr, Pp, ship.vehicle.lpu.total_power_available, fails,
+                          limit, reason, p_limit)
     finally:
         ship.close()
+
+
+def _control_limit(ship: Airship, v: np.ndarray, P: np.ndarray, fails: dict,
+                   tol: float = 0.05 * units.FT) -> tuple[float, str, float]:
+    """Refine, by bisection on trim, the first speed above the minimum-power
+    speed where trim leaves the control limits: (speed m/s, reason, power W at
+    that speed), or (nan, "", nan) if the sweep has none."""
+    none = (float("nan"), "", float("nan"))
+    ok = np.flatnonzero(np.isfinite(P))
+    if ok.size == 0:
+        return none
+    i_min = ok[int(np.argmin(P[ok]))]
+    bad = [i for i in range(i_min + 1, v.size) if not np.isfinite(P[i])]
+    if not bad or not np.isfinite(P[bad[0] - 1]):
+        return none
+    lo, hi = float(v[bad[0] - 1]), float(v[bad[0]])
+    reason, p_lo = fails[hi], float(P[bad[0] - 1])
+    guess = None
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        try:
+            op = trim(ship, speed=mid, initial_commands=guess)
+            guess, lo, p_lo = op.commands, mid, op.total_power
+        except TrimError as e:
+            hi, reason = mid, str(e)
+    return lo, reason, p_lo
 
 
 @dataclass

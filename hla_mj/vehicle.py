@@ -23,7 +23,7 @@ from . import units
 from .added_mass import spheroid_added_mass
 from .geometry import hull_volume
 from .mixer import MixerParams
-from .validation import (ParameterError, get_float, get_int, get_str, get_table, get_vec)
+from .validation import (ParameterError, get_bool, get_float, get_int, get_str, get_table, get_vec)
 
 __all__ = ["CONFIGURATIONS", "Vehicle", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
            "default_vehicle_path", "models_dir"]
@@ -102,7 +102,8 @@ class Vehicle:
     hull_length, hull_diameter, hull_volume : float
         m, m, m^3.
     hull_mass : float
-        kg (structure and systems, gas excluded).
+        kg (structure and systems, gas excluded; with ``hull_weight_includes_gas`` the
+        gas is taken out of the file's hull weight).
     hull_cg_b : ndarray (3,)
         Hull structure c.g. from the c.v., m.
     hull_inertia : ndarray (3,)
@@ -146,10 +147,27 @@ class Vehicle:
     timestep: float
     integrator: str
     components: Mapping[str, Any] = field(default_factory=dict)
+    #: Whether the hull weight of the vehicle file (Table 1's) holds the gas inside
+    #: the envelope ([buoyancy] hull_weight_includes_gas); it sets how weights and
+    #: buoyancy are reported, never the physics.
+    weight_includes_gas: bool = False
 
     @property
     def name(self) -> str:
         return str(self.toml.get("vehicle", {}).get("name", self.path.stem))
+
+    def reported_weight(self, inertial_mass: float) -> float:
+        """Weight, N, in the vehicle file's convention, of a vehicle whose inertial
+        mass (the gas inside the envelope included) is ``inertial_mass`` kg."""
+        m = inertial_mass if self.weight_includes_gas else inertial_mass - self.gas_mass
+        return m * self.g
+
+    @property
+    def reported_buoyancy(self) -> float:
+        """Buoyancy, N, paired with :meth:`reported_weight`: the displaced air's weight
+        when the weights hold the gas, else the gross lift (displaced air less gas).
+        Either way weight minus buoyancy is the static heaviness."""
+        return self.displaced_air_weight if self.weight_includes_gas else self.buoyancy
 
     def with_overrides(self, overrides: Mapping[str, Mapping[str, Any]]) -> "Vehicle":
         """A new vehicle with some TOML fields replaced (paper units), re-validated.
@@ -225,6 +243,17 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     # the displaced air's weight acts up at the c.v.; the net is the gross lift.
     gas_mass = (rho_gas * fill + rho * (1.0 - fill)) * V
     displaced_air_weight = rho * g * V
+    # Whether the hull weight given (Table 1's) already holds the gas inside the
+    # envelope. If so the structure is the rest, and the gas is not added again.
+    includes_gas = get_bool(b, "hull_weight_includes_gas", "buoyancy", False)
+    if includes_gas:
+        if gas_mass >= m_h:
+            raise ParameterError(
+                f"buoyancy.hull_weight_includes_gas: the gas inside the envelope "
+                f"({gas_mass * g / units.LBF:.6g} lb) outweighs hull.weight_lb + systems_weight_lb "
+                f"({m_h * g / units.LBF:.6g} lb); the hull weight must exceed the gas weight")
+        m_h = m_h - gas_mass
+        hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
 
     am = get_table(raw, "added_mass", "")
     get_str(am, "method", "added_mass", ("lamb_prolate_spheroid",))
@@ -275,7 +304,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
                   gas_density=rho_gas, buoyancy=buoyancy, gas_mass=gas_mass,
                   displaced_air_weight=displaced_air_weight, added_mass=added,
                   vehicle_drag_area=drag_area, lpu=lpu, payload=payload, mixer=mixer,
-                  timestep=dt, integrator=integ)
+                  timestep=dt, integrator=integ, weight_includes_gas=includes_gas)
     object.__setattr__(veh, "components", _component_params(raw))
     return veh
 

@@ -55,6 +55,8 @@ PARAMETERS = [
     ("lpu", "z_all_ft", 10.0, 45.0, "outriggers between the hull's equator and its bottom"),
     ("rotor", "solidity", 0.06, 0.10, "heavy-lift rotors 0.06-0.10 (Johnson)"),
     ("rotor", "tip_speed_ft_s", 550.0, 750.0, "heavy-lift rotors 650-740 ft/s, quiet rotors to 550"),
+    ("rotor", "profile_drag_coefficient", 0.008, 0.012,
+     "mean blade cd0: smooth modern sections 0.008, production blades of the period to 0.012 (Johnson, Prouty)"),
     ("vehicle_drag", "flat_plate_area_ft2", 40.0, 400.0, "LPUs, outriggers, car, hubs"),
     ("hull_aero", "axial_drag_coefficient", 0.015, 0.04, "bare hulls of fineness 2-4 (Hoerner)"),
     ("mixer", "longitudinal_crossfeed", 0.0, 1.0, "user-selected mixing ratio"),
@@ -180,7 +182,7 @@ def evaluate(v, performance: bool = True, crosswind: bool = True) -> tuple[np.nd
                 rows.append((f"Table 2 {cfg} {k} 1/T", p, round(m[k], 4), abs(r) <= 1 and m[k] * p > 0))
     if performance:
         for cfg in ("unloaded", "loaded"):
-            pc = power_curve(v, cfg, range(0, 165, 15), show_progress=False)
+            pc = power_curve(v, cfg, range(0, 181, 15), show_progress=False)
             for name, val, tgt, tol in (
                     ("max speed", pc.max_speed, perf[f"max_speed_{cfg}_ft_s"], 10.0),
                     ("max range speed", pc.max_range_speed, perf[f"max_range_speed_{cfg}_ft_s"], 15.0),

@@ -197,7 +197,7 @@ def closed_form_rows(vehicle) -> list:
              None),
             ("c / k, s (paper's line d zeta/omega x 2: 0.040)", 0.040, round(cf["damping_to_stiffness_s"], 4), None),
             ("heave mass ratio m_p / (m_v + m33)", 0.175, round(cf["heave_mass_ratio"], 4), None),
-            ("  ... with the lifting gas's mass", 0.175, round(cf["heave_mass_ratio_with_gas"], 4), None)]
+            ("  ... without the lifting gas's mass", 0.175, round(cf["heave_mass_ratio_without_gas"], 4), None)]
     for name, (z, w) in cf["sling_modes_no_aero"].items():
         key = name.replace(" ", "_")
         rows.append((f"linear sling, no aero: {name} [zeta, omega]", d[key], [round(z, 4), round(w, 3)], None))

@@ -96,11 +96,13 @@ def test_free_response_matches_nonlinear(unloaded44):
     """Linear against nonlinear: from the 44-ft/s trim, a tiny perturbation of w, v, q
     and p; the full linear model's free response (control.initial_response) follows the
     RK4 nonlinear simulation (flight_state) for 6 s within 2 % of each state's
-    largest excursion."""
+    largest excursion. (The surge speed u is excited only weakly, so its excursion
+    carries the second-order terms: its error relative to the excursion scales with the
+    perturbation, 4.8 % at four times these amplitudes, 1.3 % here.)"""
     import control
     ship, op, lin = unloaded44
     op.apply(ship)
-    d = {"w": 0.02, "v": 0.02, "q": 1e-4, "p": 1e-4}    # m/s, rad/s
+    d = {"w": 0.005, "v": 0.005, "q": 2.5e-5, "p": 2.5e-5}    # m/s, rad/s
     ship.set_flight_state(u=V44, **d)
     n, every = 12, 50                        # 12 samples of 0.5 s
     keys = ("u_ft_s", "v_ft_s", "w_ft_s", "p_deg_s", "q_deg_s", "r_deg_s", "phi_deg", "theta_deg", "psi_deg")

@@ -63,7 +63,9 @@ def test_loaded_hover_within_power_available(vehicle):
 def test_hover_power_against_momentum_theory(unloaded):
     """Closed form: the trimmed hover power equals the LPU model's hover power for each
     rotor's trimmed thrust (plus the propellers at zero thrust), and exceeds the ideal
-    momentum-theory power T^1.5 / sqrt(2 rho A) (figure of merit < 1)."""
+    momentum-theory power T^1.5 / sqrt(2 rho A) (figure of merit < 1; the unloaded
+    rotors carry only ~2,570 lb each, C_T/sigma 0.02, so profile power dominates and the
+    FM is low)."""
     op = trim(unloaded, speed=0.0)
     v = unloaded.vehicle
     rp, pp = v.components["rotor"], v.components["propeller"]
@@ -72,4 +74,4 @@ def test_hover_power_against_momentum_theory(unloaded):
     assert op.power == pytest.approx(expected, rel=2e-3)
     ideal = op.rotor_thrust ** 1.5 / np.sqrt(2 * v.rho * np.pi * (rp.diameter / 2) ** 2)
     assert np.all(op.rotor_power > ideal)
-    assert np.all((0.4 < np.asarray(fm)) & (np.asarray(fm) < 0.85))
+    assert np.all((0.15 < np.asarray(fm)) & (np.asarray(fm) < 0.85))

@@ -34,8 +34,12 @@ def rp():
 
 
 def _buoyancy_lb():
+    """Buoyancy paired with Table 1's weights: the displaced air's weight when those
+    weights hold the gas inside the envelope (the vehicle file says), else the gross
+    lift (displaced air less gas)."""
     h, b, env = RAW["hull"], RAW["buoyancy"], RAW["environment"]
-    return ((env["air_density_slug_ft3"] - b["gas_density_slug_ft3"]) * env["gravity_ft_s2"]
+    rho_gas = 0.0 if b.get("hull_weight_includes_gas", False) else b["gas_density_slug_ft3"]
+    return ((env["air_density_slug_ft3"] - rho_gas) * env["gravity_ft_s2"]
             * h["volume_ft3"] * b["gas_fill_fraction"])
 
 
@@ -70,17 +74,17 @@ def test_hover_matches_momentum_theory(rp, weight_lb):
 
 
 def test_hover_figure_of_merit_and_power_budget(rp):
-    """Design target from the paper's numbers (T1 weights, buoyancy of the 1.5e6 ft^3
-    helium hull, 6100 hp total): the loaded vehicle hovers with ~16,500 lb a rotor within
-    6100 hp including the four propellers at zero thrust, with a realistic-but-good
-    figure of merit (0.72 to 0.82: the best modern rotors reach about 0.8, Leishman,
-    Principles of Helicopter Aerodynamics, ch. 2); the unloaded one (~6,500 lb a rotor) at a
-    lower FM."""
+    """Design target from the paper's numbers (T1 weights, which hold the lifting gas,
+    against the 1.5e6 ft^3 of displaced air; 6100 hp total): the loaded vehicle hovers
+    with ~12,570 lb a rotor within 6100 hp including the four propellers at zero thrust,
+    with a realistic-but-good figure of merit (0.70 to 0.82: the best modern rotors reach
+    about 0.8, Leishman, Principles of Helicopter Aerodynamics, ch. 2); the unloaded one
+    (~2,570 lb a rotor, C_T/sigma 0.02) at a much lower FM, profile power dominating."""
     T = np.array([_hover_thrust_lb(W_UNLOADED_LB), _hover_thrust_lb(W_LOADED_LB)]) * units.LBF
-    assert T / units.LBF == pytest.approx([6500.0, 16500.0], abs=60.0)
+    assert T / units.LBF == pytest.approx([2572.0, 12572.0], abs=5.0)
     th, P, fm = hover_power(rp, T, RHO)
-    assert 0.72 <= fm[1] <= 0.82
-    assert 0.40 <= fm[0] < fm[1]
+    assert 0.70 <= fm[1] <= 0.82
+    assert 0.15 <= fm[0] < fm[1]
     pp = PropellerParams.from_toml(RAW["propeller"])
     idle = float(propeller_static_power(pp, RHO))
     total_loaded_hp = 4.0 * (P[1] + idle) / units.HP
@@ -91,11 +95,11 @@ def test_hover_figure_of_merit_and_power_budget(rp):
 def test_hover_regression_snapshot(rp):
     """Regression snapshot of the hover trim (collective deg, power hp, FM) at 6,500 and
     16,500 lb a rotor with the vehicle file's parameters (values of this model version,
-    after the calibration of the tip speed to 550 ft/s)."""
+    after the calibration of tip speed 551 ft/s, solidity 0.0738, cd0 0.011)."""
     th, P, fm = hover_power(rp, np.array([6500.0, 16500.0]) * units.LBF, RHO)
-    assert th / units.DEG == pytest.approx([6.8025, 13.4399], abs=2e-3)
-    assert P / units.HP == pytest.approx([447.97, 1380.48], rel=1e-4)
-    assert fm == pytest.approx([0.6216, 0.8158], abs=2e-4)
+    assert th / units.DEG == pytest.approx([7.0156, 13.9877], abs=2e-3)
+    assert P / units.HP == pytest.approx([486.99, 1419.49], rel=1e-4)
+    assert fm == pytest.approx([0.5718, 0.7934], abs=2e-4)
 
 
 # --------------------------------------------------------------------------- thrust

@@ -1,7 +1,6 @@
 """The MuJoCo adapter: one owner per force, added mass in the same step, scenes."""
 import numpy as np
 import pytest
-import mujoco
 
 from hla_mj import Airship, units
 from hla_mj.frames import R_from_euler, S
@@ -152,7 +151,7 @@ def test_gravity_does_not_act_on_added_mass(vehicle):
     try:
         ship.forward()
         m = ship.mass_properties()["mass"]                  # includes the gas in the envelope
-        W = (m - vehicle.gas_mass) * vehicle.g              # structure, as Table 1 weighs it
+        W = (m - vehicle.gas_mass) * vehicle.g              # structure and systems, gas excluded
         expected_up = (vehicle.buoyancy - W) / (m + vehicle.added_mass["m33"])
         assert ship.data.qacc[ship.hull_dof + 2] == pytest.approx(expected_up, rel=1e-9)
     finally:

@@ -254,12 +254,13 @@ def test_batch_shapes_and_rho_array(tp):
     assert F.shape == M.shape == (4, 3, 3)
 
 
-def test_regression_snapshot_50ft_s(tp, rho):
-    """Regression snapshot (model of this commit, BQR file values): tail Z force and
-    pitching moment about the c.v. at alpha = 10 deg, rolling moment at beta = 10 deg,
-    50 ft/s."""
-    if not (tp.efficiency == 0.85 and tp.end_plate_factor == 2.0 and tp.aspect_ratio == 1.2):
-        pytest.skip("vehicle file calibrated since the snapshot")
+def test_regression_snapshot_50ft_s(raw, rho):
+    """Regression snapshot (model of this commit; the BQR tail with the snapshot's
+    efficiency 0.85, end-plate factor 2 and aspect ratio 1.2, fixed here so that a
+    re-calibration of the vehicle file does not move it): tail Z force and pitching
+    moment about the c.v. at alpha = 10 deg, rolling moment at beta = 10 deg, 50 ft/s."""
+    d = dict(raw["tail"], efficiency=0.85, end_plate_factor=2.0, panel_aspect_ratio=1.2)
+    tp = TailParams.from_toml(d, hull_section=raw["hull"])
     f, m = tail_loads_about_cv(tp, pitch_vel(10.0), np.zeros(3), rho)
     assert f[2] / LBF == pytest.approx(-1603.2, rel=1e-3)
     assert m[1] / FT_LBF == pytest.approx(-1.5685e5, rel=1e-3)

@@ -4,12 +4,11 @@ import math
 import subprocess
 import sys
 
-import mujoco
 import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.performance import PowerCurve, crosswind_curve, power_curve
+from hla_mj.performance import power_curve
 from hla_mj.trim import TrimError, trim
 
 
@@ -94,14 +93,19 @@ def test_summary_keys_name_units(ship):
 
 
 def test_vmax_monotone_with_power_available(vehicle):
-    """Closed form (monotonicity): more power available never lowers the maximum speed."""
-    pc = power_curve(vehicle, "unloaded", range(0, 165, 10), show_progress=False)
-    vmax = []
-    for frac in (0.7, 0.85, 1.0):
-        c = PowerCurve(pc.config, pc.speeds, pc.power, pc.rotor_power, pc.propeller_power,
-                       frac * pc.power_available, pc.failures)
+    """Closed form (monotonicity): more power available never lowers the maximum speed;
+    it rises strictly while power limits it, and the control-limited speed (where trim
+    leaves the control limits, refined by bisection) caps it."""
+    import dataclasses
+    pc = power_curve(vehicle, "unloaded", range(0, 181, 10), show_progress=False)
+    vmax, by = [], []
+    for frac in (0.6, 0.75, 0.9, 1.0, 1.5):
+        c = dataclasses.replace(pc, power_available=frac * pc.power_available)
         vmax.append(c.max_speed)
-    assert np.all(np.isfinite(vmax)) and np.all(np.diff(vmax) > 0), vmax
+        by.append(c.max_speed_limited_by)
+    assert np.all(np.isfinite(vmax)) and np.all(np.diff(vmax) >= 0), vmax
+    assert by[:3] == ["power"] * 3 and np.all(np.diff(vmax[:3]) > 0), (vmax, by)
+    assert "longitudinal_cyclic" in by[-1] and vmax[-1] == pc.control_limit_speed, by
     # Hover needs power even unloaded: the buoyancy ratio is below 1.
     assert pc.power[0] > 0.1 * pc.power_available
 

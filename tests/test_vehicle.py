@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hla_mj import ParameterError, load_vehicle, units
+from hla_mj import ParameterError, units
 from hla_mj.info import vehicle_info
 from hla_mj.paper import published
 
@@ -28,7 +28,10 @@ def test_table1_geometry(vehicle):
     assert vehicle.hull_diameter / units.FT == pytest.approx(T1["hull_diameter_ft"])
     assert vehicle.hull_volume / units.FT3 == pytest.approx(T1["hull_volume_ft3"])
     systems = vehicle.toml["hull"]["systems_weight_lb"]
-    assert vehicle.hull_mass * vehicle.g / units.LBF == pytest.approx(T1["hull_weight_lb"] + systems)
+    # Table 1's hull weight holds the gas inside the envelope (vehicle file, [buoyancy]).
+    assert vehicle.weight_includes_gas
+    assert ((vehicle.hull_mass + vehicle.gas_mass) * vehicle.g / units.LBF
+            == pytest.approx(T1["hull_weight_lb"] + systems))
     assert systems < 0.002 * T1["composite_weight_unloaded_lb"]   # only Table 1's rounding gap
     assert vehicle.components["rotor"].diameter / units.FT == pytest.approx(T1["rotor_diameter_ft"])
     assert vehicle.components["propeller"].diameter / units.FT == pytest.approx(T1["propeller_diameter_ft"])
@@ -38,12 +41,17 @@ def test_table1_geometry(vehicle):
 
 
 def test_buoyancy_hand_calculation(vehicle):
-    """Closed form: gross lift = (rho_air - rho_He) g V, by hand in slug/ft^3 and ft^3,
-    and the buoyancy ratio below 1 unloaded (the paper: rotor lift needed even unloaded)."""
+    """Closed form: gross lift = (rho_air - rho_He) g V and displaced air weight rho g V,
+    by hand in slug/ft^3 and ft^3; with Table 1's weights holding the gas, the buoyancy
+    ratio is rho g V / 125,000 lb, below 1 unloaded (the paper: rotor lift needed even
+    unloaded), and the static heaviness 125,000 lb - rho g V."""
     lift_lb = (0.0023769 - 0.000328) * 32.174049 * 1.5e6
+    air_lb = 0.0023769 * 32.174049 * 1.5e6
     assert vehicle.buoyancy / units.LBF == pytest.approx(lift_lb, rel=1e-6)
+    assert vehicle.displaced_air_weight / units.LBF == pytest.approx(air_lb, rel=1e-6)
     info = vehicle_info(vehicle, "unloaded", performance=False)
-    assert info["buoyancy_ratio"] == pytest.approx(lift_lb / 125000.0, rel=1e-6)
+    assert info["buoyancy_ratio"] == pytest.approx(air_lb / 125000.0, rel=1e-6)
+    assert info["static_heaviness_lb"] == pytest.approx(125000.0 - air_lb, rel=1e-6)
     assert 0.5 < info["buoyancy_ratio"] < 1.0
 
 
@@ -79,12 +87,29 @@ def test_cv_above_cg(vehicle):
     assert 0.0 < un["cv_above_cg_ft"] < lo["cv_above_cg_ft"]
 
 
+def test_gas_in_hull_weight_moves_no_physics_but_the_structure(vehicle):
+    """Closed form: reading the hull weight as holding the gas takes the gas's mass out
+    of the structure (the inertial mass is the file's weight over g), and the gas can
+    never outweigh the hull weight that holds it (error naming the field)."""
+    other = vehicle.with_overrides({"buoyancy": {"hull_weight_includes_gas": False}})
+    assert other.hull_mass - vehicle.hull_mass == pytest.approx(vehicle.gas_mass, rel=1e-12)
+    m_un = vehicle.hull_mass + vehicle.gas_mass + 4 * vehicle.lpu.mass
+    assert vehicle.reported_weight(m_un) / units.LBF == pytest.approx(125000.0, rel=1e-7)
+    assert other.reported_weight(m_un + vehicle.gas_mass) / units.LBF == pytest.approx(125000.0, rel=1e-7)
+    # Weight minus buoyancy is the static heaviness in either reading.
+    assert (vehicle.reported_weight(m_un) - vehicle.reported_buoyancy
+            == pytest.approx(other.reported_weight(m_un) - other.reported_buoyancy, rel=1e-9))
+    with pytest.raises(ParameterError, match=r"buoyancy\.hull_weight_includes_gas.*outweighs"):
+        vehicle.with_overrides({"hull": {"weight_lb": 10000.0}})
+
+
 @pytest.mark.parametrize("table,key,value,needle", [
     ("hull", "length_ft", "long", "hull.length_ft"),
     ("hull", "diameter_ft", float("nan"), "hull.diameter_ft"),
     ("hull", "weight_lb", -5.0, "hull.weight_lb"),
     ("rotor", "solidity", 2.0, "rotor.solidity"),
     ("buoyancy", "gas_fill_fraction", 1.5, "buoyancy.gas_fill_fraction"),
+    ("buoyancy", "hull_weight_includes_gas", "yes", "buoyancy.hull_weight_includes_gas"),
     ("payload.sling", "stiffness_lb_ft", float("inf"), "payload.sling.stiffness_lb_ft"),
     ("lpu", "x_ft", [1.0, 2.0], "lpu.x_ft"),
     ("tail", "dihedral_deg", 120.0, "tail.dihedral_deg"),

@@ -1,6 +1,5 @@
 """Offscreen video (hla_mj.render): frames written, moving, with cables, payload and rotors."""
 import numpy as np
-import pytest
 
 from hla_mj import units
 
