@@ -14,7 +14,9 @@ squares on residuals scaled by each target's tolerance:
 * Fig. 4: maximum speed at 6100 hp (within 10 ft/s), maximum-range and
   maximum-endurance speeds (within 15 ft/s), unloaded and loaded;
 * Fig. 5: crosswind capability at the 12-deg lateral-cyclic limit,
-  unloaded 8 ft/s (within 2) and loaded 18 ft/s (within 4).
+  unloaded 8 ft/s (within 2) and loaded 18 ft/s (within 4);
+* reported beside them, not fitted: Fig. 6's roll damping ratio of about
+  0.53 at 140 ft/s (see :func:`evaluate`).
 
 One parameter set serves every result. Run::
 
@@ -180,6 +182,19 @@ def evaluate(v, performance: bool = True, crosswind: bool = True) -> tuple[np.nd
                 r = (m[k] - p) / (0.2 * abs(p))
                 res.append(r)
                 rows.append((f"Table 2 {cfg} {k} 1/T", p, round(m[k], 4), abs(r) <= 1 and m[k] * p > 0))
+    # Fig. 6: the roll damping ratio "reaching 0.53 at 140 ft/s" (unloaded, alpha = 0),
+    # with the Table 2 rule for zeta. Reported, not fitted: no parameter set within
+    # the ranges reaches it (a fit with it as a residual ends at 0.678 with seven
+    # parameters on their bounds and the flat-plate area at 40 ft^2). The rotors'
+    # differential-thrust roll damping grows 1.4 times from 44 to 140 ft/s (their
+    # Z_w with advance ratio, momentum theory) and the tail's 3.2 times (with V):
+    # the paper's 0.371 -> 0.53 (1.43 times) leaves its tail almost no roll damping.
+    try:
+        z140 = vehicle_modes(v, "unloaded", 140.0)["roll"][0]
+    except Exception:  # a trim failure or a missing roll pair
+        z140 = float("nan")
+    ok = math.isfinite(z140) and abs(z140 - 0.53) <= max(0.05, 0.25 * 0.53)
+    rows.append(("Fig. 6 roll zeta at 140 ft/s (reported, not fitted)", 0.53, round(z140, 3), ok))
     if performance:
         for cfg in ("unloaded", "loaded"):
             pc = power_curve(v, cfg, range(0, 181, 15), show_progress=False)
