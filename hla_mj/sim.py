@@ -197,6 +197,11 @@ class Airship:
             groups.append("payload")
         self.points_b = np.array(pts)                      # FRD
         self._r_flu = self.points_b * _FLIP                # FLU (MuJoCo hull frame)
+        # Points whose rotation-induced velocity each component sees: its own,
+        # except the tail panels with the "station" kinematics (TailParams).
+        r_vel = self.points_b.copy()
+        r_vel[P_TAIL] = tail_geo["velocity_point_b"]
+        self._r_vel_flu = r_vel * _FLIP
         self.point_groups = tuple(groups)
         n = len(pts)
         self._rho = v.rho
@@ -273,7 +278,7 @@ class Airship:
             v_o = np.zeros(3)
             w_flu = np.zeros(3)
         # 1. velocity of every point relative to the air, hull FLU axes
-        V = (v_o @ R) + self._r_flu @ skew(w_flu).T
+        V = (v_o @ R) + self._r_vel_flu @ skew(w_flu).T
         if self._wind_eval is not None:
             p_w = d.xpos[self.hull_id] + self._r_flu @ R.T
             V -= (self._wind_eval(d.time, p_w * _FLIP) * _FLIP) @ R

@@ -183,12 +183,13 @@ def evaluate(v, performance: bool = True, crosswind: bool = True) -> tuple[np.nd
                 res.append(r)
                 rows.append((f"Table 2 {cfg} {k} 1/T", p, round(m[k], 4), abs(r) <= 1 and m[k] * p > 0))
     # Fig. 6: the roll damping ratio "reaching 0.53 at 140 ft/s" (unloaded, alpha = 0),
-    # with the Table 2 rule for zeta. Reported, not fitted: no parameter set within
-    # the ranges reaches it (a fit with it as a residual ends at 0.678 with seven
-    # parameters on their bounds and the flat-plate area at 40 ft^2). The rotors'
+    # with the Table 2 rule for zeta. Reported, not fitted: no parameter sets it; the
+    # tail's kinematics do ([tail] kinematics in the vehicle file). The rotors'
     # differential-thrust roll damping grows 1.4 times from 44 to 140 ft/s (their
-    # Z_w with advance ratio, momentum theory) and the tail's 3.2 times (with V):
-    # the paper's 0.371 -> 0.53 (1.43 times) leaves its tail almost no roll damping.
+    # Z_w with advance ratio, momentum theory), a tail with panel kinematics 3.2
+    # times (with V): the paper's 0.371 -> 0.53 (1.43 times) leaves its tail no roll
+    # damping, the "station" form (0.369 -> 0.555; "panel" 0.441 -> 0.823, where a
+    # fit ends at 0.678 with seven parameters on their bounds).
     try:
         z140 = vehicle_modes(v, "unloaded", 140.0)["roll"][0]
     except Exception:  # a trim failure or a missing roll pair

@@ -254,12 +254,51 @@ def test_batch_shapes_and_rho_array(tp):
     assert F.shape == M.shape == (4, 3, 3)
 
 
+@pytest.mark.parametrize("kinematics", ["panel", "station"])
+def test_roll_damping_by_kinematics(raw, rho, kinematics):
+    """Closed form, 50 ft/s axial flow: with "panel" kinematics a roll rate p gives each
+    panel the normal velocity p r (r = ac_radius, the normal is square to the span), so
+    the tail's roll damping about the c.v. is dL/dp = -rho V S_p (a + C_D0) r^2 (both
+    panels; the normal-force slope of C_N = C_L cos alpha + C_D sin alpha at zero
+    incidence); with "station" kinematics the panels take the airspeed on the hull axis
+    and dL/dp = 0. Pitch damping (through the tail arm) is the same in both within 1e-4
+    (only the panels' drag sees the axial velocity q z of the panel kinematics), and so
+    is the rolling moment due to sideslip (forces at the panel a.c.)."""
+    d = dict(raw["tail"], kinematics=kinematics)
+    tp = TailParams.from_toml(d, hull_section=raw["hull"])
+    v = np.array([V50, 0.0, 0.0])
+    h = 1e-6
+
+    def dmom(axis):
+        om = np.zeros(3)
+        om[axis] = h
+        _, mp = tail_loads_about_cv(tp, v, om, rho)
+        _, mm = tail_loads_about_cv(tp, v, -om, rho)
+        return (mp - mm) / (2 * h)
+
+    lp = dmom(0)[0]
+    expected = (-rho * V50 * tp.panel_area * (tp.lift_slope + tp.profile_drag_coefficient)
+                * tp.ac_radius ** 2)
+    if kinematics == "panel":
+        assert lp == pytest.approx(expected, rel=2e-3)
+    else:
+        assert abs(lp) < 1e-9 * abs(expected)
+    ref = TailParams.from_toml(dict(raw["tail"], kinematics="panel"), hull_section=raw["hull"])
+    _, m_ref = tail_loads_about_cv(ref, v, np.array([0.0, h, 0.0]), rho)
+    _, m_kin = tail_loads_about_cv(tp, v, np.array([0.0, h, 0.0]), rho)
+    assert m_kin[1] == pytest.approx(m_ref[1], rel=1e-4)
+    _, l_ref = tail_loads_about_cv(ref, yaw_vel(5.0), np.zeros(3), rho)
+    _, l_kin = tail_loads_about_cv(tp, yaw_vel(5.0), np.zeros(3), rho)
+    assert l_kin == pytest.approx(l_ref, rel=1e-12)
+
+
 def test_regression_snapshot_50ft_s(raw, rho):
     """Regression snapshot (model of this commit; the BQR tail with the snapshot's
-    efficiency 0.85, end-plate factor 2 and aspect ratio 1.2, fixed here so that a
+    efficiency 0.85, end-plate factor 2, aspect ratio 1.2 and panel kinematics, fixed here so that a
     re-calibration of the vehicle file does not move it): tail Z force and pitching
     moment about the c.v. at alpha = 10 deg, rolling moment at beta = 10 deg, 50 ft/s."""
-    d = dict(raw["tail"], efficiency=0.85, end_plate_factor=2.0, panel_aspect_ratio=1.2)
+    d = dict(raw["tail"], efficiency=0.85, end_plate_factor=2.0, panel_aspect_ratio=1.2,
+             kinematics="panel")
     tp = TailParams.from_toml(d, hull_section=raw["hull"])
     f, m = tail_loads_about_cv(tp, pitch_vel(10.0), np.zeros(3), rho)
     assert f[2] / LBF == pytest.approx(-1603.2, rel=1e-3)
@@ -276,6 +315,7 @@ def test_regression_snapshot_50ft_s(raw, rho):
     ("end_plate_factor", None, r"tail\.end_plate_factor: missing"),
     ("total_area_ft2", 0.0, r"tail\.total_area_ft2"),
     ("dihedral_deg", True, r"tail\.dihedral_deg: expected a number"),
+    ("kinematics", "strip", r"tail\.kinematics: expected one of \['panel', 'station'\]"),
 ])
 def test_parameter_errors_name_the_field(raw, key, value, match):
     """Validation: a bad [tail] value raises ParameterError naming the field and the

@@ -48,7 +48,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from hla_mj.units import DEG, FT, FT2
-from hla_mj.validation import ParameterError, get_float
+from hla_mj.validation import ParameterError, get_float, get_str
 
 __all__ = ["TailParams", "tail_forces", "tail_panel_geometry", "tail_loads_about_cv",
            "helmbold_lift_slope"]
@@ -112,6 +112,16 @@ class TailParams:
     position_b, normal_b, span_direction_b : ndarray (2, 3)
         A.c. positions relative to the c.v., panel normals and span directions
         in body axes (row 0 right panel, row 1 left panel).
+    kinematics : {"panel", "station"}
+        Where each panel's airspeed is taken. ``"panel"``: at its own a.c.
+        (rigid-body kinematics; a roll rate gives the panels normal velocity
+        and the tail roll damping). ``"station"``: at the tail station on the
+        hull axis, ``(ac_x, 0, 0)``: pitch and yaw rates act through the tail
+        arm, the roll rate does not reach the panels (a single tail incidence
+        and sideslip, the classical airship tail model). Either way the forces
+        act at the panel a.c. (the vee's rolling moment due to sideslip).
+    velocity_point_b : ndarray (2, 3)
+        The points whose velocity each panel sees, relative to the c.v., m.
     """
 
     panel_area: float
@@ -134,6 +144,8 @@ class TailParams:
     position_b: np.ndarray = field(repr=False)
     normal_b: np.ndarray = field(repr=False)
     span_direction_b: np.ndarray = field(repr=False)
+    kinematics: str = "panel"
+    velocity_point_b: np.ndarray = field(default=None, repr=False)
     _mdir: np.ndarray = field(default=None, repr=False)
     _ki: float = field(default=0.0, repr=False)
     _k: Any = field(default=None, repr=False)
@@ -142,7 +154,8 @@ class TailParams:
     def build(cls, *, total_area: float, dihedral: float, aspect_ratio: float,
               end_plate_factor: float, efficiency: float, span_efficiency: float,
               normal_force_coefficient_90: float, profile_drag_coefficient: float,
-              alpha_1: float, alpha_2: float, ac_x: float, ac_radius: float) -> "TailParams":
+              alpha_1: float, alpha_2: float, ac_x: float, ac_radius: float,
+              kinematics: str = "panel") -> "TailParams":
         """Derive the panel geometry and coefficients from SI inputs (angles in rad)."""
         s_p = 0.5 * total_area
         cg, sg = math.cos(dihedral), math.sin(dihedral)
@@ -153,6 +166,9 @@ class TailParams:
         span_dir = np.array([[0.0, cg, -sg], [0.0, -cg, -sg]])
         normal = np.array([[0.0, sg, cg], [0.0, -sg, cg]])
         pos = np.array([[ac_x, 0.0, 0.0]] * 2) + ac_radius * span_dir
+        if kinematics not in ("panel", "station"):
+            raise ParameterError(f"tail.kinematics: expected one of ['panel', 'station'], got {kinematics!r}")
+        vel_pt = pos.copy() if kinematics == "panel" else np.array([[ac_x, 0.0, 0.0]] * 2)
         basis = np.stack([np.array([[1.0, 0.0, 0.0]] * 2), normal], axis=1)   # (2, 2, 3)
         return cls(panel_area=s_p, dihedral=dihedral, aspect_ratio=aspect_ratio,
                    end_plate_factor=end_plate_factor, efficiency=efficiency,
@@ -162,7 +178,7 @@ class TailParams:
                    alpha_1=alpha_1, alpha_2=alpha_2, alpha_1_panel=a1p, alpha_2_panel=a2p,
                    ac_x=ac_x, ac_radius=ac_radius, span=math.sqrt(aspect_ratio * s_p),
                    chord=math.sqrt(s_p / aspect_ratio), position_b=pos, normal_b=normal,
-                   span_direction_b=span_dir,
+                   span_direction_b=span_dir, kinematics=kinematics, velocity_point_b=vel_pt,
                    _mdir=np.stack([np.zeros(2), normal[:, 2], -normal[:, 1]], axis=-1),
                    _ki=1.0 / (math.pi * a_eff * span_efficiency),
                    _k=_TailHot(basis=basis, basis_t=basis.transpose(0, 2, 1).copy(),
@@ -217,10 +233,12 @@ class TailParams:
             if not r_ac > r_h:
                 raise ParameterError(f"{path}.ac_radius_ft: {r_ac:g} must exceed the hull "
                                      f"radius {r_h:.1f} ft at ac_x_ft")
+        kin = get_str(s, "kinematics", path, ("panel", "station"), default="panel")
         return cls.build(total_area=area, dihedral=gam * DEG, aspect_ratio=ar,
                          end_plate_factor=kep, efficiency=eff, span_efficiency=e,
                          normal_force_coefficient_90=cn90, profile_drag_coefficient=cd0,
-                         alpha_1=a1 * DEG, alpha_2=a2 * DEG, ac_x=x_ac * FT, ac_radius=r_ac * FT)
+                         alpha_1=a1 * DEG, alpha_2=a2 * DEG, ac_x=x_ac * FT, ac_radius=r_ac * FT,
+                         kinematics=kin)
 
 
 def tail_panel_geometry(p: TailParams) -> dict:
@@ -232,9 +250,11 @@ def tail_panel_geometry(p: TailParams) -> dict:
         ``position_b`` (2, 3): a.c. positions relative to the c.v., m, body
         axes (row 0 right panel, row 1 left); ``normal_b`` (2, 3) and
         ``span_direction_b`` (2, 3): unit vectors; ``span``, ``chord`` (m)
-        and ``area`` (m^2) of one panel.
+        and ``area`` (m^2) of one panel; ``velocity_point_b`` (2, 3): the
+        points whose velocity the panels see (``TailParams.kinematics``).
     """
     return {"position_b": p.position_b.copy(), "normal_b": p.normal_b.copy(),
+            "velocity_point_b": p.velocity_point_b.copy(),
             "span_direction_b": p.span_direction_b.copy(), "span": p.span,
             "chord": p.chord, "area": p.panel_area}
 
@@ -307,6 +327,6 @@ def tail_loads_about_cv(p: TailParams, v_rel_cv_b: np.ndarray, omega_b: np.ndarr
     """
     v = np.asarray(v_rel_cv_b, dtype=float)[..., None, :]
     om = np.asarray(omega_b, dtype=float)[..., None, :]
-    vp = v + np.cross(om, p.position_b)
+    vp = v + np.cross(om, p.velocity_point_b)
     f, m = tail_forces(p, vp, rho)
     return f.sum(-2), (np.cross(p.position_b, f) + m).sum(-2)
