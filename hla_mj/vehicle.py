@@ -148,8 +148,8 @@ class Vehicle:
     integrator: str
     components: Mapping[str, Any] = field(default_factory=dict)
     #: Whether the hull weight of the vehicle file (Table 1's) holds the gas inside
-    #: the envelope ([buoyancy] hull_weight_includes_gas); it sets how weights and
-    #: buoyancy are reported, never the physics.
+    #: the envelope ([buoyancy] hull_weight_includes_gas): the structure is then that
+    #: weight less the gas, and weights and buoyancy are reported the same way.
     weight_includes_gas: bool = False
 
     @property
@@ -231,7 +231,6 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     kx = get_float(h, "radius_of_gyration_x_ft", "hull", 0.0, 0.5 * D / units.FT, lo_open=True, unit="ft") * units.FT
     ky = get_float(h, "radius_of_gyration_y_ft", "hull", 0.0, 0.5 * L / units.FT, lo_open=True, unit="ft") * units.FT
     kz = get_float(h, "radius_of_gyration_z_ft", "hull", 0.0, 0.5 * L / units.FT, lo_open=True, unit="ft") * units.FT
-    hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
 
     b = get_table(raw, "buoyancy", "")
     rho_gas = get_float(b, "gas_density_slug_ft3", "buoyancy", 0.0, rho / units.SLUG_FT3, hi_open=True,
@@ -253,7 +252,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
                 f"({gas_mass * g / units.LBF:.6g} lb) outweighs hull.weight_lb + systems_weight_lb "
                 f"({m_h * g / units.LBF:.6g} lb); the hull weight must exceed the gas weight")
         m_h = m_h - gas_mass
-        hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
+    hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
 
     am = get_table(raw, "added_mass", "")
     get_str(am, "method", "added_mass", ("lamb_prolate_spheroid",))
