@@ -51,7 +51,7 @@ from typing import Callable
 import numpy as np
 
 __all__ = ["reproduce", "register_cli", "STAGES", "FIG4_TOLERANCE_FT_S", "FIG5_TOLERANCE_FT_S",
-           "CALIBRATED_PARAMETERS", "NOT_MODELLED", "calibrated_parameters"]
+           "CALIBRATED_PARAMETERS", "NOT_MODELLED", "calibrated_parameters", "calibrated_values"]
 
 #: Fig. 4 (issue 3): maximum speed within 10 ft/s, maximum-range and -endurance speeds within 15.
 FIG4_TOLERANCE_FT_S = {"max_speed": 10.0, "max_range_speed": 15.0, "max_endurance_speed": 15.0}
@@ -538,28 +538,12 @@ def _run_stage(args) -> tuple[str, dict, float, str | None]:
 
 
 # ============================================================================ calibrated parameters
-def _load_script(name: str):
-    """A module of the repository's scripts/ folder, or None (installed package)."""
-    import importlib.util
-    p = Path(__file__).resolve().parent.parent / "scripts" / name
-    if not p.exists():
-        return None
-    spec = importlib.util.spec_from_file_location(f"_hla_mj_script_{p.stem}", p)
-    mod = importlib.util.module_from_spec(spec)
-    try:
-        spec.loader.exec_module(mod)        # guarded by __main__: defines, does not run
-    except Exception:
-        return None
-    return mod
-
-
 def calibrated_parameters(vehicle=None) -> tuple[list[dict], str]:
     """The calibrated parameters, their values in the vehicle file, ranges and sources.
 
-    Reads ``PARAMETERS`` of ``scripts/calibrate.py`` and
-    ``scripts/calibrate_sling.py`` when the scripts are beside the package
-    (a source tree), else :data:`CALIBRATED_PARAMETERS`; the values come
-    from the vehicle file.
+    :data:`CALIBRATED_PARAMETERS` is the one list: ``scripts/calibrate.py`` and
+    ``scripts/calibrate_sling.py`` take their ``PARAMETERS`` from it, and the
+    values come from the vehicle file (:func:`calibrated_values`).
 
     Returns
     -------
@@ -570,22 +554,11 @@ def calibrated_parameters(vehicle=None) -> tuple[list[dict], str]:
         Where the list came from.
     """
     v = vehicle if vehicle is not None else _vehicle(None)
-    cal, sling = _load_script("calibrate.py"), _load_script("calibrate_sling.py")
-    rows = []
-    if cal is not None and sling is not None:
-        src = "scripts/calibrate.py and scripts/calibrate_sling.py (PARAMETERS)"
-        for table, key, lo, hi, why in cal.PARAMETERS:
-            rows.append(_cal_row(f"{table}.{key}", float(cal._get(v, table, key)), lo, hi, why,
-                                 "scripts/calibrate.py"))
-        vals = sling.current_parameters(v)
-        for (key, lo, hi, why), val in zip(sling.PARAMETERS, vals):
-            rows.append(_cal_row(f"payload.sling.{key}", float(val), lo, hi, why, "scripts/calibrate_sling.py"))
-    else:
-        src = "hla_mj.reproduce.CALIBRATED_PARAMETERS (the scripts are not beside this installed package)"
-        vals = _fallback_values(v)
-        for table, key, lo, hi, why, script in CALIBRATED_PARAMETERS:
-            rows.append(_cal_row(f"{table}.{key}", vals.get(f"{table}.{key}"), lo, hi, why, script))
-    return rows, src
+    vals = calibrated_values(v)
+    rows = [_cal_row(f"{table}.{key}", vals[f"{table}.{key}"], lo, hi, why, script)
+            for table, key, lo, hi, why, script in CALIBRATED_PARAMETERS]
+    return rows, ("hla_mj.reproduce.CALIBRATED_PARAMETERS (the list scripts/calibrate.py and "
+                  "scripts/calibrate_sling.py fit)")
 
 
 def _cal_row(name, val, lo, hi, why, script) -> dict:
@@ -594,7 +567,9 @@ def _cal_row(name, val, lo, hi, why, script) -> dict:
             "in_range": None if val is None else bool(lo - 1e-12 <= val <= hi + 1e-12)}
 
 
-def _fallback_values(v) -> dict:
+def calibrated_values(v) -> dict:
+    """The vehicle file's value of each calibrated parameter, ``"table.key"`` -> value
+    (paper units; the LPU and sling entries are the symmetric layout's one number)."""
     t = v.toml
     s = t["payload"]["sling"]
     zh = float(np.mean(s["hull_points_z_ft"]))

@@ -42,39 +42,18 @@ from hla_mj import load_vehicle, units
 from hla_mj.linearize import continuous_jacobians
 from hla_mj.paper import published
 from hla_mj.performance import crosswind_curve, power_curve
+from hla_mj.reproduce import CALIBRATED_PARAMETERS, calibrated_values
 from hla_mj.trim import trim
 
 FT = units.FT
 
-#: (table, key, low, high, why the range is plausible)
-PARAMETERS = [
-    ("hull", "cg_below_cv_ft", 5.0, 35.0, "keel, car and LPU outriggers below the envelope"),
-    ("hull_aero", "separation_station", 0.7, 1.0,
-     "Jones & DeLaurier separation at 0.7-0.95 L; 1.0 = the paper's form (whole-hull potential moment)"),
-    ("tail", "efficiency", 0.5, 1.0, "fins in the wake of a fineness-2.3 stern"),
-    ("lpu", "x_abs_ft", 30.0, 70.0, "fore-aft hub spacing >= one rotor diameter (56 ft)"),
-    ("lpu", "y_abs_ft", 60.0, 95.0, "discs clear of the hull at the hub height (checked at load)"),
-    ("lpu", "z_all_ft", 10.0, 45.0, "outriggers between the hull's equator and its bottom"),
-    ("rotor", "solidity", 0.06, 0.10, "heavy-lift rotors 0.06-0.10 (Johnson)"),
-    ("rotor", "tip_speed_ft_s", 550.0, 750.0, "heavy-lift rotors 650-740 ft/s, quiet rotors to 550"),
-    ("rotor", "profile_drag_coefficient", 0.008, 0.012,
-     "mean blade cd0: smooth modern sections 0.008, production blades of the period to 0.012 (Johnson, Prouty)"),
-    ("vehicle_drag", "flat_plate_area_ft2", 40.0, 400.0, "LPUs, outriggers, car, hubs"),
-    ("hull_aero", "axial_drag_coefficient", 0.015, 0.04, "bare hulls of fineness 2-4 (Hoerner)"),
-    ("mixer", "longitudinal_crossfeed", 0.0, 1.0, "user-selected mixing ratio"),
-    ("hull_aero", "crossflow_efficiency", 0.5, 1.0, "Allen-Perkins eta, finite cylinder at 90 deg (Hoerner)"),
-]
+#: (table, key, low, high, why the range is plausible): this script's part of the
+#: package's one list, :data:`hla_mj.reproduce.CALIBRATED_PARAMETERS`.
+PARAMETERS = [tuple(p[:5]) for p in CALIBRATED_PARAMETERS if p[5] == "scripts/calibrate.py"]
 
 
 def _get(v, table, key):
-    t = v.toml[table]
-    if key == "x_abs_ft":
-        return abs(t["x_ft"][0])
-    if key == "y_abs_ft":
-        return abs(t["y_ft"][0])
-    if key == "z_all_ft":
-        return float(t["z_ft"][0])
-    return float(t[key])
+    return float(calibrated_values(v)[f"{table}.{key}"])
 
 
 def overrides(x) -> dict:

@@ -50,20 +50,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from hla_mj import load_vehicle  # noqa: E402
 from hla_mj.paper import published  # noqa: E402
+from hla_mj.reproduce import CALIBRATED_PARAMETERS, calibrated_values  # noqa: E402
 
 #: (name, low, high, why the range is plausible)
-PARAMETERS = [
-    ("hull_apex_x_ft", 6.0, 25.0,
-     "keel hard points fore and aft of the c.v., between inside the container's length and "
-     "a 40-deg longitudinal cable splay"),
-    ("cg_drop_below_keel_ft", 15.0, 40.0,
-     "payload c.g. 15-40 ft below the keel: 10-35 ft sling legs, clear of the hull and rotors"),
-    ("stiffness_lb_ft", 5.0e3, 2.0e5,
-     "sling legs of 20-30 ft: synthetic-fibre (nylon, polyester: ~5e3-5e4 lb/ft) to wire rope "
-     "(~1e5-5e5 lb/ft); Sampath's helicopter slings lie in between"),
-    ("damping_to_stiffness_s", 0.0, 0.08,
-     "cable material damping, c/k; the paper's heave vibration zeta ~ 0.2"),
-]
+PARAMETERS = [tuple(p[1:5]) for p in CALIBRATED_PARAMETERS if p[5] == "scripts/calibrate_sling.py"]
 
 KEEL_Z_FT = 51.5
 LINES = {"d": ("d_slung_load_only", "payload-only"), "e": ("e_coupled_payload_modes", "slung")}
@@ -74,11 +64,8 @@ _KEY_TO_MODE = {"lateral_pendulum": "lateral pendulum", "longitudinal_pendulum":
 
 def current_parameters(v) -> np.ndarray:
     """The vehicle's values of :data:`PARAMETERS` (paper units)."""
-    s = v.toml["payload"]["sling"]
-    xh = float(np.mean(np.abs(s["hull_points_x_ft"])))
-    zh = float(np.mean(s["hull_points_z_ft"]))
-    return np.array([xh, float(v.toml["payload"]["cg_z_ft"]) - zh, float(s["stiffness_lb_ft"]),
-                     float(s["damping_lb_s_ft"]) / float(s["stiffness_lb_ft"])])
+    vals = calibrated_values(v)
+    return np.array([vals[f"payload.sling.{key}"] for key, *_ in PARAMETERS])
 
 
 def overrides(x) -> dict:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import pytest
 
@@ -72,13 +73,26 @@ def test_table2_lines_marked_and_numbers_present(report):
     assert data["calibrated_parameters"]["rows"] and data["not_modelled"]
 
 
-def test_restated_calibration_list_matches_the_scripts():
-    """The package's copy of the calibrated-parameter list (for an installed package without
-    scripts/) agrees with scripts/calibrate.py and scripts/calibrate_sling.py."""
-    from hla_mj.reproduce import CALIBRATED_PARAMETERS, _load_script
-    cal, sling = _load_script("calibrate.py"), _load_script("calibrate_sling.py")
-    if cal is None or sling is None:
-        pytest.skip("scripts/ not beside the package")
+def _script(name: str):
+    import importlib.util
+    path = Path(__file__).resolve().parent.parent / "scripts" / name
+    spec = importlib.util.spec_from_file_location(f"_test_script_{path.stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)          # guarded by __main__: defines, does not run
+    return mod
+
+
+def test_calibration_scripts_fit_the_package_list(vehicle):
+    """Consistency: scripts/calibrate.py and scripts/calibrate_sling.py fit exactly the
+    package's list of calibrated parameters (in its order), read the same values from the
+    vehicle file as the report, and every value lies in its stated range."""
+    from hla_mj.reproduce import CALIBRATED_PARAMETERS, calibrated_parameters
+    cal, sling = _script("calibrate.py"), _script("calibrate_sling.py")
     scripts = [(t, k, lo, hi, why) for t, k, lo, hi, why in cal.PARAMETERS] + \
               [("payload.sling", k, lo, hi, why) for k, lo, hi, why in sling.PARAMETERS]
     assert [tuple(p[:5]) for p in CALIBRATED_PARAMETERS] == scripts
+    rows, _ = calibrated_parameters(vehicle)
+    script_vals = [cal._get(vehicle, t, k) for t, k, *_ in cal.PARAMETERS] + \
+        list(sling.current_parameters(vehicle))
+    assert [r["value"] for r in rows] == pytest.approx(script_vals, rel=1e-12)
+    assert all(r["in_range"] for r in rows), [r["parameter"] for r in rows if not r["in_range"]]
