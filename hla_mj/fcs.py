@@ -1360,18 +1360,12 @@ def closed_loop_analysis(config: str = "unloaded", speed_ft_s: float = 44.0, *, 
     check_limits : bool
         Passed to :func:`hla_mj.trim.trim`.
     """
-    from .sim import Airship
-    from .trim import trim
-    ship = Airship(vehicle, config=config)
-    try:
-        if dt is not None:
-            ship.model.opt.timestep = float(dt)
-        op = trim(ship, speed=speed_ft_s * units.FT, check_limits=check_limits, **trim_kw)
+    from .trim import trimmed
+    with trimmed(config, speed_ft_s, vehicle=vehicle, dt=dt, check_limits=check_limits,
+                 **trim_kw) as (ship, op):
         fcs = FlightControlSystem(controller, ship=ship, position_hold=position_hold)
         cl = closed_loop_system(op, ship, fcs)
         ms = closed_loop_modes(cl, fcs)
         return ClosedLoopAnalysis(config, float(speed_ft_s), op, cl, ms,
                                   str(fcs.params.source.get("file", "")), fcs.params.position_hold,
                                   float(ship.model.opt.timestep))
-    finally:
-        ship.close()

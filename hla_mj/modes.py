@@ -648,20 +648,14 @@ def analyze(config: str = "unloaded", speed_ft_s: float = 44.0, *, vehicle=None,
         Passed to :func:`hla_mj.trim.trim`.
     """
     from .linearize import linearize
-    from .sim import Airship
-    from .trim import trim
-    ship = Airship(vehicle, config=config)
-    try:
-        if dt is not None:
-            ship.model.opt.timestep = float(dt)
-        op = trim(ship, speed=speed_ft_s * units.FT, check_limits=check_limits, **trim_kw)
+    from .trim import trimmed
+    with trimmed(config, speed_ft_s, vehicle=vehicle, dt=dt, check_limits=check_limits,
+                 **trim_kw) as (ship, op):
         lin = linearize(op, ship, states=states)
         ms = modes(lin)
         if shares:
             damping_shares(ms, ship)
         return ModalAnalysis(config, float(speed_ft_s), op, lin, ms, float(ship.model.opt.timestep))
-    finally:
-        ship.close()
 
 
 # --------------------------------------------------------------------------- Table 2

@@ -17,6 +17,7 @@ that did not converge is never returned.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -28,7 +29,7 @@ from .mixer import COMMANDS, CONTROL_NAMES, MixerParams
 from .sim import Airship
 from .wind import WindField, wind_from
 
-__all__ = ["TrimError", "TrimCondition", "OperatingPoint", "trim"]
+__all__ = ["TrimError", "TrimCondition", "OperatingPoint", "trim", "trimmed"]
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 #: Residual scaling: angular accelerations are weighted by this length (m).
@@ -173,6 +174,24 @@ class OperatingPoint:
             "iterations": self.iterations,
             **self.extras,
         }
+
+
+@contextmanager
+def trimmed(config: str, speed_ft_s: float, *, vehicle=None, dt: float | None = None,
+            check_limits: bool = True, **trim_kw):
+    """A vehicle of ``config`` trimmed at ``speed_ft_s`` (ft/s), closed on exit.
+
+    Yields ``(ship, operating_point)``; ``dt`` (s) sets the physics timestep
+    first, the rest goes to :func:`trim`. The set-up shared by the modal and
+    closed-loop analyses.
+    """
+    ship = Airship(vehicle, config=config)
+    try:
+        if dt is not None:
+            ship.model.opt.timestep = float(dt)
+        yield ship, trim(ship, speed=speed_ft_s * units.FT, check_limits=check_limits, **trim_kw)
+    finally:
+        ship.close()
 
 
 def _unlimited(m: MixerParams) -> MixerParams:
