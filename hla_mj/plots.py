@@ -1,6 +1,7 @@
 """Figures of trimmed performance in the paper's style (Fig. 4 and Fig. 5)."""
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -10,11 +11,25 @@ from . import units
 __all__ = ["plot_power", "plot_crosswind"]
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the headless Agg backend (imported on first use)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def save_figure(plt, fig, path, *, suptitle: str | None = None, fontsize: float | None = None,
+                dpi: int = 130) -> Path:
+    """Optional figure title, tight layout; write the PNG (creating its folder) and close."""
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=fontsize)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
 
 
 def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: str) -> None:
@@ -24,14 +39,12 @@ def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: str) -> No
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(plt, fig, path)
 
 
 def plot_power(curves: Sequence, path: str, title: str = "Power required for trimmed forward flight") -> None:
     """Fig. 4: total power against sea-level axial speed, with the headline speeds."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
     for pc in curves:
         v = pc.speeds / units.FT
@@ -54,7 +67,7 @@ def plot_power(curves: Sequence, path: str, title: str = "Power required for tri
 def plot_crosswind(curves: Sequence, path: str,
                    title: str = "Trimming for hover in a steady crosswind") -> None:
     """Fig. 5: uniform lateral cyclic for zero-roll trim against crosswind speed."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
     for cc in curves:
         line, = ax.plot(cc.winds / units.FT, cc.lateral_cyclic / units.DEG, "-o", ms=3, label=cc.config)

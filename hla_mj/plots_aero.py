@@ -110,13 +110,10 @@ def fig2_data(setup: AeroSetup | None = None, speed_ft_s: float = FIG2_SPEED_FT_
 def make_fig2(path: str | Path = "examples/out/fig2.png", vehicle_toml_path: str | Path | None = None,
               data: dict | None = None) -> Path:
     """Draw Fig. 2 (four panels) into a PNG and return its path."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import pyplot, save_figure
+    plt = pyplot()
 
     d = data or fig2_data(aero_setup(vehicle_toml_path))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(2, 2, figsize=(11, 8.5))
     a, a1, a2 = d["alpha_deg"], d["alpha_1_deg"], d["alpha_2_deg"]
 
@@ -160,9 +157,6 @@ def make_fig2(path: str | Path = "examples/out/fig2.png", vehicle_toml_path: str
     x.set(xlabel="q (r), deg/s", ylabel="M (N), 10^6 ft lb", title="d) damping moment, hull alone")
     x.legend(fontsize=8)
 
-    fig.suptitle(f"Quasi-steady aerodynamics of the example BQR at {d['speed_ft_s']:g} ft/s "
-                 "(cf. the paper's Fig. 2)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(plt, fig, path, dpi=110,
+                       suptitle=f"Quasi-steady aerodynamics of the example BQR at {d['speed_ft_s']:g} ft/s "
+                                "(cf. the paper's Fig. 2)")

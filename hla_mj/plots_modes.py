@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .plots import pyplot, save_figure
+
 __all__ = ["plot_fig6", "plot_fig7", "make_fig6", "make_fig7"]
 
 _VEHICLE = ("surge", "heave", "pitch", "pitch 1", "pitch 2", "sway-yaw 1", "sway-yaw 2", "roll")
@@ -18,11 +20,6 @@ _COLOURS = {"surge": "tab:blue", "heave": "tab:orange", "pitch": "tab:red", "pit
             "pitch 2": "darkred", "sway-yaw 1": "tab:green", "sway-yaw 2": "tab:olive", "roll": "tab:purple"}
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def plot_fig6(sweep, path: str | Path) -> Path:
@@ -32,9 +29,7 @@ def plot_fig6(sweep, path: str | Path) -> Path:
     ends and at 60 ft/s. Right: 1/T of the real roots and zeta of the pitch
     and roll pairs against speed.
     """
-    plt = _plt()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    plt = pyplot()
     V = sweep.speeds_ft_s
     fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 5))
     for name in _VEHICLE:
@@ -77,18 +72,13 @@ def plot_fig6(sweep, path: str | Path) -> Path:
     cx.set_xlabel("speed, ft/s")
     cx.set_title("oscillatory roots")
     cx.legend(fontsize=7)
-    fig.suptitle(f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(plt, fig, path, dpi=120,
+                       suptitle=f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
 
 
 def plot_fig7(result, path: str | Path) -> Path:
     """Fig. 7: theta after surge-command steps, nonlinear 6-DOF against linear models."""
-    plt = _plt()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    plt = pyplot()
     n = len(result.steps_deg)
     fig, axes = plt.subplots(1, n, figsize=(6 * n, 4.5), squeeze=False)
     for ax, step in zip(axes[0], result.steps_deg):
@@ -103,11 +93,8 @@ def plot_fig7(result, path: str | Path) -> Path:
                      f"({100 * (e['relative_error'] or 0):.1f} % of peak)", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(f"Fig. 7: {result.config} vehicle, {result.speed_ft_s:g} ft/s, open loop (model)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(plt, fig, path, dpi=120,
+                       suptitle=f"Fig. 7: {result.config} vehicle, {result.speed_ft_s:g} ft/s, open loop (model)")
 
 
 def make_fig6(path: str | Path, speeds_ft_s=tuple(range(0, 141, 10)), vehicle=None):

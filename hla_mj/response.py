@@ -18,6 +18,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .plots import pyplot, save_figure
+
 __all__ = ["plot_channels", "fig8_overlay", "fig7_plot", "oscillation_metrics", "fig8_table",
            "reproduce_fig8", "FIG8_CHANNELS"]
 
@@ -27,11 +29,6 @@ _LABELS = {"theta_deg": r"pitch attitude $\theta_h$, deg", "q_deg_s": r"pitch ra
            "airspeed_ft_s": r"airspeed $V$, ft/s", "hdot_ft_s": r"rate of climb $\dot h_{c.g.}$, ft/s"}
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def plot_channels(runs: Sequence[tuple[str, object]], channels: Sequence[str], path: str | Path,
@@ -51,7 +48,7 @@ def plot_channels(runs: Sequence[tuple[str, object]], channels: Sequence[str], p
     styles : list of str, optional
         Matplotlib line styles per run (default solid, dotted, dashed, ...).
     """
-    plt = _plt()
+    plt = pyplot()
     styles = list(styles) if styles else ["-", ":", "--", "-."]
     n = len(channels)
     fig, axes = plt.subplots(n, 1, figsize=(7.5, 1.9 * n + 0.8), sharex=True, squeeze=False)
@@ -70,14 +67,7 @@ def plot_channels(runs: Sequence[tuple[str, object]], channels: Sequence[str], p
     axes[-1, 0].set_xlabel("time, s")
     if len(runs) > 1:
         axes[0, 0].legend(fontsize=8, loc="best")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(plt, fig, path, suptitle=title, fontsize=10)
 
 
 def fig8_overlay(open_loop, closed_loop=None, path: str | Path = "fig8.png", *,
@@ -109,7 +99,7 @@ def fig8_overlay(open_loop, closed_loop=None, path: str | Path = "fig8.png", *,
 
 def fig7_plot(runs: Sequence[tuple[str, object]], path: str | Path, channel: str = "theta_deg") -> Path:
     """The paper's Fig. 7: pitch attitude response to surge-command steps, one panel per run."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(len(runs), 1, figsize=(7.5, 2.0 * len(runs) + 0.6), squeeze=False)
     for ax, (label, rec) in zip(axes[:, 0], runs):
         ax.plot(rec["t_s"], rec[channel] - rec[channel][0], "k-", lw=1.3)
@@ -117,14 +107,8 @@ def fig7_plot(runs: Sequence[tuple[str, object]], path: str | Path, channel: str
         ax.set_ylabel(r"$\Delta\theta_h$, deg", fontsize=8)
         ax.grid(True, lw=0.3)
     axes[-1, 0].set_xlabel("time, s")
-    fig.suptitle("Fig. 7: open-loop pitch attitude response to surge-command steps (44 ft/s)",
-                 fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(plt, fig, path, fontsize=10,
+                       suptitle="Fig. 7: open-loop pitch attitude response to surge-command steps (44 ft/s)")
 
 
 def oscillation_metrics(t: np.ndarray, y: np.ndarray, t_from: float = 0.0) -> dict:
