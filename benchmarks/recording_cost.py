@@ -4,7 +4,7 @@ Times 4 s of the unloaded vehicle at the 44 ft/s trim (RK4, dt 0.01 s) with
 (a) no recording, (b) the basic channels at 20 Hz, (c) every channel at
 20 Hz, (d) every channel at every step, and the wind-field cost of (e) a
 tail 1-cos gust and (f) four-point Dryden turbulence, all through
-:func:`hla_mj.experiment.run_experiment`.
+:func:`hla_mj.experiments.experiment.run_experiment`.
 
     python benchmarks/recording_cost.py
 
@@ -13,8 +13,8 @@ This is a benchmark, not a test: it prints figures and asserts nothing.
 from __future__ import annotations
 
 from hla_mj import units
-from hla_mj.experiment import Experiment, run_experiment
-from hla_mj.gusts import DrydenTurbulence, OneMinusCosineGust
+from hla_mj.experiments.experiment import Experiment, run_experiment
+from hla_mj.atmosphere.gusts import DrydenTurbulence, OneMinusCosineGust
 
 
 def main() -> None:

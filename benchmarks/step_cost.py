@@ -33,7 +33,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from hla_mj import Airship, load_vehicle, units
-    from hla_mj.sim import _SIMS
+    from hla_mj.simulation.airship import _SIMS
 
     v = load_vehicle()
     print(f"mujoco {mujoco.__version__}, integrator {v.integrator}, dt {v.timestep} s, "
@@ -42,7 +42,7 @@ def main() -> None:
     for config in ("unloaded", "loaded", "slung"):
         ship = Airship(v, config)
         try:
-            from hla_mj.trim import trim
+            from hla_mj.analysis.trim import trim
             trim(ship, speed=44.0 * units.FT)
         except Exception as e:  # benchmark the untrimmed state rather than nothing
             print(f"  (trim failed: {e}; timing from the initial state)")

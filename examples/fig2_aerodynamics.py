@@ -5,7 +5,7 @@ Usage::
     PYTHONPATH=. python examples/fig2_aerodynamics.py [out.png] [vehicle.toml]
 
 Writes ``examples/out/fig2.png`` by default and prints the key numbers. The
-figure logic lives in :mod:`hla_mj.plots_aero` (``make_fig2``) so that the
+figure logic lives in :mod:`hla_mj.paper.fig2` (``make_fig2``) so that the
 command-line ``reproduce`` can import it.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hla_mj.plots_aero import aero_setup, fig2_data, make_fig2
+from hla_mj.paper.fig2 import aero_setup, fig2_data, make_fig2
 
 
 def main(argv: list[str]) -> int:

@@ -7,23 +7,43 @@ quad-rotor built in::
     import hla_mj
     ship = hla_mj.Airship(config="unloaded")   # the paper's Table 1 vehicle
     ship.step(100)                             # 1 s of flight
+
+The package is cut by stage, each importing only the stages below it
+(checked by the import-linter contract in ``pyproject.toml``)::
+
+    core  <  forces | atmosphere  <  vehicle  <  simulation  <  control
+          <  analysis  <  experiments  <  paper  <  cli
+
+The names below are the public entry points; the rest lives in the stage
+subpackages.
 """
-from .validation import ParameterError
-from .vehicle import CONFIGURATIONS, Vehicle, load_vehicle
-from .wind import WindField
+from hla_mj.atmosphere.wind import WindField
+from hla_mj.core import units
+from hla_mj.core.validation import ParameterError
+from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle, load_vehicle
 
 __version__ = "0.1.0"
 
-__all__ = ["Airship", "CONFIGURATIONS", "ParameterError", "Vehicle", "WindField", "load_vehicle",
-           "vehicle_info", "__version__"]
+__all__ = ["Airship", "CONFIGURATIONS", "Experiment", "ParameterError", "TrimCondition", "Vehicle",
+           "WindField", "linearize", "load_experiment", "load_vehicle", "run_experiment", "trim",
+           "units", "vehicle_info", "__version__"]
+
+# The simulator pulls in MuJoCo and every force model: these import on first use.
+_LAZY = {
+    "Airship": "hla_mj.simulation.airship",
+    "vehicle_info": "hla_mj.analysis.info",
+    "trim": "hla_mj.analysis.trim",
+    "TrimCondition": "hla_mj.analysis.trim",
+    "linearize": "hla_mj.analysis.linearize",
+    "Experiment": "hla_mj.experiments.experiment",
+    "load_experiment": "hla_mj.experiments.experiment",
+    "run_experiment": "hla_mj.experiments.experiment",
+}
 
 
 def __getattr__(name):
-    # The simulator pulls in MuJoCo and every force model: import on first use.
-    if name == "Airship":
-        from .sim import Airship
-        return Airship
-    if name == "vehicle_info":
-        from .info import vehicle_info
-        return vehicle_info
-    raise AttributeError(name)
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'hla_mj' has no attribute {name!r}")
+    import importlib
+    return getattr(importlib.import_module(mod), name)

@@ -39,16 +39,16 @@ import numpy as np
 
 import hla_mj
 from hla_mj import load_vehicle, units
-from hla_mj.linearize import continuous_jacobians
-from hla_mj.paper import published
-from hla_mj.performance import crosswind_curve, power_curve
-from hla_mj.reproduce import CALIBRATED_PARAMETERS, calibrated_values
-from hla_mj.trim import trim
+from hla_mj.analysis.linearize import continuous_jacobians
+from hla_mj.paper.published import published
+from hla_mj.analysis.performance import crosswind_curve, power_curve
+from hla_mj.paper.reproduce import CALIBRATED_PARAMETERS, calibrated_values
+from hla_mj.analysis.trim import trim
 
 FT = units.FT
 
 #: (table, key, low, high, why the range is plausible): this script's part of the
-#: package's one list, :data:`hla_mj.reproduce.CALIBRATED_PARAMETERS`.
+#: package's one list, :data:`hla_mj.paper.reproduce.CALIBRATED_PARAMETERS`.
 PARAMETERS = [tuple(p[:5]) for p in CALIBRATED_PARAMETERS if p[5] == "scripts/calibrate.py"]
 
 

@@ -49,8 +49,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from hla_mj import load_vehicle  # noqa: E402
-from hla_mj.paper import published  # noqa: E402
-from hla_mj.reproduce import CALIBRATED_PARAMETERS, calibrated_values  # noqa: E402
+from hla_mj.paper.published import published  # noqa: E402
+from hla_mj.paper.reproduce import CALIBRATED_PARAMETERS, calibrated_values  # noqa: E402
 
 #: (name, low, high, why the range is plausible)
 PARAMETERS = [tuple(p[1:5]) for p in CALIBRATED_PARAMETERS if p[5] == "scripts/calibrate_sling.py"]
@@ -96,7 +96,7 @@ def sling_residuals(vehicle, lines: str = "de", analyses: dict | None = None) ->
     lines : str
         Any of ``"de"``.
     analyses : dict, optional
-        config -> :class:`hla_mj.modes.ModalAnalysis` already computed.
+        config -> :class:`hla_mj.analysis.modes.ModalAnalysis` already computed.
 
     Returns
     -------
@@ -109,10 +109,10 @@ def sling_residuals(vehicle, lines: str = "de", analyses: dict | None = None) ->
         ``(target, paper, model, within)``; ``within`` also needs the
         paper's stability sign. Two unscored rows follow: the coupled heave
         vibration's ``|w_h : w_p|`` against the paper's 0.179 and against
-        the model's own mass ratio (:func:`hla_mj.sling.heave_mass_ratio`).
+        the model's own mass ratio (:func:`hla_mj.analysis.sling.heave_mass_ratio`).
     """
-    from hla_mj.modes import analyze
-    from hla_mj.sling import heave_mass_ratio
+    from hla_mj.analysis.modes import analyze
+    from hla_mj.analysis.sling import heave_mass_ratio
     pub = published()
     V = float(pub["flight_condition"]["reference_speed_ft_s"])
     an = dict(analyses or {})
@@ -166,8 +166,8 @@ def hinge(r: np.ndarray, knee: float = 0.85, slope: float = 6.0) -> np.ndarray:
 
 
 def closed_form_rows(vehicle) -> list:
-    """The closed forms of :mod:`hla_mj.sling` beside the paper's line d (rows as above)."""
-    from hla_mj.sling import closed_forms
+    """The closed forms of :mod:`hla_mj.analysis.sling` beside the paper's line d (rows as above)."""
+    from hla_mj.analysis.sling import closed_forms
     cf = closed_forms(vehicle)
     d = published()["table2"]["d_slung_load_only"]
     rows = [("static tension, lb (each cable)", "-", [round(t) for t in cf["static_tension_lb"]], None),
@@ -231,7 +231,7 @@ def main() -> None:
             print(f"  {k} = {val:.5g}")
         print(json.dumps(overrides(sol.x), indent=1))
         v = base.with_overrides(overrides(sol.x))
-    print("\nclosed forms (hla_mj.sling; hull held, rigid-cable limit for the pendulums):")
+    print("\nclosed forms (hla_mj.analysis.sling; hull held, rigid-cable limit for the pendulums):")
     print_rows(closed_form_rows(v))
     print("\nTable 2 lines d and e (44 ft/s, controls fixed):")
     r, rows = sling_residuals(v)

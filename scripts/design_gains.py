@@ -12,8 +12,8 @@ the vehicle file (calibration) re-designs them::
 
 Method (pole placement on each axis, then refinement on the coupled closed loops)
 --------------------------------------------------------------------------------
-1. Trim and linearize (:func:`hla_mj.linearize.linearize` through
-   :func:`hla_mj.fcs.linear_plant`: mixer commands in, the controller's own
+1. Trim and linearize (:func:`hla_mj.analysis.linearize.linearize` through
+   :func:`hla_mj.control.fcs.linear_plant`: mixer commands in, the controller's own
    sensors out) the unloaded, loaded and slung vehicles at each schedule
    airspeed (``SPEEDS_FT_S``: 0, 22, 44, 72, 100 ft/s).
 2. Seed (root locus of each axis alone): take each loop's single-axis model
@@ -39,7 +39,7 @@ Method (pole placement on each axis, then refinement on the coupled closed loops
    loadings' full coupled closed loops (and, at hover, with position hold),
    plus an authority penalty and a small pull towards the seed.
 4. Check every target on the ``control.interconnect`` closed loop
-   (:func:`hla_mj.fcs.closed_loop_system`), also between the breakpoints
+   (:func:`hla_mj.control.fcs.closed_loop_system`), also between the breakpoints
    (the interpolated schedule, ``BETWEEN_FT_S``: reported), print the roots
    and write the file (gains, limits, the design record).
 
@@ -78,11 +78,11 @@ import numpy as np
 
 import hla_mj
 from hla_mj import units
-from hla_mj.fcs import (CHANNELS, LOOP_VARIABLE, MEASUREMENTS, REFERENCES, FCSParams,
+from hla_mj.control.fcs import (CHANNELS, LOOP_VARIABLE, MEASUREMENTS, REFERENCES, FCSParams,
                         FlightControlSystem, SensorDef, closed_loop_matrix, closed_loop_system,
                         default_controller_path, linear_plant, load_controller, match_payload_modes,
                         pendulum_fraction)
-from hla_mj.trim import trim
+from hla_mj.analysis.trim import trim
 
 FT, DEG = units.FT, units.DEG
 CONFIGS = ("unloaded", "loaded", "slung")
@@ -509,7 +509,7 @@ def write_toml(path: Path, params: FCSParams, rec: dict, info: dict, rows, vehic
         "# Flight control system of the BQR: six loops upstream of the mixer box (the paper's",
         "# Fig. 3 pattern). WRITTEN BY scripts/design_gains.py from the current plant: re-run it",
         "# after a change of vehicle.toml (edits here are overwritten). Read by",
-        "# hla_mj.fcs.load_controller. Paper units, unit in every key. A scheduled value is one",
+        "# hla_mj.control.fcs.load_controller. Paper units, unit in every key. A scheduled value is one",
         "# number (constant) or one per schedule airspeed (linear interpolation in the measured",
         "# airspeed, held beyond the ends).",
         "#",

@@ -1,4 +1,4 @@
-"""Scripted experiments, the channel catalogue and recorded data (hla_mj.experiment, .recorder)."""
+"""Scripted experiments, the channel catalogue and recorded data (hla_mj.experiments.experiment, .recorder)."""
 import glob
 import json
 import math
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from hla_mj import units
-from hla_mj.experiment import (Experiment, Signal, expand_batch,
+from hla_mj.experiments.experiment import (Experiment, Signal, expand_batch,
                                experiment_from_dict, load_experiment, run_batch, run_experiment)
-from hla_mj.recorder import BASIC, Catalogue, Recorder, Recording
-from hla_mj.validation import ParameterError
+from hla_mj.experiments.recorder import BASIC, Catalogue, Recorder, Recording
+from hla_mj.core.validation import ParameterError
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "experiments"
 
@@ -33,7 +33,7 @@ def test_catalogue_names_units_and_values(vehicle):
     rotor and propeller, the commands and controls (hundreds of channels; slung adds the
     cables and payload), and every channel is finite at the 44 ft/s trim."""
     from hla_mj import Airship
-    from hla_mj.trim import trim
+    from hla_mj.analysis.trim import trim
     for config, n_min in (("unloaded", 300), ("slung", 350)):
         ship = Airship(vehicle, config)
         try:
@@ -141,10 +141,10 @@ def test_early_stop_keeps_its_data(tmp_path):
 
 
 def test_closed_loop_file_gets_the_flight_control_system():
-    """controller.enabled = true builds hla_mj.fcs.FlightControlSystem (the built-in
+    """controller.enabled = true builds hla_mj.control.fcs.FlightControlSystem (the built-in
     controller file); a controller.file that does not exist is an error naming the field."""
-    from hla_mj.fcs import FlightControlSystem
-    from hla_mj.experiment import _read_toml, experiment_from_dict
+    from hla_mj.control.fcs import FlightControlSystem
+    from hla_mj.experiments.experiment import _read_toml, experiment_from_dict
     assert isinstance(load_experiment(EXAMPLES / "fig8_closed_loop.toml").controller, FlightControlSystem)
     t = _read_toml(EXAMPLES / "fig8_closed_loop.toml")
     t["controller"]["file"] = "nope.toml"
@@ -188,7 +188,7 @@ def test_python_api_matches_file_and_gust_routes():
     earth-axis downdraft on the tail group) and as a 1-cos signal on the gust_tail_w ctrl
     channel (body axes) gives the same response while pitch stays small (cos theta ~ 1),
     and the tail down-gust pitches the nose up (the tail's lift falls)."""
-    from hla_mj.gusts import OneMinusCosineGust
+    from hla_mj.atmosphere.gusts import OneMinusCosineGust
     V = 44.0 * units.FT
     a = Experiment(trim={"speed": V}, duration=3.0, record_rate=10.0,
                    disturbances=[OneMinusCosineGust(5 * units.FT, 4.0, start=0.5, applies_to="tail")])
@@ -223,7 +223,7 @@ def test_example_experiments_are_valid():
     names = {Path(f).stem for f in files}
     assert {"fig8_open_loop", "fig8_closed_loop", "fig7a_unloaded_surge_0p16", "fig7b_unloaded_surge_2",
             "fig7c_slung_surge_0p2", "fig7d_slung_surge_10"} <= names
-    from hla_mj.experiment import _read_toml
+    from hla_mj.experiments.experiment import _read_toml
 
     class Dummy:
         sample_time = 0.1
@@ -265,7 +265,7 @@ def test_bad_input_names_the_field(table, match):
 def test_oscillation_metrics_closed_form():
     """Closed form: the fit recovers period, damping ratio and peak of a synthetic damped
     oscillation c + A exp(-zeta w t) cos(w sqrt(1 - zeta^2) t)."""
-    from hla_mj.response import oscillation_metrics
+    from hla_mj.experiments.response import oscillation_metrics
     t = np.linspace(0, 80, 1601)
     zeta, wn = 0.1, 0.27
     wd = wn * math.sqrt(1 - zeta ** 2)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from hla_mj.forces.cable import cable_tension
-from hla_mj.frames import R_from_euler, euler_from_R, euler_from_quat_mj, quat_mj_from_euler
+from hla_mj.core.frames import R_from_euler, euler_from_R, euler_from_quat_mj, quat_mj_from_euler
 
 
 def test_euler_round_trip():
@@ -40,9 +40,9 @@ def test_cable_never_pushes():
 
 
 def test_cross3_equals_numpy_cross_with_broadcasting():
-    """Closed form: hla_mj.mathutil.cross3 (the hot path's cross product) equals
+    """Closed form: hla_mj.core.mathutil.cross3 (the hot path's cross product) equals
     numpy.cross for single vectors, stacks and broadcast shapes."""
-    from hla_mj.mathutil import cross3
+    from hla_mj.core.mathutil import cross3
     rng = np.random.default_rng(0)
     for sa, sb in (((3,), (3,)), ((8, 3), (8, 3)), ((3,), (8, 3)), ((5, 1, 3), (4, 3))):
         a, b = rng.normal(size=sa), rng.normal(size=sb)

@@ -1,21 +1,21 @@
-"""Gusts and turbulence (hla_mj.gusts): closed forms, MIL-F-8785C, spatial structure."""
+"""Gusts and turbulence (hla_mj.atmosphere.gusts): closed forms, MIL-F-8785C, spatial structure."""
 import math
 
 import numpy as np
 import pytest
 
 from hla_mj import units
-from hla_mj.gusts import (DrydenTurbulence, OneMinusCosineGust, dryden_psd, four_point_field,
+from hla_mj.atmosphere.gusts import (DrydenTurbulence, OneMinusCosineGust, dryden_psd, four_point_field,
                           milspec_scales, one_minus_cosine, roll_gust_psd)
-from hla_mj.validation import ParameterError
-from hla_mj.wind import WindField
+from hla_mj.core.validation import ParameterError
+from hla_mj.atmosphere.wind import WindField
 
 
 @pytest.fixture(scope="module")
 def trimmed(vehicle):
     """The unloaded vehicle trimmed at 44 ft/s into a 10 ft/s headwind (airspeed 54 ft/s)."""
     from hla_mj import Airship
-    from hla_mj.trim import trim
+    from hla_mj.analysis.trim import trim
     ship = Airship(vehicle, "unloaded")
     op = trim(ship, speed=44.0 * units.FT, wind_speed=10.0 * units.FT)
     op.apply(ship)
@@ -82,7 +82,7 @@ def test_penetration_in_simulation(vehicle):
     """Closed form, through the whole chain (wind field in the callback, recorder): flying
     through a frozen 1-cos gust, the recorded wind at the tail panels peaks
     (x_hull - x_tail) / V after the wind at the hull c.v."""
-    from hla_mj.experiment import Experiment, run_experiment
+    from hla_mj.experiments.experiment import Experiment, run_experiment
     V = 44.0 * units.FT
     # starts before t = 0: the nose has met it already, the c.v. meets its peak at 1.7 s
     # (1 cm/s: small enough that the vehicle's response does not change its airspeed)
@@ -118,7 +118,7 @@ def test_four_point_gust_on_vehicle(trimmed):
     L = ship.vehicle.hull_length
     g4 = OneMinusCosineGust(1.0, 4.0, start=1.0, spatial="four_point").attach(ship)
     gp = OneMinusCosineGust(1.0, 4.0, start=1.0, spatial="penetration").attach(ship)
-    from hla_mj.gusts import _hull_pose
+    from hla_mj.atmosphere.gusts import _hull_pose
     c, R = _hull_pose(ship)
     nose, tail = c + R @ [L / 2, 0, 0], c + R @ [-L / 2, 0, 0]
     x = -20.0
@@ -196,8 +196,8 @@ def test_milspec_scales_closed_form():
 def test_turbulence_run_bit_reproducible(tmp_path):
     """Reproducibility: two runs of a seeded turbulence experiment give identical recordings,
     bit for bit (also after a save and load); a different seed gives a different run."""
-    from hla_mj.experiment import experiment_from_dict, run_experiment
-    from hla_mj.recorder import Recording
+    from hla_mj.experiments.experiment import experiment_from_dict, run_experiment
+    from hla_mj.experiments.recorder import Recording
 
     def table(seed):
         return {"experiment": {"name": "turb", "duration_s": 1.5, "seed": seed},

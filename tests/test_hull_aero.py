@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hla_mj.added_mass import kirchhoff_velocity_terms, lamb_coefficients, spheroid_added_mass
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms, lamb_coefficients, spheroid_added_mass
 from hla_mj.forces.hull import HullAeroParams, hull_forces, potential_weight
-from hla_mj.units import DEG, FT, FT_LBF, LBF, SLUG_FT3
-from hla_mj.validation import ParameterError
+from hla_mj.core.units import DEG, FT, FT_LBF, LBF, SLUG_FT3
+from hla_mj.core.validation import ParameterError
 
 TOML = Path(__file__).resolve().parents[1] / "models" / "bqr" / "vehicle.toml"
 V50 = 50.0 * FT                    # the paper's Fig. 2 speed
@@ -153,7 +153,7 @@ def test_crossflow_at_90deg_allen_perkins(hp, rho):
 def test_crossflow_damping_integral_closed_form(hp, rho):
     """Closed form: at alpha = 90 deg (no potential terms) the pitch-damping slope is
     -2 eta C_dc rho |w| int r x^2 dx, evaluated by a fine trapezoid of the profile."""
-    from hla_mj.geometry import hull_radius
+    from hla_mj.core.geometry import hull_radius
     s = np.linspace(0.0, hp.length, 400001)
     x = 0.5 * hp.length - s
     i2 = np.trapezoid(hull_radius(s, hp.length, hp.diameter, hp.profile_exponent) * x * x, s)

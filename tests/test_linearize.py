@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.linearize import (FLIGHT_STATES, LinearModel, component_jacobians, linearize)
-from hla_mj.modes import modes
-from hla_mj.trim import trim
+from hla_mj.analysis.linearize import (FLIGHT_STATES, LinearModel, component_jacobians, linearize)
+from hla_mj.analysis.modes import modes
+from hla_mj.analysis.trim import trim
 
 V44 = 44.0 * units.FT
 
@@ -172,8 +172,8 @@ def test_gust_columns_match_nonlinear_gust(unloaded44):
     and through the linear model's ``gust_tail_w`` column (control.forced_response): the
     pitch attitude and the vertical velocity agree for 20 s within 3 % of their peaks."""
     import control
-    from hla_mj.gusts import OneMinusCosineGust
-    from hla_mj.wind import WindField
+    from hla_mj.atmosphere.gusts import OneMinusCosineGust
+    from hla_mj.atmosphere.wind import WindField
     ship, op, lin = unloaded44
     op.apply(ship)
     peak, dur = 0.1 * units.FT, 4.0

@@ -3,12 +3,12 @@ import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.effectiveness import control_effectiveness, cross_coupling
+from hla_mj.analysis.effectiveness import control_effectiveness, cross_coupling
 from hla_mj.forces.propeller import propeller_static_power
 from hla_mj.forces.rotor import hover_power
-from hla_mj.info import vehicle_info
-from hla_mj.paper import published
-from hla_mj.trim import trim
+from hla_mj.analysis.info import vehicle_info
+from hla_mj.paper.published import published
+from hla_mj.analysis.trim import trim
 
 
 @pytest.fixture(scope="module")

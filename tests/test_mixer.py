@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from hla_mj import units
-from hla_mj.mixer import COMMANDS, CONTROL_NAMES, mix
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, mix
 
 
 def _cmd(name, value=1.0):

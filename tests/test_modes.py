@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from hla_mj.linearize import LinearModel
-from hla_mj.modes import (PAYLOAD_MODE_NAMES, VEHICLE_MODE_NAMES, _within, analyze, compare_table2,
+from hla_mj.analysis.linearize import LinearModel
+from hla_mj.analysis.modes import (PAYLOAD_MODE_NAMES, VEHICLE_MODE_NAMES, _within, analyze, compare_table2,
                           modes, speed_sweep)
 
 _DOMINANT = {"surge": {"surge"}, "heave": {"heave"}, "pitch": {"pitch"}, "roll": {"roll"},
@@ -121,7 +121,7 @@ def test_table2_rule_and_rows(analyses):
     an = {"unloaded": analyses["unloaded"], "payload-only": analyses["payload-only"],
           "slung": analyses["slung"]}
     cmp = compare_table2("ade", analyses=an)
-    from hla_mj.paper import published
+    from hla_mj.paper.published import published
     t2 = published()["table2"]
     n_cells = sum(2 if isinstance(v, list) else 1
                   for k in ("a_unloaded", "d_slung_load_only", "e_coupled_payload_modes")
@@ -138,7 +138,7 @@ def test_speed_sweep_and_plot(tmp_path):
     """Fig. 6 machinery (structure, not calibrated values): a sweep at 0, 44 and 100
     ft/s names the vehicle modes at each speed (pitch as one pair or as pitch 1 and 2),
     checks the paper's trends and draws the plot."""
-    from hla_mj.plots_modes import plot_fig6
+    from hla_mj.analysis.plots_modes import plot_fig6
     sw = speed_sweep([0.0, 44.0, 100.0], progress=False)
     assert not sw.failures
     for ms in sw.modes:

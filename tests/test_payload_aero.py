@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from hla_mj import units
-from hla_mj.modes import analyze
-from hla_mj.sling import hanging_pose, lateral_pendulum
+from hla_mj.analysis.modes import analyze
+from hla_mj.analysis.sling import hanging_pose, lateral_pendulum
 from hla_mj.forces.payload import payload_forces
 
 RHO = 1.225

@@ -13,7 +13,7 @@ import pytest
 from hla_mj import units
 from hla_mj.forces.propeller import (PropellerParams, propeller_forces, propeller_static_power,
                                      zero_thrust_collective)
-from hla_mj.validation import ParameterError
+from hla_mj.core.validation import ParameterError
 
 TOML = pathlib.Path(__file__).resolve().parents[1] / "models" / "bqr" / "vehicle.toml"
 RAW = tomllib.loads(TOML.read_text())

@@ -15,7 +15,7 @@ from hla_mj import units
 from hla_mj.forces.rotor import (RotorParams, hover_collective, hover_power, rotor_forces,
                                  trim_collective)
 from hla_mj.forces.propeller import PropellerParams, propeller_static_power
-from hla_mj.validation import ParameterError
+from hla_mj.core.validation import ParameterError
 
 TOML = pathlib.Path(__file__).resolve().parents[1] / "models" / "bqr" / "vehicle.toml"
 RAW = tomllib.loads(TOML.read_text())

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.frames import R_from_euler, S
-from hla_mj.model import build_model
+from hla_mj.core.frames import R_from_euler, S
+from hla_mj.vehicle.mjcf import build_model
 
 CONFIGS = ("unloaded", "loaded", "slung", "payload-only")
 
@@ -91,7 +91,7 @@ def test_added_mass_in_linearization(centred):
         ship.model.opt.gravity[:] = 0.0
         u = 10.0
         ship.set_flight_state(u=u)
-        from hla_mj.linearize import continuous_jacobians
+        from hla_mj.analysis.linearize import continuous_jacobians
         m, d = ship.model, ship.data
         A, B = continuous_jacobians(m, d)
         am = ship.vehicle.added_mass["diag"]
@@ -110,7 +110,7 @@ def test_added_mass_in_linearization(centred):
 def test_every_scene_steps_30s_without_warning(vehicle, config):
     """Every scene (each configuration) steps 30 s with aerodynamics, rotors, buoyancy,
     added mass and cables on, and MuJoCo raises no warning."""
-    from hla_mj.trim import trim
+    from hla_mj.analysis.trim import trim
     ship = Airship(vehicle, config)
     try:
         try:
@@ -184,7 +184,7 @@ def test_metacentric_moment_hand_calculation(vehicle, phi_deg):
 def test_wind_field_hits_tail_alone(vehicle):
     """The wind field is evaluated at each component's own point: a disturbance that
     applies to the tail changes the tail panels' relative airspeed and loads only."""
-    from hla_mj.wind import WindField
+    from hla_mj.atmosphere.wind import WindField
 
     class TailDowndraft:
         applies_to = frozenset({"tail"})

@@ -8,12 +8,12 @@ import pytest
 
 from hla_mj import Airship, units
 from hla_mj.forces.cable import cable_tension
-from hla_mj.linearize import linearize
-from hla_mj.modes import compare_table2, modes
-from hla_mj.sling import (bounce_frequency, hanging_pose, heave_mass_ratio, lateral_pendulum,
+from hla_mj.analysis.linearize import linearize
+from hla_mj.analysis.modes import compare_table2, modes
+from hla_mj.analysis.sling import (bounce_frequency, hanging_pose, heave_mass_ratio, lateral_pendulum,
                           longitudinal_pendulum, payload_aero_effect, sling_modes, static_stretch,
                           static_tensions, vertical_stiffness)
-from hla_mj.trim import trim
+from hla_mj.analysis.trim import trim
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 
@@ -128,7 +128,7 @@ def test_pendulum_frequencies_against_the_sling_closed_forms(vehicle, payload_on
     limits for the sling geometry within 1.5 % (the cables' finite stiffness lowers them
     slightly): longitudinal, the x-z four-bar (trapezoid) linkage; lateral, the compound
     pendulum about the line through the two hull apexes. All six modes also match the
-    independent 6-DOF linear sling model of hla_mj.sling (0.5 %, zeta within 0.005)."""
+    independent 6-DOF linear sling model of hla_mj.analysis.sling (0.5 %, zeta within 0.005)."""
     ms = payload_only_modes
     assert ms["longitudinal pendulum"].omega == pytest.approx(longitudinal_pendulum(vehicle)["omega_rad_s"],
                                                               rel=0.015)
@@ -203,7 +203,7 @@ def test_cable_tensions_recorded_each_step(vehicle):
     evaluation (the cable law of MuJoCo's tendon lengths and rates), and the recorder
     exposes each cable's tension, length and stretch by name; a cable is slack exactly
     when its recorded stretch is not positive, and then its tension is zero."""
-    from hla_mj.recorder import Catalogue, Recorder
+    from hla_mj.experiments.recorder import Catalogue, Recorder
     ship = Airship(vehicle, "slung")
     try:
         trim(ship, speed=44.0 * units.FT)
@@ -260,9 +260,9 @@ def test_table2_lines_d_and_e_calibrated(vehicle):
 def test_info_reports_the_sling(vehicle):
     """Regression of ``hla-mj info --config slung``: the sling block gives the geometry
     (hull and payload points, rest lengths, the payload's hanging c.g.), the cable
-    stiffness and damping in paper units, and the closed forms of hla_mj.sling; the
+    stiffness and damping in paper units, and the closed forms of hla_mj.analysis.sling; the
     payload_aero block gives the container's size and coefficients as the file states them."""
-    from hla_mj.info import vehicle_info
+    from hla_mj.analysis.info import vehicle_info
     s = vehicle_info(vehicle, "slung", performance=False)["sling"]
     sl = vehicle.payload.sling
     assert s["stiffness_lb_ft"] == pytest.approx(sl.stiffness / units.LBF_FT)
@@ -283,7 +283,7 @@ def test_fig7_slung_first_15_s(vehicle):
     during the first 15 s (here within 5 % of the peak); the lateral states asked for
     are recorded, nonlinear and full linear (their size is the model's lon/lat coupling;
     with a mirror-symmetric vehicle they stay at round-off)."""
-    from hla_mj.modes import fig7_comparison
+    from hla_mj.analysis.modes import fig7_comparison
     r = fig7_comparison((0.2,), config="slung", duration_s=15.0, sample_s=0.5, vehicle=vehicle,
                         extra_states=("v", "phi", "y_p"))
     e = r.errors[0.2]

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hla_mj.added_mass import kirchhoff_velocity_terms, spheroid_added_mass
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms, spheroid_added_mass
 from hla_mj.forces.hull import HullAeroParams, hull_forces
 from hla_mj.forces.tail import (TailParams, helmbold_lift_slope, tail_forces,
                                 tail_loads_about_cv, tail_panel_geometry)
-from hla_mj.units import DEG, FT, FT2, FT_LBF, LBF, SLUG_FT3
-from hla_mj.validation import ParameterError
+from hla_mj.core.units import DEG, FT, FT2, FT_LBF, LBF, SLUG_FT3
+from hla_mj.core.validation import ParameterError
 
 TOML = Path(__file__).resolve().parents[1] / "models" / "bqr" / "vehicle.toml"
 V50 = 50.0 * FT

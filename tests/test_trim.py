@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.performance import power_curve
-from hla_mj.trim import TrimError, trim
+from hla_mj.analysis.performance import power_curve
+from hla_mj.analysis.trim import TrimError, trim
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_crosswind_failure_names_lateral_cyclic(ship):
 
 def test_operating_point_keyframe(vehicle, ship):
     """The operating point saves as a keyframe; the keyframe restores the trimmed state."""
-    from hla_mj.model import build_spec, compile_spec
+    from hla_mj.vehicle.mjcf import build_spec, compile_spec
     op = trim(ship, speed=44.0 * units.FT)
     spec = build_spec(vehicle, "unloaded")
     op.add_keyframe(spec, "cruise_44")
@@ -128,7 +128,7 @@ def test_crossfeed_sweep_rotors_propel_more_efficiently(vehicle):
     """Published statement (conclusion 2, Fig. 4 text): rotors, with their large disc areas,
     propel more efficiently than the propellers at cruise, so at 100 ft/s the power required
     falls as the longitudinal crossfeed gives the rotors more of the surge command."""
-    from hla_mj.performance import crossfeed_sweep
+    from hla_mj.analysis.performance import crossfeed_sweep
     r = crossfeed_sweep(vehicle, "loaded", (0.0, 0.3, 0.6), (100.0,), show_progress=False)
     p = r["power_hp"][0]
     assert None not in p and p[0] > p[1] > p[2]

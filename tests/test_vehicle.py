@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from hla_mj import ParameterError, units
-from hla_mj.info import vehicle_info
-from hla_mj.paper import published
+from hla_mj.analysis.info import vehicle_info
+from hla_mj.paper.published import published
 
 T1 = published()["table1"]
 
@@ -58,7 +58,7 @@ def test_buoyancy_hand_calculation(vehicle):
 def test_lamb_coefficients_closed_form():
     """Closed form (Lamb, sec. 373): a sphere has k1 = k2 = 1/2 and k' = 0 in the limit;
     a fineness-2.33 spheroid has k1 0.17, k2 0.74, k' 0.33 (tabulated, e.g. Munk 1924)."""
-    from hla_mj.added_mass import lamb_coefficients
+    from hla_mj.forces.added_mass import lamb_coefficients
     k1, k2, kp = lamb_coefficients(1.0001)
     assert k1 == pytest.approx(0.5, abs=1e-3) and k2 == pytest.approx(0.5, abs=1e-3)
     assert kp == pytest.approx(0.0, abs=1e-3)
@@ -128,7 +128,7 @@ def test_bad_field_names_field_and_range(vehicle, table, key, value, needle):
 def test_missing_field_is_named(vehicle):
     """Validation: a missing field is an error naming it."""
     import copy
-    from hla_mj.vehicle import vehicle_from_dict
+    from hla_mj.vehicle.definition import vehicle_from_dict
     raw = copy.deepcopy(dict(vehicle.toml))
     del raw["hull"]["volume_ft3"]
     with pytest.raises(ParameterError, match=r"hull\.volume_ft3: missing"):
@@ -137,7 +137,7 @@ def test_missing_field_is_named(vehicle):
 
 def test_changed_parameter_changes_model(vehicle):
     """The MJCF is built from the vehicle file: a changed LPU weight changes MuJoCo's mass."""
-    from hla_mj.model import build_model
+    from hla_mj.vehicle.mjcf import build_model
     m0 = build_model(vehicle, "unloaded")
     v2 = vehicle.with_overrides({"lpu": {"weight_lb": 10000.0}})
     m1 = build_model(v2, "unloaded")
@@ -153,7 +153,7 @@ def test_sling_rest_lengths_hold_payload(vehicle):
     assert np.all(sl.static_tension > 0)
     assert np.all(sl.rest_length > 0)
     # Vertical components add up to the weight.
-    from hla_mj.vehicle import _rot_y
+    from hla_mj.vehicle.definition import _rot_y
     attach = vehicle.payload.cg_b + sl.payload_points_p @ _rot_y(vehicle.payload.pitch).T
     e = sl.hull_points_b - attach
     e /= np.linalg.norm(e, axis=1)[:, None]

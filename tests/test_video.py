@@ -1,4 +1,4 @@
-"""Offscreen video (hla_mj.render): frames written, moving, with cables, payload and rotors."""
+"""Offscreen video (hla_mj.experiments.render): frames written, moving, with cables, payload and rotors."""
 import numpy as np
 
 from hla_mj import units
@@ -17,8 +17,8 @@ def test_short_video_has_the_requested_frames(tmp_path):
     """A short run with --video semantics writes an mp4 with round(duration fps / speed)
     frames (here 0.6 s at 10 frames/s: 6), of the requested size, and successive frames
     differ (the following camera, the overlay clock and the turning rotors)."""
-    from hla_mj.experiment import Experiment, Signal, run_experiment
-    from hla_mj.render import VideoSpec
+    from hla_mj.experiments.experiment import Experiment, Signal, run_experiment
+    from hla_mj.experiments.render import VideoSpec
     spec = VideoSpec(width=192, height=108, fps=10.0, antialias=0)
     exp = Experiment(config="slung", trim={"speed": 44.0 * units.FT}, duration=0.6, video=spec,
                      inputs=[Signal("step", "pitch", 2.0 * units.DEG, start=0.0)])
@@ -37,7 +37,7 @@ def test_scene_shows_cables_payload_and_turning_rotors(vehicle):
     two times while the physics state is the same)."""
     import mujoco
     from hla_mj import Airship
-    from hla_mj.render import SceneRenderer, VideoSpec
+    from hla_mj.experiments.render import SceneRenderer, VideoSpec
     ship = Airship(vehicle, "slung")
     try:
         sr = SceneRenderer(ship.model, vehicle, VideoSpec(width=320, height=180, antialias=0,

@@ -1,9 +1,16 @@
-"""Pure, vectorized force models of the airship's components.
+"""Stage 1a, forces: pure, vectorized force models of the airship's
+components, the mixer box that turns six commands into 16 controls, and the
+apparent-mass (Kirchhoff) terms (JSBSim's ``models/``: aerodynamics,
+buoyant forces, propulsion).
+
+Takes in: parameter objects (SI, each read from its own vehicle-file table)
+and arrays of velocities relative to the air, rates and controls.
+Gives out: body-axis forces and moments (N, N m). May import: :mod:`hla_mj.core`.
 
 Every model is a function of arrays with arbitrary leading batch dimensions
 (one vehicle, four rotors, N vehicles ...), SI units, body axes x forward,
 y right, z down, and returns body-axis forces and moments. None touches
-MuJoCo: :mod:`hla_mj.sim` is the thin adapter that feeds them each step.
+MuJoCo: :mod:`hla_mj.simulation.airship` is the thin adapter that feeds them each step.
 
 ==============  ==============================================  =====================
 module          effect                                          owner of
@@ -20,7 +27,7 @@ cable           sling cables (tension only while taut)          cable tension
 ==============  ==============================================  =====================
 
 Inviscid added-mass (Kirchhoff) terms, including the Munk moment, belong to
-:mod:`hla_mj.added_mass`; buoyancy and gravity to :mod:`hla_mj.sim` and
+:mod:`hla_mj.forces.added_mass`; buoyancy and gravity to :mod:`hla_mj.simulation.airship` and
 MuJoCo.
 """
 from __future__ import annotations
@@ -36,12 +43,12 @@ def components_from_toml(raw: Mapping[str, Any]) -> dict:
     Returns a dict with keys ``hull``, ``tail``, ``rotor``, ``propeller``,
     ``payload``: the models' frozen parameter objects (SI).
     """
-    from ..validation import get_table
-    from .hull import HullAeroParams
-    from .payload import PayloadAeroParams
-    from .propeller import PropellerParams
-    from .rotor import RotorParams
-    from .tail import TailParams
+    from hla_mj.core.validation import get_table
+    from hla_mj.forces.hull import HullAeroParams
+    from hla_mj.forces.payload import PayloadAeroParams
+    from hla_mj.forces.propeller import PropellerParams
+    from hla_mj.forces.rotor import RotorParams
+    from hla_mj.forces.tail import TailParams
 
     return {
         "hull": HullAeroParams.from_toml(get_table(raw, "hull_aero", ""),

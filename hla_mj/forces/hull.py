@@ -1,7 +1,7 @@
 """Quasi-steady viscous aerodynamics of the bare hull (tail off).
 
 The inviscid potential-flow loads of the hull, including the Munk moment
-``(m33 - m11) u w``, belong to :mod:`hla_mj.added_mass`. This module adds
+``(m33 - m11) u w``, belong to :mod:`hla_mj.forces.added_mass`. This module adds
 what viscosity changes, so that the total hull load is::
 
     Kirchhoff velocity terms (added_mass)  +  hull_forces (this module)
@@ -41,7 +41,7 @@ and :func:`hull_forces` returns the sum of
    ``Q_f`` the volume and first volume moment of the hull ahead of
    ``x_s``, and the moment ``M = G_z``, ``N = -G_y``. The module returns
    these truncated potential loads minus the full Munk moment that
-   :mod:`hla_mj.added_mass` applies (weighted by regime, item 4), so that
+   :mod:`hla_mj.forces.added_mass` applies (weighted by regime, item 4), so that
    the sum is the truncated (Jones & DeLaurier) potential flow. This gives a net hull lift, cuts Munk's destabilizing moment
    (by 43 % for the example hull at ``x_s`` = 0.8 L) and adds a linear
    pitch/yaw damping ``-k rho |u| (x_s^2 S_s + Q_f) q`` present in axial
@@ -73,10 +73,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hla_mj.added_mass import lamb_coefficients
-from hla_mj.geometry import hull_radius
-from hla_mj.units import DEG, FT, FT3
-from hla_mj.validation import ParameterError, get_float, get_int
+from hla_mj.forces.added_mass import lamb_coefficients
+from hla_mj.core.geometry import hull_radius
+from hla_mj.core.units import DEG, FT, FT3
+from hla_mj.core.validation import ParameterError, get_float, get_int
 
 __all__ = ["HullAeroParams", "hull_forces", "potential_weight"]
 
@@ -154,9 +154,9 @@ class HullAeroParams:
         End of attached flow and start of predominantly cross-flow, rad.
     munk_factor : float
         ``(m33 - m11) / (rho volume)``, the potential-flow coefficient of the
-        Munk moment in :mod:`hla_mj.added_mass`.
+        Munk moment in :mod:`hla_mj.forces.added_mass`.
     profile_exponent : float
-        Exponent n of the hull meridian profile (:func:`hla_mj.geometry.hull_radius`).
+        Exponent n of the hull meridian profile (:func:`hla_mj.core.geometry.hull_radius`).
     crossflow_munk_fraction : float
         Fraction ``f_cf`` of the Munk moment kept in the cross-flow regime.
     x_stations : ndarray (n,)
@@ -258,7 +258,7 @@ class HullAeroParams:
         added_mass_section : mapping, optional
             The ``[added_mass]`` table; its ``axial_factor`` and
             ``transverse_factor`` scale Lamb's ``k1``, ``k2`` exactly as
-            :func:`hla_mj.added_mass.spheroid_added_mass` does, so that the
+            :func:`hla_mj.forces.added_mass.spheroid_added_mass` does, so that the
             Munk moment this model modifies is the one applied there.
             Absent: factors 1.
         path, hull_path, added_mass_path : str
@@ -342,7 +342,7 @@ def hull_forces(p: HullAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarray,
         Force on the hull, N, body axes.
     moment_b : ndarray (..., 3)
         Moment about the c.v., N m, body axes. Excludes the inviscid Munk
-        moment of :func:`hla_mj.added_mass.kirchhoff_velocity_terms`, which
+        moment of :func:`hla_mj.forces.added_mass.kirchhoff_velocity_terms`, which
         must be added to it (this function's moment already contains the
         correction that turns it into the separated-flow value).
     """

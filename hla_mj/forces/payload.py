@@ -9,7 +9,7 @@ moments, and viscous drag and damping loads"):
   pitch and yaw damping come from the same strips and grow with incidence;
 * potential-flow (Munk) moment of the equivalent prolate spheroid (same
   length, diameter ``sqrt(width * height)``, the box's volume), from
-  :func:`hla_mj.added_mass.kirchhoff_velocity_terms`;
+  :func:`hla_mj.forces.added_mass.kirchhoff_velocity_terms`;
 * the sharp-edged box's transverse force at small incidence (the
   quasi-steady galloping force of Den Hartog and Parkinson): at a small
   cross-flow angle ``s = v / V`` (and ``w / V``) the shear layers shed at
@@ -42,9 +42,9 @@ from typing import Mapping
 
 import numpy as np
 
-from .. import units
-from ..added_mass import kirchhoff_velocity_terms, lamb_coefficients
-from ..validation import get_float, get_table
+from hla_mj.core import units
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms, lamb_coefficients
+from hla_mj.core.validation import get_float, get_table
 
 __all__ = ["PayloadAeroParams", "payload_forces"]
 

@@ -56,9 +56,9 @@ from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
-from .. import units
-from ..validation import get_float, get_int
-from .rotor import NEWTON_ITERATIONS, VRS_BLEND, _TINY
+from hla_mj.core import units
+from hla_mj.core.validation import get_float, get_int
+from hla_mj.forces.rotor import NEWTON_ITERATIONS, VRS_BLEND, _TINY
 
 __all__ = ["PropellerParams", "PropellerLoads", "propeller_forces", "zero_thrust_collective",
            "propeller_static_power"]

@@ -163,8 +163,8 @@ from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
-from .. import units
-from ..validation import get_float, get_int
+from hla_mj.core import units
+from hla_mj.core.validation import get_float, get_int
 
 __all__ = ["RotorParams", "RotorLoads", "rotor_forces", "hover_collective", "hover_power",
            "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]

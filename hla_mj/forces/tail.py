@@ -47,8 +47,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hla_mj.units import DEG, FT, FT2
-from hla_mj.validation import ParameterError, get_float, get_str
+from hla_mj.core.units import DEG, FT, FT2
+from hla_mj.core.validation import ParameterError, get_float, get_str
 
 __all__ = ["TailParams", "tail_forces", "tail_panel_geometry", "tail_loads_about_cv",
            "helmbold_lift_slope"]
@@ -222,7 +222,7 @@ class TailParams:
         x_ac = get_float(s, "ac_x_ft", path, unit="ft")
         r_ac = get_float(s, "ac_radius_ft", path, 0.0, math.inf, lo_open=True, unit="ft")
         if hull_section is not None:
-            from hla_mj.geometry import hull_radius
+            from hla_mj.core.geometry import hull_radius
             length = get_float(hull_section, "length_ft", hull_path, 0.0, math.inf, lo_open=True)
             dia = get_float(hull_section, "diameter_ft", hull_path, 0.0, math.inf, lo_open=True)
             n = get_float(hull_section, "profile_exponent", hull_path, 1.0, 10.0, lo_open=True)

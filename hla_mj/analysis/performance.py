@@ -1,0 +1,438 @@
+"""Trimmed performance: power required (the paper's Fig. 4) and crosswind hover (Fig. 5).
+
+Every point is a converged :func:`hla_mj.analysis.trim.trim` of the MuJoCo model.
+Power is the engines' shaft power, rotors plus propellers, summed over the
+four LPUs. As in the paper, the trim for performance neglects the payload's
+aerodynamics (``payload_aero=False``); the rigidly attached payload still
+adds its weight.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from hla_mj.core import units
+from hla_mj.simulation.airship import Airship
+from hla_mj.analysis.trim import TrimError, trim
+from hla_mj.vehicle.definition import Vehicle, load_vehicle
+
+__all__ = ["PowerCurve", "CrosswindCurve", "power_curve", "crosswind_curve", "crossfeed_sweep",
+           "progress", "register_cli"]
+
+
+def progress(iterable: Sequence, label: str, enabled: bool | None = None):
+    """Yield from ``iterable`` drawing a progress bar on a terminal (stderr)."""
+    items = list(iterable)
+    show = sys.stderr.isatty() if enabled is None else enabled
+    n = len(items)
+    for i, it in enumerate(items):
+        if show:
+            done = int(30 * i / max(n, 1))
+            sys.stderr.write(f"\r{label} [{'#' * done}{'.' * (30 - done)}] {i}/{n}")
+            sys.stderr.flush()
+        yield it
+    if show:
+        sys.stderr.write(f"\r{label} [{'#' * 30}] {n}/{n}\n")
+        sys.stderr.flush()
+
+
+@dataclass
+class PowerCurve:
+    """Power required against axial speed (SI inside; see :meth:`summary`)."""
+    config: str
+    speeds: np.ndarray          #: m/s
+    power: np.ndarray           #: W (nan where trim failed)
+    rotor_power: np.ndarray     #: W
+    propeller_power: np.ndarray  #: W
+    power_available: float      #: W
+    failures: dict
+    #: Speed beyond which no trim exists within the control limits (m/s; nan if
+    #: the sweep met none above the minimum-power speed), and the reason.
+    control_limit_speed: float = float("nan")
+    control_limit_reason: str = ""
+    control_limit_power: float = float("nan")   #: W, power required at that speed
+
+    def _interp_max_speed(self) -> float:
+        """Largest speed where power equals the power available (linear interpolation
+        over the sweep and, where trim ends at a control limit, the last trimmed point)."""
+        p, v = self.power, self.speeds
+        if math.isfinite(self.control_limit_speed) and math.isfinite(self.control_limit_power):
+            k = int(np.searchsorted(v, self.control_limit_speed))
+            v = np.insert(v, k, self.control_limit_speed)
+            p = np.insert(p, k, self.control_limit_power)
+        ok = np.isfinite(p)
+        above = np.flatnonzero(ok & (p > self.power_available))
+        below = np.flatnonzero(ok & (p <= self.power_available))
+        if below.size == 0:
+            return float("nan")
+        # First crossing above the minimum-power speed.
+        i_min = int(np.nanargmin(p))
+        cross = [i for i in above if i > i_min]
+        if not cross:
+            return float("nan")  # not reached within the sweep
+        j = cross[0]
+        i = j - 1
+        return float(v[i] + (self.power_available - p[i]) * (v[j] - v[i]) / (p[j] - p[i]))
+
+    @property
+    def power_limited_speed(self) -> float:
+        """Speed at which the power required reaches the power available, m/s."""
+        return self._interp_max_speed()
+
+    @property
+    def max_speed(self) -> float:
+        """Maximum trimmed speed, m/s: the power-limited speed or, if lower, the
+        control-limited one (:attr:`max_speed_limited_by` says which); nan if
+        neither is reached within the sweep."""
+        return float(np.fmin(self.power_limited_speed, self.control_limit_speed))
+
+    @property
+    def max_speed_limited_by(self) -> str:
+        """``"power"``, the control limit's reason, or ``""`` (not reached)."""
+        pw, cl = self.power_limited_speed, self.control_limit_speed
+        if math.isfinite(cl) and not pw <= cl:
+            return self.control_limit_reason
+        return "power" if math.isfinite(pw) else ""
+
+    @property
+    def max_endurance_speed(self) -> float:
+        """Speed of minimum power, m/s (parabolic refinement around the minimum)."""
+        return _refine_min(self.speeds, self.power)
+
+    @property
+    def max_range_speed(self) -> float:
+        """Speed of minimum power per speed (tangent from the origin), m/s."""
+        v, p = self.speeds, self.power
+        ok = np.isfinite(p) & (v > 0)
+        return _refine_min(v[ok], p[ok] / v[ok])
+
+    def summary(self) -> dict:
+        hp = 1.0 / units.HP
+        ft = 1.0 / units.FT
+        return {
+            "config": self.config,
+            "speeds_ft_s": (self.speeds * ft).tolist(),
+            "power_hp": [None if not math.isfinite(x) else x * hp for x in self.power],
+            "rotor_power_hp": [None if not math.isfinite(x) else x * hp for x in self.rotor_power],
+            "propeller_power_hp": [None if not math.isfinite(x) else x * hp for x in self.propeller_power],
+            "power_available_hp": self.power_available * hp,
+            "hover_power_hp": float(self.power[0] * hp) if self.speeds[0] == 0 else None,
+            "max_speed_ft_s": _nan_none(self.max_speed * ft),
+            "max_speed_limited_by": self.max_speed_limited_by,
+            "power_limited_speed_ft_s": _nan_none(self.power_limited_speed * ft),
+            "control_limited_speed_ft_s": _nan_none(self.control_limit_speed * ft),
+            "max_range_speed_ft_s": _nan_none(self.max_range_speed * ft),
+            "max_endurance_speed_ft_s": _nan_none(self.max_endurance_speed * ft),
+            "trim_failures": {f"{k / units.FT:g}": v for k, v in self.failures.items()},
+        }
+
+
+def _nan_none(x: float):
+    return None if not math.isfinite(x) else float(x)
+
+
+def _refine_min(x: np.ndarray, y: np.ndarray) -> float:
+    ok = np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if x.size == 0:
+        return float("nan")
+    i = int(np.argmin(y))
+    if 0 < i < x.size - 1:
+        x0, x1, x2 = x[i - 1:i + 2]
+        y0, y1, y2 = y[i - 1:i + 2]
+        den = (x0 - x1) * (x0 - x2) * (x1 - x2)
+        a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den
+        b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den
+        if a > 0:
+            return float(-b / (2 * a))
+    return float(x[i])
+
+
+def _ship(vehicle: Vehicle | None, config: str, payload_aero: bool) -> Airship:
+    v = vehicle if vehicle is not None else load_vehicle()
+    ship = Airship(v, config)
+    if not payload_aero:
+        ship.payload_aero = False
+    return ship
+
+
+def power_curve(vehicle: Vehicle | None = None, config: str = "unloaded",
+                speeds_ft_s: Sequence[float] = tuple(range(0, 165, 5)), *,
+                crossfeed: float | None = None, payload_aero: bool = False,
+                show_progress: bool | None = None) -> PowerCurve:
+    """Power required against sea-level axial speed (the paper's Fig. 4).
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+    config : {"unloaded", "loaded", "slung"}
+    speeds_ft_s : sequence of float
+        Axial speeds, ft/s.
+    crossfeed : float, optional
+        Longitudinal crossfeed ratio (rotor cyclic per propeller collective in
+        the surge channel); default the vehicle file's.
+    payload_aero : bool
+        Include the payload's aerodynamics (the paper neglects it here).
+    """
+    ship = _ship(vehicle, config, payload_aero)
+    if crossfeed is not None:
+        ship.mixer = ship.vehicle.mixer.with_crossfeed(crossfeed)
+    try:
+        v = np.asarray(speeds_ft_s, dtype=float) * units.FT
+        P, Pr, Pp = (np.full(v.size, np.nan) for _ in range(3))
+        fails = {}
+        guess = None
+        for i in progress(range(v.size), f"power {config}", show_progress):
+            try:
+                op = trim(ship, speed=float(v[i]), initial_commands=guess)
+                guess = op.commands
+                P[i], Pr[i], Pp[i] = op.total_power, op.rotor_power.sum(), op.propeller_power.sum()
+            except TrimError as e:
+                fails[float(v[i])] = str(e)
+        limit, reason, p_limit = _control_limit(ship, v, P, fails)
+        return PowerCurve(config, v, P, Pr, Pp, ship.vehicle.lpu.total_power_available, fails,
+                          limit, reason, p_limit)
+    finally:
+        ship.close()
+
+
+def _control_limit(ship: Airship, v: np.ndarray, P: np.ndarray, fails: dict,
+                   tol: float = 0.05 * units.FT) -> tuple[float, str, float]:
+    """Refine, by bisection on trim, the first speed above the minimum-power
+    speed where trim leaves the control limits: (speed m/s, reason, power W at
+    that speed), or (nan, "", nan) if the sweep has none."""
+    none = (float("nan"), "", float("nan"))
+    ok = np.flatnonzero(np.isfinite(P))
+    if ok.size == 0:
+        return none
+    i_min = ok[int(np.argmin(P[ok]))]
+    bad = [i for i in range(i_min + 1, v.size) if not np.isfinite(P[i])]
+    if not bad or not np.isfinite(P[bad[0] - 1]):
+        return none
+    lo, hi = float(v[bad[0] - 1]), float(v[bad[0]])
+    reason, p_lo = fails[hi], float(P[bad[0] - 1])
+    guess = None
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        try:
+            op = trim(ship, speed=mid, initial_commands=guess)
+            guess, lo, p_lo = op.commands, mid, op.total_power
+        except TrimError as e:
+            hi, reason = mid, str(e)
+    return lo, reason, p_lo
+
+
+@dataclass
+class CrosswindCurve:
+    """Uniform lateral cyclic for upright hover against crosswind speed."""
+    config: str
+    winds: np.ndarray            #: m/s
+    lateral_cyclic: np.ndarray   #: rad (mean of the four rotors)
+    limit: float                 #: rad
+    failures: dict
+
+    @property
+    def max_crosswind(self) -> float:
+        """Crosswind at which the lateral cyclic reaches its limit, m/s (interpolated)."""
+        c, w = np.abs(self.lateral_cyclic), self.winds
+        ok = np.isfinite(c)
+        c, w = c[ok], w[ok]
+        above = np.flatnonzero(c >= self.limit)
+        if above.size == 0:
+            return float("nan")
+        j = int(above[0])
+        if j == 0:
+            return float(w[0])
+        return float(w[j - 1] + (self.limit - c[j - 1]) * (w[j] - w[j - 1]) / (c[j] - c[j - 1]))
+
+    def summary(self) -> dict:
+        deg = 1.0 / units.DEG
+        return {
+            "config": self.config,
+            "crosswind_ft_s": (self.winds / units.FT).tolist(),
+            "lateral_cyclic_deg": [None if not math.isfinite(x) else x * deg for x in self.lateral_cyclic],
+            "lateral_cyclic_limit_deg": self.limit * deg,
+            "max_crosswind_ft_s": _nan_none(self.max_crosswind / units.FT),
+        }
+
+
+def crosswind_curve(vehicle: Vehicle | None = None, config: str = "unloaded",
+                    winds_ft_s: Sequence[float] = tuple(range(0, 31, 2)), *,
+                    from_deg: float = 90.0, payload_aero: bool = False,
+                    show_progress: bool | None = None) -> CrosswindCurve:
+    """Lateral cyclic for zero-roll hover in a steady crosswind (the paper's Fig. 5).
+
+    Trims with the lateral-cyclic limit lifted to trace the curve past it;
+    the capability is where the curve crosses the limit.
+    """
+    ship = _ship(vehicle, config, payload_aero)
+    try:
+        w = np.asarray(winds_ft_s, dtype=float) * units.FT
+        lat = np.full(w.size, np.nan)
+        fails = {}
+        guess = None
+        idx = slice(1, 16, 4)            # the four rotor lateral cyclics
+        for i in progress(range(w.size), f"crosswind {config}", show_progress):
+            try:
+                op = trim(ship, speed=0.0, wind_speed=float(w[i]), wind_from=math.radians(from_deg),
+                          initial_commands=guess, check_limits=False)
+                guess = op.commands
+                lat[i] = float(np.mean(op.controls[idx]))
+            except TrimError as e:
+                fails[float(w[i])] = str(e)
+        return CrosswindCurve(config, w, lat, float(ship.mixer.upper[1]), fails)
+    finally:
+        ship.close()
+
+
+def crossfeed_sweep(vehicle: Vehicle | None = None, config: str = "unloaded",
+                    ratios: Sequence[float] = (0.0, 0.15, 0.3, 0.45, 0.6),
+                    speeds_ft_s: Sequence[float] = (44.0, 100.0, 140.0), *,
+                    show_progress: bool | None = None) -> dict:
+    """Power required against the longitudinal crossfeed ratio (the paper's conclusion 2).
+
+    Each point is a trim with the mixer's rotor-cyclic share of the surge
+    channel set to the ratio; a trim beyond a control limit gives ``None``
+    with the reason.
+
+    Returns
+    -------
+    dict
+        ``ratios``, ``speeds_ft_s``, ``power_hp`` (speeds x ratios, None where no
+        trim), ``rotor_power_hp``, ``propeller_power_hp``, ``best_ratio`` per speed
+        and ``failures``.
+    """
+    ship = _ship(vehicle, config, payload_aero=False)
+    base = ship.vehicle.mixer
+    hp = 1.0 / units.HP
+    P = [[None] * len(ratios) for _ in speeds_ft_s]
+    Pr = [[None] * len(ratios) for _ in speeds_ft_s]
+    Pp = [[None] * len(ratios) for _ in speeds_ft_s]
+    fails = {}
+    try:
+        cells = [(i, j) for i in range(len(speeds_ft_s)) for j in range(len(ratios))]
+        for i, j in progress(cells, f"crossfeed {config}", show_progress):
+            ship.mixer = base.with_crossfeed(float(ratios[j]))
+            try:
+                op = trim(ship, speed=float(speeds_ft_s[i]) * units.FT)
+                P[i][j] = op.total_power * hp
+                Pr[i][j] = float(op.rotor_power.sum() * hp)
+                Pp[i][j] = float(op.propeller_power.sum() * hp)
+            except TrimError as e:
+                fails[f"{speeds_ft_s[i]:g} ft/s, ratio {ratios[j]:g}"] = str(e)
+    finally:
+        ship.close()
+    best = []
+    for row in P:
+        ok = [(p, r) for p, r in zip(row, ratios) if p is not None]
+        best.append(min(ok)[1] if ok else None)
+    return {"config": config, "ratios": [float(r) for r in ratios],
+            "speeds_ft_s": [float(s) for s in speeds_ft_s], "power_hp": P, "rotor_power_hp": Pr,
+            "propeller_power_hp": Pp, "best_ratio": best,
+            "file_ratio": float(base.longitudinal_crossfeed), "failures": fails}
+
+
+# --------------------------------------------------------------------- CLI
+def register_cli(sub) -> None:
+    from hla_mj.cli import add_common
+    p = sub.add_parser("trim", help="trim for a flight condition")
+    add_common(p)
+    p.add_argument("--speed", type=float, default=0.0, help="speed over the ground along the nose, ft/s")
+    p.add_argument("--sideslip-deg", type=float, default=0.0)
+    p.add_argument("--climb-ft-s", type=float, default=0.0)
+    p.add_argument("--wind-ft-s", type=float, default=0.0)
+    p.add_argument("--wind-from-deg", type=float, default=0.0,
+                   help="where the wind blows from, relative to the nose: 0 headwind, 90 from the right")
+    p.add_argument("--pitch-deg", type=float, default=0.0, help="fixed pitch attitude")
+    p.add_argument("--roll-deg", type=float, default=0.0, help="fixed roll attitude")
+    p.set_defaults(func=_cmd_trim)
+
+    p = sub.add_parser("power", help="power required against axial speed (Fig. 4)")
+    add_common(p)
+    p.add_argument("--speeds", default="0:160:5", help="START:STOP:STEP in ft/s")
+    p.add_argument("--crossfeed", type=float, default=None, help="longitudinal crossfeed ratio")
+    p.add_argument("--plot", default=None, help="write the figure to this file")
+    p.set_defaults(func=_cmd_power)
+
+    p = sub.add_parser("crossfeed", help="power against the longitudinal crossfeed ratio at a few speeds")
+    add_common(p)
+    p.add_argument("--ratios", default="0:0.6:0.15", help="START:STOP:STEP")
+    p.add_argument("--speeds", default="44,100,140", help="comma-separated speeds, ft/s")
+    p.set_defaults(func=_cmd_crossfeed)
+
+    p = sub.add_parser("crosswind", help="lateral cyclic for upright hover in a crosswind (Fig. 5)")
+    add_common(p)
+    p.add_argument("--winds", default="0:30:2", help="START:STOP:STEP in ft/s")
+    p.add_argument("--plot", default=None)
+    p.set_defaults(func=_cmd_crosswind)
+
+
+def parse_range(text: str, name: str) -> np.ndarray:
+    """``START:STOP:STEP`` (inclusive) as an array; errors name the option."""
+    from hla_mj.core.validation import ParameterError
+    try:
+        a, b, c = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise ParameterError(f"{name}: expected START:STOP:STEP, got {text!r}") from None
+    if c <= 0 or b < a:
+        raise ParameterError(f"{name}: need STEP > 0 and STOP >= START, got {text!r}")
+    return np.arange(a, b + 0.5 * c, c)
+
+
+def _cmd_trim(args) -> int:
+    from hla_mj.cli import print_result
+    from hla_mj.core.validation import check_range
+    v = load_vehicle(args.vehicle)
+    check_range(args.speed, "--speed", -50.0, 250.0, unit="ft/s")
+    check_range(args.sideslip_deg, "--sideslip-deg", -89.0, 89.0, unit="deg")
+    check_range(args.wind_ft_s, "--wind-ft-s", 0.0, 100.0, unit="ft/s")
+    ship = Airship(v, args.config)
+    ship.payload_aero = False
+    op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
+              climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
+              wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
+              phi=math.radians(args.roll_deg))
+    print_result(op.summary(), args.json)
+    return 0
+
+
+def _cmd_power(args) -> int:
+    from hla_mj.cli import print_result
+    sp = parse_range(args.speeds, "--speeds")
+    pc = power_curve(load_vehicle(args.vehicle), args.config, sp, crossfeed=args.crossfeed,
+                     show_progress=None if not args.json else False)
+    if args.plot:
+        from hla_mj.analysis.plots import plot_power
+        plot_power([pc], args.plot)
+    print_result(pc.summary(), args.json)
+    return 0
+
+
+def _cmd_crossfeed(args) -> int:
+    from hla_mj.cli import print_result
+    from hla_mj.core.validation import ParameterError
+    ratios = parse_range(args.ratios, "--ratios")
+    try:
+        speeds = [float(x) for x in args.speeds.split(",")]
+    except ValueError:
+        raise ParameterError(f"--speeds: expected comma-separated numbers (ft/s), got {args.speeds!r}") from None
+    res = crossfeed_sweep(load_vehicle(args.vehicle), args.config, ratios, speeds,
+                          show_progress=None if not args.json else False)
+    print_result(res, args.json)
+    return 0
+
+
+def _cmd_crosswind(args) -> int:
+    from hla_mj.cli import print_result
+    w = parse_range(args.winds, "--winds")
+    cc = crosswind_curve(load_vehicle(args.vehicle), args.config, w,
+                         show_progress=None if not args.json else False)
+    if args.plot:
+        from hla_mj.analysis.plots import plot_crosswind
+        plot_crosswind([cc], args.plot)
+    print_result(cc.summary(), args.json)
+    return 0

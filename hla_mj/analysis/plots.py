@@ -1,0 +1,81 @@
+"""Figures of trimmed performance in the paper's style (Fig. 4 and Fig. 5)."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from hla_mj.core import units
+
+__all__ = ["plot_power", "plot_crosswind"]
+
+
+def pyplot():
+    """matplotlib.pyplot on the headless Agg backend (imported on first use)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def save_figure(plt, fig, path, *, suptitle: str | None = None, fontsize: float | None = None,
+                dpi: int = 130) -> Path:
+    """Optional figure title, tight layout; write the PNG (creating its folder) and close."""
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=fontsize)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: str) -> None:
+    """Labels, grid and legend in the paper's style; write the PNG and close the figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    save_figure(plt, fig, path)
+
+
+def plot_power(curves: Sequence, path: str, title: str = "Power required for trimmed forward flight") -> None:
+    """Fig. 4: total power against sea-level axial speed, with the headline speeds."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for pc in curves:
+        v = pc.speeds / units.FT
+        p = pc.power / units.HP
+        line, = ax.plot(v, p, "-o", ms=3, label=f"{pc.config}")
+        for spd, mark, name in ((pc.max_speed, "s", "V max"), (pc.max_range_speed, "^", "max range"),
+                                (pc.max_endurance_speed, "v", "max endurance")):
+            if np.isfinite(spd):
+                ax.plot([spd / units.FT], [np.interp(spd, pc.speeds, pc.power) / units.HP], mark,
+                        color=line.get_color(), ms=8)
+                ax.annotate(f"{name} {spd / units.FT:.0f}", (spd / units.FT,
+                            np.interp(spd, pc.speeds, pc.power) / units.HP),
+                            textcoords="offset points", xytext=(4, -12), fontsize=7, color=line.get_color())
+    if curves:
+        ax.axhline(curves[0].power_available / units.HP, color="k", ls="--", lw=1,
+                   label=f"power available {curves[0].power_available / units.HP:.0f} hp")
+    _finish(plt, fig, ax, "axial speed, ft/s", "total power required, hp", title, path)
+
+
+def plot_crosswind(curves: Sequence, path: str,
+                   title: str = "Trimming for hover in a steady crosswind") -> None:
+    """Fig. 5: uniform lateral cyclic for zero-roll trim against crosswind speed."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for cc in curves:
+        line, = ax.plot(cc.winds / units.FT, cc.lateral_cyclic / units.DEG, "-o", ms=3, label=cc.config)
+        mc = cc.max_crosswind
+        if np.isfinite(mc):
+            ax.plot([mc / units.FT], [cc.limit / units.DEG], "s", color=line.get_color(), ms=8)
+            ax.annotate(f"{mc / units.FT:.1f} ft/s", (mc / units.FT, cc.limit / units.DEG),
+                        textcoords="offset points", xytext=(4, 6), fontsize=8, color=line.get_color())
+    if curves:
+        ax.axhline(curves[0].limit / units.DEG, color="k", ls="--", lw=1, label="lateral cyclic limit")
+    _finish(plt, fig, ax, "crosswind, ft/s", "uniform rotor lateral cyclic, deg", title, path)

@@ -1,0 +1,111 @@
+"""Plots of the paper's Fig. 6 (mode migration with speed) and Fig. 7 (step responses).
+
+:func:`plot_fig6` draws a :class:`hla_mj.analysis.modes.SpeedSweep`, :func:`plot_fig7`
+a :class:`hla_mj.analysis.modes.Fig7Result`, each into a PNG (headless, Agg).
+:func:`make_fig6` and :func:`make_fig7` compute and draw in one call (for
+``hla-mj reproduce``).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hla_mj.analysis.plots import pyplot, save_figure
+
+__all__ = ["plot_fig6", "plot_fig7", "make_fig6", "make_fig7"]
+
+_VEHICLE = ("surge", "heave", "pitch", "pitch 1", "pitch 2", "sway-yaw 1", "sway-yaw 2", "roll")
+_COLOURS = {"surge": "tab:blue", "heave": "tab:orange", "pitch": "tab:red", "pitch 1": "tab:red",
+            "pitch 2": "darkred", "sway-yaw 1": "tab:green", "sway-yaw 2": "tab:olive", "roll": "tab:purple"}
+
+
+
+
+def plot_fig6(sweep, path: str | Path) -> Path:
+    """Fig. 6: roots of the unloaded vehicle against speed.
+
+    Left: the s-plane, each named root's path with the speed marked at its
+    ends and at 60 ft/s. Right: 1/T of the real roots and zeta of the pitch
+    and roll pairs against speed.
+    """
+    plt = pyplot()
+    V = sweep.speeds_ft_s
+    fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 5))
+    for name in _VEHICLE:
+        re, im = sweep.series(name, "re"), sweep.series(name, "im")
+        ok = np.isfinite(re)
+        if not ok.any():
+            continue
+        c = _COLOURS[name]
+        ax.plot(re[ok], im[ok], "o-", ms=3, color=c, label=name)
+        if name in ("pitch", "roll"):
+            ax.plot(re[ok], -im[ok], "o-", ms=3, color=c)
+        idx = np.flatnonzero(ok)
+        marks = {int(idx[0]), int(idx[-1])}
+        if name in ("pitch", "roll"):
+            marks |= {int(i) for i in idx if V[i] == 60.0}
+        for k, i in enumerate(sorted(marks)):
+            dy = 3 if name in ("pitch", "roll") else 4 + 8 * (_VEHICLE.index(name) % 3)
+            ax.annotate(f"{V[i]:g}", (re[i], im[i]), fontsize=7, color=c, xytext=(2, dy),
+                        textcoords="offset points")
+    ax.axvline(0.0, color="k", lw=0.6)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("real part, 1/s")
+    ax.set_ylabel("imaginary part, rad/s")
+    ax.set_title("roots, speed in ft/s")
+    ax.legend(fontsize=7)
+    for name in ("surge", "heave", "sway-yaw 1", "sway-yaw 2", "pitch 1", "pitch 2"):
+        y = sweep.series(name, "inv_T_1_s")
+        if np.isfinite(y).any():
+            bx.plot(V, y, "o-", ms=3, color=_COLOURS[name], label=f"1/T {name}")
+    bx.axhline(0.0, color="k", lw=0.6)
+    bx.set_xlabel("speed, ft/s")
+    bx.set_ylabel("1/T, 1/s (negative: divergent)")
+    bx.set_title("real roots")
+    bx.legend(fontsize=7)
+    for name in ("pitch", "roll"):
+        z, w = sweep.series(name, "zeta"), sweep.series(name, "omega_rad_s")
+        cx.plot(V, z, "o-", ms=3, color=_COLOURS[name], label=f"zeta {name}")
+        cx.plot(V, w, "s--", ms=3, color=_COLOURS[name], alpha=0.6, label=f"omega {name}, rad/s")
+    cx.axhline(0.0, color="k", lw=0.6)
+    cx.set_xlabel("speed, ft/s")
+    cx.set_title("oscillatory roots")
+    cx.legend(fontsize=7)
+    return save_figure(plt, fig, path, dpi=120,
+                       suptitle=f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
+
+
+def plot_fig7(result, path: str | Path) -> Path:
+    """Fig. 7: theta after surge-command steps, nonlinear 6-DOF against linear models."""
+    plt = pyplot()
+    n = len(result.steps_deg)
+    fig, axes = plt.subplots(1, n, figsize=(6 * n, 4.5), squeeze=False)
+    for ax, step in zip(axes[0], result.steps_deg):
+        t = result.t_s
+        e = result.errors[step]
+        ax.plot(t, result.theta_nonlinear_deg[step], "k-", label="6-DOF nonlinear")
+        ax.plot(t, result.theta_linear_deg[step], "r--", label="3-DOF decoupled linear")
+        ax.plot(t, result.theta_linear_full_deg[step], "b:", label="6-DOF linear (coupled)")
+        ax.set_xlabel("time, s")
+        ax.set_ylabel("change of theta, deg")
+        ax.set_title(f"surge step {step:g} deg: max error {e['max_abs_error_deg']:.3g} deg "
+                     f"({100 * (e['relative_error'] or 0):.1f} % of peak)", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    return save_figure(plt, fig, path, dpi=120,
+                       suptitle=f"Fig. 7: {result.config} vehicle, {result.speed_ft_s:g} ft/s, open loop (model)")
+
+
+def make_fig6(path: str | Path, speeds_ft_s=tuple(range(0, 141, 10)), vehicle=None):
+    """Compute the sweep and draw Fig. 6; returns (path, sweep)."""
+    from hla_mj.analysis.modes import speed_sweep
+    sw = speed_sweep(speeds_ft_s, "unloaded", vehicle=vehicle)
+    return plot_fig6(sw, path), sw
+
+
+def make_fig7(path: str | Path, steps_deg=(0.16, 2.0), duration_s: float = 60.0, vehicle=None):
+    """Run the Fig. 7 comparison and draw it; returns (path, result)."""
+    from hla_mj.analysis.modes import fig7_comparison
+    res = fig7_comparison(steps_deg, duration_s=duration_s, vehicle=vehicle)
+    return plot_fig7(res, path), res

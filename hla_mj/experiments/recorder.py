@@ -1,0 +1,573 @@
+"""Named, unit-carrying channels of a simulation, recorded into preallocated arrays.
+
+The paper's simulation could access "over 1000 states, component loads and
+other dependent variables ... at each time step". :class:`Catalogue` makes
+everything of an :class:`~hla_mj.simulation.airship.Airship` reachable by a name that ends
+in its unit (paper units: ft, lb, deg, hp, s; ``_nd`` for a pure number):
+
+* flight state of the vehicle c.g.: ``t_s``, ``u_ft_s``, ``v_ft_s``,
+  ``w_ft_s``, ``p_deg_s``, ``q_deg_s``, ``r_deg_s``, ``phi_deg``,
+  ``theta_deg``, ``psi_deg``, ``h_ft``, ``hdot_ft_s``, ``airspeed_ft_s``,
+  ``alpha_deg``, ``beta_deg`` (:data:`BASIC` are the first 13), position
+  and ground velocity (``north_ft``, ``vn_ft_s``, ...);
+* inputs: ``cmd_<surge|sway|heave|roll|pitch|yaw>_deg``, the direct
+  additions ``ctl_<control>_deg``, the gust channels ``gust_hull_u_ft_s``
+  ...; the 16 applied controls ``<control>_deg`` (e.g.
+  ``lpu1_rotor_collective_deg``) and their limit flags ``<control>_clipped_nd``;
+* every component point (``hull``, ``tail_right``, ``tail_left``,
+  ``rotor1..4``, ``prop1..4``, ``payload`` when rigid): velocity relative
+  to the air ``<pt>_vrel_<u|v|w>_ft_s``, local ``<pt>_airspeed_ft_s``,
+  ``<pt>_alpha_deg``, ``<pt>_beta_deg``, force ``<pt>_force_<x|y|z>_lb``,
+  moment ``<pt>_moment_<l|m|n>_ft_lb``, wind ``<pt>_wind_<n|e|d>_ft_s``;
+* each rotor ``rotor<i>_<field>`` and propeller ``prop<i>_<field>`` for
+  every field of :class:`~hla_mj.forces.rotor.RotorLoads` and
+  :class:`~hla_mj.forces.propeller.PropellerLoads` (thrust, power, torque,
+  inflow, flapping, ...), power per LPU and in total, totals of force and
+  moment about the c.v., buoyancy;
+* slung payload: cable tensions, stretches and lengths, the payload's
+  aerodynamic loads, its attitude, rates, velocity and position relative
+  to the hull;
+* the raw MuJoCo state ``mj_qpos<i>_si``, ``mj_qvel<i>_si``, ``mj_qacc<i>_si``;
+* controller internals, when a controller provides ``channels()``.
+
+The catalogue is generated from these structures, not listed by hand, so a
+new load field becomes a channel by itself. :class:`Recorder` records a
+chosen subset at a chosen decimation into a preallocated array: per sample
+it evaluates only the sources the chosen channels come from, each a few
+array operations. Load channels are those of the last force evaluation;
+the recorder calls ``mj_forward`` before a sample that needs them, so that
+loads and state belong to the same instant (one extra force evaluation
+per recorded sample, i.e. 1/4 of a step's cost per sample with RK4).
+
+:class:`Recording` holds the result and saves it as Parquet (Apache Arrow
+columnar format, read directly by ``pandas.read_parquet``, polars, R's
+arrow, ...), with the units as column metadata and the run's metadata
+(vehicle, experiment, versions, seed, stop reason) in the file's metadata.
+"""
+from __future__ import annotations
+
+import difflib
+import fnmatch
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+import mujoco
+import numpy as np
+
+from hla_mj.core import units
+from hla_mj.core.frames import S, euler_from_R
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
+from hla_mj.core.validation import ParameterError
+
+__all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups",
+           "POINT_NAMES"]
+
+#: The basic channels, named exactly so.
+BASIC = ("t_s", "u_ft_s", "v_ft_s", "w_ft_s", "p_deg_s", "q_deg_s", "r_deg_s", "phi_deg",
+         "theta_deg", "psi_deg", "h_ft", "hdot_ft_s", "airspeed_ft_s")
+#: Names of the component points (rows of ``Airship.points_b``).
+POINT_NAMES = ("hull", "tail_right", "tail_left", "rotor1", "rotor2", "rotor3", "rotor4",
+               "prop1", "prop2", "prop3", "prop4", "payload")
+
+_FT = 1.0 / units.FT
+_DEG = 1.0 / units.DEG
+_LB = 1.0 / units.LBF
+_FTLB = 1.0 / units.FT_LBF
+_HP = 1.0 / units.HP
+_FLIP = np.array([1.0, -1.0, -1.0])
+
+# Units (and the SI -> unit factor) of the load fields, by field name.
+_ROTOR_FIELDS = {
+    "thrust": ("lb", _LB), "power": ("hp", _HP), "torque": ("ft_lb", _FTLB),
+    "power_induced": ("hp", _HP), "power_profile": ("hp", _HP), "power_parasite": ("hp", _HP),
+    "inflow_ratio": ("nd", 1.0), "induced_inflow_ratio": ("nd", 1.0),
+    "advance_ratio": ("nd", 1.0), "coning": ("deg", _DEG), "flap_lon": ("deg", _DEG),
+    "flap_lat": ("deg", _DEG), "thrust_coefficient": ("nd", 1.0),
+}
+_UNIT_TEXT = {"s": "s", "ft_s": "ft/s", "deg_s": "deg/s", "deg": "deg", "ft": "ft", "lb": "lb",
+              "ft_lb": "ft lb", "hp": "hp", "nd": "-", "si": "SI", "ft_s2": "ft/s^2",
+              "deg_s2": "deg/s^2"}
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One recordable variable.
+
+    Attributes
+    ----------
+    name : str
+        Ends in its unit (``theta_deg``).
+    unit : str
+        Human-readable unit (``deg``, ``ft/s``, ``-``).
+    description : str
+    source : str
+        Name of the source array it is taken from.
+    index : int
+        Position in that source's flat array.
+    scale : float
+        Factor from the source's SI value to ``unit``.
+    """
+    name: str
+    unit: str
+    description: str
+    source: str
+    index: int
+    scale: float
+
+
+@dataclass
+class _Source:
+    name: str
+    fn: Callable[[Any], np.ndarray]
+    needs_forward: bool
+
+
+def _unit_of(name: str) -> str:
+    for suf in sorted(_UNIT_TEXT, key=len, reverse=True):
+        if name.endswith("_" + suf):
+            return _UNIT_TEXT[suf]
+    raise AssertionError(f"channel {name!r} has no unit suffix")
+
+
+class Catalogue:
+    """Every channel of a ship, by name (see the module notes).
+
+    Parameters
+    ----------
+    ship : hla_mj.Airship
+    controller : object, optional
+        A controller with ``channels() -> {name: callable() -> float}``
+        (names ending in a unit suffix); its internals become channels.
+    """
+
+    def __init__(self, ship, controller=None):
+        self.ship = ship
+        self.channels: dict[str, Channel] = {}
+        self.sources: dict[str, _Source] = {}
+        self._build(ship)
+        if controller is not None and hasattr(controller, "channels"):
+            self._add_controller(controller)
+
+    # -- construction ---------------------------------------------------------------
+    def _add(self, source: str, fn, needs_forward: bool, names: Sequence[str],
+             descriptions: Sequence[str], scales) -> None:
+        self.sources[source] = _Source(source, fn, needs_forward)
+        scales = np.broadcast_to(np.asarray(scales, dtype=float), (len(names),))
+        for i, (n, dsc) in enumerate(zip(names, descriptions)):
+            if n in self.channels:
+                raise AssertionError(f"duplicate channel {n}")
+            self.channels[n] = Channel(n, _unit_of(n), dsc, source, i, float(scales[i]))
+
+    def _build(self, ship) -> None:
+        m = ship.model
+        npt = len(ship.points_b)
+        pts = POINT_NAMES[:npt]
+
+        # flight state (the Airship's own definition)
+        keys = list(ship.flight_state().keys())
+        self._add("flight_state", lambda s: np.fromiter(s.flight_state().values(), float, len(keys)),
+                  False, keys, [f"vehicle c.g. {k} (Airship.flight_state)" for k in keys], 1.0)
+
+        # position and ground velocity of the c.g., NED
+        def nav(s):
+            d = s.data
+            if s.hull_free:
+                R = d.xmat[s.hull_id].reshape(3, 3)
+                a = s.hull_dof
+                v_o, w = d.qvel[a:a + 3], d.qvel[a + 3:a + 6]
+            else:
+                R, v_o, w = s._R_fixed, np.zeros(3), np.zeros(3)
+            x = (d.xpos[s.hull_id] + R @ s.cg_flu) * _FLIP
+            v = (v_o + R @ np.cross(w, s.cg_flu)) * _FLIP
+            return np.concatenate([x, v, [math.hypot(v[0], v[1])]])
+        names = ["north_ft", "east_ft", "down_ft", "vn_ft_s", "ve_ft_s", "vd_ft_s", "ground_speed_ft_s"]
+        self._add("nav", nav, False, names, ["c.g. position north", "c.g. position east",
+                  "c.g. position down", "c.g. velocity north", "c.g. velocity east",
+                  "c.g. velocity down", "horizontal ground speed"], _FT)
+
+        # inputs (ctrl channels)
+        cmd = [f"cmd_{c}_deg" for c in COMMANDS]
+        ctl = [f"ctl_{c}_deg" for c in CONTROL_NAMES]
+        gst = [f"gust_{g}_{a}_ft_s" for g in ("hull", "tail") for a in "uvw"]
+        self._add("ctrl", lambda s: s.data.ctrl, False, cmd + ctl + gst,
+                  [f"mixer command {c}" for c in COMMANDS]
+                  + [f"direct addition to {c}" for c in CONTROL_NAMES]
+                  + [f"gust input channel at the {g}, body {a}" for g in ("hull", "tail") for a in "uvw"],
+                  [_DEG] * 22 + [_FT] * 6)
+
+        # applied controls and limit flags
+        self._add("controls", lambda s: s.loads.controls, True, [f"{c}_deg" for c in CONTROL_NAMES],
+                  [f"applied control {c} (after the limits)" for c in CONTROL_NAMES], _DEG)
+        self._add("clipped", lambda s: s.loads.clipped.astype(float), True,
+                  [f"{c}_clipped_nd" for c in CONTROL_NAMES],
+                  [f"{c} at its upper (+1) or lower (-1) limit" for c in CONTROL_NAMES], 1.0)
+
+        # component points: relative velocity, local air data, loads
+        def point_air(s):
+            v = s.loads.v_rel_b
+            V = np.sqrt((v * v).sum(1))
+            return np.concatenate([v.ravel(), V, np.arctan2(v[:, 2], v[:, 0]),
+                                   np.arctan2(v[:, 1], v[:, 0])])
+        names = ([f"{p}_vrel_{a}_ft_s" for p in pts for a in "uvw"] + [f"{p}_airspeed_ft_s" for p in pts]
+                 + [f"{p}_alpha_deg" for p in pts] + [f"{p}_beta_deg" for p in pts])
+        desc = ([f"{p} velocity relative to the local air, body {a}" for p in pts for a in "uvw"]
+                + [f"{p} local airspeed" for p in pts] + [f"{p} local angle of attack atan(w/u)" for p in pts]
+                + [f"{p} local sideslip atan(v/u)" for p in pts])
+        self._add("point_air", point_air, True, names, desc, [_FT] * (4 * npt) + [_DEG] * (2 * npt))
+        self._add("point_force", lambda s: s.loads.force_b.ravel(), True,
+                  [f"{p}_force_{a}_lb" for p in pts for a in "xyz"],
+                  [f"force at {p}, body {a}" for p in pts for a in "xyz"], _LB)
+        self._add("point_moment", lambda s: s.loads.moment_b.ravel(), True,
+                  [f"{p}_moment_{a}_ft_lb" for p in pts for a in "lmn"],
+                  [f"moment at {p} about it, body {a}" for p in pts for a in "lmn"], _FTLB)
+
+        bound = {}      # the wind field's evaluator for the points, rebound if the field changes
+
+        def point_wind(s):
+            if s.wind.is_calm:
+                return np.zeros(3 * npt)
+            d = s.data
+            R = d.xmat[s.hull_id].reshape(3, 3) if s.hull_free else s._R_fixed
+            p_w = d.xpos[s.hull_id] + s._r_flu @ R.T
+            if bound.get("of") is not s.wind:
+                bound["of"], bound["eval"] = s.wind, s.wind.bind(s.point_groups)
+            return bound["eval"](d.time, p_w * _FLIP).ravel().copy()
+        self._add("point_wind", point_wind, False, [f"{p}_wind_{a}_ft_s" for p in pts for a in "ned"],
+                  [f"wind at {p}, earth {a} (wind field, not the gust ctrl channels)"
+                   for p in pts for a in ("north", "east", "down")], _FT)
+
+        # rotors and propellers
+        from hla_mj.forces.propeller import PropellerLoads
+        from hla_mj.forces.rotor import RotorLoads
+        for kind, cls, attr in (("rotor", RotorLoads, "rotor"), ("prop", PropellerLoads, "propeller")):
+            fields = [f for f in cls._fields if f in _ROTOR_FIELDS]
+            scales = [_ROTOR_FIELDS[f][1] for f in fields for _ in range(4)]
+
+            def fn(s, attr=attr, fields=fields):
+                L = getattr(s.loads, attr)
+                if L is None:
+                    return np.zeros(4 * len(fields))
+                return np.concatenate([np.asarray(getattr(L, f), dtype=float).reshape(4) for f in fields])
+            self._add(kind, fn, True,
+                      [f"{kind}{i + 1}_{f}_{_ROTOR_FIELDS[f][0]}" for f in fields for i in range(4)],
+                      [f"{'rotor' if kind == 'rotor' else 'propeller'} {i + 1} {f.replace('_', ' ')}"
+                       for f in fields for i in range(4)], scales)
+
+        def power(s):
+            r, p = s.loads.rotor, s.loads.propeller
+            pw = (np.zeros(4) if r is None else np.asarray(r.power)) + \
+                 (np.zeros(4) if p is None else np.asarray(p.power))
+            return np.concatenate([pw, [pw.sum()]])
+        self._add("power", power, True, [f"lpu{i + 1}_power_hp" for i in range(4)] + ["total_power_hp"],
+                  [f"LPU {i + 1} shaft power (rotor + propeller)" for i in range(4)] + ["total shaft power"],
+                  _HP)
+
+        def totals(s):
+            L = s.loads
+            F = L.force_b.sum(0)
+            M = (np.cross(s.points_b, L.force_b) + L.moment_b).sum(0)
+            return np.concatenate([F, M, [L.buoyancy]])
+        self._add("totals", totals, True,
+                  ["total_force_x_lb", "total_force_y_lb", "total_force_z_lb", "total_moment_l_ft_lb",
+                   "total_moment_m_ft_lb", "total_moment_n_ft_lb", "buoyancy_lb"],
+                  [f"sum of the component forces, body {a}" for a in "xyz"]
+                  + [f"sum of the component moments about the c.v., body {a}" for a in "lmn"]
+                  + ["buoyancy (gross static lift)"], [_LB] * 3 + [_FTLB] * 3 + [_LB])
+
+        # body-axis accelerations of the hull c.v.
+        if ship.hull_free:
+            def accel(s):
+                d = s.data
+                a = s.hull_dof
+                R = d.xmat[s.hull_id].reshape(3, 3)
+                return np.concatenate([(d.qacc[a:a + 3] @ R) * _FLIP, d.qacc[a + 3:a + 6] * _FLIP])
+            self._add("accel", accel, True,
+                      ["ax_cv_ft_s2", "ay_cv_ft_s2", "az_cv_ft_s2", "pdot_deg_s2", "qdot_deg_s2", "rdot_deg_s2"],
+                      [f"inertial acceleration of the hull c.v., body {a}" for a in "xyz"]
+                      + [f"angular acceleration, body {a}" for a in "xyz"], [_FT] * 3 + [_DEG] * 3)
+
+        # slung payload
+        if ship.payload_free:
+            cab = list(ship.vehicle.payload.sling.names)
+            ids = ship.cable_ids
+            rest = ship.vehicle.payload.sling.rest_length
+
+            def cables(s):
+                T = s.loads.cable_tension if s.loads.cable_tension is not None else np.zeros(len(ids))
+                Ln = s.data.ten_length[ids]
+                return np.concatenate([T, Ln, Ln - rest])
+            self._add("cables", cables, True,
+                      [f"cable_{c}_tension_lb" for c in cab] + [f"cable_{c}_length_ft" for c in cab]
+                      + [f"cable_{c}_stretch_ft" for c in cab],
+                      [f"cable {c} tension" for c in cab] + [f"cable {c} length" for c in cab]
+                      + [f"cable {c} stretch beyond its rest length" for c in cab],
+                      [_LB] * len(cab) + [_FT] * (2 * len(cab)))
+
+            def payload_loads(s):
+                f = s.loads.payload_force_b
+                mo = s.loads.payload_moment_b
+                return np.concatenate([np.zeros(3) if f is None else f, np.zeros(3) if mo is None else mo])
+            self._add("payload_loads", payload_loads, True,
+                      [f"payload_force_{a}_lb" for a in "xyz"] + [f"payload_moment_{a}_ft_lb" for a in "lmn"],
+                      [f"payload aerodynamic force, payload axes {a}" for a in "xyz"]
+                      + [f"payload aerodynamic moment, payload axes {a}" for a in "lmn"],
+                      [_LB] * 3 + [_FTLB] * 3)
+
+            def payload_state(s):
+                d = s.data
+                b = s.payload_dof
+                Rp = d.xmat[s.payload_id].reshape(3, 3)
+                v = (d.qvel[b:b + 3] @ Rp) * _FLIP
+                w = d.qvel[b + 3:b + 6] * _FLIP
+                eul = euler_from_R(S @ Rp @ S)
+                if s.hull_free:
+                    Rh = d.xmat[s.hull_id].reshape(3, 3)
+                else:
+                    Rh = s._R_fixed
+                rel = ((d.xpos[s.payload_id] - d.xpos[s.hull_id]) @ Rh) * _FLIP
+                h = d.xpos[s.payload_id][2]
+                return np.concatenate([v, w, eul, rel, [h]])
+            names = (["payload_u_ft_s", "payload_v_ft_s", "payload_w_ft_s", "payload_p_deg_s",
+                      "payload_q_deg_s", "payload_r_deg_s", "payload_phi_deg", "payload_theta_deg",
+                      "payload_psi_deg", "payload_x_rel_ft", "payload_y_rel_ft", "payload_z_rel_ft",
+                      "payload_h_ft"])
+            desc = ([f"payload c.g. velocity, payload axes {a}" for a in "uvw"]
+                    + [f"payload angular rate {a}" for a in "pqr"]
+                    + [f"payload attitude {a}" for a in ("phi", "theta", "psi")]
+                    + [f"payload c.g. relative to the hull c.v., hull axes {a}" for a in "xyz"]
+                    + ["payload c.g. height"])
+            self._add("payload_state", payload_state, False, names, desc,
+                      [_FT] * 3 + [_DEG] * 6 + [_FT] * 4)
+
+        # raw MuJoCo state
+        nq, nv = m.nq, m.nv
+        self._add("mj", lambda s: np.concatenate([s.data.qpos, s.data.qvel, s.data.qacc]), False,
+                  [f"mj_qpos{i}_si" for i in range(nq)] + [f"mj_qvel{i}_si" for i in range(nv)]
+                  + [f"mj_qacc{i}_si" for i in range(nv)],
+                  [f"MuJoCo qpos[{i}] (m or quaternion)" for i in range(nq)]
+                  + [f"MuJoCo qvel[{i}] (m/s or rad/s, MuJoCo axes)" for i in range(nv)]
+                  + [f"MuJoCo qacc[{i}] (of the last force evaluation)" for i in range(nv)], 1.0)
+
+    def _add_controller(self, controller) -> None:
+        ch = dict(controller.channels())
+        names = list(ch)
+        fns = [ch[n] for n in names]
+        for n in names:
+            _unit_of(n)
+        self._add("controller", lambda s: np.array([f() for f in fns], dtype=float), False,
+                  names, [f"controller internal {n}" for n in names], 1.0)
+
+    # -- queries ---------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self.channels)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.channels
+
+    def names(self) -> list[str]:
+        """All channel names, in catalogue order."""
+        return list(self.channels)
+
+    def select(self, patterns: Iterable[str] | str | None = None, path: str = "record.channels") -> list[str]:
+        """Channel names for a list of names, glob patterns and group names.
+
+        Groups (see :func:`channel_groups`): ``"basic"``, ``"state"``,
+        ``"longitudinal"``, ``"lateral"``, ``"inputs"``, ``"controls"``,
+        ``"rotors"``, ``"propellers"``, ``"points"``, ``"wind"``,
+        ``"payload"``, ``"mujoco"``, ``"all"``. ``t_s`` is always first.
+        Unknown names raise :class:`ParameterError` with the closest matches.
+        """
+        if patterns is None:
+            patterns = ["basic"]
+        if isinstance(patterns, str):
+            patterns = [patterns]
+        groups = channel_groups(self)
+        out = ["t_s"]
+        seen = {"t_s"}
+        for p in patterns:
+            if not isinstance(p, str):
+                raise ParameterError(f"{path}: expected channel names or patterns, got {p!r}")
+            if p in groups:
+                hits = groups[p]
+            elif any(ch in p for ch in "*?["):
+                hits = [n for n in self.channels if fnmatch.fnmatchcase(n, p)]
+                if not hits:
+                    raise ParameterError(f"{path}: the pattern {p!r} matches no channel")
+            elif p in self.channels:
+                hits = [p]
+            else:
+                close = difflib.get_close_matches(p, list(self.channels) + list(groups), n=4)
+                raise ParameterError(f"{path}: no channel {p!r}" + (f"; did you mean {close}?" if close else
+                                     "; see `hla-mj channels` for the list"))
+            for h in hits:
+                if h not in seen:
+                    seen.add(h)
+                    out.append(h)
+        return out
+
+    def table(self) -> list[dict]:
+        """The catalogue as rows ``{name, unit, description}``."""
+        return [{"name": c.name, "unit": c.unit, "description": c.description}
+                for c in self.channels.values()]
+
+
+def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
+    """Named groups of channels of a catalogue (for :meth:`Catalogue.select`)."""
+    names = cat.names()
+
+    def src(*s):
+        return [n for n in names if cat.channels[n].source in s]
+    lon = ["t_s", "u_ft_s", "w_ft_s", "q_deg_s", "theta_deg", "h_ft", "hdot_ft_s", "airspeed_ft_s",
+           "alpha_deg"]
+    lat = ["t_s", "v_ft_s", "p_deg_s", "r_deg_s", "phi_deg", "psi_deg", "beta_deg"]
+    return {
+        "basic": list(BASIC), "state": src("flight_state", "nav", "payload_state"),
+        "longitudinal": lon, "lateral": lat,
+        "inputs": src("ctrl"), "controls": src("controls", "clipped"),
+        "rotors": src("rotor"), "propellers": src("prop"), "power": src("power"),
+        "points": src("point_air", "point_force", "point_moment"), "wind": src("point_wind"),
+        "payload": src("cables", "payload_loads", "payload_state"), "mujoco": src("mj"),
+        "all": names,
+    }
+
+
+@dataclass
+class Recording:
+    """Recorded channels: ``data[:n]`` rows of ``names`` columns, in ``units``.
+
+    Attributes
+    ----------
+    names : list of str
+    units : list of str
+    data : ndarray (capacity, n_channels)
+        Preallocated; only the first ``n`` rows are valid.
+    n : int
+    meta : dict
+        Run metadata (JSON-serialisable): vehicle, experiment, versions,
+        seed, ``stop_reason``, ...
+    """
+    names: list
+    units: list
+    data: np.ndarray
+    n: int = 0
+    meta: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Column ``name`` (a view of the valid rows)."""
+        try:
+            i = self.names.index(name)
+        except ValueError:
+            close = difflib.get_close_matches(name, self.names, n=4)
+            raise KeyError(f"channel {name!r} was not recorded" + (f"; did you mean {close}?" if close else ""))
+        return self.data[:self.n, i]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.names
+
+    @property
+    def values(self) -> np.ndarray:
+        """The valid rows, (n, n_channels)."""
+        return self.data[:self.n]
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        return {n: self.data[:self.n, i] for i, n in enumerate(self.names)}
+
+    def to_pandas(self):
+        """A ``pandas.DataFrame`` (needs pandas), units in ``df.attrs['units']``."""
+        import pandas as pd
+        df = pd.DataFrame(self.values, columns=self.names)
+        df.attrs["units"] = dict(zip(self.names, self.units))
+        df.attrs["meta"] = self.meta
+        return df
+
+    def save(self, path: str | Path) -> Path:
+        """Write a Parquet file (one float64 column per channel).
+
+        Column metadata ``unit``; file metadata ``hla_mj`` (JSON of
+        :attr:`meta`) and ``hla_mj_units``.
+        """
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        path = Path(path)
+        fields = [pa.field(n, pa.float64(), metadata={"unit": u}) for n, u in zip(self.names, self.units)]
+        meta = {"hla_mj": json.dumps(self.meta, default=_json_default),
+                "hla_mj_units": json.dumps(dict(zip(self.names, self.units)))}
+        schema = pa.schema(fields, metadata=meta)
+        cols = [pa.array(np.ascontiguousarray(self.data[:self.n, i])) for i in range(len(self.names))]
+        pq.write_table(pa.Table.from_arrays(cols, schema=schema), path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Recording":
+        """Read a file written by :meth:`save`."""
+        import pyarrow.parquet as pq
+        t = pq.read_table(path)
+        names = list(t.column_names)
+        md = t.schema.metadata or {}
+        units_map = json.loads(md.get(b"hla_mj_units", b"{}"))
+        meta = json.loads(md.get(b"hla_mj", b"{}"))
+        data = np.column_stack([t.column(n).to_numpy() for n in names]) if names else np.zeros((0, 0))
+        return cls(names, [units_map.get(n, "") for n in names], data, data.shape[0], meta)
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    if isinstance(o, Path):
+        return str(o)
+    if isinstance(o, (set, frozenset)):
+        return sorted(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+class Recorder:
+    """Records chosen channels of a ship every ``decimation`` steps.
+
+    Parameters
+    ----------
+    catalogue : Catalogue
+    channels : list of str, optional
+        Names/patterns/groups (:meth:`Catalogue.select`); default ``"basic"``.
+    capacity : int
+        Rows to preallocate (samples).
+    """
+
+    def __init__(self, catalogue: Catalogue, channels=None, capacity: int = 1000):
+        self.catalogue = catalogue
+        self.names = catalogue.select(channels)
+        chans = [catalogue.channels[n] for n in self.names]
+        by_src: dict[str, tuple[list, list, list]] = {}
+        for j, c in enumerate(chans):
+            dst, idx, sc = by_src.setdefault(c.source, ([], [], []))
+            dst.append(j)
+            idx.append(c.index)
+            sc.append(c.scale)
+        self._plan = [(catalogue.sources[s].fn, np.array(d), np.array(i), np.array(k))
+                      for s, (d, i, k) in by_src.items()]
+        self.needs_forward = any(catalogue.sources[s].needs_forward for s in by_src)
+        self.recording = Recording(self.names, [c.unit for c in chans],
+                                   np.full((max(int(capacity), 1), len(chans)), np.nan))
+
+    def sample(self, ship=None) -> np.ndarray:
+        """Record one row now; returns it. Grows the array if it is full."""
+        ship = ship if ship is not None else self.catalogue.ship
+        rec = self.recording
+        if self.needs_forward:
+            mujoco.mj_forward(ship.model, ship.data)
+        else:
+            mujoco.mj_kinematics(ship.model, ship.data)
+        if rec.n >= rec.data.shape[0]:
+            rec.data = np.vstack([rec.data, np.full_like(rec.data, np.nan)])
+        row = rec.data[rec.n]
+        for fn, dst, idx, sc in self._plan:
+            row[dst] = np.asarray(fn(ship), dtype=float)[idx] * sc
+        rec.n += 1
+        return row
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)

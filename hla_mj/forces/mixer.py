@@ -1,0 +1,133 @@
+"""The mixer box: six acceleration commands to the 16 active LPU controls.
+
+As in the paper (Sec. II, Control Mixing), each command links a set of the
+16 active controls (per LPU: rotor collective, rotor lateral cyclic, rotor
+longitudinal cyclic, propeller collective):
+
+==========  ===========================================================
+command     linked controls (positive command -> positive acceleration)
+==========  ===========================================================
+surge       all propeller collectives, plus rotor longitudinal cyclics
+            (forward tilt) times the longitudinal crossfeed ratio
+sway        all rotor lateral cyclics (tilt right), nothing else
+heave       all rotor collectives. Positive heave raises the collectives
+            (upward acceleration, -z); the other five follow +axis
+roll        side-to-side differential rotor collectives (left up for +p)
+pitch       fore-and-aft differential rotor collectives (front up for +q)
+yaw         side-to-side differential propeller collectives (left up for
+            +r, nose right) plus differential rotor longitudinal cyclics
+==========  ===========================================================
+
+LPU numbering: 1 front-right, 2 front-left, 3 rear-left, 4 rear-right.
+Control index ``4 * (lpu - 1) + k`` with k = 0 rotor collective, 1 lateral
+cyclic, 2 longitudinal cyclic, 3 propeller collective. All angles in rad.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from hla_mj.core import units
+from hla_mj.core.validation import get_float
+
+__all__ = ["COMMANDS", "CONTROL_KINDS", "CONTROL_NAMES", "MixerParams", "mix",
+           "mixing_matrix"]
+
+COMMANDS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+CONTROL_KINDS = ("rotor_collective", "rotor_lateral_cyclic", "rotor_longitudinal_cyclic",
+                 "propeller_collective")
+CONTROL_NAMES = tuple(f"lpu{i + 1}_{k}" for i in range(4) for k in CONTROL_KINDS)
+
+# Geometry signs of the four LPUs: front (+1) / rear (-1), right (+1) / left (-1).
+_FRONT = np.array([1.0, 1.0, -1.0, -1.0])
+_RIGHT = np.array([1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class MixerParams:
+    """Mixer gains and control limits (SI: rad).
+
+    Attributes
+    ----------
+    matrix : ndarray (16, 6)
+        Control deflection per unit command, rad/rad.
+    lower, upper : ndarray (16,)
+        Control limits, rad.
+    longitudinal_crossfeed : float
+        Rotor longitudinal cyclic per unit propeller collective in surge.
+    """
+    matrix: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    longitudinal_crossfeed: float
+    yaw_cyclic_ratio: float
+    gains: tuple  # (surge, sway, heave, roll, pitch, yaw) channel gains
+
+    @classmethod
+    def from_toml(cls, mixer: Mapping, rotor: Mapping, propeller: Mapping,
+                  path: str = "mixer") -> "MixerParams":
+        """Build from the ``[mixer]``, ``[rotor]`` and ``[propeller]`` tables."""
+        xf = get_float(mixer, "longitudinal_crossfeed", path, 0.0, 5.0)
+        ycr = get_float(mixer, "yaw_cyclic_ratio", path, 0.0, 5.0)
+        gains = {c: get_float(mixer, f"{c}_gain", path, 0.0, 10.0, lo_open=True) for c in COMMANDS}
+        cmin = get_float(rotor, "collective_min_deg", "rotor", -10.0, 20.0, unit="deg")
+        cmax = get_float(rotor, "collective_max_deg", "rotor", cmin, 30.0, lo_open=True, unit="deg")
+        lat = get_float(rotor, "lateral_cyclic_limit_deg", "rotor", 0.0, 30.0, lo_open=True, unit="deg")
+        lon = get_float(rotor, "longitudinal_cyclic_limit_deg", "rotor", 0.0, 30.0, lo_open=True, unit="deg")
+        pmin = get_float(propeller, "collective_min_deg", "propeller", -30.0, 30.0, unit="deg")
+        pmax = get_float(propeller, "collective_max_deg", "propeller", pmin, 60.0, lo_open=True, unit="deg")
+        lower = np.tile([cmin, -lat, -lon, pmin], 4) * units.DEG
+        upper = np.tile([cmax, lat, lon, pmax], 4) * units.DEG
+        return cls(mixing_matrix(gains, xf, ycr), lower, upper, xf, ycr,
+                   tuple(gains[c] for c in COMMANDS))
+
+    def with_crossfeed(self, crossfeed: float) -> "MixerParams":
+        """A copy with another longitudinal crossfeed ratio (trade studies)."""
+        g = dict(zip(COMMANDS, self.gains))
+        return MixerParams(mixing_matrix(g, crossfeed, self.yaw_cyclic_ratio), self.lower,
+                           self.upper, float(crossfeed), self.yaw_cyclic_ratio, self.gains)
+
+
+def mixing_matrix(gains: Mapping[str, float], crossfeed: float, yaw_cyclic_ratio: float) -> np.ndarray:
+    """The (16, 6) matrix from commands (surge, sway, heave, roll, pitch, yaw) to controls."""
+    K = np.zeros((4, 4, 6))  # lpu, control kind, command
+    K[:, 3, 0] = gains["surge"]
+    K[:, 2, 0] = gains["surge"] * crossfeed
+    K[:, 1, 1] = gains["sway"]
+    K[:, 0, 2] = gains["heave"]
+    K[:, 0, 3] = -gains["roll"] * _RIGHT
+    K[:, 0, 4] = gains["pitch"] * _FRONT
+    K[:, 3, 5] = -gains["yaw"] * _RIGHT
+    K[:, 2, 5] = -gains["yaw"] * yaw_cyclic_ratio * _RIGHT
+    return K.reshape(16, 6)
+
+
+def mix(p: MixerParams, commands: np.ndarray, direct: np.ndarray | None = None,
+        out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Controls from commands, clipped to the limits.
+
+    Parameters
+    ----------
+    p : MixerParams
+    commands : array (..., 6)
+        Surge, sway, heave, roll, pitch, yaw commands, rad.
+    direct : array (..., 16), optional
+        Direct control inputs added to the mixer output before clipping, rad.
+    out : array (..., 16), optional
+        Output buffer.
+
+    Returns
+    -------
+    controls : array (..., 16)
+        Clipped controls, rad.
+    clipped : array (..., 16) of int8
+        +1 where the upper limit clipped, -1 the lower, 0 otherwise.
+    """
+    raw = np.matmul(commands, p.matrix.T)
+    if direct is not None:
+        raw = raw + direct
+    controls = np.clip(raw, p.lower, p.upper, out=out)
+    clipped = (raw > p.upper).astype(np.int8) - (raw < p.lower).astype(np.int8)
+    return controls, clipped

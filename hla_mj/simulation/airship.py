@@ -1,0 +1,557 @@
+"""The adapter between MuJoCo and hla_mj's force models.
+
+:class:`Airship` owns one ``MjModel``/``MjData`` pair built from a vehicle
+definition and injects every model force through MuJoCo's control callback
+(``mjcb_control``), which runs inside ``mj_forward`` after the position and
+velocity stages and before the accelerations are computed:
+
+1. kinematics: the hull's body-axis velocity and rates, the velocity of each
+   component point (hull c.v., two tail panels, four rotor hubs, four
+   propeller hubs, the rigid payload) relative to the local air (the wind
+   field evaluated at each point, plus the gust ``ctrl`` channels);
+2. the pure force models (``hla_mj.forces``) evaluated in batches;
+3. buoyancy at the c.v.; cable tensions through the tendon Jacobian;
+4. the hull's added mass, solved exactly with MuJoCo's own mass matrix:
+   ``(M + A) qacc = f`` where ``A = J^T M_A J``; the force
+   ``-A qacc`` is written with the rest, so the accelerations MuJoCo then
+   computes are those of the augmented mass matrix in the same step (never
+   a force lagged by a step), and ``mjd_transitionFD`` sees it too.
+
+Everything goes into ``qfrc_passive`` by assignment (MuJoCo's own passive
+forces are absent from these models: no joint springs or dampers, tendon
+stiffness and damping zero, fluid model off; checked at set-up). Because it
+is an assignment, re-running the callback, as finite differencing does on
+every perturbation, never double-counts.
+
+Frames: MuJoCo world z up and body y left, z up; the force models use the
+paper's body axes (x fwd, y right, z down). Both differ by flipping y and z
+(:mod:`hla_mj.core.frames`).
+
+The callback is global in MuJoCo; a dispatcher routes each call to the
+:class:`Airship` owning that ``MjData``, so many vehicles can live in one
+process.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from hla_mj.core import units
+from hla_mj.forces.cable import cable_tension
+from hla_mj.forces.hull import hull_forces
+from hla_mj.forces.parasite import flat_plate_drag
+from hla_mj.forces.payload import payload_forces
+from hla_mj.forces.propeller import propeller_forces
+from hla_mj.forces.rotor import rotor_forces
+from hla_mj.forces.tail import tail_forces, tail_panel_geometry
+from hla_mj.core.frames import S, euler_from_R
+from hla_mj.core.mathutil import cross3, skew
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms
+from hla_mj.forces.mixer import mix
+from hla_mj.vehicle.mjcf import CTRL_NAMES, build_model
+from hla_mj.vehicle.definition import Vehicle, load_vehicle
+from hla_mj.atmosphere.wind import WindField
+
+__all__ = ["Airship", "SimulationDiverged", "ComponentLoads", "N_CMD", "N_CTL", "N_GUST"]
+
+N_CMD, N_CTL, N_GUST = 6, 16, 6
+_FLIP = np.array([1.0, -1.0, -1.0])
+
+# Rows of the component-point table.
+P_HULL, P_TAIL, P_ROTOR, P_PROP, P_PAYLOAD = 0, slice(1, 3), slice(3, 7), slice(7, 11), 11
+
+_SIMS: dict[int, "Airship"] = {}
+_INSTALLED = [False]
+
+
+def _dispatch(m, d) -> None:
+    sim = _SIMS.get(id(d))
+    if sim is not None:
+        sim._callback(m, d)
+
+
+def _install() -> None:
+    cur = mujoco.get_mjcb_control()
+    if cur is not None and cur is not _dispatch:
+        raise RuntimeError("another mjcb_control callback is installed; hla_mj needs MuJoCo's "
+                           "control callback for its forces")
+    if cur is None:
+        mujoco.set_mjcb_control(_dispatch)
+    _INSTALLED[0] = True
+
+
+class SimulationDiverged(RuntimeError):
+    """The simulation left the physical range; carries the time and state."""
+
+    def __init__(self, message: str, time_s: float, state: dict):
+        super().__init__(message)
+        self.time_s = time_s
+        self.state = state
+
+
+@dataclass
+class ComponentLoads:
+    """The loads of the last callback evaluation (SI, paper body axes).
+
+    Attributes are references to arrays updated in place each evaluation:
+    copy them to keep a value.
+    """
+    v_rel_b: np.ndarray          #: (n_points, 3) m/s, point velocity relative to air
+    force_b: np.ndarray          #: (n_points, 3) N, force at each point
+    moment_b: np.ndarray         #: (n_points, 3) N m, moment at each point (about it)
+    controls: np.ndarray         #: (16,) rad, after clipping
+    clipped: np.ndarray          #: (16,) int8, +1 upper / -1 lower limit hit
+    rotor: Any = None            #: the rotor model's output (thrust, power, flapping, ...)
+    propeller: Any = None        #: the propeller model's output
+    cable_tension: np.ndarray | None = None  #: (4,) N
+    payload_force_b: np.ndarray | None = None   #: (3,) N, payload axes
+    payload_moment_b: np.ndarray | None = None  #: (3,) N m
+    buoyancy: float = 0.0        #: N
+
+
+class Airship:
+    """One vehicle in MuJoCo with hla_mj's forces.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        Default: the built-in BQR (:func:`hla_mj.vehicle.definition.load_vehicle`).
+    config : {"unloaded", "loaded", "slung", "payload-only"}
+    wind : WindField, optional
+        Default: calm air.
+    aero : bool
+        Hull, tail, payload and parasite aerodynamics on (default True).
+    rotors : bool
+        Rotor and propeller forces on (default True).
+    buoyancy : bool
+        Buoyancy on (default True).
+    added_mass : bool
+        Apparent mass and inertia on (default True).
+
+    Examples
+    --------
+    >>> from hla_mj import Airship
+    >>> ship = Airship(config="unloaded")
+    >>> ship.step(100)
+    >>> ship.flight_state()["theta_deg"]  # doctest: +SKIP
+    """
+
+    def __init__(self, vehicle: Vehicle | None = None, config: str = "unloaded",
+                 wind: WindField | None = None, *, aero: bool = True, rotors: bool = True,
+                 buoyancy: bool = True, added_mass: bool = True):
+        self.vehicle = vehicle if vehicle is not None else load_vehicle()
+        self.config = config
+        self.model = build_model(self.vehicle, config)
+        self.data = mujoco.MjData(self.model)
+        self.enable = {"aero": aero, "rotors": rotors, "buoyancy": buoyancy,
+                       "added_mass": added_mass}
+        self._check_model()
+        self._setup()
+        self.set_wind(wind if wind is not None else WindField())
+        _install()
+        _SIMS[id(self.data)] = self
+        mujoco.mj_forward(self.model, self.data)
+        self.initial_state = self.get_state()
+
+    # ------------------------------------------------------------------ set-up
+    def _check_model(self) -> None:
+        m = self.model
+        if m.opt.density != 0.0 or m.opt.viscosity != 0.0:
+            raise ValueError("MuJoCo's fluid model must stay off (density 0): hla_mj owns aerodynamics")
+        if np.any(m.jnt_stiffness) or np.any(m.dof_damping) or np.any(m.tendon_stiffness) \
+                or np.any(m.tendon_damping) or np.any(m.dof_armature):
+            raise ValueError("the model has MuJoCo passive elements; hla_mj writes qfrc_passive "
+                             "itself and would overwrite them")
+        if np.any(m.actuator_gainprm) or np.any(m.actuator_biasprm):
+            raise ValueError("hla_mj's ctrl channels must be zero-gain actuators")
+        names = tuple(m.actuator(i).name for i in range(m.nu))
+        if names != CTRL_NAMES:
+            raise ValueError("the model's actuators are not hla_mj's ctrl channels")
+
+    def _setup(self) -> None:
+        m, v = self.model, self.vehicle
+        comp = v.components
+        self.hull_id = m.body("hull").id
+        jnt = m.body_jntadr[self.hull_id]
+        self.hull_free = bool(m.body_jntnum[self.hull_id] == 1)
+        self.hull_dof = int(m.jnt_dofadr[jnt]) if self.hull_free else -1
+        self.has_payload_body = "payload" in [m.body(i).name for i in range(m.nbody)]
+        self.payload_id = m.body("payload").id if self.has_payload_body else -1
+        self.payload_free = self.has_payload_body and m.body_jntnum[self.payload_id] == 1
+        self.payload_dof = (int(m.jnt_dofadr[m.body_jntadr[self.payload_id]])
+                            if self.payload_free else -1)
+        self.rigid_payload = self.has_payload_body and not self.payload_free
+        self.cable_ids = np.array([i for i in range(m.ntendon) if m.tendon(i).name.startswith("cable_")],
+                                  dtype=int)
+
+        # Component points in hull axes (paper FRD), from the c.v.
+        tail_geo = tail_panel_geometry(comp["tail"])
+        pts = [np.zeros(3), *tail_geo["position_b"], *v.lpu.rotor_hub_b, *v.lpu.prop_hub_b]
+        groups = ["hull", "tail", "tail"] + ["rotor"] * 4 + ["propeller"] * 4
+        if self.rigid_payload:
+            pts.append(v.payload.cg_b)
+            groups.append("payload")
+        self.points_b = np.array(pts)                      # FRD
+        self._r_flu = self.points_b * _FLIP                # FLU (MuJoCo hull frame)
+        # Points whose rotation-induced velocity each component sees: its own,
+        # except the tail panels with the "station" kinematics (TailParams).
+        r_vel = self.points_b.copy()
+        r_vel[P_TAIL] = tail_geo["velocity_point_b"]
+        self._r_vel_flu = r_vel * _FLIP
+        self.point_groups = tuple(groups)
+        n = len(pts)
+        self._rho = v.rho
+        # Force-model parameters, looked up once here, never in the step.
+        self._hull_p, self._tail_p = comp["hull"], comp["tail"]
+        self._rotor_p, self._prop_p = comp["rotor"], comp["propeller"]
+        self._payload_p = comp["payload"]
+        #: The mixer in use (trim swaps in one without limits to measure saturation).
+        self.mixer = v.mixer
+        #: Payload aerodynamics on (the paper neglects them in its performance trims).
+        self.payload_aero = True
+        self._am = np.asarray(v.added_mass["diag"], dtype=float)
+        self._buoy = v.displaced_air_weight   # with gravity on the gas body: net = gross lift
+        self._drag_area = v.vehicle_drag_area / 4.0
+        self._rdir = v.lpu.rotor_direction
+        self._pdir = v.lpu.prop_direction
+        c, s = math.cos(v.payload.pitch), math.sin(v.payload.pitch)
+        self._Rp_rel = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # payload -> hull (FRD)
+        self._payload_buoy = v.rho * v.g * float(np.prod(v.payload.size))
+
+        self.loads = ComponentLoads(v_rel_b=np.zeros((n, 3)), force_b=np.zeros((n, 3)),
+                                    moment_b=np.zeros((n, 3)), controls=np.zeros(16),
+                                    clipped=np.zeros(16, dtype=np.int8))
+        nv = m.nv
+        self._qf = np.zeros(nv)
+        self._M = np.zeros((nv, nv))
+        self._A = np.zeros((nv, nv))
+        self._xfrc_tmp = np.zeros(nv)
+        if self.hull_free:
+            a = self.hull_dof
+            # Added inertia (body axes, diagonal: the same in MuJoCo's and the paper's axes).
+            self._A[a + 3:a + 6, a + 3:a + 6] = np.diag(self._am[3:])
+        self._R_fixed = None
+        mujoco.mj_forward(m, self.data)
+        if not self.hull_free:
+            self._R_fixed = self.data.xmat[self.hull_id].reshape(3, 3).copy()
+        # Vehicle (hull subtree) c.g. in hull FLU axes: constant for the rigid tree.
+        R = self.data.xmat[self.hull_id].reshape(3, 3)
+        self.cg_flu = R.T @ (self.data.subtree_com[self.hull_id] - self.data.xpos[self.hull_id])
+
+    def set_wind(self, wind: WindField) -> None:
+        """Replace the wind field."""
+        self.wind = wind
+        self._wind_eval = None if wind.is_calm else wind.bind(self.point_groups)
+        self._pay_wind_eval = (None if wind.is_calm or not self.payload_free
+                               else wind.bind(("payload",)))
+        self._hull_wind_eval = None if wind.is_calm else wind.bind(("hull",))
+
+    def close(self) -> None:
+        """Detach from MuJoCo's callback (the model stays usable without forces)."""
+        _SIMS.pop(id(self.data), None)
+
+    def __del__(self):
+        try:
+            _SIMS.pop(id(self.data), None)
+        except Exception:
+            pass
+
+    # ------------------------------------------------------------------ the hot path
+    def _callback(self, m, d) -> None:
+        qf = self._qf
+        qf[:] = 0.0
+        en = self.enable
+        loads = self.loads
+        ctrl = d.ctrl
+        rho = self._rho
+        if self.hull_free:
+            a = self.hull_dof
+            R = d.xmat[self.hull_id].reshape(3, 3)
+            v_o = d.qvel[a:a + 3]
+            w_flu = d.qvel[a + 3:a + 6]
+        else:
+            R = self._R_fixed
+            v_o = np.zeros(3)
+            w_flu = np.zeros(3)
+        # 1. velocity of every point relative to the air, hull FLU axes
+        V = (v_o @ R) + self._r_vel_flu @ skew(w_flu).T
+        if self._wind_eval is not None:
+            p_w = d.xpos[self.hull_id] + self._r_flu @ R.T
+            V -= (self._wind_eval(d.time, p_w * _FLIP) * _FLIP) @ R
+        Vf = V * _FLIP                                        # paper body axes
+        Vf[0:1] -= ctrl[22:25]
+        Vf[P_ROTOR] -= ctrl[22:25]
+        Vf[P_PROP] -= ctrl[22:25]
+        Vf[P_TAIL] -= ctrl[25:28]
+        wf = w_flu * _FLIP
+        loads.v_rel_b[:] = Vf
+        F = loads.force_b
+        Mo = loads.moment_b
+        F[:] = 0.0
+        Mo[:] = 0.0
+
+        # 2. force models, paper axes
+        if en["aero"]:
+            F[0], Mo[0] = hull_forces(self._hull_p, Vf[0], wf, rho)
+            F[P_TAIL], Mo[P_TAIL] = tail_forces(self._tail_p, Vf[P_TAIL], rho)
+            F[P_PROP] += flat_plate_drag(self._drag_area, Vf[P_PROP], rho)
+            if self.rigid_payload and self.payload_aero:
+                vp = Vf[P_PAYLOAD] @ self._Rp_rel                    # hull -> payload axes
+                fp, mp = payload_forces(self._payload_p, vp, wf @ self._Rp_rel, rho)
+                F[P_PAYLOAD] += self._Rp_rel @ fp
+                Mo[P_PAYLOAD] += self._Rp_rel @ mp
+        controls, clipped = mix(self.mixer, ctrl[0:6], ctrl[6:22], out=loads.controls)
+        loads.clipped[:] = clipped
+        if en["rotors"]:
+            rot = rotor_forces(self._rotor_p, Vf[P_ROTOR], wf, controls[0::4],
+                               controls[1::4], controls[2::4], self._rdir, rho)
+            prop = propeller_forces(self._prop_p, Vf[P_PROP], wf,
+                                    controls[3::4], self._pdir, rho)
+            F[P_ROTOR] += rot.force_b
+            Mo[P_ROTOR] += rot.moment_b
+            F[P_PROP] += prop.force_b
+            Mo[P_PROP] += prop.moment_b
+            loads.rotor, loads.propeller = rot, prop
+        if en["added_mass"] and self.hull_free:
+            # Kirchhoff velocity terms, and the frame term M11 (omega x v_r) that
+            # appears because MuJoCo's qacc is the inertial (not body-axis)
+            # acceleration of the origin.
+            fk, mk = kirchhoff_velocity_terms(self._am, Vf[0], wf)
+            F[0] += fk + self._am[:3] * cross3(wf, Vf[0])
+            Mo[0] += mk
+
+        # 3. sum about the hull origin (the c.v.), MuJoCo axes
+        F_flu = F * _FLIP
+        M_flu = Mo * _FLIP
+        F_tot = F_flu.sum(0)
+        M_tot = (cross3(self._r_flu, F_flu) + M_flu).sum(0)
+        if self.hull_free:
+            qf[a:a + 3] = R @ F_tot
+            qf[a + 3:a + 6] = M_tot
+            if en["buoyancy"]:
+                qf[a + 2] += self._buoy
+        loads.buoyancy = self._buoy if en["buoyancy"] else 0.0   # displaced-air weight, N
+
+        if self.payload_free:
+            self._payload_and_cables(m, d, qf)
+
+        # 4. added mass: exact solve with the augmented mass matrix
+        if en["added_mass"] and self.hull_free:
+            self._added_mass_solve(m, d, qf, R)
+        d.qfrc_passive[:] = qf
+
+    def _payload_and_cables(self, m, d, qf: np.ndarray) -> None:
+        b = self.payload_dof
+        Rp = d.xmat[self.payload_id].reshape(3, 3)
+        if self.enable["aero"] and self.payload_aero:
+            vp = d.qvel[b:b + 3] @ Rp
+            if self._pay_wind_eval is not None:
+                vp = vp - (self._pay_wind_eval(d.time, d.xpos[self.payload_id][None, :] * _FLIP)[0] * _FLIP) @ Rp
+            fp, mp = payload_forces(self._payload_p, vp * _FLIP,
+                                    d.qvel[b + 3:b + 6] * _FLIP, self._rho)
+            self.loads.payload_force_b, self.loads.payload_moment_b = fp, mp
+            qf[b:b + 3] += Rp @ (fp * _FLIP)
+            qf[b + 3:b + 6] += mp * _FLIP
+        if self.enable["buoyancy"]:
+            qf[b + 2] += self._payload_buoy
+        ids = self.cable_ids
+        sl = self.vehicle.payload.sling
+        T = cable_tension(d.ten_length[ids], d.ten_velocity[ids], sl.rest_length, sl.stiffness, sl.damping)
+        self.loads.cable_tension = T
+        J = d.ten_J.reshape(m.ntendon, m.nv)[ids]
+        qf -= T @ J
+
+    def _added_mass_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
+        a = self.hull_dof
+        A = self._A
+        am = self._am
+        A[a:a + 3, a:a + 3] = (R * am[:3]) @ R.T       # R M11 R^T; the rotational block is constant
+        f = qf - d.qfrc_bias + d.qfrc_applied
+        if d.xfrc_applied.any():
+            f = f + self._xfrc_generalized(m, d)
+        mujoco.mj_fullM(m, d, self._M)
+        qacc = np.linalg.solve(self._M + A, f)
+        qf -= A @ qacc
+
+    def _xfrc_generalized(self, m, d) -> np.ndarray:
+        out = self._xfrc_tmp
+        out[:] = 0.0
+        for i in np.flatnonzero(np.any(d.xfrc_applied != 0.0, axis=1)):
+            mujoco.mj_applyFT(m, d, d.xfrc_applied[i, :3], d.xfrc_applied[i, 3:], d.xipos[i], int(i), out)
+        return out
+
+    # ------------------------------------------------------------------ use
+    def forward(self) -> None:
+        """``mj_forward``: recompute all forces and accelerations."""
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps; raise :class:`SimulationDiverged` if it blows up.
+
+        On return the kinematics (positions, orientations) are those of the
+        new state, so :meth:`flight_state` reads it directly. A divergence is
+        reported with the time it happened and the last finite state (MuJoCo
+        resets the state when its accelerations blow up).
+        """
+        m, d = self.model, self.data
+        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        n_bad = bad.number
+        for _ in range(n):
+            t = d.time
+            mujoco.mj_step(m, d)
+            if bad.number != n_bad:
+                raise SimulationDiverged(f"simulation diverged at t = {t:.3f} s (MuJoCo: bad "
+                                         f"accelerations; state reset)", t, self.flight_state())
+        mujoco.mj_kinematics(m, d)
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
+                np.max(np.abs(d.qvel)) > 1e4:
+            raise SimulationDiverged(f"simulation diverged at t = {d.time:.3f} s", d.time,
+                                     self.flight_state())
+
+    def reset(self) -> None:
+        """Back to the initial state (time 0)."""
+        self.set_state(self.initial_state)
+
+    def get_state(self) -> np.ndarray:
+        """Full physics state (MuJoCo ``mjSTATE_FULLPHYSICS`` plus ctrl)."""
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_CTRL
+        s = np.zeros(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, s, spec)
+        return s
+
+    def set_state(self, state: np.ndarray) -> None:
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_CTRL
+        mujoco.mj_setState(self.model, self.data, np.asarray(state, dtype=float), spec)
+        mujoco.mj_forward(self.model, self.data)
+
+    # commands and controls -------------------------------------------------
+    def set_commands(self, commands_rad: np.ndarray) -> None:
+        """The six mixer commands (surge, sway, heave, roll, pitch, yaw), rad."""
+        self.data.ctrl[0:6] = commands_rad
+
+    def set_direct_controls(self, controls_rad: np.ndarray) -> None:
+        """Direct inputs added to the 16 mixer outputs, rad."""
+        self.data.ctrl[6:22] = controls_rad
+
+    def set_gust_inputs(self, hull_b: np.ndarray = (0, 0, 0), tail_b: np.ndarray = (0, 0, 0)) -> None:
+        """Uniform gust velocity (body axes, m/s) at the hull (with rotors) and at the tail."""
+        self.data.ctrl[22:25] = hull_b
+        self.data.ctrl[25:28] = tail_b
+
+    # flight state in the paper's terms --------------------------------------
+    def set_flight_state(self, *, u: float = 0.0, v: float = 0.0, w: float = 0.0,
+                         p: float = 0.0, q: float = 0.0, r: float = 0.0, phi: float = 0.0,
+                         theta: float = 0.0, psi: float = 0.0, altitude_m: float | None = None) -> None:
+        """Set the hull's attitude and the body-axis velocity of the vehicle c.g. (SI)."""
+        from hla_mj.core.frames import quat_mj_from_euler
+        d = self.data
+        if not self.hull_free:
+            raise ValueError("the hull is fixed in this configuration (payload-only)")
+        a = self.hull_dof
+        qa = self.model.jnt_qposadr[self.model.body_jntadr[self.hull_id]]
+        quat = quat_mj_from_euler(phi, theta, psi)
+        d.qpos[qa + 3:qa + 7] = quat
+        if altitude_m is not None:
+            d.qpos[qa + 2] = altitude_m
+        Rm = np.zeros(9)
+        mujoco.mju_quat2Mat(Rm, quat)
+        Rm = Rm.reshape(3, 3)
+        w_flu = np.array([p, -q, -r])
+        v_cg_flu = np.array([u, -v, -w])
+        v_o_flu = v_cg_flu - np.cross(w_flu, self.cg_flu)
+        d.qvel[a:a + 3] = Rm @ v_o_flu
+        d.qvel[a + 3:a + 6] = w_flu
+        if self.payload_free:
+            self._place_payload_rigidly(Rm, d.qpos[qa:qa + 3].copy(), d.qvel[a:a + 3].copy(), w_flu)
+        mujoco.mj_forward(self.model, self.data)
+
+    def _place_payload_rigidly(self, Rm, x_o, v_o, w_flu) -> None:
+        """Put the slung payload at its nominal pose under the hull, moving with it."""
+        from hla_mj.vehicle.mjcf import _quat_of_pitch
+        m, d = self.model, self.data
+        pa = m.jnt_qposadr[m.body_jntadr[self.payload_id]]
+        b = self.payload_dof
+        r = self.vehicle.payload.cg_b * _FLIP
+        d.qpos[pa:pa + 3] = x_o + Rm @ r
+        qrel = np.array(_quat_of_pitch(self.vehicle.payload.pitch))
+        qh = np.zeros(4)
+        mujoco.mju_mat2Quat(qh, Rm.ravel())
+        qp = np.zeros(4)
+        mujoco.mju_mulQuat(qp, qh, qrel)
+        d.qpos[pa + 3:pa + 7] = qp
+        d.qvel[b:b + 3] = v_o + Rm @ np.cross(w_flu, r)
+        Rrel = np.zeros(9)
+        mujoco.mju_quat2Mat(Rrel, qrel)
+        d.qvel[b + 3:b + 6] = Rrel.reshape(3, 3).T @ w_flu
+
+    def flight_state(self) -> dict:
+        """The vehicle's state in the paper's terms and units (ft, deg, s).
+
+        Velocities are those of the vehicle c.g. (hull with LPUs and, when
+        rigid, the payload) in body axes x fwd, y right, z down; alpha and
+        beta as the paper defines them, atan(w/u) and atan(v/u), from the
+        velocity relative to the air at the c.g.
+        """
+        d = self.data
+        if self.hull_free:
+            a = self.hull_dof
+            R = d.xmat[self.hull_id].reshape(3, 3)
+            v_o, w_flu = d.qvel[a:a + 3], d.qvel[a + 3:a + 6]
+        else:
+            R, v_o, w_flu = self._R_fixed, np.zeros(3), np.zeros(3)
+        v_cg = (v_o @ R + np.cross(w_flu, self.cg_flu)) * _FLIP
+        w_b = w_flu * _FLIP
+        eul = euler_from_R(S @ R @ S)
+        x_cg_w = d.xpos[self.hull_id] + R @ self.cg_flu
+        air = v_cg - self._wind_body(R, x_cg_w)
+        vn = R @ (v_cg * _FLIP) * _FLIP  # NED velocity of the c.g.
+        ft = 1.0 / units.FT
+        deg = 1.0 / units.DEG
+        return {
+            "t_s": float(d.time),
+            "u_ft_s": float(v_cg[0] * ft), "v_ft_s": float(v_cg[1] * ft), "w_ft_s": float(v_cg[2] * ft),
+            "p_deg_s": float(w_b[0] * deg), "q_deg_s": float(w_b[1] * deg), "r_deg_s": float(w_b[2] * deg),
+            "phi_deg": float(eul[0] * deg), "theta_deg": float(eul[1] * deg), "psi_deg": float(eul[2] * deg),
+            "h_ft": float(x_cg_w[2] * ft), "hdot_ft_s": float(-vn[2] * ft),
+            "airspeed_ft_s": float(np.linalg.norm(air)) * ft,
+            "alpha_deg": math.degrees(math.atan2(air[2], air[0])) if air[0] or air[2] else 0.0,
+            "beta_deg": math.degrees(math.atan2(air[1], air[0])) if air[0] or air[1] else 0.0,
+        }
+
+    def _wind_body(self, R: np.ndarray, x_w: np.ndarray) -> np.ndarray:
+        if self._hull_wind_eval is None:
+            return np.zeros(3)
+        w_e = self._hull_wind_eval(self.data.time, (x_w * _FLIP)[None, :])[0]
+        return ((w_e * _FLIP) @ R) * _FLIP
+
+    # mass properties from the compiled model --------------------------------
+    def mass_properties(self) -> dict:
+        """Mass, c.g. and inertia of the vehicle (hull subtree) from the MuJoCo model.
+
+        Returns SI values in the paper's body axes from the hull c.v.
+        """
+        m, d = self.model, self.data
+        R = d.xmat[self.hull_id].reshape(3, 3)
+        bodies = [i for i in range(m.nbody) if self._in_hull_tree(i)]
+        mass = float(sum(m.body_mass[i] for i in bodies))
+        com_w = d.subtree_com[self.hull_id]
+        I = np.zeros((3, 3))
+        for i in bodies:
+            Ri = d.ximat[i].reshape(3, 3)
+            Ii = Ri @ np.diag(m.body_inertia[i]) @ Ri.T
+            rr = d.xipos[i] - com_w
+            I += Ii + m.body_mass[i] * (rr @ rr * np.eye(3) - np.outer(rr, rr))
+        I_b = S @ (R.T @ I @ R) @ S
+        return {"mass": mass, "cg_b": self.cg_flu * _FLIP, "inertia_b": I_b}
+
+    def _in_hull_tree(self, i: int) -> bool:
+        m = self.model
+        while i > 0:
+            if i == self.hull_id:
+                return True
+            i = m.body_parentid[i]
+        return False

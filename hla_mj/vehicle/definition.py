@@ -1,0 +1,424 @@
+"""Vehicle definition: load, validate and convert a vehicle TOML file.
+
+A vehicle file (``models/<vehicle>/vehicle.toml``) holds every parameter in
+the paper's units with the unit in the key. :func:`load_vehicle` reads it,
+checks every field (a missing, non-numeric, non-finite or out-of-range value
+raises :class:`~hla_mj.core.validation.ParameterError` naming the field and the
+accepted range), converts to SI once, and derives what follows from it
+(buoyancy, added mass, cable rest lengths). Positions are body axes of the
+paper (x forward, y right, z down) measured from the hull centre of volume.
+"""
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from hla_mj.core import units
+from hla_mj.forces.added_mass import spheroid_added_mass
+from hla_mj.core.geometry import hull_volume
+from hla_mj.forces.mixer import MixerParams
+from hla_mj.core.validation import (ParameterError, get_bool, get_float, get_int, get_str, get_table, get_vec)
+
+__all__ = ["CONFIGURATIONS", "Vehicle", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
+           "default_vehicle_path", "models_dir"]
+
+CONFIGURATIONS = ("unloaded", "loaded", "slung", "payload-only")
+
+
+def models_dir() -> Path:
+    """Folder of the built-in vehicle models (installed as ``hla_mj.models``)."""
+    try:
+        p = Path(str(resources.files("hla_mj.models")))
+        if (p / "bqr" / "vehicle.toml").exists():
+            return p
+    except ModuleNotFoundError:  # running from a source tree without install
+        pass
+    return Path(__file__).resolve().parent.parent / "models"
+
+
+def default_vehicle_path() -> Path:
+    """The built-in example vehicle (the paper's BQR)."""
+    return models_dir() / "bqr" / "vehicle.toml"
+
+
+@dataclass(frozen=True)
+class LPUDef:
+    """The four lift-propulsion units (SI, body axes from the c.v.)."""
+    mass: float                       #: kg, each
+    cg_b: np.ndarray                  #: (4, 3) m, LPU c.g.
+    inertia: float                    #: kg m^2, each, about its c.g. (isotropic)
+    rotor_hub_b: np.ndarray           #: (4, 3) m
+    prop_hub_b: np.ndarray            #: (4, 3) m
+    rotor_direction: np.ndarray       #: (4,) +1 counter-clockwise from above
+    prop_direction: np.ndarray        #: (4,) +1 clockwise from behind
+    engine_power: float               #: W, each
+    total_power_available: float      #: W
+
+
+@dataclass(frozen=True)
+class SlingDef:
+    """Cables between hull and payload (SI)."""
+    names: tuple
+    hull_points_b: np.ndarray         #: (4, 3) m, hull axes from the c.v.
+    payload_points_p: np.ndarray      #: (4, 3) m, payload axes from its c.g.
+    stiffness: float                  #: N/m, each cable
+    damping: float                    #: N s/m, each cable
+    rest_length: np.ndarray           #: (4,) m, unstretched lengths (derived)
+    static_tension: np.ndarray        #: (4,) N at the nominal hanging pose (derived)
+
+
+@dataclass(frozen=True)
+class PayloadDef:
+    """The slung cargo container (SI)."""
+    mass: float                       #: kg
+    size: np.ndarray                  #: (3,) m, length, width, height
+    inertia: np.ndarray               #: (3,) kg m^2, principal, uniform box
+    cg_b: np.ndarray                  #: (3,) m, c.g. of the hanging pose in hull axes from the c.v.
+    pitch: float                      #: rad, nominal (negative = nose down)
+    aero: Mapping[str, Any]
+    sling: SlingDef
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A validated vehicle definition in SI units.
+
+    Attributes
+    ----------
+    path : Path
+        The TOML file it came from.
+    toml : dict
+        The raw tables (paper units), for component models' own readers.
+    rho : float
+        Air density, kg/m^3.
+    g : float
+        Gravity, m/s^2.
+    hull_length, hull_diameter, hull_volume : float
+        m, m, m^3.
+    hull_mass : float
+        kg (structure and systems, gas excluded; with ``hull_weight_includes_gas`` the
+        gas is taken out of the file's hull weight).
+    hull_cg_b : ndarray (3,)
+        Hull structure c.g. from the c.v., m.
+    hull_inertia : ndarray (3,)
+        Principal moments of the hull structure about its c.g., kg m^2.
+    buoyancy : float
+        Gross static lift (displaced air minus gas), N, acting at the c.v.
+    gas_mass : float
+        Mass of the gas inside the envelope, kg: part of the hull's inertia.
+    displaced_air_weight : float
+        Weight of the air the hull displaces, N: the force applied at the c.v.
+        (with gravity on the gas mass it nets the gross lift).
+    added_mass : dict
+        From :func:`hla_mj.forces.added_mass.spheroid_added_mass` (SI).
+    lpu : LPUDef
+    payload : PayloadDef
+    mixer : MixerParams
+    timestep : float
+        s.
+    integrator : str
+    """
+    path: Path
+    toml: Mapping[str, Any]
+    rho: float
+    g: float
+    hull_length: float
+    hull_diameter: float
+    hull_volume: float
+    hull_profile_exponent: float
+    hull_mass: float
+    hull_cg_b: np.ndarray
+    hull_inertia: np.ndarray
+    gas_density: float
+    buoyancy: float
+    gas_mass: float
+    displaced_air_weight: float
+    added_mass: Mapping[str, Any]
+    vehicle_drag_area: float
+    lpu: LPUDef
+    payload: PayloadDef
+    mixer: MixerParams
+    timestep: float
+    integrator: str
+    components: Mapping[str, Any] = field(default_factory=dict)
+    #: Whether the hull weight of the vehicle file (Table 1's) holds the gas inside
+    #: the envelope ([buoyancy] hull_weight_includes_gas): the structure is then that
+    #: weight less the gas, and weights and buoyancy are reported the same way.
+    weight_includes_gas: bool = False
+
+    @property
+    def name(self) -> str:
+        return str(self.toml.get("vehicle", {}).get("name", self.path.stem))
+
+    def reported_weight(self, inertial_mass: float) -> float:
+        """Weight, N, in the vehicle file's convention, of a vehicle whose inertial
+        mass (the gas inside the envelope included) is ``inertial_mass`` kg."""
+        m = inertial_mass if self.weight_includes_gas else inertial_mass - self.gas_mass
+        return m * self.g
+
+    @property
+    def reported_buoyancy(self) -> float:
+        """Buoyancy, N, paired with :meth:`reported_weight`: the displaced air's weight
+        when the weights hold the gas, else the gross lift (displaced air less gas).
+        Either way weight minus buoyancy is the static heaviness."""
+        return self.displaced_air_weight if self.weight_includes_gas else self.buoyancy
+
+    def with_overrides(self, overrides: Mapping[str, Mapping[str, Any]]) -> "Vehicle":
+        """A new vehicle with some TOML fields replaced (paper units), re-validated.
+
+        ``overrides`` maps a dotted table path to ``{key: value}``, e.g.
+        ``{"hull": {"cg_below_cv_ft": 15.0}, "payload.sling": {...}}``.
+        """
+        raw = copy.deepcopy(dict(self.toml))
+        for table, kv in overrides.items():
+            t = raw
+            for part in table.split("."):
+                t = t.setdefault(part, {})
+            t.update(kv)
+        return vehicle_from_dict(raw, self.path)
+
+
+def load_vehicle(path: str | Path | None = None) -> Vehicle:
+    """Load and validate a vehicle TOML file (default: the built-in BQR)."""
+    p = Path(path) if path is not None else default_vehicle_path()
+    if not p.exists():
+        raise FileNotFoundError(f"vehicle file not found: {p}")
+    with open(p, "rb") as f:
+        try:
+            raw = tomllib.load(f)
+        except tomllib.TOMLDecodeError as e:
+            raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    return vehicle_from_dict(raw, p)
+
+
+def _box_inertia(m: float, lx: float, ly: float, lz: float) -> np.ndarray:
+    return m / 12.0 * np.array([ly * ly + lz * lz, lx * lx + lz * lz, lx * lx + ly * ly])
+
+
+def _rot_y(theta: float) -> np.ndarray:
+    """Rotation payload axes -> hull axes for a pitch angle theta (FRD, nose up +)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
+    """Validate a parsed vehicle TOML (paper units) and convert it to SI."""
+    env = get_table(raw, "environment", "")
+    rho = get_float(env, "air_density_slug_ft3", "environment", 1e-4, 0.003, unit="slug/ft^3") * units.SLUG_FT3
+    g = get_float(env, "gravity_ft_s2", "environment", 30.0, 34.0, unit="ft/s^2") * units.FT
+
+    h = get_table(raw, "hull", "")
+    L = get_float(h, "length_ft", "hull", 10.0, 2000.0, unit="ft") * units.FT
+    D = get_float(h, "diameter_ft", "hull", 1.0, L / units.FT, hi_open=True, unit="ft") * units.FT
+    V = get_float(h, "volume_ft3", "hull", 1e3, 1e9, unit="ft^3") * units.FT3
+    n_prof = get_float(h, "profile_exponent", "hull", 1.5, 6.0)
+    v_prof = hull_volume(L, D, n_prof)
+    if abs(v_prof / V - 1.0) > 0.005:
+        raise ParameterError(
+            f"hull.profile_exponent: {n_prof:g} gives a profile volume of {v_prof / units.FT3:.4g} ft^3, "
+            f"more than 0.5 % from hull.volume_ft3 = {V / units.FT3:.4g} ft^3; choose the exponent "
+            f"that matches the volume")
+    m_h = (get_float(h, "weight_lb", "hull", 1.0, 1e7, unit="lb")
+           + get_float(h, "systems_weight_lb", "hull", 0.0, 1e6, unit="lb")) * units.LBM
+    cg_below = get_float(h, "cg_below_cv_ft", "hull", -0.5 * D / units.FT, 0.5 * D / units.FT, unit="ft") * units.FT
+    cg_aft = get_float(h, "cg_aft_of_cv_ft", "hull", -0.25 * L / units.FT, 0.25 * L / units.FT, unit="ft") * units.FT
+    kx = get_float(h, "radius_of_gyration_x_ft", "hull", 0.0, 0.5 * D / units.FT, lo_open=True, unit="ft") * units.FT
+    ky = get_float(h, "radius_of_gyration_y_ft", "hull", 0.0, 0.5 * L / units.FT, lo_open=True, unit="ft") * units.FT
+    kz = get_float(h, "radius_of_gyration_z_ft", "hull", 0.0, 0.5 * L / units.FT, lo_open=True, unit="ft") * units.FT
+
+    b = get_table(raw, "buoyancy", "")
+    rho_gas = get_float(b, "gas_density_slug_ft3", "buoyancy", 0.0, rho / units.SLUG_FT3, hi_open=True,
+                        unit="slug/ft^3") * units.SLUG_FT3
+    fill = get_float(b, "gas_fill_fraction", "buoyancy", 0.0, 1.0, lo_open=True)
+    buoyancy = (rho - rho_gas) * g * V * fill
+    # The gas inside the envelope (lifting gas, and ballonet air where not full)
+    # moves with the hull: it adds to the inertia, and its weight to gravity, while
+    # the displaced air's weight acts up at the c.v.; the net is the gross lift.
+    gas_mass = (rho_gas * fill + rho * (1.0 - fill)) * V
+    displaced_air_weight = rho * g * V
+    # Whether the hull weight given (Table 1's) already holds the gas inside the
+    # envelope. If so the structure is the rest, and the gas is not added again.
+    includes_gas = get_bool(b, "hull_weight_includes_gas", "buoyancy", False)
+    if includes_gas:
+        if gas_mass >= m_h:
+            raise ParameterError(
+                f"buoyancy.hull_weight_includes_gas: the gas inside the envelope "
+                f"({gas_mass * g / units.LBF:.6g} lb) outweighs hull.weight_lb + systems_weight_lb "
+                f"({m_h * g / units.LBF:.6g} lb); the hull weight must exceed the gas weight")
+        m_h = m_h - gas_mass
+    hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
+
+    am = get_table(raw, "added_mass", "")
+    get_str(am, "method", "added_mass", ("lamb_prolate_spheroid",))
+    fac = tuple(get_float(am, k, "added_mass", 0.0, 2.0)
+                for k in ("axial_factor", "transverse_factor", "rotational_factor"))
+    added = spheroid_added_mass(L, D, V, rho, fac)
+
+    vd = get_table(raw, "vehicle_drag", "")
+    drag_area = get_float(vd, "flat_plate_area_ft2", "vehicle_drag", 0.0, 5000.0, unit="ft^2") * units.FT2
+
+    lp = get_table(raw, "lpu", "")
+    get_int(lp, "count", "lpu", 4, 4)
+    half_l_ft = 0.5 * L / units.FT
+    span_ft = 3.0 * L / units.FT
+    x = get_vec(lp, "x_ft", "lpu", 4, -half_l_ft, half_l_ft, unit="ft")
+    y = get_vec(lp, "y_ft", "lpu", 4, -span_ft, span_ft, unit="ft")
+    z = get_vec(lp, "z_ft", "lpu", 4, -span_ft, span_ft, unit="ft")
+    lpu_cg = np.stack([x, y, z], axis=1) * units.FT
+    rh = get_vec(lp, "rotor_hub_offset_ft", "lpu", 3, -50.0, 50.0, unit="ft") * units.FT
+    ph = get_vec(lp, "propeller_hub_offset_ft", "lpu", 3, -50.0, 50.0, unit="ft") * units.FT
+    rdir = get_vec(lp, "rotor_direction", "lpu", 4, -1.0, 1.0)
+    pdir = get_vec(lp, "propeller_direction", "lpu", 4, -1.0, 1.0)
+    for name, arr in (("rotor_direction", rdir), ("propeller_direction", pdir)):
+        if not np.all(np.abs(arr) == 1.0):
+            raise ParameterError(f"lpu.{name}: each entry must be +1 or -1, got {arr.tolist()}")
+    m_l = get_float(lp, "weight_lb", "lpu", 1.0, 1e6, unit="lb") * units.LBM
+    k_l = get_float(lp, "radius_of_gyration_ft", "lpu", 0.0, 100.0, lo_open=True, unit="ft") * units.FT
+    lpu = LPUDef(
+        mass=m_l, cg_b=lpu_cg, inertia=m_l * k_l * k_l,
+        rotor_hub_b=lpu_cg + rh, prop_hub_b=lpu_cg + ph,
+        rotor_direction=rdir, prop_direction=pdir,
+        engine_power=get_float(lp, "engine_power_hp", "lpu", 1.0, 1e5, unit="hp") * units.HP,
+        total_power_available=get_float(lp, "total_power_available_hp", "lpu", 1.0, 4e5, unit="hp") * units.HP,
+    )
+
+    _check_rotor_clearance(raw, lpu, L, D, n_prof)
+    payload = _payload_from_dict(raw, g, L, D)
+
+    mixer = MixerParams.from_toml(get_table(raw, "mixer", ""), get_table(raw, "rotor", ""),
+                                  get_table(raw, "propeller", ""))
+    sim = get_table(raw, "simulation", "")
+    dt = get_float(sim, "timestep_s", "simulation", 1e-4, 0.05, unit="s")
+    integ = get_str(sim, "integrator", "simulation", ("RK4", "Euler"))
+
+    veh = Vehicle(path=Path(path), toml=raw, rho=rho, g=g, hull_length=L, hull_diameter=D,
+                  hull_volume=V, hull_profile_exponent=n_prof, hull_mass=m_h,
+                  hull_cg_b=np.array([-cg_aft, 0.0, cg_below]), hull_inertia=hull_inertia,
+                  gas_density=rho_gas, buoyancy=buoyancy, gas_mass=gas_mass,
+                  displaced_air_weight=displaced_air_weight, added_mass=added,
+                  vehicle_drag_area=drag_area, lpu=lpu, payload=payload, mixer=mixer,
+                  timestep=dt, integrator=integ, weight_includes_gas=includes_gas)
+    object.__setattr__(veh, "components", _component_params(raw))
+    return veh
+
+
+def _check_rotor_clearance(raw: Mapping[str, Any], lpu: "LPUDef", L: float, D: float,
+                           n_prof: float) -> None:
+    """Each rotor disc must clear the hull and the other discs (a plausibility bound).
+
+    The disc (hub-height plane, radius R) clears the hull if, over the
+    stations it spans, the hull's half-width at the hub height stays inside
+    the disc's inner edge; two discs clear each other if their hubs are more
+    than 2R apart.
+    """
+    from hla_mj.core.geometry import hull_radius
+    R = 0.5 * get_float(get_table(raw, "rotor", ""), "diameter_ft", "rotor", 1.0, 300.0, unit="ft") * units.FT
+    for i, (x, y, z) in enumerate(lpu.rotor_hub_b):
+        s = 0.5 * L - np.linspace(x - R, x + R, 41)
+        r = hull_radius(np.clip(s, 0.0, L), L, D, n_prof)
+        half = np.sqrt(np.clip(r * r - z * z, 0.0, None)).max()
+        if abs(y) - R < half:
+            raise ParameterError(
+                f"lpu.y_ft: rotor {i + 1}'s disc (hub y = {y / units.FT:.1f} ft, radius {R / units.FT:.1f} ft) "
+                f"cuts the hull, whose half-width at the hub height is {half / units.FT:.1f} ft; "
+                f"accepted |y| >= {(half + R) / units.FT:.1f} ft at this hub height")
+    hubs = lpu.rotor_hub_b
+    d = np.linalg.norm(hubs[:, None, :] - hubs[None, :, :], axis=-1) + np.eye(4) * 1e9
+    if d.min() < 2 * R:
+        raise ParameterError(f"lpu.x_ft / lpu.y_ft: two rotor discs overlap (hubs {d.min() / units.FT:.1f} ft "
+                             f"apart, accepted >= {2 * R / units.FT:.1f} ft)")
+
+
+def _component_params(raw: Mapping[str, Any]) -> dict:
+    """Parse the force-model tables with each model's own checked reader."""
+    from hla_mj.forces import components_from_toml
+    return components_from_toml(raw)
+
+
+def _payload_from_dict(raw: Mapping[str, Any], g: float, L: float, D: float) -> PayloadDef:
+    p = get_table(raw, "payload", "")
+    m = get_float(p, "weight_lb", "payload", 1.0, 1e7, unit="lb") * units.LBM
+    size = np.array([get_float(p, k, "payload", 0.5, 200.0, unit="ft")
+                     for k in ("length_ft", "width_ft", "height_ft")]) * units.FT
+    pitch = get_float(p, "pitch_deg", "payload", -30.0, 30.0, unit="deg") * units.DEG
+    cg = np.array([get_float(p, "cg_x_ft", "payload", -0.5 * L / units.FT, 0.5 * L / units.FT, unit="ft"),
+                   0.0,
+                   get_float(p, "cg_z_ft", "payload", 0.5 * D / units.FT, 10 * D / units.FT,
+                             lo_open=True, unit="ft")]) * units.FT
+    aero = get_table(p, "aero", "payload")
+    for k in ("axial_drag_coefficient", "side_drag_coefficient", "vertical_drag_coefficient"):
+        get_float(aero, k, "payload.aero", 0.0, 3.0)
+    s = get_table(p, "sling", "payload")
+    names = s.get("cable_names")
+    if not (isinstance(names, list) and len(names) == 4 and all(isinstance(n, str) for n in names)):
+        raise ParameterError(f"payload.sling.cable_names: expected a list of 4 names, got {names!r}")
+    big = 10 * L / units.FT
+    hp = np.stack([get_vec(s, f"hull_points_{a}_ft", "payload.sling", 4, -big, big, unit="ft")
+                   for a in "xyz"], axis=1) * units.FT
+    pp = np.stack([get_vec(s, f"payload_points_{a}_ft", "payload.sling", 4, -big, big, unit="ft")
+                   for a in "xyz"], axis=1) * units.FT
+    k = get_float(s, "stiffness_lb_ft", "payload.sling", 100.0, 1e8, unit="lb/ft") * units.LBF_FT
+    c = get_float(s, "damping_lb_s_ft", "payload.sling", 0.0, 1e6, unit="lb s/ft") * units.LBF_S_FT
+    rest, tension, cg = _sling_statics(hp, pp, cg, pitch, m * g, k)
+    sling = SlingDef(tuple(names), hp, pp, k, c, rest, tension)
+    return PayloadDef(m, size, _box_inertia(m, *size), cg, pitch, aero, sling)
+
+
+def _sling_statics(hull_pts: np.ndarray, pay_pts: np.ndarray, cg: np.ndarray, pitch: float,
+                   weight: float, k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cable tensions, rest lengths and the c.g. of the payload's hanging pose.
+
+    The payload hangs with pitch ``pitch`` (hull level) at the height of
+    ``cg``; its fore-aft position is the one where the cables' tensions can
+    balance its weight with no moment (found by a 1-D root search; a
+    symmetric sling leaves it at ``cg``). Each rest length is the stretched
+    length at that pose less tension / k, so the pose is an equilibrium.
+
+    Returns
+    -------
+    rest_length (4,) m, tension (4,) N, cg (3,) m.
+    """
+    from scipy.optimize import brentq
+    Rp = _rot_y(pitch)
+    target = np.array([0.0, 0.0, -weight, 0.0, 0.0, 0.0])
+
+    def solve(dx: float):
+        c = cg + np.array([dx, 0.0, 0.0])
+        attach = c + pay_pts @ Rp.T                 # payload points in hull axes
+        d = hull_pts - attach                       # payload point -> hull point
+        length = np.linalg.norm(d, axis=1)
+        if np.any(length <= 0.0):
+            raise ParameterError("payload.sling: a hull attach point coincides with its payload point")
+        e = d / length[:, None]
+        # Cables pull the payload towards the hull (along e); with the weight
+        # (0, 0, +W) in z-down axes: sum T e = (0, 0, -W), sum r x T e = 0.
+        A = np.vstack([e.T, np.cross(attach - c, e).T])   # (6, 4)
+        rows = [1, 2, 3, 4, 5]                             # all but the fore-aft force
+        T, *_ = np.linalg.lstsq(A[rows], target[rows], rcond=None)
+        return A, T, length, c
+
+    def fx(dx: float) -> float:
+        A, T, _, _ = solve(dx)
+        return float(A[0] @ T)
+
+    span = float(np.ptp(pay_pts[:, 0]) + np.ptp(hull_pts[:, 0]) + 1.0)
+    dx = 0.0
+    if abs(fx(0.0)) > 1e-9 * weight:
+        try:
+            dx = brentq(fx, -span, span, xtol=1e-10)
+        except ValueError:
+            raise ParameterError("payload.sling: no fore-aft position lets the cables hold the payload "
+                                 "at payload.pitch_deg; change the attach points or the pitch") from None
+    A, T, length, c = solve(dx)
+    resid = A @ T - target
+    if np.any(T <= 0.0) or np.linalg.norm(resid) > 1e-6 * weight:
+        raise ParameterError(
+            "payload.sling: the cables cannot hold the payload at its nominal pose "
+            f"(payload.cg_z_ft, payload.pitch_deg) with tension only; tensions {np.round(T / units.LBF)} lb")
+    return length - T / k, T, c

@@ -1,0 +1,256 @@
+"""Build the MuJoCo model of a vehicle from its definition (MuJoCo's mjSpec).
+
+The vehicle folder (``models/bqr/``) holds the MJCF skeleton: the bodies,
+sites, tendons and their names, and a ``scene.xml`` adding the environment.
+:func:`build_spec` loads it as an :class:`mujoco.MjSpec` and writes every
+physical number into it from the :class:`~hla_mj.vehicle.definition.Vehicle` (masses,
+inertias, positions, sizes), so that a changed parameter changes the model;
+then it shapes the configuration:
+
+``unloaded``
+    hull and four LPUs (125,000 lb), no payload.
+``loaded``
+    the payload rigidly attached to the hull at its nominal hanging pose
+    (165,000 lb), no cables.
+``slung``
+    the payload as a free body on four cables (spatial tendons).
+``payload-only``
+    the hull fixed in the world (held in steady flight; the flight speed
+    comes from the wind), the payload on its cables (the paper's Table 2,
+    line d).
+
+It also adds the ``ctrl`` channels read by the callbacks: the six mixer
+commands, the 16 direct controls and six gust inputs (see :data:`CTRL_NAMES`).
+They are zero-gain actuators: MuJoCo applies no force for them; hla_mj's
+callbacks read ``data.ctrl``, so ``mjd_transitionFD`` gives their columns.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hla_mj.core.frames import S, flip_yz
+from hla_mj.core.geometry import hull_radius
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
+from hla_mj.core.validation import ParameterError
+from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
+
+__all__ = ["CTRL_NAMES", "GUST_NAMES", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
+           "INITIAL_ALTITUDE_M"]
+
+#: Gust input channels, m/s, body axes (x fwd, y right, z down) at the hull
+#: (hull, rotors and propellers) and at the tail panels.
+GUST_NAMES = ("gust_hull_u", "gust_hull_v", "gust_hull_w", "gust_tail_u", "gust_tail_v", "gust_tail_w")
+#: All ``ctrl`` channels in order: commands (rad), direct controls (rad), gusts (m/s).
+CTRL_NAMES = tuple(f"cmd_{c}" for c in COMMANDS) + tuple(f"ctl_{c}" for c in CONTROL_NAMES) + GUST_NAMES
+
+#: Height of the hull c.v. above the ground plane at start, m (1000 ft).
+INITIAL_ALTITUDE_M = 304.8
+
+_INTEGRATORS = {"RK4": mujoco.mjtIntegrator.mjINT_RK4, "Euler": mujoco.mjtIntegrator.mjINT_EULER}
+
+
+def mjcf_path(vehicle: Vehicle) -> Path:
+    """The vehicle's MJCF skeleton file."""
+    return vehicle.path.parent / str(vehicle.toml.get("vehicle", {}).get("mjcf", "bqr.xml"))
+
+
+def scene_path(vehicle: Vehicle) -> Path:
+    """The vehicle's scene (environment around the vehicle file)."""
+    return vehicle.path.parent / str(vehicle.toml.get("vehicle", {}).get("scene", "scene.xml"))
+
+
+def _flu(v_frd: np.ndarray) -> list:
+    return flip_yz(np.asarray(v_frd, dtype=float)).tolist()
+
+
+def _quat_of_pitch(theta: float) -> list:
+    """MuJoCo quaternion of a body pitched by theta (paper sign: nose up +)."""
+    c, s = np.cos(theta), np.sin(theta)
+    R_frd = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, (S @ R_frd @ S).ravel())
+    return q.tolist()
+
+
+def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True,
+               altitude_m: float = INITIAL_ALTITUDE_M) -> mujoco.MjSpec:
+    """The vehicle's MjSpec for a configuration, every number from ``vehicle``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    config : {"unloaded", "loaded", "slung", "payload-only"}
+    scene : bool
+        Include the environment (ground, sky, light) of ``scene.xml``.
+    altitude_m : float
+        Initial height of the hull c.v. above the ground, m.
+    """
+    if config not in CONFIGURATIONS:
+        raise ParameterError(f"config: {config!r} is not one of {list(CONFIGURATIONS)}")
+    spec = mujoco.MjSpec.from_file(str(scene_path(vehicle) if scene else mjcf_path(vehicle)))
+    spec.modelname = f"{vehicle.name} ({config})"
+
+    opt = spec.option
+    opt.timestep = vehicle.timestep
+    opt.integrator = _INTEGRATORS[vehicle.integrator]
+    opt.gravity = [0.0, 0.0, -vehicle.g]
+    opt.density = 0.0      # MuJoCo's fluid model stays off: hla_mj owns aerodynamics
+    opt.viscosity = 0.0
+
+    _set_hull(spec, vehicle, altitude_m)
+    _set_lpus(spec, vehicle)
+    _set_payload(spec, vehicle, altitude_m)
+
+    if config == "unloaded":
+        _delete_cables(spec)
+        spec.delete(spec.body("payload"))
+    elif config == "loaded":
+        _delete_cables(spec)
+        spec.delete(spec.body("payload"))
+        _add_payload_body(spec, spec.body("hull"), vehicle, rigid=True, altitude_m=altitude_m)
+    elif config == "payload-only":
+        spec.delete(spec.joint("hull_free"))
+
+    _add_ctrl_channels(spec)
+    return spec
+
+
+def build_model(vehicle: Vehicle, config: str = "unloaded", **kw) -> mujoco.MjModel:
+    """Compile :func:`build_spec` into an :class:`mujoco.MjModel`."""
+    return compile_spec(build_spec(vehicle, config, **kw))
+
+
+def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    """Compile with MuJoCo's control callback detached.
+
+    Compilation runs MuJoCo's forward dynamics on bare, temporary data; the
+    Python callback hla_mj installs for its simulators must not see it.
+    """
+    prev = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(None)
+    try:
+        return spec.compile()
+    finally:
+        mujoco.set_mjcb_control(prev)
+
+
+def _set_hull(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
+    hull = spec.body("hull")
+    hull.pos = [0.0, 0.0, altitude_m]
+    hull.explicitinertial = True
+    hull.mass = v.hull_mass
+    hull.ipos = _flu(v.hull_cg_b)
+    hull.iquat = [1.0, 0.0, 0.0, 0.0]
+    hull.inertia = v.hull_inertia.tolist()
+    spec.geom("envelope").size = [0.5 * v.hull_length, 0.5 * v.hull_diameter, 0.5 * v.hull_diameter]
+    gas = spec.body("lifting_gas")
+    gas.explicitinertial = True
+    gas.mass = v.gas_mass
+    gas.ipos = [0.0, 0.0, 0.0]
+    a, b = 0.5 * v.hull_length, 0.5 * v.hull_diameter
+    gas.inertia = [v.gas_mass * 0.4 * b * b, v.gas_mass * (a * a + b * b) / 5.0,
+                   v.gas_mass * (a * a + b * b) / 5.0]      # uniform spheroid of gas
+    spec.site("hull_nose").pos = [0.5 * v.hull_length, 0.0, 0.0]
+    tail = v.components["tail"]
+    from hla_mj.forces.tail import tail_panel_geometry
+    geo = tail_panel_geometry(tail)
+    for i, side in enumerate(("right", "left")):
+        pos = _flu(geo["position_b"][i])
+        spec.site(f"tail_{side}").pos = pos
+        panel = spec.geom(f"tail_{side}_panel")
+        panel.pos = pos
+        span, chord = float(geo["span"]), float(geo["chord"])
+        panel.size = [0.5 * chord, 0.5 * span, 0.05 * chord / 3.0 + 0.1]
+        # Panel plane holds x and the span direction; its y axis is the span.
+        span_dir = flip_yz(geo["span_direction_b"][i])
+        normal = np.cross([1.0, 0.0, 0.0], span_dir)
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, np.column_stack([[1.0, 0.0, 0.0], span_dir, normal]).ravel())
+        panel.quat = q.tolist()
+    for name, pos in zip(("fore_left", "fore_right", "aft_left", "aft_right"),
+                         v.payload.sling.hull_points_b):
+        spec.site(f"hull_{name}").pos = _flu(pos)
+
+
+def _set_lpus(spec: mujoco.MjSpec, v: Vehicle) -> None:
+    lp = v.lpu
+    rotor_r = 0.5 * v.components["rotor"].diameter
+    prop_r = 0.5 * v.components["propeller"].diameter
+    for i in range(4):
+        n = f"lpu{i + 1}"
+        b = spec.body(n)
+        b.pos = _flu(lp.cg_b[i])
+        b.explicitinertial = True
+        b.mass = lp.mass
+        b.ipos = [0.0, 0.0, 0.0]
+        b.inertia = [lp.inertia] * 3
+        rh = _flu(lp.rotor_hub_b[i] - lp.cg_b[i])
+        ph = _flu(lp.prop_hub_b[i] - lp.cg_b[i])
+        spec.site(f"{n}_rotor_hub").pos = rh
+        spec.site(f"{n}_prop_hub").pos = ph
+        spec.geom(f"{n}_rotor_disc").pos = rh
+        spec.geom(f"{n}_rotor_disc").size = [rotor_r, 0.03, 0.0]
+        spec.geom(f"{n}_rotor_blade").pos = [rh[0], rh[1], rh[2] + 0.05]
+        spec.geom(f"{n}_rotor_blade").size = [rotor_r, 0.03 * rotor_r, 0.04]
+        spec.geom(f"{n}_prop_disc").pos = ph
+        spec.geom(f"{n}_prop_disc").size = [prop_r, 0.03, 0.0]
+        spec.geom(f"{n}_mast").fromto = [0.0, 0.0, 0.0, *rh]
+        # Outrigger to the hull surface at the LPU's station and height.
+        x_b, y_b, z_b = lp.cg_b[i]
+        s_nose = 0.5 * v.hull_length - x_b
+        r_hull = float(hull_radius(s_nose, v.hull_length, v.hull_diameter, v.hull_profile_exponent))
+        half_w = np.sqrt(max(r_hull ** 2 - z_b ** 2, 0.0))
+        inward = -np.sign(y_b) * max(abs(y_b) - half_w, 0.5)
+        spec.geom(f"{n}_outrigger").fromto = [0.0, 0.0, 0.0, *_flu([0.0, inward, 0.0])]
+
+
+def _set_payload(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
+    p = v.payload
+    b = spec.body("payload")
+    cg = np.asarray(_flu(p.cg_b))
+    b.pos = [cg[0], cg[1], altitude_m + cg[2]]
+    b.quat = _quat_of_pitch(p.pitch)
+    _fill_payload(spec, b, v)
+
+
+def _fill_payload(spec: mujoco.MjSpec, b, v: Vehicle) -> None:
+    p = v.payload
+    b.explicitinertial = True
+    b.mass = p.mass
+    b.ipos = [0.0, 0.0, 0.0]
+    b.inertia = p.inertia.tolist()
+    spec.geom("container").size = (0.5 * p.size).tolist()
+    for name, pos in zip(("fore_left", "fore_right", "aft_left", "aft_right"), p.sling.payload_points_p):
+        spec.site(f"payload_{name}").pos = _flu(pos)
+
+
+def _add_payload_body(spec: mujoco.MjSpec, parent, v: Vehicle, rigid: bool, altitude_m: float) -> None:
+    p = v.payload
+    b = parent.add_body(name="payload", pos=_flu(p.cg_b), quat=_quat_of_pitch(p.pitch))
+    b.add_geom(name="container", type=mujoco.mjtGeom.mjGEOM_BOX, size=(0.5 * p.size).tolist(),
+               rgba=[0.85, 0.45, 0.1, 1.0], contype=0, conaffinity=0, group=1)
+    b.add_site(name="payload_cg", pos=[0.0, 0.0, 0.0], group=4)
+    for name in ("fore_left", "fore_right", "aft_left", "aft_right"):
+        b.add_site(name=f"payload_{name}", group=4)
+    _fill_payload(spec, b, v)
+
+
+def _delete_cables(spec: mujoco.MjSpec) -> None:
+    for t in list(spec.tendons):
+        if t.name.startswith("cable_"):
+            spec.delete(t)
+
+
+def _add_ctrl_channels(spec: mujoco.MjSpec) -> None:
+    for name in CTRL_NAMES:
+        a = spec.add_actuator(name=name, target="hull_cv")
+        a.trntype = mujoco.mjtTrn.mjTRN_SITE
+        a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        a.biastype = mujoco.mjtBias.mjBIAS_NONE
+        a.gainprm = [0.0] * 10
+        a.biasprm = [0.0] * 10
+        a.gear = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
