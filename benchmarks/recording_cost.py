@@ -13,8 +13,10 @@ This is a benchmark, not a test: it prints figures and asserts nothing.
 from __future__ import annotations
 
 from hla_mj import units
-from hla_mj.experiments.experiment import Experiment, run_experiment
-from hla_mj.atmosphere.gusts import DrydenTurbulence, OneMinusCosineGust
+from hla_mj.experiments.experiment import Experiment
+from hla_mj.experiments.runner import run_experiment
+from hla_mj.atmosphere.turbulence import DrydenTurbulence
+from hla_mj.atmosphere.gusts import OneMinusCosineGust
 
 
 def main() -> None:

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from hla_mj import load_vehicle
-from hla_mj.analysis.modes import fig7_comparison
-from hla_mj.analysis.plots_modes import plot_fig7
+from hla_mj.paper.fig7 import fig7_comparison
+from hla_mj.paper.fig7 import plot_fig7
 
 STEPS_DEG = (0.2, 10.0)
 LATERAL = ("v", "p", "r", "phi", "psi", "y_p", "phi_p", "psi_p")

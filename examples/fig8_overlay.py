@@ -15,7 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
-from hla_mj.experiments.response import reproduce_fig8
+from hla_mj.paper.fig8 import reproduce_fig8
 
 HERE = Path(__file__).resolve().parent
 

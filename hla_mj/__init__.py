@@ -37,7 +37,7 @@ _LAZY = {
     "linearize": "hla_mj.analysis.linearize",
     "Experiment": "hla_mj.experiments.experiment",
     "load_experiment": "hla_mj.experiments.experiment",
-    "run_experiment": "hla_mj.experiments.experiment",
+    "run_experiment": "hla_mj.experiments.runner",
 }
 
 

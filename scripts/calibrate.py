@@ -42,7 +42,7 @@ from hla_mj import load_vehicle, units
 from hla_mj.analysis.linearize import continuous_jacobians
 from hla_mj.paper.published import published
 from hla_mj.analysis.performance import crosswind_curve, power_curve
-from hla_mj.paper.reproduce import CALIBRATED_PARAMETERS, calibrated_values
+from hla_mj.paper.calibration import CALIBRATED_PARAMETERS, calibrated_values
 from hla_mj.analysis.trim import trim
 
 FT = units.FT

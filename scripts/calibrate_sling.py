@@ -50,7 +50,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from hla_mj import load_vehicle  # noqa: E402
 from hla_mj.paper.published import published  # noqa: E402
-from hla_mj.paper.reproduce import CALIBRATED_PARAMETERS, calibrated_values  # noqa: E402
+from hla_mj.paper.calibration import CALIBRATED_PARAMETERS, calibrated_values  # noqa: E402
 
 #: (name, low, high, why the range is plausible)
 PARAMETERS = [tuple(p[1:5]) for p in CALIBRATED_PARAMETERS if p[5] == "scripts/calibrate_sling.py"]

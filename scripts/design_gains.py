@@ -78,10 +78,9 @@ import numpy as np
 
 import hla_mj
 from hla_mj import units
-from hla_mj.control.fcs import (CHANNELS, LOOP_VARIABLE, MEASUREMENTS, REFERENCES, FCSParams,
-                        FlightControlSystem, SensorDef, closed_loop_matrix, closed_loop_system,
-                        default_controller_path, linear_plant, load_controller, match_payload_modes,
-                        pendulum_fraction)
+from hla_mj.control.controller_file import CHANNELS, LOOP_VARIABLE, MEASUREMENTS, REFERENCES, FCSParams, SensorDef, default_controller_path, load_controller
+from hla_mj.control.fcs import FlightControlSystem
+from hla_mj.analysis.closed_loop import closed_loop_matrix, closed_loop_system, linear_plant, match_payload_modes, pendulum_fraction
 from hla_mj.analysis.trim import trim
 
 FT, DEG = units.FT, units.DEG

@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from hla_mj import load_vehicle
-from hla_mj.analysis.modes import analyze, compare_table2
+from hla_mj.analysis.modes import analyze
+from hla_mj.paper.table2 import compare_table2
 
 
 def quasi_static_surge(config: str, v) -> dict:

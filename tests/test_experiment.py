@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from hla_mj import units
-from hla_mj.experiments.experiment import (Experiment, Signal, expand_batch,
-                               experiment_from_dict, load_experiment, run_batch, run_experiment)
+from hla_mj.experiments.experiment import Experiment, Signal, experiment_from_dict, load_experiment
+from hla_mj.experiments.batch import expand_batch, run_batch
+from hla_mj.experiments.runner import run_experiment
 from hla_mj.experiments.recorder import BASIC, Catalogue, Recorder, Recording
 from hla_mj.core.validation import ParameterError
 

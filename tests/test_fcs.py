@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.control.fcs import (CHANNELS, MEASUREMENTS, REFERENCES, FlightControlSystem, closed_loop_matrix,
-                        closed_loop_system, controller_from_dict, load_controller)
+from hla_mj.control.controller_file import CHANNELS, MEASUREMENTS, REFERENCES, controller_from_dict, load_controller
+from hla_mj.control.fcs import FlightControlSystem
+from hla_mj.analysis.closed_loop import closed_loop_matrix, closed_loop_system
 from hla_mj.analysis.trim import trim
 from hla_mj.core.validation import ParameterError
 
@@ -194,7 +195,7 @@ def test_closed_loop_modes_named_from_the_open_loop(vehicle):
     once (pairs count twice), carry the open loop's payload-mode names for the slung
     vehicle, and serialize to JSON like the open-loop analysis."""
     import json
-    from hla_mj.control.fcs import closed_loop_analysis
+    from hla_mj.analysis.closed_loop import closed_loop_analysis
     an = closed_loop_analysis("slung", 44.0, vehicle=vehicle)
     ms = an.modes
     n = sum(2 if m.kind == "oscillatory" else 1 for m in ms)
@@ -216,7 +217,7 @@ def test_pendulum_fraction_finds_the_six_payload_modes(vehicle):
     vibrations) at >= 0.5 and every vehicle mode below it, for the slung vehicle at 44
     and 72 ft/s (counting the c.g. motion only, the yaw vibration, a twist on the cables,
     fell below it at 72 ft/s and the design check took it for a hull mode)."""
-    from hla_mj.control.fcs import pendulum_fraction
+    from hla_mj.analysis.closed_loop import pendulum_fraction
     from hla_mj.analysis.modes import PAYLOAD_MODE_NAMES, analyze
     for speed in (44.0, 72.0):
         an = analyze("slung", speed, vehicle=vehicle, shares=False)
@@ -269,7 +270,7 @@ def test_sensors_location_orientation_and_sample_hold(cruise):
     ship, op = cruise
     base = load_controller()
     from dataclasses import replace
-    from hla_mj.control.fcs import SensorDef
+    from hla_mj.control.controller_file import SensorDef
     r = np.array([30.0, -10.0, 20.0]) * FT
     sens = {"attitude": SensorDef(np.zeros(3), np.array([0.0, 2.0 * DEG, 0.0])),
             "rate": SensorDef(np.zeros(3), np.array([0.0, 0.0, 90.0 * DEG])),
@@ -323,7 +324,7 @@ def test_crossfeed_and_schedule(cruise):
 
 def _default_raw():
     import tomllib
-    from hla_mj.control.fcs import default_controller_path
+    from hla_mj.control.controller_file import default_controller_path
     with open(default_controller_path(), "rb") as f:
         return tomllib.load(f)
 

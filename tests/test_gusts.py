@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from hla_mj import units
-from hla_mj.atmosphere.gusts import (DrydenTurbulence, OneMinusCosineGust, dryden_psd, four_point_field,
-                          milspec_scales, one_minus_cosine, roll_gust_psd)
+from hla_mj.atmosphere.turbulence import DrydenTurbulence, dryden_psd, milspec_scales, roll_gust_psd
+from hla_mj.atmosphere.gusts import OneMinusCosineGust, four_point_field, one_minus_cosine
 from hla_mj.core.validation import ParameterError
 from hla_mj.atmosphere.wind import WindField
 
@@ -82,7 +82,8 @@ def test_penetration_in_simulation(vehicle):
     """Closed form, through the whole chain (wind field in the callback, recorder): flying
     through a frozen 1-cos gust, the recorded wind at the tail panels peaks
     (x_hull - x_tail) / V after the wind at the hull c.v."""
-    from hla_mj.experiments.experiment import Experiment, run_experiment
+    from hla_mj.experiments.experiment import Experiment
+    from hla_mj.experiments.runner import run_experiment
     V = 44.0 * units.FT
     # starts before t = 0: the nose has met it already, the c.v. meets its peak at 1.7 s
     # (1 cm/s: small enough that the vehicle's response does not change its airspeed)
@@ -196,7 +197,8 @@ def test_milspec_scales_closed_form():
 def test_turbulence_run_bit_reproducible(tmp_path):
     """Reproducibility: two runs of a seeded turbulence experiment give identical recordings,
     bit for bit (also after a save and load); a different seed gives a different run."""
-    from hla_mj.experiments.experiment import experiment_from_dict, run_experiment
+    from hla_mj.experiments.experiment import experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
     from hla_mj.experiments.recorder import Recording
 
     def table(seed):

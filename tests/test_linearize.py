@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from hla_mj import Airship, units
-from hla_mj.analysis.linearize import (FLIGHT_STATES, LinearModel, component_jacobians, linearize)
+from hla_mj.analysis.linear_model import FLIGHT_STATES, LinearModel
+from hla_mj.analysis.linearize import component_jacobians, linearize
 from hla_mj.analysis.modes import modes
 from hla_mj.analysis.trim import trim
 

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from hla_mj.analysis.linearize import LinearModel
-from hla_mj.analysis.modes import (PAYLOAD_MODE_NAMES, VEHICLE_MODE_NAMES, _within, analyze, compare_table2,
-                          modes, speed_sweep)
+from hla_mj.analysis.linear_model import LinearModel
+from hla_mj.analysis.modes import PAYLOAD_MODE_NAMES, VEHICLE_MODE_NAMES, analyze, modes
+from hla_mj.paper.table2 import _within, compare_table2
+from hla_mj.analysis.sweep import speed_sweep
 
 _DOMINANT = {"surge": {"surge"}, "heave": {"heave"}, "pitch": {"pitch"}, "roll": {"roll"},
              "sway-yaw 1": {"yaw", "sway"}, "sway-yaw 2": {"yaw", "sway"},
@@ -145,7 +146,8 @@ def test_speed_sweep_and_plot(tmp_path):
         names = {m["name"] for m in ms}
         assert {"surge", "heave", "roll", "sway-yaw 1", "sway-yaw 2"} <= names
         assert "pitch" in names or {"pitch 1", "pitch 2"} <= names
-    assert set(sw.as_dict()["trends"]) >= {"surge_inv_T_grows", "pitch_unstable_from_ft_s"}
+    from hla_mj.paper.fig6 import fig6_trends   # the trends are the paper's (hla_mj.paper)
+    assert set(fig6_trends(sw)) >= {"surge_inv_T_grows", "pitch_unstable_from_ft_s"}
     out = plot_fig6(sw, tmp_path / "fig6.png")
     assert out.stat().st_size > 10_000
 

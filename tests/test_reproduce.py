@@ -86,7 +86,7 @@ def test_calibration_scripts_fit_the_package_list(vehicle):
     """Consistency: scripts/calibrate.py and scripts/calibrate_sling.py fit exactly the
     package's list of calibrated parameters (in its order), read the same values from the
     vehicle file as the report, and every value lies in its stated range."""
-    from hla_mj.paper.reproduce import CALIBRATED_PARAMETERS, calibrated_parameters
+    from hla_mj.paper.calibration import CALIBRATED_PARAMETERS, calibrated_parameters
     cal, sling = _script("calibrate.py"), _script("calibrate_sling.py")
     scripts = [(t, k, lo, hi, why) for t, k, lo, hi, why in cal.PARAMETERS] + \
               [("payload.sling", k, lo, hi, why) for k, lo, hi, why in sling.PARAMETERS]

@@ -9,7 +9,8 @@ import pytest
 from hla_mj import Airship, units
 from hla_mj.forces.cable import cable_tension
 from hla_mj.analysis.linearize import linearize
-from hla_mj.analysis.modes import compare_table2, modes
+from hla_mj.paper.table2 import compare_table2
+from hla_mj.analysis.modes import modes
 from hla_mj.analysis.sling import (bounce_frequency, hanging_pose, heave_mass_ratio, lateral_pendulum,
                           longitudinal_pendulum, payload_aero_effect, sling_modes, static_stretch,
                           static_tensions, vertical_stiffness)
@@ -283,7 +284,7 @@ def test_fig7_slung_first_15_s(vehicle):
     during the first 15 s (here within 5 % of the peak); the lateral states asked for
     are recorded, nonlinear and full linear (their size is the model's lon/lat coupling;
     with a mirror-symmetric vehicle they stay at round-off)."""
-    from hla_mj.analysis.modes import fig7_comparison
+    from hla_mj.paper.fig7 import fig7_comparison
     r = fig7_comparison((0.2,), config="slung", duration_s=15.0, sample_s=0.5, vehicle=vehicle,
                         extra_states=("v", "phi", "y_p"))
     e = r.errors[0.2]

@@ -17,7 +17,8 @@ def test_short_video_has_the_requested_frames(tmp_path):
     """A short run with --video semantics writes an mp4 with round(duration fps / speed)
     frames (here 0.6 s at 10 frames/s: 6), of the requested size, and successive frames
     differ (the following camera, the overlay clock and the turning rotors)."""
-    from hla_mj.experiments.experiment import Experiment, Signal, run_experiment
+    from hla_mj.experiments.experiment import Experiment, Signal
+    from hla_mj.experiments.runner import run_experiment
     from hla_mj.experiments.render import VideoSpec
     spec = VideoSpec(width=192, height=108, fps=10.0, antialias=0)
     exp = Experiment(config="slung", trim={"speed": 44.0 * units.FT}, duration=0.6, video=spec,

@@ -52,20 +52,6 @@ Naming
 The naming is structural (it does not look at the values), so it holds
 while the vehicle parameters are being calibrated: e.g. ``sway-yaw 1`` is
 named the less stable sway-yaw root whether or not it diverges yet.
-
-Damping shares
---------------
-:func:`damping_shares` splits each root exactly by component: with right
-and left eigenvectors ``v``, ``w`` of ``A`` and ``A = sum_k A_k`` (each
-component's force derivatives through the augmented mass matrix,
-:func:`hla_mj.analysis.linearize.component_jacobians`, plus the inertial,
-gravity and buoyancy remainder), ``s = sum_k w^H A_k v / w^H v``. The decay
-rate ``-Re s`` of a mode is the sum of the components' contributions
-``-Re(w^H A_k v / w^H v)``; a component's share is its contribution over
-the total (the rotors' share of the pitch damping is the paper's 70 %).
-For a one-degree-of-freedom oscillator this is exactly c/(2m) for the
-damper and zero for the spring; in coupled modes it is the effective
-damping, stiffness couplings included.
 """
 from __future__ import annotations
 
@@ -76,13 +62,11 @@ from typing import Iterable, Sequence
 import numpy as np
 import scipy.linalg
 
+from hla_mj.analysis.damping import damping_shares
+from hla_mj.analysis.linear_model import LONGITUDINAL_STATES, PAYLOAD_LONGITUDINAL_STATES, STATE_UNITS, LinearModel
 from hla_mj.core import units
-from hla_mj.analysis.linearize import LONGITUDINAL_STATES, PAYLOAD_LONGITUDINAL_STATES, STATE_UNITS, LinearModel
 
-__all__ = ["Mode", "ModeSet", "modes", "damping_shares", "analyze", "ModalAnalysis",
-           "VEHICLE_MODE_NAMES", "PAYLOAD_MODE_NAMES", "NEUTRAL_NAMES", "compare_table2",
-           "Table2Comparison", "TABLE2_LINES", "speed_sweep", "SpeedSweep", "fig6_trends",
-           "fig7_comparison", "Fig7Result", "register_cli"]
+__all__ = ["Mode", "ModeSet", "modes", "analyze", "ModalAnalysis", "VEHICLE_MODE_NAMES", "PAYLOAD_MODE_NAMES", "NEUTRAL_NAMES", "TABLE2_LINES"]
 
 VEHICLE_MODE_NAMES = ("surge", "heave", "pitch", "sway-yaw 1", "sway-yaw 2", "roll")
 PAYLOAD_MODE_NAMES = ("lateral pendulum", "longitudinal pendulum", "yaw vibration", "heave vibration",
@@ -128,7 +112,7 @@ class Mode:
     modal_ratios : dict
         The paper's ratios and phases for this mode.
     damping_share : dict or None
-        Component -> share of the decay rate (see :func:`damping_shares`).
+        Component -> share of the decay rate (see :func:`hla_mj.analysis.damping.damping_shares`).
     decay_rate_contribution : dict or None
         Component -> its part of ``-Re s``, 1/s.
     derivative_share : dict or None
@@ -559,55 +543,7 @@ def _modal_ratios(m: Mode, lin: LinearModel, ms: ModeSet) -> dict:
     return out
 
 
-# --------------------------------------------------------------------------- damping shares
-#: The classical damping derivative of each vehicle mode (its diagonal entry of A).
-_DERIVATIVE = {"surge": "u", "heave": "w", "pitch": "q", "roll": "p", "sway-yaw": "r"}
 
-def damping_shares(ms: ModeSet, ship, names: Sequence[str] | None = None) -> ModeSet:
-    """Split each mode's decay rate by component (in place; see the module doc).
-
-    Parameters
-    ----------
-    ms : ModeSet
-        From :func:`modes`; its linear model must come from ``ship``.
-    ship : Airship
-        At the model's operating point.
-    names : sequence of str, optional
-        Modes to treat (default all non-neutral).
-
-    Returns
-    -------
-    ModeSet
-        The same set; each treated mode gets ``damping_share`` (component ->
-        share of ``-Re s``, summing to 1) and ``decay_rate_contribution``
-        (component -> 1/s); vehicle modes also ``derivative_share``, the
-        components' shares of the classical damping derivative (the
-        diagonal entry of A: X_u, Z_w, M_q, L_p, N_r).
-    """
-    from hla_mj.analysis.linearize import component_jacobians
-    lin = ms.lin
-    comps = component_jacobians(lin, ship)
-    sel = [lin.all_states.index(s) for s in lin.states]
-    for m in ms:
-        if m.kind == "neutral" or m._left is None or (names is not None and m.name not in names):
-            continue
-        K = [sel[i] for i in m._kept]
-        w, v = m._left, m._right_kept
-        den = np.vdot(w, v)
-        contrib = {}
-        for k, Ak in comps.items():
-            lam_k = np.vdot(w, Ak[np.ix_(K, K)] @ v) / den
-            contrib[k] = float(-lam_k.real)
-        total = -m.eigenvalue.real
-        m.decay_rate_contribution = contrib
-        m.damping_share = {k: (c / total if total != 0 else float("nan")) for k, c in contrib.items()}
-        st = _DERIVATIVE.get(m.name.split(" ")[0] if m.group in ("longitudinal", "lateral") else "")
-        if st is not None and st in lin.all_states:
-            i = lin.all_states.index(st)
-            tot = lin.A_full[i, i]
-            m.derivative_share = {"derivative": f"d{st}dot/d{st}", "value_1_s": float(tot),
-                                  **{k: float(Ak[i, i] / tot) for k, Ak in comps.items() if tot != 0}}
-    return ms
 
 
 # --------------------------------------------------------------------------- one analysis
@@ -667,459 +603,31 @@ TABLE2_LINES = {
     "d": ("d_slung_load_only", "payload-only", "payload"),
     "e": ("e_coupled_payload_modes", "slung", "payload"),
 }
-_KEY_TO_MODE = {"surge_inv_T": "surge", "heave_inv_T": "heave", "pitch": "pitch",
-                "sway_yaw_1_inv_T": "sway-yaw 1", "sway_yaw_2_inv_T": "sway-yaw 2", "roll": "roll",
-                "lateral_pendulum": "lateral pendulum", "longitudinal_pendulum": "longitudinal pendulum",
-                "yaw_vibration": "yaw vibration", "heave_vibration": "heave vibration",
-                "roll_vibration": "roll vibration", "pitch_vibration": "pitch vibration"}
-TOL_OMEGA = 0.20      #: omega and 1/T within 20 %
-TOL_ZETA_ABS = 0.05   #: zeta within 0.05 ...
-TOL_ZETA_REL = 0.25   #: ... or 25 %
 
 
-def _within(quantity: str, paper: float, model: float | None) -> tuple[bool, bool, bool]:
-    """(within tolerance, same stability sign, cell ok)."""
-    if model is None or not np.isfinite(model):
-        return False, False, False
-    d = abs(model - paper)
-    if quantity == "zeta":
-        tol = d <= TOL_ZETA_ABS or d <= TOL_ZETA_REL * abs(paper)
-        sign = np.sign(model) == np.sign(paper)
-    elif quantity == "omega":
-        tol = d <= TOL_OMEGA * abs(paper)
-        sign = True
-    else:
-        tol = d <= TOL_OMEGA * abs(paper)
-        sign = np.sign(model) == np.sign(paper)
-    return bool(tol), bool(sign), bool(tol and sign)
 
 
-@dataclass
-class Table2Comparison:
-    """Side-by-side rows of Table 2 (and the modal ratios the text quotes)."""
-    rows: list
-    analyses: dict
-
-    @property
-    def roots_ok(self) -> bool:
-        return all(r["ok"] for r in self.rows if r["ok"] is not None)
-
-    def summary(self) -> dict:
-        cells = [r for r in self.rows if r["ok"] is not None]
-        by_line = {}
-        for r in cells:
-            b = by_line.setdefault(r["line"], [0, 0])
-            b[0] += r["ok"]
-            b[1] += 1
-        return {"cells_within": sum(r["ok"] for r in cells), "cells": len(cells),
-                "by_line": {k: f"{a}/{b}" for k, (a, b) in by_line.items()}}
-
-    def as_dict(self) -> dict:
-        return {"rule": "omega and 1/T within 20 %, zeta within 0.05 or 25 %, same stability sign",
-                "rows": self.rows, "summary": self.summary()}
-
-    def table(self) -> str:
-        """Plain-text side-by-side table."""
-        lines = [f"{'line':4} {'mode':24} {'quantity':26} {'paper':>16} {'model':>16}  mark"]
-        for r in self.rows:
-            mark = {True: "ok", False: "OUT", None: "-"}[r["ok"]]
-            if r["ok"] is False and r.get("within_tolerance") and not r.get("same_stability"):
-                mark = "OUT (sign)"
-            lines.append(f"{r['line']:4} {r['mode']:24} {r['quantity']:26} {_fmt(r['paper']):>16} "
-                         f"{_fmt(r['model']):>16}  {mark}")
-        s = self.summary()
-        lines.append(f"within tolerance: {s['cells_within']}/{s['cells']} cells "
-                     + ", ".join(f"{k}: {v}" for k, v in s["by_line"].items()))
-        return "\n".join(lines)
 
 
-def _fmt(x) -> str:
-    if x is None:
-        return "n/a"
-    if isinstance(x, (list, tuple)):
-        return "[" + ", ".join(_fmt(y) for y in x) + "]"
-    if isinstance(x, float):
-        return f"{x:.4g}"
-    return str(x)
 
 
-def compare_table2(lines: str = "abcde", *, vehicle=None, speed_ft_s: float | None = None,
-                   analyses: dict | None = None) -> Table2Comparison:
-    """Model against the paper's Table 2, line by line, each cell marked.
-
-    Parameters
-    ----------
-    lines : str
-        Any of ``"abcde"``: a unloaded, b loaded (rigid payload), c slung
-        (vehicle modes), d payload only (hull held in steady flight), e slung
-        (payload modes).
-    vehicle : Vehicle, optional
-    speed_ft_s : float, optional
-        Default the paper's 44 ft/s.
-    analyses : dict, optional
-        config -> :class:`ModalAnalysis` already computed (reused).
-
-    Returns
-    -------
-    Table2Comparison
-        ``rows``: dicts with ``line``, ``mode``, ``quantity`` (``1/T_1_s``,
-        ``zeta``, ``omega_rad_s`` or a modal ratio), ``paper``, ``model``,
-        ``within_tolerance``, ``same_stability`` and ``ok`` (None for the
-        modal ratios, which are reported beside the paper's, unmarked).
-    """
-    from hla_mj.paper.published import published
-    pub = published()
-    V = float(speed_ft_s if speed_ft_s is not None else pub["flight_condition"]["reference_speed_ft_s"])
-    an = dict(analyses or {})
-    rows = []
-    for L in lines:
-        if L not in TABLE2_LINES:
-            raise ValueError(f"lines: {L!r} is not one of {list(TABLE2_LINES)}")
-        table, config, _ = TABLE2_LINES[L]
-        if config not in an:
-            an[config] = analyze(config, V, vehicle=vehicle, check_limits=False)
-        ms = an[config].modes
-        for key, val in pub["table2"][table].items():
-            mname = _KEY_TO_MODE[key]
-            m = ms.get(mname)
-            if isinstance(val, list):
-                for q, pv, mv in (("zeta", val[0], m.zeta if m is not None and m.oscillatory else None),
-                                  ("omega_rad_s", val[1], m.omega if m is not None and m.oscillatory else None)):
-                    tol, sign, ok = _within("zeta" if q == "zeta" else "omega", pv, mv)
-                    rows.append({"line": L, "mode": mname, "quantity": q, "paper": pv, "model": mv,
-                                 "within_tolerance": tol, "same_stability": sign, "ok": ok})
-            else:
-                mv = m.inv_T if (m is not None and not m.oscillatory) else None
-                tol, sign, ok = _within("inv_T", val, mv)
-                rows.append({"line": L, "mode": mname, "quantity": "1/T_1_s", "paper": val, "model": mv,
-                             "within_tolerance": tol, "same_stability": sign, "ok": ok})
-        rows += _ratio_rows(L, ms, pub["modal_ratios"])
-    return Table2Comparison(rows, an)
 
 
-def _ratio_rows(L: str, ms: ModeSet, pub: dict) -> list:
-    def mr(name, key):
-        m = ms.get(name)
-        return None if m is None else m.modal_ratios.get(key)
-
-    def share(name, comp):
-        m = ms.get(name)
-        if m is None or m.damping_share is None:
-            return None
-        return round(sum(m.damping_share.get(c, 0.0) for c in comp), 4)
-
-    def dshare(name, comp):
-        m = ms.get(name)
-        if m is None or m.derivative_share is None:
-            return None
-        return round(sum(m.derivative_share.get(c, 0.0) for c in comp), 4)
-
-    items = []
-    if L == "a":
-        items = [("heave", "|u:v:w|", pub["heave_u_v_w_unloaded"], mr("heave", "u_v_w")),
-                 ("heave", "|theta:alpha|", pub["heave_theta_to_alpha_unloaded"], mr("heave", "theta_to_alpha")),
-                 ("pitch", "|alpha:theta|", pub["pitch_alpha_to_theta_unloaded"], mr("pitch", "alpha_to_theta")),
-                 ("pitch", "theta leads w, deg", pub["pitch_theta_leads_w_deg"], mr("pitch", "theta_leads_w_deg")),
-                 ("pitch", "theta leads u, deg", pub["pitch_theta_leads_u_deg"], mr("pitch", "theta_leads_u_deg")),
-                 ("pitch", "rotors' damping share", pub["pitch_damping_share_of_rotors"],
-                  share("pitch", ("rotors",))),
-                 ("pitch", "rotors' share of M_q", pub["pitch_damping_share_of_rotors"],
-                  dshare("pitch", ("rotors",))),
-                 ("surge", "drag's damping share", pub["surge_damping_share_of_drag"],
-                  share("surge", ("hull", "tail", "parasite drag"))),
-                 ("surge", "drag's share of X_u", pub["surge_damping_share_of_drag"],
-                  dshare("surge", ("hull", "tail", "parasite drag"))),
-                 ("roll", "centre below c.v., ft", pub["roll_center_below_cv_ft"],
-                  mr("roll", "roll_center_below_cv_ft"))]
-    elif L == "c":
-        items = [("pitch", "|alpha_h:theta_h:theta_p|", pub["coupled_pitch_alpha_h_theta_h_theta_p"],
-                  mr("pitch", "alpha_h_theta_h_theta_p"))]
-    elif L == "e":
-        items = [("heave vibration", "|w_h:w_p|", pub["coupled_heave_vibration_w_h_to_w_p"],
-                  mr("heave vibration", "w_h_to_w_p"))]
-    return [{"line": L, "mode": m, "quantity": q, "paper": p, "model": v, "within_tolerance": None,
-             "same_stability": None, "ok": None} for m, q, p, v in items]
 
 
-# --------------------------------------------------------------------------- Fig. 6
-@dataclass
-class SpeedSweep:
-    """Roots against trimmed axial speed (the paper's Fig. 6)."""
-    config: str
-    speeds_ft_s: np.ndarray
-    modes: list               #: per speed: list of mode dicts (``Mode.as_dict``), or None
-    failures: dict            #: speed -> message
-    beyond_limits: dict       #: speed -> True where a control exceeds its limit at trim
-
-    def series(self, name: str, quantity: str) -> np.ndarray:
-        """One mode's quantity (``inv_T_1_s``, ``zeta``, ``omega_rad_s``, ``re``, ``im``) per speed."""
-        out = np.full(len(self.speeds_ft_s), np.nan)
-        for i, ms in enumerate(self.modes):
-            for m in ms or ():
-                if m["name"] == name:
-                    if quantity == "re":
-                        out[i] = m["eigenvalue"][0]
-                    elif quantity == "im":
-                        out[i] = m["eigenvalue"][1]
-                    else:
-                        out[i] = m.get(quantity, np.nan)
-        return out
-
-    def as_dict(self) -> dict:
-        return {"config": self.config, "speeds_ft_s": self.speeds_ft_s.tolist(),
-                "modes": [[{k: m[k] for k in ("name", "eigenvalue", "notation", "inv_T_1_s", "zeta",
-                                              "omega_rad_s") if k in m} for m in ms or []]
-                          for ms in self.modes],
-                "failures": {str(k): v for k, v in self.failures.items()},
-                "beyond_control_limits": {str(k): v for k, v in self.beyond_limits.items()},
-                "trends": fig6_trends(self)}
 
 
-def speed_sweep(speeds_ft_s: Sequence[float] = tuple(range(0, 141, 10)), config: str = "unloaded", *,
-                vehicle=None, progress: bool | None = None) -> SpeedSweep:
-    """Trim, linearize and name the modes at each axial speed (alpha = 0 trims).
-
-    Trims are computed without the control-limit check (a point beyond a
-    limit is flagged in ``beyond_limits``, not dropped), as a linearization
-    needs only the equilibrium.
-    """
-    from hla_mj.analysis.linearize import linearize
-    from hla_mj.analysis.performance import progress as _progress
-    from hla_mj.simulation.airship import Airship
-    from hla_mj.analysis.trim import TrimError, trim
-    speeds = np.asarray(list(speeds_ft_s), dtype=float)
-    ship = Airship(vehicle, config=config)
-    out, fails, beyond = [], {}, {}
-    try:
-        for V in _progress(speeds, f"modes {config}", progress):
-            try:
-                op = trim(ship, speed=float(V) * units.FT, check_limits=False)
-            except TrimError as e:
-                fails[float(V)] = str(e)
-                out.append(None)
-                continue
-            beyond[float(V)] = bool(np.min(op.limit_margin) < 0.0)
-            ms = modes(linearize(op, ship))
-            out.append([m.as_dict() for m in ms])
-    finally:
-        ship.close()
-    return SpeedSweep(config, speeds, out, fails, beyond)
 
 
-def _mostly_increasing(y: np.ndarray) -> bool:
-    y = y[np.isfinite(y)]
-    if len(y) < 3:
-        return False
-    d = np.diff(y)
-    return bool(y[-1] > y[0] and np.mean(d > 0) >= 0.75)
 
 
-def fig6_trends(sw: SpeedSweep) -> dict:
-    """The paper's Fig. 6 statements checked on a sweep (booleans and key numbers)."""
-    V = sw.speeds_ft_s
-    surge = sw.series("surge", "inv_T_1_s")
-    sy2 = sw.series("sway-yaw 2", "inv_T_1_s")
-    sy1 = sw.series("sway-yaw 1", "inv_T_1_s")
-    heave = sw.series("heave", "inv_T_1_s")
-    roll_z = sw.series("roll", "zeta")
-    pitch_z = sw.series("pitch", "zeta")
-    pitch_w = sw.series("pitch", "omega_rad_s")
-    out = {
-        "surge_inv_T_grows": _mostly_increasing(surge),
-        "sway_yaw_2_inv_T_grows": _mostly_increasing(sy2),
-        "sway_yaw_1_more_unstable": _mostly_increasing(-sy1),
-        "sway_yaw_1_divergent_at_44": None,
-        "heave_damping_improves": _mostly_increasing(heave),
-        "roll_damping_rises": _mostly_increasing(roll_z),
-        "roll_zeta_at_max_speed": float(roll_z[-1]) if np.isfinite(roll_z[-1]) else None,
-        "pitch_frequency_falls": bool(np.isfinite(pitch_w).sum() >= 2
-                                      and pitch_w[np.isfinite(pitch_w)][-1] < pitch_w[np.isfinite(pitch_w)][0]),
-    }
-    i44 = int(np.argmin(np.abs(V - 44.0)))
-    out["sway_yaw_1_divergent_at_44"] = bool(np.isfinite(sy1[i44]) and sy1[i44] < 0)
-    # pitch stability boundary: first speed where the pair is unstable or split
-    boundary = None
-    for i in range(len(V)):
-        split = any(m["name"].startswith("pitch ") for m in (sw.modes[i] or []))
-        if split or (np.isfinite(pitch_z[i]) and pitch_z[i] < 0):
-            if i > 0 and np.isfinite(pitch_z[i]) and np.isfinite(pitch_z[i - 1]) and pitch_z[i - 1] > 0:
-                boundary = float(V[i - 1] + (V[i] - V[i - 1]) * pitch_z[i - 1] / (pitch_z[i - 1] - pitch_z[i]))
-            else:
-                boundary = float(V[i])
-            break
-    out["pitch_unstable_from_ft_s"] = boundary
-    last = sw.modes[-1] or []
-    p12 = [m for m in last if m["name"] in ("pitch 1", "pitch 2")]
-    out["pitch_two_divergences_at_max_speed"] = bool(len(p12) == 2 and all(m["inv_T_1_s"] < 0 for m in p12))
-    out["pitch_split_from_ft_s"] = next((float(V[i]) for i in range(len(V))
-                                         if any(m["name"] == "pitch 1" for m in (sw.modes[i] or []))), None)
-    return out
 
 
-# --------------------------------------------------------------------------- Fig. 7
-@dataclass
-class Fig7Result:
-    """Pitch attitude after surge-command steps: nonlinear against decoupled linear."""
-    config: str
-    speed_ft_s: float
-    t_s: np.ndarray
-    steps_deg: tuple
-    theta_nonlinear_deg: dict     #: step -> (nt,) change of theta, deg
-    theta_linear_deg: dict        #: step -> (nt,) decoupled 3-DOF longitudinal model
-    theta_linear_full_deg: dict   #: step -> (nt,) full coupled linear model
-    errors: dict                  #: step -> error measures
-    #: step -> {state: (nt,)} changes of the ``extra_states`` (paper units: ft/s, deg/s,
-    #: deg, ft), nonlinear and full coupled linear (empty unless asked for)
-    extra_nonlinear: dict = field(default_factory=dict)
-    extra_linear_full: dict = field(default_factory=dict)
-
-    def as_dict(self) -> dict:
-        return {"config": self.config, "speed_ft_s": self.speed_ft_s, "steps_deg": list(self.steps_deg),
-                "duration_s": float(self.t_s[-1]), "errors": self.errors}
 
 
-def fig7_comparison(steps_deg: Sequence[float] = (0.16, 2.0), *, config: str = "unloaded",
-                    speed_ft_s: float = 44.0, duration_s: float = 60.0, sample_s: float = 0.1,
-                    vehicle=None, extra_states: Sequence[str] = ()) -> Fig7Result:
-    """The paper's Fig. 7: theta after a surge-command step, nonlinear and linear.
-
-    The nonlinear response is :meth:`Airship.step` (the model's integrator,
-    RK4) from the trimmed state with the surge command stepped at t = 0; the
-    linear ones are ``control.forced_response`` of the decoupled 3-DOF
-    longitudinal model (u, w, q, theta) and, for reference, of the full
-    coupled model, both from the same trim.
-
-    ``extra_states`` (names of :mod:`hla_mj.analysis.linearize` states, e.g. the
-    lateral ``v``, ``phi``, ``psi``, ``y_p``, ``phi_p``) are recorded too,
-    nonlinear (through :func:`hla_mj.analysis.linearize.state_map`) and full coupled
-    linear, as changes from the trim in paper units.
-
-    Returns
-    -------
-    Fig7Result
-        ``errors[step]``: ``max_abs_error_deg`` (decoupled linear minus
-        nonlinear), ``peak_nonlinear_deg`` (largest |change of theta|),
-        ``relative_error`` (their ratio), ``rms_error_deg``, and the same
-        for the full linear model (``..._full``).
-    """
-    import control
-    from hla_mj.analysis.linearize import linearize
-    from hla_mj.simulation.airship import Airship
-    from hla_mj.analysis.trim import trim
-    ship = Airship(vehicle, config=config)
-    try:
-        op = trim(ship, speed=speed_ft_s * units.FT, check_limits=False)
-        lin = linearize(op, ship, states="flight")
-        dt = ship.model.opt.timestep
-        n_sub = max(1, int(round(sample_s / dt)))
-        nt = int(round(duration_s / (n_sub * dt))) + 1
-        t = np.arange(nt) * n_sub * dt
-        lon = lin.longitudinal(inputs=("cmd_surge",), outputs=("theta",))
-        full = lin.system(lin.states, ("cmd_surge",), ("theta",))
-        extra = tuple(extra_states)
-        if extra:
-            from hla_mj.analysis.linearize import _PAPER_SCALE, STATE_UNITS, state_map
-            ix = [lin.all_states.index(s) for s in extra]
-            scale = np.array([_PAPER_SCALE[STATE_UNITS[s]] for s in extra])
-            full_x = lin.system(lin.states, ("cmd_surge",), extra)
-        nl, li, lf, err, xnl, xlf = {}, {}, {}, {}, {}, {}
-        for step in steps_deg:
-            op.apply(ship)
-            th0 = ship.flight_state()["theta_deg"]
-            ship.data.ctrl[0] = op.ctrl[0] + step * units.DEG
-            ship.forward()
-            th = np.empty(nt)
-            th[0] = 0.0
-            if extra:
-                x0 = state_map(ship, ship.data.qpos, ship.data.qvel)[ix]
-                xs = np.zeros((nt, len(extra)))
-            for k in range(1, nt):
-                ship.step(n_sub)
-                th[k] = ship.flight_state()["theta_deg"] - th0
-                if extra:
-                    xs[k] = state_map(ship, ship.data.qpos, ship.data.qvel)[ix] - x0
-            U = np.full(nt, step * units.DEG)
-            y = np.squeeze(control.forced_response(lon, T=t, U=U).outputs) / units.DEG
-            yf = np.squeeze(control.forced_response(full, T=t, U=U).outputs) / units.DEG
-            nl[step], li[step], lf[step] = th, y, yf
-            if extra:
-                yx = np.atleast_2d(control.forced_response(full_x, T=t, U=U).outputs)
-                xnl[step] = {s: xs[:, j] * scale[j] for j, s in enumerate(extra)}
-                xlf[step] = {s: yx[j] * scale[j] for j, s in enumerate(extra)}
-            peak = float(np.max(np.abs(th)))
-            e, ef = y - th, yf - th
-            err[step] = {"max_abs_error_deg": float(np.max(np.abs(e))), "peak_nonlinear_deg": peak,
-                         "relative_error": float(np.max(np.abs(e)) / peak) if peak > 0 else None,
-                         "rms_error_deg": float(np.sqrt(np.mean(e ** 2))),
-                         "max_abs_error_full_deg": float(np.max(np.abs(ef))),
-                         "relative_error_full": float(np.max(np.abs(ef)) / peak) if peak > 0 else None}
-        return Fig7Result(config, float(speed_ft_s), t, tuple(steps_deg), nl, li, lf, err, xnl, xlf)
-    finally:
-        ship.close()
 
 
-# --------------------------------------------------------------------------- CLI
-def _parse_sweep(s: str) -> np.ndarray:
-    from hla_mj.analysis.performance import parse_range
-    return parse_range(s, "--sweep")
 
 
-def _cmd_modes(args) -> int:
-    from hla_mj.cli import print_result
-    from hla_mj.core.validation import ParameterError
-    from hla_mj.vehicle.definition import load_vehicle
-    vehicle = load_vehicle(args.vehicle)
-    if args.dt is not None and not (1e-4 <= args.dt <= 0.05):
-        raise ParameterError(f"--dt: {args.dt:g} s is outside [0.0001, 0.05] s")
-    if args.sweep:
-        sw = speed_sweep(_parse_sweep(args.sweep), args.config, vehicle=vehicle)
-        res = sw.as_dict()
-        if args.plot:
-            from hla_mj.analysis.plots_modes import plot_fig6
-            res["plot"] = str(plot_fig6(sw, args.plot))
-        print_result(res, args.json)
-        return 0
-    if args.compare_paper:
-        cmp = compare_table2(args.lines, vehicle=vehicle, speed_ft_s=args.speed)
-        if args.json:
-            print_result(cmp.as_dict(), True)
-        else:
-            print(cmp.table())
-        return 0
-    if args.closed_loop:
-        from hla_mj.control.fcs import closed_loop_analysis
-        cl = closed_loop_analysis(args.config, args.speed, vehicle=vehicle, dt=args.dt,
-                                  controller=args.controller)
-        print_result(cl.as_dict(), args.json)
-        return 0
-    an = analyze(args.config, args.speed, vehicle=vehicle, dt=args.dt, check_limits=False)
-    if args.json:
-        print_result(an.as_dict(), True)
-    else:
-        print(f"config: {an.config}  speed_ft_s: {an.speed_ft_s:g}  timestep_s: {an.timestep_s:g}")
-        for m in an.modes:
-            extra = ""
-            if m.damping_share:
-                top = sorted(m.damping_share.items(), key=lambda kv: -abs(kv[1]))[:3]
-                extra = "  damping: " + ", ".join(f"{k} {v:.2f}" for k, v in top)
-            ratios = ", ".join(f"{k} {_fmt(v)}" for k, v in m.modal_ratios.items())
-            print(f"  {m.name:24} {m.notation():>18}  {ratios}{extra}")
-    return 0
 
 
-def register_cli(sub) -> None:
-    """Add ``hla-mj modes`` to the command line."""
-    from hla_mj.cli import add_common
-    p = sub.add_parser("modes", help="characteristic roots and modes (Table 2, Fig. 6)")
-    add_common(p)
-    p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s (default 44)")
-    p.add_argument("--dt", type=float, default=None, help="physics timestep, s (roots do not depend on it)")
-    p.add_argument("--compare-paper", action="store_true", help="side-by-side Table 2, cells marked")
-    p.add_argument("--lines", default="abcde", help="Table 2 lines for --compare-paper (default abcde)")
-    p.add_argument("--sweep", default=None, metavar="START:STOP:STEP", help="speed sweep, ft/s (Fig. 6)")
-    p.add_argument("--plot", default=None, metavar="FILE", help="with --sweep: write the Fig. 6 plot")
-    p.add_argument("--closed-loop", action="store_true",
-                   help="roots with the flight control system closed (hla_mj.control.fcs), same JSON")
-    p.add_argument("--controller", default=None, metavar="FILE",
-                   help="with --closed-loop: controller TOML (default: the vehicle's controller.toml)")
-    p.set_defaults(func=_cmd_modes)

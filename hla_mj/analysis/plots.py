@@ -1,35 +1,18 @@
 """Figures of trimmed performance in the paper's style (Fig. 4 and Fig. 5)."""
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.plotting import pyplot, save_figure
 
 __all__ = ["plot_power", "plot_crosswind"]
 
 
-def pyplot():
-    """matplotlib.pyplot on the headless Agg backend (imported on first use)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
-def save_figure(plt, fig, path, *, suptitle: str | None = None, fontsize: float | None = None,
-                dpi: int = 130) -> Path:
-    """Optional figure title, tight layout; write the PNG (creating its folder) and close."""
-    if suptitle:
-        fig.suptitle(suptitle, fontsize=fontsize)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
 
 
 def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: str) -> None:

@@ -1,7 +1,7 @@
 """Plots of the paper's Fig. 6 (mode migration with speed) and Fig. 7 (step responses).
 
-:func:`plot_fig6` draws a :class:`hla_mj.analysis.modes.SpeedSweep`, :func:`plot_fig7`
-a :class:`hla_mj.analysis.modes.Fig7Result`, each into a PNG (headless, Agg).
+:func:`plot_fig6` draws a :class:`hla_mj.analysis.sweep.SpeedSweep`, :func:`plot_fig7`
+a :class:`hla_mj.paper.fig7.Fig7Result`, each into a PNG (headless, Agg).
 :func:`make_fig6` and :func:`make_fig7` compute and draw in one call (for
 ``hla-mj reproduce``).
 """
@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hla_mj.analysis.plots import pyplot, save_figure
+from hla_mj.core.plotting import pyplot, save_figure
 
-__all__ = ["plot_fig6", "plot_fig7", "make_fig6", "make_fig7"]
+__all__ = ["plot_fig6", "make_fig6"]
 
 _VEHICLE = ("surge", "heave", "pitch", "pitch 1", "pitch 2", "sway-yaw 1", "sway-yaw 2", "roll")
 _COLOURS = {"surge": "tab:blue", "heave": "tab:orange", "pitch": "tab:red", "pitch 1": "tab:red",
@@ -76,36 +76,12 @@ def plot_fig6(sweep, path: str | Path) -> Path:
                        suptitle=f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
 
 
-def plot_fig7(result, path: str | Path) -> Path:
-    """Fig. 7: theta after surge-command steps, nonlinear 6-DOF against linear models."""
-    plt = pyplot()
-    n = len(result.steps_deg)
-    fig, axes = plt.subplots(1, n, figsize=(6 * n, 4.5), squeeze=False)
-    for ax, step in zip(axes[0], result.steps_deg):
-        t = result.t_s
-        e = result.errors[step]
-        ax.plot(t, result.theta_nonlinear_deg[step], "k-", label="6-DOF nonlinear")
-        ax.plot(t, result.theta_linear_deg[step], "r--", label="3-DOF decoupled linear")
-        ax.plot(t, result.theta_linear_full_deg[step], "b:", label="6-DOF linear (coupled)")
-        ax.set_xlabel("time, s")
-        ax.set_ylabel("change of theta, deg")
-        ax.set_title(f"surge step {step:g} deg: max error {e['max_abs_error_deg']:.3g} deg "
-                     f"({100 * (e['relative_error'] or 0):.1f} % of peak)", fontsize=9)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    return save_figure(plt, fig, path, dpi=120,
-                       suptitle=f"Fig. 7: {result.config} vehicle, {result.speed_ft_s:g} ft/s, open loop (model)")
 
 
 def make_fig6(path: str | Path, speeds_ft_s=tuple(range(0, 141, 10)), vehicle=None):
     """Compute the sweep and draw Fig. 6; returns (path, sweep)."""
-    from hla_mj.analysis.modes import speed_sweep
+    from hla_mj.analysis.sweep import speed_sweep
     sw = speed_sweep(speeds_ft_s, "unloaded", vehicle=vehicle)
     return plot_fig6(sw, path), sw
 
 
-def make_fig7(path: str | Path, steps_deg=(0.16, 2.0), duration_s: float = 60.0, vehicle=None):
-    """Run the Fig. 7 comparison and draw it; returns (path, result)."""
-    from hla_mj.analysis.modes import fig7_comparison
-    res = fig7_comparison(steps_deg, duration_s=duration_s, vehicle=vehicle)
-    return plot_fig7(res, path), res

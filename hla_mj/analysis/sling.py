@@ -280,7 +280,7 @@ def longitudinal_pendulum(vehicle: Vehicle) -> dict:
         return cg, dth
 
     h = 1e-4
-    (c_p, t_p), (c_0, t_0), (c_m, t_m) = config(h), config(0.0), config(-h)
+    (c_p, t_p), (c_0, _t_0), (c_m, t_m) = config(h), config(0.0), config(-h)
     V = lambda c: -m * g * c[1]
     Vpp = (V(c_p) - 2 * V(c_0) + V(c_m)) / (h * h)
     dc = (c_p - c_m) / (2 * h)
@@ -508,8 +508,8 @@ def payload_aero_effect(vehicle: Vehicle | None = None, speed_ft_s: float = 44.0
         "change_percent"}`` and ``max_abs_change_percent``; the paper's bound
         ``paper_bound_percent`` (2).
     """
-    from hla_mj.simulation.airship import Airship
     from hla_mj.analysis.trim import trim
+    from hla_mj.simulation.airship import Airship
     from hla_mj.vehicle.definition import load_vehicle
     v = vehicle if vehicle is not None else load_vehicle()
     out: dict = {"speed_ft_s": float(speed_ft_s), "paper_bound_percent": 2.0}

@@ -24,10 +24,10 @@ import mujoco
 import numpy as np
 from scipy.optimize import root
 
+from hla_mj.atmosphere.wind import WindField, wind_from
 from hla_mj.core import units
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, MixerParams
 from hla_mj.simulation.airship import Airship
-from hla_mj.atmosphere.wind import WindField, wind_from
 
 __all__ = ["TrimError", "TrimCondition", "OperatingPoint", "trim", "trimmed"]
 

@@ -73,10 +73,10 @@ def _register_info(sub) -> None:
 
 #: Modules that add subcommands: each has ``register_cli(subparsers)``.
 SUBCOMMAND_MODULES = (
-    "hla_mj.analysis.performance",
-    "hla_mj.analysis.modes",
-    "hla_mj.experiments.experiment",
-    "hla_mj.paper.reproduce",
+    "hla_mj.cli.flight",
+    "hla_mj.cli.modes",
+    "hla_mj.cli.experiments",
+    "hla_mj.cli.reproduce",
 )
 
 
@@ -92,8 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from hla_mj.core.validation import ParameterError
     from hla_mj.analysis.trim import TrimError
+    from hla_mj.core.validation import ParameterError
     try:
         return int(args.func(args) or 0)
     except (ParameterError, TrimError) as e:

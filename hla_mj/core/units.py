@@ -6,6 +6,8 @@ factors. Inside the code and the MuJoCo model everything is SI.
 """
 import math
 
+__all__ = ["FT", "FT2", "FT3", "LBF", "LBM", "SLUG", "SLUG_FT2", "SLUG_FT3", "LBF_FT", "LBF_S_FT", "FT_LBF", "HP", "DEG", "RPM", "G0", "G0_FT_S2", "KNOT", "SUFFIX_TO_SI"]
+
 FT = 0.3048                      #: m per ft (exact)
 FT2 = FT * FT                    #: m^2 per ft^2
 FT3 = FT * FT * FT               #: m^3 per ft^3

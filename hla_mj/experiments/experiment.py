@@ -97,31 +97,23 @@ flight control system, :class:`hla_mj.control.fcs.FlightControlSystem`) plugs in
 from __future__ import annotations
 
 import copy
-import itertools
-import json
 import math
-import os
-import sys
-import time
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Iterable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
+import tomllib
 
+from hla_mj.atmosphere.gusts import SPATIAL_MODES, GustDisturbance, OneMinusCosineGust
+from hla_mj.atmosphere.turbulence import DrydenTurbulence, milspec_scales
 from hla_mj.core import units
-from hla_mj.atmosphere.gusts import (SPATIAL_MODES, DrydenTurbulence, GustDisturbance, OneMinusCosineGust,
-                    milspec_scales)
+from hla_mj.core.validation import ParameterError, check_range, get_bool, get_float, get_int, get_str, get_vec
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
-from hla_mj.vehicle.mjcf import CTRL_NAMES
-from hla_mj.core.validation import (ParameterError, check_range, get_bool, get_float, get_int, get_str,
-                         get_vec)
 from hla_mj.vehicle.definition import CONFIGURATIONS
+from hla_mj.vehicle.mjcf import CTRL_NAMES
 
-__all__ = ["Experiment", "Signal", "Controller", "Result", "run_experiment", "load_experiment",
-           "experiment_from_dict", "expand_batch", "run_batch", "register_cli", "resolve_channel",
-           "SIGNAL_TYPES"]
+__all__ = ["Experiment", "Signal", "Controller", "load_experiment", "experiment_from_dict", "resolve_channel", "SIGNAL_TYPES"]
 
 SIGNAL_TYPES = ("step", "pulse", "ramp", "doublet", "sine", "one_minus_cosine")
 
@@ -631,515 +623,37 @@ def _build_turbulence(spec: Mapping, ship) -> DrydenTurbulence:
     return DrydenTurbulence.from_milspec(h, spec["severity"], w20, **kw)
 
 
-# ---------------------------------------------------------------------------- running
-@dataclass
-class Result:
-    """What :func:`run_experiment` returns.
-
-    Attributes
-    ----------
-    recording : hla_mj.experiments.recorder.Recording
-    summary : dict
-        As written to ``summary.json``.
-    point : hla_mj.analysis.trim.OperatingPoint
-    completed : bool
-        True if the run reached its duration.
-    stop_reason : str
-    out_dir : Path or None
-    files : dict
-        Name -> path of what was written.
-    """
-    recording: Any
-    summary: dict
-    point: Any
-    completed: bool
-    stop_reason: str
-    out_dir: Path | None = None
-    files: dict = field(default_factory=dict)
 
 
-class _StopCondition(Exception):
-    pass
 
 
-class _Progress:
-    """A one-line progress bar on a terminal (stderr); silent otherwise."""
-
-    def __init__(self, total: float, label: str, enabled: bool | None):
-        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
-        self.total, self.label = total, label
-        self.t0 = time.perf_counter()
-        self.last = -1.0
-
-    def update(self, t: float, force: bool = False) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if not force and now - self.last < 0.25:
-            return
-        self.last = now
-        f = min(max(t / self.total, 0.0), 1.0)
-        n = 30
-        bar = "#" * int(f * n) + "." * (n - int(f * n))
-        el = now - self.t0
-        rate = t / el if el > 0 else 0.0
-        eta = (self.total - t) / rate if rate > 0 else float("nan")
-        sys.stderr.write(f"\r{self.label} [{bar}] {100 * f:5.1f}%  t = {t:6.1f}/{self.total:g} s  "
-                         f"{rate:4.2f}x real time  ETA {eta:5.0f} s ")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
 
 
-def _versions() -> dict:
-    import platform
-
-    import mujoco
-    from hla_mj import __version__
-    out = {"hla_mj": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
-           "python": platform.python_version()}
-    try:
-        import pyarrow
-        out["pyarrow"] = pyarrow.__version__
-    except ImportError:  # pragma: no cover
-        pass
-    return out
 
 
-def _vehicle_of(exp: Experiment):
-    from hla_mj.vehicle.definition import Vehicle, load_vehicle
-    v = exp.vehicle if isinstance(exp.vehicle, Vehicle) else load_vehicle(exp.vehicle)
-    if exp.vehicle_overrides:
-        v = v.with_overrides(exp.vehicle_overrides)
-    return v
 
 
-def _file_hash(path) -> str | None:
-    import hashlib
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-    except OSError:
-        return None
 
 
-def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Path | None = None, *,
-                   video: bool | None = None, progress: bool | None = None,
-                   controller: Controller | None = None) -> Result:
-    """Run an experiment: trim, simulate with its inputs, record, and write its products.
-
-    Parameters
-    ----------
-    experiment : Experiment, dict (file form, paper units) or path to a TOML file
-    out : path, optional
-        Folder for ``data.parquet``, ``summary.json``, ``experiment.json``,
-        ``plots/`` and ``video.mp4``; nothing is written without it.
-    video : bool, optional
-        Force the video on (with the experiment's or default settings) or off.
-    progress : bool, optional
-        Progress bar on stderr (default: only if stderr is a terminal).
-    controller : Controller, optional
-        A flight control system (overrides the experiment's).
-
-    Returns
-    -------
-    Result
-        Also when the run stopped early (divergence, a stop condition, an
-        interrupt): the recording holds what was recorded up to then and
-        ``stop_reason`` says why. Trim failure raises :class:`hla_mj.analysis.trim.TrimError`.
-    """
-    from hla_mj.experiments.recorder import Catalogue, Recorder
-    from hla_mj.experiments.render import FrameCapture, VideoSpec
-    from hla_mj.simulation.airship import Airship, SimulationDiverged
-    from hla_mj.analysis.trim import trim
-    from hla_mj.atmosphere.wind import WindField
-
-    if isinstance(experiment, (str, Path)):
-        exp = load_experiment(experiment, controller=controller)
-    elif isinstance(experiment, Mapping):
-        exp = experiment_from_dict(experiment, controller=controller)
-    else:
-        exp = experiment
-    ctl = controller if controller is not None else exp.controller
-    if ctl is not None and not isinstance(ctl, Controller):
-        raise ParameterError("controller: expected an hla_mj.experiments.experiment.Controller")
-    vspec = exp.video
-    if video is True and vspec is None:
-        vspec = VideoSpec.from_table(getattr(exp, "_video_table", {}), "video")
-    elif video is False:
-        vspec = None
-
-    wall0 = time.perf_counter()
-    veh = _vehicle_of(exp)
-    ship = Airship(veh, exp.config)
-    warnings: list[str] = []
-    try:
-        point = trim(ship, exp.trim)
-        point.apply(ship)
-        for i, dm in enumerate(np.flatnonzero(point.limit_margin < 1.0 * units.DEG)):
-            warnings.append(f"trim: {CONTROL_NAMES[dm]} is {point.limit_margin[dm] / units.DEG:.2f} deg "
-                            f"from its limit")
-        # disturbances: the trim's steady wind plus the experiment's, anchored now (t = 0)
-        dists = [copy.copy(dd) for dd in exp.disturbances]
-        turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
-        wf = WindField(point.condition.wind().steady_e, dists + turb)
-        ship.set_wind(wf)
-        for dd in dists + turb:
-            if hasattr(dd, "attach"):
-                dd.attach(ship)
-        ship.set_wind(wf)
-        ship.forward()
-
-        dt = ship.model.opt.timestep
-        n_steps = int(round(exp.duration / dt))
-        dec = max(1, int(round(1.0 / (exp.record_rate * dt))))
-        if abs(dec * dt * exp.record_rate - 1.0) > 1e-6:
-            warnings.append(f"record: rate {exp.record_rate:g} Hz rounded to {1.0 / (dec * dt):g} Hz "
-                            f"(a whole number of {dt:g}-s steps)")
-        # ctrl is held over each step (MuJoCo); the signals are sampled at mid-step, the
-        # hold's second-order approximation (a step at a step boundary still starts there)
-        t_mid = (np.arange(n_steps) + 0.5) * dt
-        sched = np.tile(ship.data.ctrl.copy(), (n_steps, 1))
-        for s in exp.inputs:
-            sched[:, s.index] += s(t_mid)
-        pilot = sched[:, 0:6] - point.ctrl[0:6]
-
-        cat = Catalogue(ship, ctl)
-        rec_names = list(exp.record_channels)
-        for c in [c for p in exp.plots for c in p.channels] + list(exp.stop_max_abs) + \
-                list(exp.stop_max_abs_delta):
-            if c not in rec_names:
-                rec_names.append(c)
-        recorder = Recorder(cat, rec_names, capacity=n_steps // dec + 2)
-        recording = recorder.recording
-        idx = {n: recorder.index(n) for n in recording.names}
-        stop_abs = [(idx[c], c, lim) for c, lim in exp.stop_max_abs.items() if c in idx]
-        stop_del = [(idx[c], c, lim) for c, lim in exp.stop_max_abs_delta.items() if c in idx]
-
-        if ctl is not None:
-            ctl.reset(ship, point)
-            n_ctl = max(1, int(round(ctl.sample_time / dt)))
-        capture = FrameCapture(ship, vspec, exp.duration, title=exp.name) if vspec is not None else None
-
-        meta = {"experiment": exp.describe(), "vehicle": {"name": veh.name, "path": str(veh.path),
-                "sha256_16": _file_hash(veh.path), "config": exp.config},
-                "versions": _versions(), "seed": exp.seed, "dt_s": dt,
-                "record_rate_hz": 1.0 / (dec * dt), "trim": point.summary(),
-                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
-        recording.meta = meta
-        row0 = recorder.sample(ship).copy()
-        if capture is not None:
-            capture.maybe(ship)
-        clip_steps = np.zeros(16)
-        clip_first = np.full(16, np.nan)
-        bar = _Progress(exp.duration, exp.name, progress)
-        stop_reason, completed = "", False
-        d = ship.data
-        k = 0
-        t_good = float(d.time)          # time of the last good state
-        try:
-            for k in range(n_steps):
-                t_good = float(d.time)
-                if ctl is not None:
-                    d.ctrl[6:] = sched[k, 6:]
-                    if k % n_ctl == 0:
-                        ctl.step(ship, float(d.time), pilot[k])
-                else:
-                    d.ctrl[:] = sched[k]
-                ship.step(1)
-                cl = ship.loads.clipped != 0       # of the step's last (4th RK4) evaluation
-                if cl.any():
-                    clip_steps += cl
-                    new = cl & np.isnan(clip_first)
-                    clip_first[new] = d.time
-                if (k + 1) % dec == 0:
-                    row = recorder.sample(ship)
-                    for j, c, lim in stop_abs:
-                        if abs(row[j]) > lim:
-                            raise _StopCondition(f"stop condition: |{c}| = {abs(row[j]):.4g} > {lim:g} "
-                                                 f"at t = {d.time:.2f} s")
-                    for j, c, lim in stop_del:
-                        if abs(row[j] - row0[j]) > lim:
-                            raise _StopCondition(f"stop condition: |delta {c}| = {abs(row[j] - row0[j]):.4g}"
-                                                 f" > {lim:g} at t = {d.time:.2f} s")
-                if capture is not None:
-                    capture.maybe(ship)
-                bar.update(d.time)
-            t_good = float(d.time)
-            completed = True
-            stop_reason = f"completed: reached t = {d.time:.3f} s"
-        except SimulationDiverged as e:
-            stop_reason = (f"diverged in the step from t = {t_good:.3f} s ({e}; MuJoCo may have "
-                           f"reset its state; the data end at the last recorded sample)")
-        except _StopCondition as e:
-            t_good = float(d.time)
-            stop_reason = str(e)
-        except KeyboardInterrupt:
-            stop_reason = f"interrupted at t = {t_good:.3f} s"
-        finally:
-            bar.update(t_good, force=True)
-            bar.close()
-        for i in np.flatnonzero(clip_steps):
-            warnings.append(f"control {CONTROL_NAMES[i]} at its limit for {clip_steps[i] * dt:.2f} s "
-                            f"(first at t = {clip_first[i]:.2f} s)")
-        for w in range(len(d.warning)):
-            if d.warning[w].number:
-                warnings.append(f"MuJoCo warning {mujoco_warning_name(w)}: {d.warning[w].number} time(s)")
-        if completed or stop_reason.startswith("stop condition"):
-            final = ship.flight_state()
-        else:   # the state after a divergence is not meaningful: the last recorded sample
-            final = {n: float(recording.values[-1, j]) for j, n in enumerate(recording.names)}
-            final["source"] = "last recorded sample before the stop"
-        wall = time.perf_counter() - wall0
-        meta.update({"stop_reason": stop_reason, "completed": completed, "t_end_s": t_good,
-                     "wall_time_s": wall})
-        summary = _summary(exp, recording, row0, point, final, warnings, stop_reason, completed,
-                           t_good, wall, k + 1 if completed else k, meta)
-        res = Result(recording, summary, point, completed, stop_reason)
-        if out is not None:
-            _write_products(res, exp, Path(out), capture, ship, warnings)
-        return res
-    finally:
-        ship.close()
 
 
-def mujoco_warning_name(i: int) -> str:
-    import mujoco
-    try:
-        return mujoco.mjtWarning(i).name
-    except ValueError:  # pragma: no cover
-        return str(i)
 
 
-def _summary(exp, recording, row0, point, final, warnings, stop_reason, completed, t_end, wall,
-             steps, meta) -> dict:
-    vals = recording.values
-    chans = {}
-    t = recording["t_s"]
-    for j, (n, u) in enumerate(zip(recording.names, recording.units)):
-        col = vals[:, j]
-        dl = np.abs(col - row0[j])
-        ok = np.isfinite(dl)
-        jp = int(np.argmax(np.where(ok, dl, -1.0))) if ok.any() else 0
-        chans[n] = {"unit": u, "trim": float(row0[j]),
-                    "peak_abs_delta": float(dl[jp]) if ok.any() else None,
-                    "t_peak_s": float(t[jp]) if ok.any() else None,
-                    "min": float(np.nanmin(col)) if ok.any() else None,
-                    "max": float(np.nanmax(col)) if ok.any() else None,
-                    "final": float(col[-1]) if len(col) else None}
-    return {
-        "experiment": exp.name, "description": exp.description, "completed": completed,
-        "stop_reason": stop_reason, "t_end_s": t_end, "duration_s": exp.duration,
-        "steps": steps, "samples": recording.n, "wall_time_s": wall,
-        "realtime_factor": t_end / wall if wall > 0 else None,
-        "final_state": final, "warnings": list(warnings), "channels": chans,
-        "trim": point.summary(), "seed": exp.seed, "versions": meta["versions"],
-        "vehicle": meta["vehicle"],
-    }
 
 
-def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warnings) -> None:
-    from hla_mj.experiments.recorder import _json_default
-    out.mkdir(parents=True, exist_ok=True)
-    files = {}
-    files["data"] = str(res.recording.save(out / "data.parquet"))
-    (out / "experiment.json").write_text(json.dumps(exp.describe(), indent=2, default=_json_default))
-    files["experiment"] = str(out / "experiment.json")
-    if exp.plots and res.recording.n > 1:
-        from hla_mj.experiments.response import plot_channels
-        (out / "plots").mkdir(exist_ok=True)
-        for p in exp.plots:
-            path = out / "plots" / f"{p.name}.png"
-            try:
-                plot_channels([(exp.name, res.recording)], p.channels, path, delta=p.delta,
-                              title=p.title or f"{exp.name}: {p.name}")
-                files[f"plot_{p.name}"] = str(path)
-            except Exception as e:  # a plot must not lose the data
-                res.summary["warnings"].append(f"plot {p.name} failed: {e}")
-    if capture is not None:
-        try:
-            t0 = time.perf_counter()
-            n = capture.write(out / "video.mp4")
-            files["video"] = str(out / "video.mp4")
-            res.summary["video"] = {"frames": n, "fps": capture.spec.fps, "width": capture.spec.width,
-                                    "height": capture.spec.height, "render_time_s": time.perf_counter() - t0}
-        except Exception as e:
-            res.summary["warnings"].append(f"video failed: {type(e).__name__}: {e}")
-    res.summary["files"] = files
-    (out / "summary.json").write_text(json.dumps(res.summary, indent=2, default=_json_default))
-    files["summary"] = str(out / "summary.json")
-    res.out_dir, res.files = out, files
 
 
-# ---------------------------------------------------------------------------- batches
-def _set_path(d: dict, dotted: str, value, path: str) -> None:
-    parts = dotted.split(".")
-    cur: Any = d
-    for i, p in enumerate(parts[:-1]):
-        if isinstance(cur, list):
-            try:
-                cur = cur[int(p)]
-            except (ValueError, IndexError):
-                raise ParameterError(f"{path}: {dotted!r}: no element {p!r}") from None
-        else:
-            if p not in cur:
-                cur[p] = {}
-            cur = cur[p]
-    last = parts[-1]
-    if isinstance(cur, list):
-        try:
-            cur[int(last)] = value
-        except (ValueError, IndexError):
-            raise ParameterError(f"{path}: {dotted!r}: no element {last!r}") from None
-    else:
-        cur[last] = value
 
 
-def _fmt_val(v) -> str:
-    s = f"{v:g}" if isinstance(v, float) else str(v)
-    return "".join(c if c.isalnum() or c in "-.+" else "_" for c in s)
 
 
-def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str, dict]]:
-    """The cases of an experiment table: ``[(name, table)]`` (one if it has no ``[batch]``).
-
-    ``[batch] grid = {"dotted.path" = [values]}``: the Cartesian product of
-    the value lists; ``dotted.path`` addresses a field of the file (list
-    elements by index: ``gusts.0.peak_ft_s``). Case names are the
-    experiment name followed by ``__key=value`` for each grid key.
-    """
-    d = copy.deepcopy(dict(d))
-    batch = d.pop("batch", None)
-    name = d.get("experiment", {}).get("name", name_default)
-    if batch is None:
-        return [(name, d)]
-    if not isinstance(batch, Mapping):
-        raise ParameterError("batch: expected a table")
-    _check_keys(batch, {"grid"}, "batch")
-    grid = batch.get("grid", {})
-    if not isinstance(grid, Mapping) or not grid:
-        raise ParameterError("batch.grid: expected a table {\"dotted.path\" = [values]}")
-    keys = list(grid)
-    for k in keys:
-        if not isinstance(grid[k], list) or not grid[k]:
-            raise ParameterError(f"batch.grid.{k}: expected a non-empty list of values")
-    cases = []
-    for combo in itertools.product(*(grid[k] for k in keys)):
-        c = copy.deepcopy(d)
-        tag = "__".join(f"{k.split('.')[-1]}={_fmt_val(v)}" for k, v in zip(keys, combo))
-        for k, v in zip(keys, combo):
-            _set_path(c, k, v, f"batch.grid.{k}")
-        c.setdefault("experiment", {})["name"] = f"{name}__{tag}"
-        cases.append((c["experiment"]["name"], c))
-    return cases
 
 
-def _run_case(args) -> dict:
-    table, base_dir, out, video = args
-    try:
-        exp = experiment_from_dict(table, base_dir=Path(base_dir))
-        res = run_experiment(exp, out, video=video, progress=False)
-        return {"name": exp.name, "out": str(out), "completed": res.completed,
-                "stop_reason": res.stop_reason, "wall_time_s": res.summary["wall_time_s"]}
-    except Exception as e:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        err = {"name": table.get("experiment", {}).get("name"), "out": str(out), "completed": False,
-               "stop_reason": f"error: {type(e).__name__}: {e}"}
-        (Path(out) / "summary.json").write_text(json.dumps(err, indent=2))
-        return err
 
 
-def run_batch(cases: Sequence[tuple[str, Mapping, Path]], out: str | Path, *, jobs: int | None = None,
-              video: bool | None = None) -> list[dict]:
-    """Run cases ``[(name, table, base_dir)]`` in parallel processes, one folder each.
-
-    Returns one status dict per case (name, folder, completed, stop reason)
-    and writes them to ``out/batch.json``.
-    """
-    import concurrent.futures as cf
-    import multiprocessing as mp
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    names = [c[0] for c in cases]
-    if len(set(names)) != len(names):
-        raise ParameterError(f"batch: case names are not unique: {names}")
-    args = [(dict(t), str(b), str(out / n), video) for n, t, b in cases]
-    jobs = max(1, min(len(args), jobs or os.cpu_count() or 1))
-    if jobs == 1:
-        status = [_run_case(a) for a in args]
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-            status = list(ex.map(_run_case, args))
-    (out / "batch.json").write_text(json.dumps(status, indent=2))
-    return status
 
 
-# ---------------------------------------------------------------------------- command line
-def _cmd_simulate(args) -> int:
-    from hla_mj.cli import print_result
-    files = [Path(f) for f in args.experiments]
-    cases = []
-    for f in files:
-        tbl = _read_toml(f)
-        for name, t in expand_batch(tbl, f.stem):
-            cases.append((name, t, f.resolve().parent))
-    out = Path(args.out)
-    video = True if args.video else None
-    if len(cases) == 1:
-        name, t, base = cases[0]
-        exp = experiment_from_dict(t, base_dir=base, name_default=name)
-        res = run_experiment(exp, out, video=video, progress=None if not args.no_progress else False)
-        s = res.summary
-        brief = {"experiment": s["experiment"], "stop_reason": s["stop_reason"], "out": str(out),
-                 "wall_time_s": round(s["wall_time_s"], 2), "warnings": s["warnings"],
-                 "peak_abs_delta": {k: v["peak_abs_delta"] for k, v in s["channels"].items()
-                                    if k != "t_s" and k in ("theta_deg", "q_deg_s", "airspeed_ft_s",
-                                                            "hdot_ft_s", "phi_deg", "psi_deg")}}
-        print_result(brief, args.json)
-        return 0 if res.completed else 3
-    for name, t, base in cases:   # validate every case before starting any
-        experiment_from_dict(t, base_dir=base, name_default=name)
-    status = run_batch(cases, out, jobs=args.jobs, video=video)
-    print_result({"cases": len(status), "completed": sum(s["completed"] for s in status),
-                  "out": str(out), "status": {s["name"]: s["stop_reason"] for s in status}}, args.json)
-    return 0 if all(s["completed"] for s in status) else 3
 
 
-def _cmd_channels(args) -> int:
-    from hla_mj.experiments.recorder import Catalogue
-    from hla_mj.simulation.airship import Airship
-    from hla_mj.vehicle.definition import load_vehicle
-    ship = Airship(load_vehicle(args.vehicle), args.config)
-    try:
-        cat = Catalogue(ship)
-        names = cat.select(args.pattern) if args.pattern else cat.names()
-        if args.json:
-            print(json.dumps([r for r in cat.table() if r["name"] in set(names)], indent=2))
-        else:
-            for r in cat.table():
-                if r["name"] in set(names):
-                    print(f"{r['name']:<42} {r['unit']:<8} {r['description']}")
-            print(f"({len(names)} of {len(cat)} channels)", file=sys.stderr)
-    finally:
-        ship.close()
-    return 0
 
 
-def register_cli(sub) -> None:
-    """Add ``simulate`` and ``channels`` to the ``hla-mj`` command line."""
-    from hla_mj.cli import add_common
-    p = sub.add_parser("simulate", help="run experiment file(s): trim, inputs, gusts, record, plots, video")
-    p.add_argument("experiments", nargs="+", help="experiment TOML file(s); several, or a [batch] grid, "
-                   "run in parallel, one folder each under --out")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--video", action="store_true", help="also write video.mp4")
-    p.add_argument("--jobs", type=int, default=None, help="parallel processes for batches (default: cores)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_cmd_simulate)
-    q = sub.add_parser("channels", help="list the recordable channels (name, unit, description)")
-    add_common(q)
-    q.add_argument("pattern", nargs="*", help="names, glob patterns or groups (default: all)")
-    q.set_defaults(func=_cmd_channels)

@@ -59,8 +59,8 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
-from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.core.validation import ParameterError
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 
 __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups",
            "POINT_NAMES"]
@@ -137,7 +137,7 @@ class Catalogue:
 
     Parameters
     ----------
-    ship : hla_mj.Airship
+    ship : hla_mj.simulation.airship.Airship
     controller : object, optional
         A controller with ``channels() -> {name: callable() -> float}``
         (names ending in a unit suffix); its internals become channels.

@@ -149,7 +149,7 @@ class FrameCapture:
 
     Parameters
     ----------
-    ship : hla_mj.Airship
+    ship : hla_mj.simulation.airship.Airship
     spec : VideoSpec
     duration : float
         Simulated time to cover, s.

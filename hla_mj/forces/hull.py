@@ -73,10 +73,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hla_mj.forces.added_mass import lamb_coefficients
 from hla_mj.core.geometry import hull_radius
 from hla_mj.core.units import DEG, FT, FT3
 from hla_mj.core.validation import ParameterError, get_float, get_int
+from hla_mj.forces.added_mass import lamb_coefficients
 
 __all__ = ["HullAeroParams", "hull_forces", "potential_weight"]
 

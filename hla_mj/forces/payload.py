@@ -43,8 +43,8 @@ from typing import Mapping
 import numpy as np
 
 from hla_mj.core import units
-from hla_mj.forces.added_mass import kirchhoff_velocity_terms, lamb_coefficients
 from hla_mj.core.validation import get_float, get_table
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms, lamb_coefficients
 
 __all__ = ["PayloadAeroParams", "payload_forces"]
 

@@ -58,7 +58,7 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.validation import get_float, get_int
-from hla_mj.forces.rotor import NEWTON_ITERATIONS, VRS_BLEND, _TINY
+from hla_mj.forces.rotor import _TINY, NEWTON_ITERATIONS, VRS_BLEND
 
 __all__ = ["PropellerParams", "PropellerLoads", "propeller_forces", "zero_thrust_collective",
            "propeller_static_power"]

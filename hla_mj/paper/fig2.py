@@ -12,17 +12,17 @@ draws them into a PNG (headless).
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 
+from hla_mj.core.units import DEG, FT, FT3, FT_LBF, LBF, SLUG_FT3
 from hla_mj.forces.added_mass import kirchhoff_velocity_terms, spheroid_added_mass
 from hla_mj.forces.hull import HullAeroParams, hull_forces
 from hla_mj.forces.tail import TailParams, tail_loads_about_cv
-from hla_mj.core.units import DEG, FT, FT3, FT_LBF, LBF, SLUG_FT3
 
 __all__ = ["AeroSetup", "aero_setup", "fig2_data", "make_fig2", "FIG2_SPEED_FT_S"]
 
@@ -110,7 +110,7 @@ def fig2_data(setup: AeroSetup | None = None, speed_ft_s: float = FIG2_SPEED_FT_
 def make_fig2(path: str | Path = "examples/out/fig2.png", vehicle_toml_path: str | Path | None = None,
               data: dict | None = None) -> Path:
     """Draw Fig. 2 (four panels) into a PNG and return its path."""
-    from hla_mj.analysis.plots import pyplot, save_figure
+    from hla_mj.core.plotting import pyplot, save_figure
     plt = pyplot()
 
     d = data or fig2_data(aero_setup(vehicle_toml_path))

@@ -5,9 +5,10 @@ a result.
 """
 from __future__ import annotations
 
-import tomllib
 from functools import lru_cache
 from importlib import resources
+
+import tomllib
 
 __all__ = ["published"]
 

@@ -40,23 +40,23 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from hla_mj.atmosphere.wind import WindField
 from hla_mj.core import units
+from hla_mj.core.frames import S, euler_from_R
+from hla_mj.core.mathutil import cross3, skew
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms
 from hla_mj.forces.cable import cable_tension
 from hla_mj.forces.hull import hull_forces
+from hla_mj.forces.mixer import mix
 from hla_mj.forces.parasite import flat_plate_drag
 from hla_mj.forces.payload import payload_forces
 from hla_mj.forces.propeller import propeller_forces
 from hla_mj.forces.rotor import rotor_forces
 from hla_mj.forces.tail import tail_forces, tail_panel_geometry
-from hla_mj.core.frames import S, euler_from_R
-from hla_mj.core.mathutil import cross3, skew
-from hla_mj.forces.added_mass import kirchhoff_velocity_terms
-from hla_mj.forces.mixer import mix
-from hla_mj.vehicle.mjcf import CTRL_NAMES, build_model
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
-from hla_mj.atmosphere.wind import WindField
+from hla_mj.vehicle.mjcf import CTRL_NAMES, build_model
 
-__all__ = ["Airship", "SimulationDiverged", "ComponentLoads", "N_CMD", "N_CTL", "N_GUST"]
+__all__ = ["Airship", "SimulationDiverged", "ComponentLoads"]
 
 N_CMD, N_CTL, N_GUST = 6, 16, 6
 _FLIP = np.array([1.0, -1.0, -1.0])

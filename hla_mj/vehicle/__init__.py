@@ -10,7 +10,6 @@ LPUs, vee-tail sites, payload and cable tendons; the ctrl channels ``CTRL_NAMES`
 May import: :mod:`hla_mj.forces` (each model reads its own table, as JSBSim's
 models parse their own elements) and :mod:`hla_mj.core`.
 """
-from hla_mj.vehicle.definition import (CONFIGURATIONS, Vehicle, default_vehicle_path,
-                                       load_vehicle)
+from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle, default_vehicle_path, load_vehicle
 
 __all__ = ["CONFIGURATIONS", "Vehicle", "default_vehicle_path", "load_vehicle"]

@@ -11,19 +11,19 @@ paper (x forward, y right, z down) measured from the hull centre of volume.
 from __future__ import annotations
 
 import copy
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+import tomllib
 
 from hla_mj.core import units
-from hla_mj.forces.added_mass import spheroid_added_mass
 from hla_mj.core.geometry import hull_volume
+from hla_mj.core.validation import ParameterError, get_bool, get_float, get_int, get_str, get_table, get_vec
+from hla_mj.forces.added_mass import spheroid_added_mass
 from hla_mj.forces.mixer import MixerParams
-from hla_mj.core.validation import (ParameterError, get_bool, get_float, get_int, get_str, get_table, get_vec)
 
 __all__ = ["CONFIGURATIONS", "Vehicle", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
            "default_vehicle_path", "models_dir"]

@@ -33,8 +33,8 @@ import numpy as np
 
 from hla_mj.core.frames import S, flip_yz
 from hla_mj.core.geometry import hull_radius
-from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.core.validation import ParameterError
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
 __all__ = ["CTRL_NAMES", "GUST_NAMES", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",

@@ -1,0 +1,82 @@
+"""``hla-mj simulate`` and ``hla-mj channels``: run an experiment file (or a batch) and
+list the channels a configuration records.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register_cli"]
+
+
+# ---------------------------------------------------------------------------- command line
+def _cmd_simulate(args) -> int:
+    from hla_mj.cli import print_result
+    from hla_mj.experiments.batch import expand_batch, run_batch
+    from hla_mj.experiments.experiment import _read_toml, experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
+    files = [Path(f) for f in args.experiments]
+    cases = []
+    for f in files:
+        tbl = _read_toml(f)
+        for name, t in expand_batch(tbl, f.stem):
+            cases.append((name, t, f.resolve().parent))
+    out = Path(args.out)
+    video = True if args.video else None
+    if len(cases) == 1:
+        name, t, base = cases[0]
+        exp = experiment_from_dict(t, base_dir=base, name_default=name)
+        res = run_experiment(exp, out, video=video, progress=None if not args.no_progress else False)
+        s = res.summary
+        brief = {"experiment": s["experiment"], "stop_reason": s["stop_reason"], "out": str(out),
+                 "wall_time_s": round(s["wall_time_s"], 2), "warnings": s["warnings"],
+                 "peak_abs_delta": {k: v["peak_abs_delta"] for k, v in s["channels"].items()
+                                    if k != "t_s" and k in ("theta_deg", "q_deg_s", "airspeed_ft_s",
+                                                            "hdot_ft_s", "phi_deg", "psi_deg")}}
+        print_result(brief, args.json)
+        return 0 if res.completed else 3
+    for name, t, base in cases:   # validate every case before starting any
+        experiment_from_dict(t, base_dir=base, name_default=name)
+    status = run_batch(cases, out, jobs=args.jobs, video=video)
+    print_result({"cases": len(status), "completed": sum(s["completed"] for s in status),
+                  "out": str(out), "status": {s["name"]: s["stop_reason"] for s in status}}, args.json)
+    return 0 if all(s["completed"] for s in status) else 3
+
+
+def _cmd_channels(args) -> int:
+    from hla_mj.experiments.recorder import Catalogue
+    from hla_mj.simulation.airship import Airship
+    from hla_mj.vehicle.definition import load_vehicle
+    ship = Airship(load_vehicle(args.vehicle), args.config)
+    try:
+        cat = Catalogue(ship)
+        names = cat.select(args.pattern) if args.pattern else cat.names()
+        if args.json:
+            print(json.dumps([r for r in cat.table() if r["name"] in set(names)], indent=2))
+        else:
+            for r in cat.table():
+                if r["name"] in set(names):
+                    print(f"{r['name']:<42} {r['unit']:<8} {r['description']}")
+            print(f"({len(names)} of {len(cat)} channels)", file=sys.stderr)
+    finally:
+        ship.close()
+    return 0
+
+
+def register_cli(sub) -> None:
+    """Add ``simulate`` and ``channels`` to the ``hla-mj`` command line."""
+    from hla_mj.cli import add_common
+    p = sub.add_parser("simulate", help="run experiment file(s): trim, inputs, gusts, record, plots, video")
+    p.add_argument("experiments", nargs="+", help="experiment TOML file(s); several, or a [batch] grid, "
+                   "run in parallel, one folder each under --out")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--video", action="store_true", help="also write video.mp4")
+    p.add_argument("--jobs", type=int, default=None, help="parallel processes for batches (default: cores)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_simulate)
+    q = sub.add_parser("channels", help="list the recordable channels (name, unit, description)")
+    add_common(q)
+    q.add_argument("pattern", nargs="*", help="names, glob patterns or groups (default: all)")
+    q.set_defaults(func=_cmd_channels)

@@ -1,0 +1,127 @@
+"""``hla-mj trim``, ``power``, ``crosswind`` and ``crossfeed``: operating points and the
+performance curves, with the range parser the sweeps share.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+__all__ = ["register_cli", "parse_range"]
+
+if TYPE_CHECKING:
+    import numpy as np
+
+import math
+
+
+# --------------------------------------------------------------------- CLI
+def register_cli(sub) -> None:
+    from hla_mj.cli import add_common
+    p = sub.add_parser("trim", help="trim for a flight condition")
+    add_common(p)
+    p.add_argument("--speed", type=float, default=0.0, help="speed over the ground along the nose, ft/s")
+    p.add_argument("--sideslip-deg", type=float, default=0.0)
+    p.add_argument("--climb-ft-s", type=float, default=0.0)
+    p.add_argument("--wind-ft-s", type=float, default=0.0)
+    p.add_argument("--wind-from-deg", type=float, default=0.0,
+                   help="where the wind blows from, relative to the nose: 0 headwind, 90 from the right")
+    p.add_argument("--pitch-deg", type=float, default=0.0, help="fixed pitch attitude")
+    p.add_argument("--roll-deg", type=float, default=0.0, help="fixed roll attitude")
+    p.set_defaults(func=_cmd_trim)
+
+    p = sub.add_parser("power", help="power required against axial speed (Fig. 4)")
+    add_common(p)
+    p.add_argument("--speeds", default="0:160:5", help="START:STOP:STEP in ft/s")
+    p.add_argument("--crossfeed", type=float, default=None, help="longitudinal crossfeed ratio")
+    p.add_argument("--plot", default=None, help="write the figure to this file")
+    p.set_defaults(func=_cmd_power)
+
+    p = sub.add_parser("crossfeed", help="power against the longitudinal crossfeed ratio at a few speeds")
+    add_common(p)
+    p.add_argument("--ratios", default="0:0.6:0.15", help="START:STOP:STEP")
+    p.add_argument("--speeds", default="44,100,140", help="comma-separated speeds, ft/s")
+    p.set_defaults(func=_cmd_crossfeed)
+
+    p = sub.add_parser("crosswind", help="lateral cyclic for upright hover in a crosswind (Fig. 5)")
+    add_common(p)
+    p.add_argument("--winds", default="0:30:2", help="START:STOP:STEP in ft/s")
+    p.add_argument("--plot", default=None)
+    p.set_defaults(func=_cmd_crosswind)
+
+
+def parse_range(text: str, name: str) -> "np.ndarray":
+    """``START:STOP:STEP`` (inclusive) as an array; errors name the option."""
+    import numpy as np
+
+    from hla_mj.core.validation import ParameterError
+    try:
+        a, b, c = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise ParameterError(f"{name}: expected START:STOP:STEP, got {text!r}") from None
+    if c <= 0 or b < a:
+        raise ParameterError(f"{name}: need STEP > 0 and STOP >= START, got {text!r}")
+    return np.arange(a, b + 0.5 * c, c)
+
+
+def _cmd_trim(args) -> int:
+    from hla_mj.analysis.trim import trim
+    from hla_mj.cli import print_result
+    from hla_mj.core import units
+    from hla_mj.core.validation import check_range
+    from hla_mj.simulation.airship import Airship
+    from hla_mj.vehicle.definition import load_vehicle
+    v = load_vehicle(args.vehicle)
+    check_range(args.speed, "--speed", -50.0, 250.0, unit="ft/s")
+    check_range(args.sideslip_deg, "--sideslip-deg", -89.0, 89.0, unit="deg")
+    check_range(args.wind_ft_s, "--wind-ft-s", 0.0, 100.0, unit="ft/s")
+    ship = Airship(v, args.config)
+    ship.payload_aero = False
+    op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
+              climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
+              wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
+              phi=math.radians(args.roll_deg))
+    print_result(op.summary(), args.json)
+    return 0
+
+
+def _cmd_power(args) -> int:
+    from hla_mj.analysis.performance import power_curve
+    from hla_mj.cli import print_result
+    from hla_mj.vehicle.definition import load_vehicle
+    sp = parse_range(args.speeds, "--speeds")
+    pc = power_curve(load_vehicle(args.vehicle), args.config, sp, crossfeed=args.crossfeed,
+                     show_progress=None if not args.json else False)
+    if args.plot:
+        from hla_mj.analysis.plots import plot_power
+        plot_power([pc], args.plot)
+    print_result(pc.summary(), args.json)
+    return 0
+
+
+def _cmd_crossfeed(args) -> int:
+    from hla_mj.analysis.performance import crossfeed_sweep
+    from hla_mj.cli import print_result
+    from hla_mj.core.validation import ParameterError
+    from hla_mj.vehicle.definition import load_vehicle
+    ratios = parse_range(args.ratios, "--ratios")
+    try:
+        speeds = [float(x) for x in args.speeds.split(",")]
+    except ValueError:
+        raise ParameterError(f"--speeds: expected comma-separated numbers (ft/s), got {args.speeds!r}") from None
+    res = crossfeed_sweep(load_vehicle(args.vehicle), args.config, ratios, speeds,
+                          show_progress=None if not args.json else False)
+    print_result(res, args.json)
+    return 0
+
+
+def _cmd_crosswind(args) -> int:
+    from hla_mj.analysis.performance import crosswind_curve
+    from hla_mj.cli import print_result
+    from hla_mj.vehicle.definition import load_vehicle
+    w = parse_range(args.winds, "--winds")
+    cc = crosswind_curve(load_vehicle(args.vehicle), args.config, w,
+                         show_progress=None if not args.json else False)
+    if args.plot:
+        from hla_mj.analysis.plots import plot_crosswind
+        plot_crosswind([cc], args.plot)
+    print_result(cc.summary(), args.json)
+    return 0

@@ -1,0 +1,84 @@
+"""``hla-mj modes``: named modes at a speed, the Table 2 comparison, speed sweeps (Fig. 6)
+and closed-loop roots.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+__all__ = ["register_cli"]
+
+if TYPE_CHECKING:
+    import numpy as np
+
+
+
+
+# --------------------------------------------------------------------------- CLI
+def _parse_sweep(s: str) -> "np.ndarray":
+    from hla_mj.cli.flight import parse_range
+    return parse_range(s, "--sweep")
+
+
+def _cmd_modes(args) -> int:
+    from hla_mj.analysis.modes import analyze
+    from hla_mj.analysis.sweep import speed_sweep
+    from hla_mj.cli import print_result
+    from hla_mj.core.validation import ParameterError
+    from hla_mj.paper.table2 import _fmt, compare_table2
+    from hla_mj.vehicle.definition import load_vehicle
+    vehicle = load_vehicle(args.vehicle)
+    if args.dt is not None and not (1e-4 <= args.dt <= 0.05):
+        raise ParameterError(f"--dt: {args.dt:g} s is outside [0.0001, 0.05] s")
+    if args.sweep:
+        sw = speed_sweep(_parse_sweep(args.sweep), args.config, vehicle=vehicle)
+        from hla_mj.paper.fig6 import fig6_trends
+        res = {**sw.as_dict(), "trends": fig6_trends(sw)}   # the paper's Fig. 6 trends, checked
+        if args.plot:
+            from hla_mj.analysis.plots_modes import plot_fig6
+            res["plot"] = str(plot_fig6(sw, args.plot))
+        print_result(res, args.json)
+        return 0
+    if args.compare_paper:
+        cmp = compare_table2(args.lines, vehicle=vehicle, speed_ft_s=args.speed)
+        if args.json:
+            print_result(cmp.as_dict(), True)
+        else:
+            print(cmp.table())
+        return 0
+    if args.closed_loop:
+        from hla_mj.analysis.closed_loop import closed_loop_analysis
+        cl = closed_loop_analysis(args.config, args.speed, vehicle=vehicle, dt=args.dt,
+                                  controller=args.controller)
+        print_result(cl.as_dict(), args.json)
+        return 0
+    an = analyze(args.config, args.speed, vehicle=vehicle, dt=args.dt, check_limits=False)
+    if args.json:
+        print_result(an.as_dict(), True)
+    else:
+        print(f"config: {an.config}  speed_ft_s: {an.speed_ft_s:g}  timestep_s: {an.timestep_s:g}")
+        for m in an.modes:
+            extra = ""
+            if m.damping_share:
+                top = sorted(m.damping_share.items(), key=lambda kv: -abs(kv[1]))[:3]
+                extra = "  damping: " + ", ".join(f"{k} {v:.2f}" for k, v in top)
+            ratios = ", ".join(f"{k} {_fmt(v)}" for k, v in m.modal_ratios.items())
+            print(f"  {m.name:24} {m.notation():>18}  {ratios}{extra}")
+    return 0
+
+
+def register_cli(sub) -> None:
+    """Add ``hla-mj modes`` to the command line."""
+    from hla_mj.cli import add_common
+    p = sub.add_parser("modes", help="characteristic roots and modes (Table 2, Fig. 6)")
+    add_common(p)
+    p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s (default 44)")
+    p.add_argument("--dt", type=float, default=None, help="physics timestep, s (roots do not depend on it)")
+    p.add_argument("--compare-paper", action="store_true", help="side-by-side Table 2, cells marked")
+    p.add_argument("--lines", default="abcde", help="Table 2 lines for --compare-paper (default abcde)")
+    p.add_argument("--sweep", default=None, metavar="START:STOP:STEP", help="speed sweep, ft/s (Fig. 6)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="with --sweep: write the Fig. 6 plot")
+    p.add_argument("--closed-loop", action="store_true",
+                   help="roots with the flight control system closed (hla_mj.control.fcs), same JSON")
+    p.add_argument("--controller", default=None, metavar="FILE",
+                   help="with --closed-loop: controller TOML (default: the vehicle's controller.toml)")
+    p.set_defaults(func=_cmd_modes)

@@ -1,0 +1,371 @@
+"""The experiment runner: builds the ship, trims, applies inputs, gusts and the controller
+step by step, records channels, and writes the run folder (``summary.json``, Parquet,
+plots, video).
+"""
+from __future__ import annotations
+
+import copy
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from hla_mj.core import units
+from hla_mj.core.validation import ParameterError
+from hla_mj.experiments.experiment import (
+    Controller,
+    Experiment,
+    _build_turbulence,
+    experiment_from_dict,
+    load_experiment,
+)
+from hla_mj.forces.mixer import CONTROL_NAMES
+
+__all__ = ["Result", "run_experiment", "mujoco_warning_name"]
+
+
+# ---------------------------------------------------------------------------- running
+@dataclass
+class Result:
+    """What :func:`run_experiment` returns.
+
+    Attributes
+    ----------
+    recording : hla_mj.experiments.recorder.Recording
+    summary : dict
+        As written to ``summary.json``.
+    point : hla_mj.analysis.trim.OperatingPoint
+    completed : bool
+        True if the run reached its duration.
+    stop_reason : str
+    out_dir : Path or None
+    files : dict
+        Name -> path of what was written.
+    """
+    recording: Any
+    summary: dict
+    point: Any
+    completed: bool
+    stop_reason: str
+    out_dir: Path | None = None
+    files: dict = field(default_factory=dict)
+
+
+class _StopCondition(Exception):
+    pass
+
+
+class _Progress:
+    """A one-line progress bar on a terminal (stderr); silent otherwise."""
+
+    def __init__(self, total: float, label: str, enabled: bool | None):
+        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
+        self.total, self.label = total, label
+        self.t0 = time.perf_counter()
+        self.last = -1.0
+
+    def update(self, t: float, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if not force and now - self.last < 0.25:
+            return
+        self.last = now
+        f = min(max(t / self.total, 0.0), 1.0)
+        n = 30
+        bar = "#" * int(f * n) + "." * (n - int(f * n))
+        el = now - self.t0
+        rate = t / el if el > 0 else 0.0
+        eta = (self.total - t) / rate if rate > 0 else float("nan")
+        sys.stderr.write(f"\r{self.label} [{bar}] {100 * f:5.1f}%  t = {t:6.1f}/{self.total:g} s  "
+                         f"{rate:4.2f}x real time  ETA {eta:5.0f} s ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def _versions() -> dict:
+    import platform
+
+    import mujoco
+
+    from hla_mj import __version__
+    out = {"hla_mj": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+           "python": platform.python_version()}
+    try:
+        import pyarrow
+        out["pyarrow"] = pyarrow.__version__
+    except ImportError:  # pragma: no cover
+        pass
+    return out
+
+
+def _vehicle_of(exp: Experiment):
+    from hla_mj.vehicle.definition import Vehicle, load_vehicle
+    v = exp.vehicle if isinstance(exp.vehicle, Vehicle) else load_vehicle(exp.vehicle)
+    if exp.vehicle_overrides:
+        v = v.with_overrides(exp.vehicle_overrides)
+    return v
+
+
+def _file_hash(path) -> str | None:
+    import hashlib
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except OSError:
+        return None
+
+
+def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Path | None = None, *,
+                   video: bool | None = None, progress: bool | None = None,
+                   controller: Controller | None = None) -> Result:
+    """Run an experiment: trim, simulate with its inputs, record, and write its products.
+
+    Parameters
+    ----------
+    experiment : Experiment, dict (file form, paper units) or path to a TOML file
+    out : path, optional
+        Folder for ``data.parquet``, ``summary.json``, ``experiment.json``,
+        ``plots/`` and ``video.mp4``; nothing is written without it.
+    video : bool, optional
+        Force the video on (with the experiment's or default settings) or off.
+    progress : bool, optional
+        Progress bar on stderr (default: only if stderr is a terminal).
+    controller : Controller, optional
+        A flight control system (overrides the experiment's).
+
+    Returns
+    -------
+    Result
+        Also when the run stopped early (divergence, a stop condition, an
+        interrupt): the recording holds what was recorded up to then and
+        ``stop_reason`` says why. Trim failure raises :class:`hla_mj.analysis.trim.TrimError`.
+    """
+    from hla_mj.analysis.trim import trim
+    from hla_mj.atmosphere.wind import WindField
+    from hla_mj.experiments.recorder import Catalogue, Recorder
+    from hla_mj.experiments.render import FrameCapture, VideoSpec
+    from hla_mj.simulation.airship import Airship, SimulationDiverged
+
+    if isinstance(experiment, (str, Path)):
+        exp = load_experiment(experiment, controller=controller)
+    elif isinstance(experiment, Mapping):
+        exp = experiment_from_dict(experiment, controller=controller)
+    else:
+        exp = experiment
+    ctl = controller if controller is not None else exp.controller
+    if ctl is not None and not isinstance(ctl, Controller):
+        raise ParameterError("controller: expected an hla_mj.experiments.experiment.Controller")
+    vspec = exp.video
+    if video is True and vspec is None:
+        vspec = VideoSpec.from_table(getattr(exp, "_video_table", {}), "video")
+    elif video is False:
+        vspec = None
+
+    wall0 = time.perf_counter()
+    veh = _vehicle_of(exp)
+    ship = Airship(veh, exp.config)
+    warnings: list[str] = []
+    try:
+        point = trim(ship, exp.trim)
+        point.apply(ship)
+        for i, dm in enumerate(np.flatnonzero(point.limit_margin < 1.0 * units.DEG)):
+            warnings.append(f"trim: {CONTROL_NAMES[dm]} is {point.limit_margin[dm] / units.DEG:.2f} deg "
+                            f"from its limit")
+        # disturbances: the trim's steady wind plus the experiment's, anchored now (t = 0)
+        dists = [copy.copy(dd) for dd in exp.disturbances]
+        turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
+        wf = WindField(point.condition.wind().steady_e, dists + turb)
+        ship.set_wind(wf)
+        for dd in dists + turb:
+            if hasattr(dd, "attach"):
+                dd.attach(ship)
+        ship.set_wind(wf)
+        ship.forward()
+
+        dt = ship.model.opt.timestep
+        n_steps = int(round(exp.duration / dt))
+        dec = max(1, int(round(1.0 / (exp.record_rate * dt))))
+        if abs(dec * dt * exp.record_rate - 1.0) > 1e-6:
+            warnings.append(f"record: rate {exp.record_rate:g} Hz rounded to {1.0 / (dec * dt):g} Hz "
+                            f"(a whole number of {dt:g}-s steps)")
+        # ctrl is held over each step (MuJoCo); the signals are sampled at mid-step, the
+        # hold's second-order approximation (a step at a step boundary still starts there)
+        t_mid = (np.arange(n_steps) + 0.5) * dt
+        sched = np.tile(ship.data.ctrl.copy(), (n_steps, 1))
+        for s in exp.inputs:
+            sched[:, s.index] += s(t_mid)
+        pilot = sched[:, 0:6] - point.ctrl[0:6]
+
+        cat = Catalogue(ship, ctl)
+        rec_names = list(exp.record_channels)
+        for c in [c for p in exp.plots for c in p.channels] + list(exp.stop_max_abs) + \
+                list(exp.stop_max_abs_delta):
+            if c not in rec_names:
+                rec_names.append(c)
+        recorder = Recorder(cat, rec_names, capacity=n_steps // dec + 2)
+        recording = recorder.recording
+        idx = {n: recorder.index(n) for n in recording.names}
+        stop_abs = [(idx[c], c, lim) for c, lim in exp.stop_max_abs.items() if c in idx]
+        stop_del = [(idx[c], c, lim) for c, lim in exp.stop_max_abs_delta.items() if c in idx]
+
+        if ctl is not None:
+            ctl.reset(ship, point)
+            n_ctl = max(1, int(round(ctl.sample_time / dt)))
+        capture = FrameCapture(ship, vspec, exp.duration, title=exp.name) if vspec is not None else None
+
+        meta = {"experiment": exp.describe(), "vehicle": {"name": veh.name, "path": str(veh.path),
+                "sha256_16": _file_hash(veh.path), "config": exp.config},
+                "versions": _versions(), "seed": exp.seed, "dt_s": dt,
+                "record_rate_hz": 1.0 / (dec * dt), "trim": point.summary(),
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        recording.meta = meta
+        row0 = recorder.sample(ship).copy()
+        if capture is not None:
+            capture.maybe(ship)
+        clip_steps = np.zeros(16)
+        clip_first = np.full(16, np.nan)
+        bar = _Progress(exp.duration, exp.name, progress)
+        stop_reason, completed = "", False
+        d = ship.data
+        k = 0
+        t_good = float(d.time)          # time of the last good state
+        try:
+            for k in range(n_steps):
+                t_good = float(d.time)
+                if ctl is not None:
+                    d.ctrl[6:] = sched[k, 6:]
+                    if k % n_ctl == 0:
+                        ctl.step(ship, float(d.time), pilot[k])
+                else:
+                    d.ctrl[:] = sched[k]
+                ship.step(1)
+                cl = ship.loads.clipped != 0       # of the step's last (4th RK4) evaluation
+                if cl.any():
+                    clip_steps += cl
+                    new = cl & np.isnan(clip_first)
+                    clip_first[new] = d.time
+                if (k + 1) % dec == 0:
+                    row = recorder.sample(ship)
+                    for j, c, lim in stop_abs:
+                        if abs(row[j]) > lim:
+                            raise _StopCondition(f"stop condition: |{c}| = {abs(row[j]):.4g} > {lim:g} "
+                                                 f"at t = {d.time:.2f} s")
+                    for j, c, lim in stop_del:
+                        if abs(row[j] - row0[j]) > lim:
+                            raise _StopCondition(f"stop condition: |delta {c}| = {abs(row[j] - row0[j]):.4g}"
+                                                 f" > {lim:g} at t = {d.time:.2f} s")
+                if capture is not None:
+                    capture.maybe(ship)
+                bar.update(d.time)
+            t_good = float(d.time)
+            completed = True
+            stop_reason = f"completed: reached t = {d.time:.3f} s"
+        except SimulationDiverged as e:
+            stop_reason = (f"diverged in the step from t = {t_good:.3f} s ({e}; MuJoCo may have "
+                           f"reset its state; the data end at the last recorded sample)")
+        except _StopCondition as e:
+            t_good = float(d.time)
+            stop_reason = str(e)
+        except KeyboardInterrupt:
+            stop_reason = f"interrupted at t = {t_good:.3f} s"
+        finally:
+            bar.update(t_good, force=True)
+            bar.close()
+        for i in np.flatnonzero(clip_steps):
+            warnings.append(f"control {CONTROL_NAMES[i]} at its limit for {clip_steps[i] * dt:.2f} s "
+                            f"(first at t = {clip_first[i]:.2f} s)")
+        for w in range(len(d.warning)):
+            if d.warning[w].number:
+                warnings.append(f"MuJoCo warning {mujoco_warning_name(w)}: {d.warning[w].number} time(s)")
+        if completed or stop_reason.startswith("stop condition"):
+            final = ship.flight_state()
+        else:   # the state after a divergence is not meaningful: the last recorded sample
+            final = {n: float(recording.values[-1, j]) for j, n in enumerate(recording.names)}
+            final["source"] = "last recorded sample before the stop"
+        wall = time.perf_counter() - wall0
+        meta.update({"stop_reason": stop_reason, "completed": completed, "t_end_s": t_good,
+                     "wall_time_s": wall})
+        summary = _summary(exp, recording, row0, point, final, warnings, stop_reason, completed,
+                           t_good, wall, k + 1 if completed else k, meta)
+        res = Result(recording, summary, point, completed, stop_reason)
+        if out is not None:
+            _write_products(res, exp, Path(out), capture, ship, warnings)
+        return res
+    finally:
+        ship.close()
+
+
+def mujoco_warning_name(i: int) -> str:
+    import mujoco
+    try:
+        return mujoco.mjtWarning(i).name
+    except ValueError:  # pragma: no cover
+        return str(i)
+
+
+def _summary(exp, recording, row0, point, final, warnings, stop_reason, completed, t_end, wall,
+             steps, meta) -> dict:
+    vals = recording.values
+    chans = {}
+    t = recording["t_s"]
+    for j, (n, u) in enumerate(zip(recording.names, recording.units)):
+        col = vals[:, j]
+        dl = np.abs(col - row0[j])
+        ok = np.isfinite(dl)
+        jp = int(np.argmax(np.where(ok, dl, -1.0))) if ok.any() else 0
+        chans[n] = {"unit": u, "trim": float(row0[j]),
+                    "peak_abs_delta": float(dl[jp]) if ok.any() else None,
+                    "t_peak_s": float(t[jp]) if ok.any() else None,
+                    "min": float(np.nanmin(col)) if ok.any() else None,
+                    "max": float(np.nanmax(col)) if ok.any() else None,
+                    "final": float(col[-1]) if len(col) else None}
+    return {
+        "experiment": exp.name, "description": exp.description, "completed": completed,
+        "stop_reason": stop_reason, "t_end_s": t_end, "duration_s": exp.duration,
+        "steps": steps, "samples": recording.n, "wall_time_s": wall,
+        "realtime_factor": t_end / wall if wall > 0 else None,
+        "final_state": final, "warnings": list(warnings), "channels": chans,
+        "trim": point.summary(), "seed": exp.seed, "versions": meta["versions"],
+        "vehicle": meta["vehicle"],
+    }
+
+
+def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warnings) -> None:
+    from hla_mj.experiments.recorder import _json_default
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    files["data"] = str(res.recording.save(out / "data.parquet"))
+    (out / "experiment.json").write_text(json.dumps(exp.describe(), indent=2, default=_json_default))
+    files["experiment"] = str(out / "experiment.json")
+    if exp.plots and res.recording.n > 1:
+        from hla_mj.experiments.response import plot_channels
+        (out / "plots").mkdir(exist_ok=True)
+        for p in exp.plots:
+            path = out / "plots" / f"{p.name}.png"
+            try:
+                plot_channels([(exp.name, res.recording)], p.channels, path, delta=p.delta,
+                              title=p.title or f"{exp.name}: {p.name}")
+                files[f"plot_{p.name}"] = str(path)
+            except Exception as e:  # a plot must not lose the data
+                res.summary["warnings"].append(f"plot {p.name} failed: {e}")
+    if capture is not None:
+        try:
+            t0 = time.perf_counter()
+            n = capture.write(out / "video.mp4")
+            files["video"] = str(out / "video.mp4")
+            res.summary["video"] = {"frames": n, "fps": capture.spec.fps, "width": capture.spec.width,
+                                    "height": capture.spec.height, "render_time_s": time.perf_counter() - t0}
+        except Exception as e:
+            res.summary["warnings"].append(f"video failed: {type(e).__name__}: {e}")
+    res.summary["files"] = files
+    (out / "summary.json").write_text(json.dumps(res.summary, indent=2, default=_json_default))
+    files["summary"] = str(out / "summary.json")
+    res.out_dir, res.files = out, files
