@@ -39,7 +39,7 @@ def models_dir() -> Path:
             return p
     except ModuleNotFoundError:  # running from a source tree without install
         pass
-    return Path(__file__).resolve().parent.parent / "models"
+    return Path(__file__).resolve().parents[2] / "models"   # the source tree's top-level models/
 
 
 def default_vehicle_path() -> Path:
