@@ -5,13 +5,14 @@ accepted range, so that a user editing a TOML file sees at once what to fix.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 __all__ = ["ParameterError", "get_float", "get_vec", "get_int", "get_str",
-           "get_bool", "get_table", "check_range"]
+           "get_bool", "get_table", "check_range", "check_keys", "did_you_mean"]
 
 
 class ParameterError(ValueError):
@@ -137,3 +138,22 @@ def get_bool(d: Mapping[str, Any], key: str, path: str, default: Any = _MISSING)
     if not isinstance(v, bool):
         raise ParameterError(f"{full}: expected true or false, got {v!r}")
     return v
+
+
+def did_you_mean(name: str, candidates: Sequence[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the closest of ``candidates``, or ``""``."""
+    close = difflib.get_close_matches(str(name), [str(c) for c in candidates], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def check_keys(table: Mapping[str, Any], allowed: Sequence[str], path: str) -> None:
+    """Raise naming ``path`` if ``table`` has keys outside ``allowed``.
+
+    Each unknown key is followed by the closest accepted one, if any is
+    close: ``trim: unknown key(s) 'speed_fts' (did you mean 'speed_ft_s'?);
+    accepted: [...]``.
+    """
+    bad = sorted(set(map(str, table)) - set(map(str, allowed)))
+    if bad:
+        named = ", ".join(f"{b!r}{did_you_mean(b, list(allowed))}" for b in bad)
+        raise ParameterError(f"{path}: unknown key(s) {named}; accepted: {sorted(map(str, allowed))}")
