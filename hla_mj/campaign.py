@@ -764,14 +764,17 @@ def _validate(camp: Campaign) -> None:
     for p in [p for p in camp.fixed] + camp.input_paths:
         if p.startswith("vehicle.overrides."):
             _check_vehicle_path(p, vraw(camp.base), _where(camp, p))
-    checks = [(f"sweep.{p!r} = {_thaw(v)!r}", p, v) for p, vals in camp.sweep for v in vals]
-    checks += [(f"monte_carlo.draw.{p!r} = {r!r}", p, r) for p, d in camp.draws for r in d.representatives()]
-    checks = checks or [("the base experiment", None, None)]
+    # each path's values with the paths before it at their first value and those after it
+    # not applied (the base): an error is then the checked value's own
+    order = [(p, vals, "sweep") for p, vals in camp.sweep] + \
+            [(p, d.representatives(), "monte_carlo.draw") for p, d in camp.draws]
+    checks = [(f"{tab}.{p!r} = {_thaw(v)!r}", i, p, v) for i, (p, vals, tab) in enumerate(order) for v in vals]
+    checks = checks or [("the base experiment", 0, None, None)]
     built_vehicles = set()
-    for where, p, v in checks:
-        run = RunSpec(0, 0, 0, dict(first.inputs) | ({p: v} if p is not None else {}))
+    for where, i, p, v in checks:
+        inputs = {q: first.inputs[q] for q, _, _ in order[:i]} | ({p: v} if p is not None else {})
         try:
-            case = camp.case(run)
+            case = camp.case(RunSpec(0, 0, 0, inputs))
             exp = experiment_from_dict(case, base_dir=camp.base_dir)
             if exp.vehicle_overrides:
                 key = json.dumps([str(exp.vehicle), exp.vehicle_overrides], sort_keys=True, default=str)
@@ -1050,7 +1053,7 @@ def _client(workers: int | None, scheduler: str | None):
     if scheduler:
         return Client(scheduler), None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
@@ -1115,13 +1118,14 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
         bar = tqdm(total=len(todo), desc=camp.name, unit="run", file=sys.stderr, dynamic_ncols=True,
                    disable=(not sys.stderr.isatty()) if progress is None else not progress)
         futures = []
+        token = os.urandom(4).hex()     # this invocation's task keys (a scheduler may remember old ones)
         try:
             metrics = list(camp.metrics)
             for r in todo:
                 task = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "case": camp.case(r),
                         "base_dir": str(camp.base_dir), "metrics": metrics, "simulate": camp.simulates,
                         "histories": keep}
-                f = client.submit(execute_run, task, key=f"{camp.name}-{store.hash}-run-{r.run_id}",
+                f = client.submit(execute_run, task, key=f"{camp.name}-{token}-run-{r.run_id}",
                                   pure=False)
                 by_key[f.key] = r
                 futures.append(f)
@@ -1405,10 +1409,13 @@ def _trade_figure(plt, save_figure, out: Path, camp: Campaign, ok, m: Metric):
         for _, r in sel.iterrows():
             Z[ys.index(float(r[yk])), xs.index(float(r[xk]))] = r["mean"]
         im = ax.pcolormesh(_edges(xs), _edges(ys), Z, shading="flat", cmap="viridis")
+        zlo, zhi = np.nanmin(Z), np.nanmax(Z)
         for i, yv in enumerate(ys):
             for j, xv in enumerate(xs):
                 if np.isfinite(Z[i, j]):
-                    ax.text(xv, yv, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=8, color="w")
+                    light = zhi > zlo and (Z[i, j] - zlo) / (zhi - zlo) > 0.6   # viridis is light there
+                    ax.text(xv, yv, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=8,
+                            color="k" if light else "w")
         if len(xs) > 1 and len(ys) > 1 and np.isfinite(Z).sum() >= 4:
             try:
                 cs = ax.contour(xs, ys, Z, colors="k", linewidths=0.6, alpha=0.6)

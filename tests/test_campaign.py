@@ -1,0 +1,240 @@
+"""Campaigns (hla_mj.campaign): rows written, resume, failed rows, statistics, seeded draws, bad input.
+
+The campaigns are tiny (2-s Fig. 8 runs at 10 Hz) on an in-process Dask
+cluster; one test uses a process-based 2-worker LocalCluster.
+"""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hla_mj.campaign import (campaign_from_dict, describe, exceedance, load_campaign, run_campaign,
+                             wilson_interval)
+from hla_mj.validation import ParameterError
+
+ROOT = Path(__file__).resolve().parent.parent
+EXPERIMENTS = ROOT / "examples" / "experiments"
+
+
+def _table(runs=3, speeds=(44.0,), seed=4, extra_outputs=None):
+    t = {
+        "campaign": {"name": "t", "experiment": "fig8_open_loop.toml"},
+        "set": {"experiment.duration_s": 2.0, "record.rate_hz": 10.0, "gusts.0.start_s": 0.2,
+                "gusts.0.duration_s": 1.5},
+        "sweep": {"trim.speed_ft_s": list(speeds)},
+        "monte_carlo": {"runs": runs, "seed": seed, "draw": {
+            "gusts.0.peak_ft_s": {"dist": "uniform", "low_ft_s": 2.0, "high_ft_s": 8.0},
+            "gusts.0.direction": {"dist": "choice", "values": ["down", "up"]}}},
+        "outputs": {"peak_pitch_deg": {"kind": "peak", "channel": "theta_deg", "limit": 0.05},
+                    "peak_q_deg_s": {"kind": "peak", "channel": "q_deg_s"},
+                    "theta_at_1_deg": {"kind": "value_at", "channel": "theta_deg", "time_s": 1.0,
+                                       "delta": True}},
+    }
+    t["outputs"].update(extra_outputs or {})
+    return t
+
+
+def _camp(**kw):
+    return campaign_from_dict(_table(**kw), base_dir=EXPERIMENTS)
+
+
+@pytest.fixture(scope="module")
+def client():
+    """An in-process Dask cluster (threads; the campaign's lock runs one simulation at a time)."""
+    from distributed import Client
+    c = Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0")
+    yield c
+    c.close()
+
+
+def _rows(out):
+    return pd.read_parquet(Path(out) / "runs.parquet").sort_values("run_id").reset_index(drop=True)
+
+
+def test_small_campaign_writes_one_row_per_run(client, tmp_path):
+    """Every planned run is a row with its inputs (as planned), status ok, finite metrics
+    that agree with the run's own summary, and a wall time; summary.md and the --json keys."""
+    camp = _camp(runs=3, speeds=(30.0, 44.0))
+    rep = run_campaign(camp, tmp_path, client=client, histories=True)
+    assert {k: rep[k] for k in ("runs", "ran", "skipped", "failed")} == \
+        {"runs": 6, "ran": 6, "skipped": 0, "failed": 0}
+    df = _rows(tmp_path)
+    assert list(df["run_id"]) == list(range(6))
+    plan = camp.plan()
+    for r, spec in zip(df.itertuples(index=False), plan):
+        for p, v in spec.inputs.items():
+            assert df.loc[r.run_id, p] == v
+    assert set(df["status"]) == {"ok"}
+    assert np.isfinite(df[["peak_pitch_deg", "peak_q_deg_s", "theta_at_1_deg", "wall_s"]].to_numpy()).all()
+    assert (df["peak_pitch_deg"] >= df["theta_at_1_deg"].abs()).all()
+    # the peak is the run's own summary field: check one run's history against it
+    from hla_mj.recorder import Recording
+    rec = Recording.load(tmp_path / "runs" / "run-000004.parquet")
+    th = rec["theta_deg"]
+    assert df.loc[4, "peak_pitch_deg"] == pytest.approx(np.max(np.abs(th - th[0])), rel=1e-12)
+    assert (tmp_path / "summary.md").read_text().count("| peak_pitch_deg |") == 2
+    assert json.loads((tmp_path / "campaign.json").read_text())["hash"] == camp.hash()
+
+
+def test_resume_skips_exactly_the_finished_runs(client, tmp_path):
+    """--max-runs 2 runs runs 0 and 1; the second call runs only 2..4 and leaves 0 and 1 as
+    they were; a third call runs nothing; a changed campaign is refused unless restart."""
+    camp = _camp(runs=5)
+    r1 = run_campaign(camp, tmp_path, client=client, max_runs=2)
+    assert (r1["ran"], r1["skipped"], r1["remaining"]) == (2, 0, 3)
+    first = _rows(tmp_path)
+    assert list(first["run_id"]) == [0, 1]
+    r2 = run_campaign(camp, tmp_path, client=client)
+    assert (r2["ran"], r2["skipped"], r2["remaining"]) == (3, 2, 0)
+    second = _rows(tmp_path)
+    assert list(second["run_id"]) == [0, 1, 2, 3, 4]
+    pd.testing.assert_frame_equal(second.iloc[:2], first)        # untouched, wall times included
+    r3 = run_campaign(camp, tmp_path, client=client)
+    assert (r3["ran"], r3["skipped"]) == (0, 5)
+    changed = _camp(runs=5, seed=5)
+    with pytest.raises(ParameterError, match="--restart"):
+        run_campaign(changed, tmp_path, client=client)
+    r4 = run_campaign(changed, tmp_path, client=client, restart=True, max_runs=1)
+    assert (r4["ran"], r4["skipped"]) == (1, 0)
+    assert list(_rows(tmp_path)["run_id"]) == [0]
+
+
+def test_failing_run_becomes_a_failed_row(client, tmp_path):
+    """A sweep point beyond the vehicle's maximum speed (250 ft/s: no trim within the control
+    limits) gives failed rows naming the TrimError; the other point's runs go on."""
+    rep = run_campaign(_camp(runs=2, speeds=(44.0, 250.0)), tmp_path, client=client)
+    assert rep["failed"] == 2 and rep["ran"] == 4
+    df = _rows(tmp_path)
+    bad = df[df["trim.speed_ft_s"] == 250.0]
+    assert set(bad["status"]) == {"failed"}
+    assert bad["reason"].str.startswith("TrimError: no trim within the control limits").all()
+    assert bad["peak_pitch_deg"].isna().all()
+    assert set(df.loc[df["trim.speed_ft_s"] == 44.0, "status"]) == {"ok"}
+    assert "TrimError" in (tmp_path / "summary.md").read_text()
+
+
+def test_statistics_against_numpy(client, tmp_path):
+    """describe() and the summary.md table equal numpy's mean, std (n - 1) and percentiles of
+    the same rows; the Wilson interval matches its closed form and known values."""
+    camp = _camp(runs=6)
+    run_campaign(camp, tmp_path, client=client)
+    df = _rows(tmp_path)
+    x = df["peak_pitch_deg"].to_numpy()
+    s = describe(x)
+    assert s["n"] == 6
+    assert s["mean"] == pytest.approx(np.mean(x), rel=1e-14)
+    assert s["std"] == pytest.approx(np.std(x, ddof=1), rel=1e-14)
+    for q in (5, 50, 95):
+        assert s[f"p{q}"] == pytest.approx(np.percentile(x, q), rel=1e-14)
+    line = next(ln for ln in (tmp_path / "summary.md").read_text().splitlines()
+                if ln.startswith("| speed_ft_s=44 | peak_pitch_deg |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert float(cells[3]) == pytest.approx(np.mean(x), rel=1e-3)
+    assert float(cells[4]) == pytest.approx(np.std(x, ddof=1), rel=1e-3)
+    # exceedance of the 0.05-deg limit, counted by hand
+    m = camp.metrics[0]
+    e = exceedance(m, x)
+    k = int((x > 0.05).sum())
+    assert (e["k"], e["n"]) == (k, 6)
+    lo, hi = wilson_interval(k, 6)
+    p, z = k / 6, 1.959963984540054
+    c = (p + z * z / 12) / (1 + z * z / 6)
+    h = z * math.sqrt(p * (1 - p) / 6 + z * z / 144) / (1 + z * z / 6)
+    assert (lo, hi) == pytest.approx((max(0, c - h), min(1, c + h)), abs=1e-12)
+    assert wilson_interval(0, 10)[1] == pytest.approx(0.27753, abs=1e-5)   # published value
+    assert wilson_interval(5, 10) == pytest.approx((0.23659, 0.76341), abs=1e-5)
+    assert exceedance(m, np.array([0.0, 0.1]), diverged=1)["k"] == 2       # diverged counts as exceeding
+
+
+def test_seeded_draws_do_not_depend_on_order():
+    """The same seed gives the same inputs whichever order the samples are drawn in; another
+    seed other inputs; adding a draw leaves the others' values unchanged."""
+    camp = _camp(runs=8, speeds=(30.0, 44.0))
+    fwd = [camp.sample_inputs(k) for k in range(8)]
+    rev = [camp.sample_inputs(k) for k in reversed(range(8))][::-1]
+    assert fwd == rev
+    assert [r.inputs for r in camp.plan()] == [r.inputs for r in _camp(runs=8, speeds=(30.0, 44.0)).plan()]
+    # common random numbers: sample k is the same at both sweep points
+    plan = camp.plan()
+    assert all(plan[k].inputs["gusts.0.peak_ft_s"] == plan[8 + k].inputs["gusts.0.peak_ft_s"] for k in range(8))
+    assert fwd != [_camp(runs=8, seed=5).sample_inputs(k) for k in range(8)]
+    t = _table(runs=8)
+    t["monte_carlo"]["draw"]["turbulence.seed"] = {"dist": "seed"}
+    more = campaign_from_dict(t, base_dir=EXPERIMENTS)
+    assert [{k: v for k, v in more.sample_inputs(i).items() if k != "turbulence.seed"}
+            for i in range(8)] == [_camp(runs=8).sample_inputs(i) for i in range(8)]
+    vals = np.array([d["gusts.0.peak_ft_s"] for d in fwd])
+    assert ((vals >= 2.0) & (vals <= 8.0)).all()
+
+
+def test_same_rows_with_two_worker_processes(client, tmp_path):
+    """One in-process worker and two worker processes (LocalCluster) give the same inputs and
+    the same metrics, run for run (seeded draws, deterministic simulation)."""
+    from distributed import Client, LocalCluster
+    camp = _camp(runs=4)
+    run_campaign(camp, tmp_path / "one", client=client)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as lc, \
+            Client(lc) as c2:
+        run_campaign(camp, tmp_path / "two", client=c2)
+    a, b = _rows(tmp_path / "one"), _rows(tmp_path / "two")
+    cols = ["run_id", "gusts.0.peak_ft_s", "gusts.0.direction", "status", "peak_pitch_deg",
+            "peak_q_deg_s", "theta_at_1_deg"]
+    pd.testing.assert_frame_equal(a[cols], b[cols])
+    assert b["worker"].nunique() == 2
+
+
+def test_mode_metric_and_vehicle_override(client, tmp_path):
+    """A mode metric trims and linearizes the run's own vehicle: a larger tail (vehicle
+    override by dotted path) damps the pitch mode more; a campaign of mode metrics only
+    does not simulate (no sim time)."""
+    t = {"campaign": {"name": "modes", "experiment": "fig8_open_loop.toml"},
+         "sweep": {"vehicle.overrides.tail.total_area_ft2": [1500.0, 3500.0]},
+         "outputs": {"pitch_zeta": {"kind": "mode", "mode": "pitch", "quantity": "zeta"}}}
+    camp = campaign_from_dict(t, base_dir=EXPERIMENTS)
+    assert not camp.simulates
+    run_campaign(camp, tmp_path, client=client)
+    df = _rows(tmp_path)
+    assert list(df["status"]) == ["ok", "ok"]
+    assert df["sim_s"].isna().all()
+    assert df.loc[1, "pitch_zeta"] > df.loc[0, "pitch_zeta"] > 0
+    assert "Trade table" in (tmp_path / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda t: t["campaign"].update(experimnt="x.toml"), r"campaign: unknown key\(s\) 'experimnt' "
+                                                          r"\(did you mean 'experiment'\?\)"),
+    (lambda t: t.update(sweeps={}), r"did you mean 'sweep'"),
+    (lambda t: t["monte_carlo"]["draw"]["gusts.0.peak_ft_s"].update(high_ft_s=math.inf),
+     r"monte_carlo.draw.'gusts.0.peak_ft_s'.high_ft_s: expected a finite number"),
+    (lambda t: t["monte_carlo"]["draw"]["gusts.0.peak_ft_s"].update(low_ft_s=9.0),
+     r"monte_carlo.draw.'gusts.0.peak_ft_s': high \(8\) must exceed low \(9\)"),
+    (lambda t: t["monte_carlo"]["draw"]["gusts.0.peak_ft_s"].update(hihg_ft_s=1.0),
+     r"did you mean 'high_ft_s'"),
+    (lambda t: t["sweep"].update({"trim.speed_ft_s": [44.0, 400.0]}),
+     r"sweep.'trim.speed_ft_s' = 400.0: trim.speed_ft_s: 400 is outside the accepted range"),
+    (lambda t: t["sweep"].update({"vehicle.overrides.tail.total_area_ftt2": [2000.0]}),
+     r"the vehicle file has no 'total_area_ftt2' in tail \(did you mean 'total_area_ft2'\?\)"),
+    (lambda t: t["sweep"].update({"vehicle.overrides.tail.total_area_ft2": [-5.0]}),
+     r"sweep.'vehicle.overrides.tail.total_area_ft2' = -5.0: tail.total_area_ft2: -5 is outside"),
+    (lambda t: t["outputs"].update(p={"kind": "peek", "channel": "theta_deg"}), r"outputs.p.kind: expected one of"),
+    (lambda t: t["outputs"].update(p={"kind": "peak", "channel": "theta_dgg"}),
+     r"outputs.p: 'theta_dgg' is not a channel .*did you mean 'theta_deg'"),
+    (lambda t: t["monte_carlo"].update(runs=0), r"monte_carlo.runs: expected an integer in \[1, "),
+])
+def test_bad_input_names_the_field(change, message):
+    """Unknown keys get a did-you-mean, numbers must be finite and in range, the message names
+    the dotted field (the campaign's own, or the experiment's or the vehicle's behind it)."""
+    t = _table()
+    change(t)
+    with pytest.raises(ParameterError, match=message):
+        campaign_from_dict(t, base_dir=EXPERIMENTS)
+
+
+def test_example_campaigns_load():
+    """The example campaign files validate (every sweep value and distribution end)."""
+    for f in sorted((ROOT / "examples" / "campaigns").glob("*.toml")):
+        camp = load_campaign(f)
+        assert camp.n_runs > 1 and camp.metrics
