@@ -11,9 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hla_mj.campaign import (campaign_from_dict, describe, exceedance, load_campaign, run_campaign,
+from hla_mj.experiments.campaign import (campaign_from_dict, describe, exceedance, load_campaign, run_campaign,
                              wilson_interval)
-from hla_mj.validation import ParameterError
+from hla_mj.core.validation import ParameterError
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENTS = ROOT / "examples" / "experiments"
@@ -71,7 +71,7 @@ def test_small_campaign_writes_one_row_per_run(client, tmp_path):
     assert np.isfinite(df[["peak_pitch_deg", "peak_q_deg_s", "theta_at_1_deg", "wall_s"]].to_numpy()).all()
     assert (df["peak_pitch_deg"] >= df["theta_at_1_deg"].abs()).all()
     # the peak is the run's own summary field: check one run's history against it
-    from hla_mj.recorder import Recording
+    from hla_mj.experiments.recorder import Recording
     rec = Recording.load(tmp_path / "runs" / "run-000004.parquet")
     th = rec["theta_deg"]
     assert df.loc[4, "peak_pitch_deg"] == pytest.approx(np.max(np.abs(th - th[0])), rel=1e-12)

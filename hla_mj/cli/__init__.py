@@ -76,6 +76,7 @@ SUBCOMMAND_MODULES = (
     "hla_mj.cli.flight",
     "hla_mj.cli.modes",
     "hla_mj.cli.experiments",
+    "hla_mj.cli.campaign",
     "hla_mj.cli.reproduce",
 )
 

@@ -1,0 +1,47 @@
+"""``hla-mj campaign``: run a campaign file on Dask (:mod:`hla_mj.experiments.campaign`)."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["register_cli"]
+
+
+# ---------------------------------------------------------------------------- command line
+def _cmd_campaign(args) -> int:
+    from hla_mj.experiments.campaign import run_campaign
+    try:
+        rep = run_campaign(args.campaign, args.out, workers=args.workers, scheduler=args.scheduler,
+                           max_runs=args.max_runs, restart=args.restart, retry_failed=args.retry_failed,
+                           histories=True if args.histories else None,
+                           progress=False if args.no_progress else None)
+    except KeyboardInterrupt:
+        print("hla-mj campaign: interrupted; the finished runs are kept, the same command resumes",
+              file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(rep))
+    else:
+        for k, v in rep.items():
+            print(f"{k}: {v}")
+        print(f"summary: {Path(rep['out']) / 'summary.md'}")
+    return 3 if rep["failed"] else 0
+
+
+def register_cli(sub) -> None:
+    """Add ``campaign`` to the ``hla-mj`` command line."""
+    p = sub.add_parser("campaign", help="run a campaign file (sweep, Monte Carlo) on Dask: runs.parquet, "
+                       "summary.md; resumable")
+    p.add_argument("campaign", help="campaign TOML file")
+    p.add_argument("--out", required=True, help="output folder (the same folder resumes)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the embedded Dask cluster (default: cores)")
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, tcp://host:port")
+    p.add_argument("--max-runs", type=int, default=None, help="run at most N of the unfinished runs now")
+    p.add_argument("--restart", action="store_true", help="discard the folder's runs (a changed campaign)")
+    p.add_argument("--retry-failed", action="store_true", help="run the failed runs again")
+    p.add_argument("--histories", action="store_true", help="keep each run's channels under OUT/runs/")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
+    p.add_argument("--json", action="store_true", help="print one JSON line")
+    p.set_defaults(func=_cmd_campaign)

@@ -1,0 +1,201 @@
+"""Campaign metrics: the numbers each run contributes (``[outputs]`` of a campaign file)."""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from hla_mj.core.validation import ParameterError, check_keys, did_you_mean, get_bool, get_float, get_str
+
+__all__ = ["Metric", "metric_from_table", "metric_value", "METRIC_KINDS", "MODE_QUANTITIES", "META_COLUMNS"]
+
+METRIC_KINDS = ("peak", "max", "min", "value_at", "event_time", "summary", "mode")
+MODE_QUANTITIES = ("zeta", "omega_rad_s", "inv_T_1_s", "real_1_s", "period_s")
+#: Columns every row has besides the inputs and the metrics.
+META_COLUMNS = ("run_id", "point", "sample", "status", "reason", "notes", "wall_s", "sim_s", "worker")
+
+
+# ---------------------------------------------------------------------------- metrics
+@dataclass(frozen=True)
+class Metric:
+    """One number each run contributes (see the module notes for the kinds).
+
+    Parameters
+    ----------
+    name : str
+        Its column in ``runs.parquet`` (unit in the name: ``peak_pitch_deg``).
+    kind : str
+        One of :data:`METRIC_KINDS`.
+    channels : tuple
+        Recorded channels: each a name or a tuple of names (a vector).
+    delta : bool
+        Change from the trim value (default: true for ``peak`` and
+        ``event_time``, false otherwise).
+    time_s, threshold : float
+        ``value_at``'s time (s), ``event_time``'s threshold (channel units).
+    field : str
+        ``summary``: dotted path into the run summary.
+    mode, quantity : str
+        ``mode``: the mode's name (:mod:`hla_mj.analysis.modes`) and its quantity.
+    limit : float or None
+        For exceedance probabilities: the metric beyond ``limit``.
+    limit_side : {"above", "below"}
+    description : str
+    """
+    name: str
+    kind: str
+    channels: tuple = ()
+    delta: bool = False
+    time_s: float | None = None
+    threshold: float | None = None
+    field: str | None = None
+    mode: str | None = None
+    quantity: str | None = None
+    limit: float | None = None
+    limit_side: str = "above"
+    description: str = ""
+
+    def channel_names(self) -> list[str]:
+        out = []
+        for c in self.channels:
+            out += list(c) if isinstance(c, tuple) else [c]
+        return out
+
+    def exceeds(self, x: np.ndarray) -> np.ndarray:
+        """Where the values are beyond the limit (bool array)."""
+        return x > self.limit if self.limit_side == "above" else x < self.limit
+
+    def label(self) -> str:
+        if self.limit is None:
+            return self.name
+        return f"{self.name} {'>' if self.limit_side == 'above' else '<'} {self.limit:g}"
+
+
+_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def metric_from_table(name: str, t: Any) -> Metric:
+    where = f"outputs.{name}"
+    if not _NAME_RE.match(name):
+        raise ParameterError(f"{where}: a metric name is letters, digits and _ (it is a column)")
+    if name in META_COLUMNS:
+        raise ParameterError(f"{where}: {name!r} is a column of every row already; choose another name")
+    if not isinstance(t, Mapping):
+        raise ParameterError(f"{where}: expected a table with kind = one of {list(METRIC_KINDS)}")
+    kind = get_str(t, "kind", where, METRIC_KINDS)
+    common = ["kind", "limit", "limit_side", "description"]
+    extra = {"peak": ["channel", "channels", "delta"], "max": ["channel", "delta"],
+             "min": ["channel", "delta"], "value_at": ["channel", "time_s", "delta"],
+             "event_time": ["channel", "threshold", "delta"], "summary": ["field"],
+             "mode": ["mode", "quantity"]}[kind]
+    check_keys(t, common + extra, where)
+    chans: tuple = ()
+    if "channel" in extra:
+        if "channel" in t and "channels" in t:
+            raise ParameterError(f"{where}: give channel or channels, not both")
+        if "channels" in t:
+            cs = t["channels"]
+            ok = isinstance(cs, list) and cs and all(
+                isinstance(c, str) or (isinstance(c, list) and c and all(isinstance(x, str) for x in c))
+                for c in cs)
+            if not ok:
+                raise ParameterError(f"{where}.channels: expected a list of channel names or of lists "
+                                     f"of channel names (a vector)")
+            chans = tuple(tuple(c) if isinstance(c, list) else c for c in cs)
+        else:
+            chans = (get_str(t, "channel", where),)
+    kw: dict = {}
+    if kind == "value_at":
+        kw["time_s"] = get_float(t, "time_s", where, 0.0, 1e5, unit="s")
+    if kind == "event_time":
+        kw["threshold"] = get_float(t, "threshold", where, 0.0, math.inf)
+    if kind == "summary":
+        kw["field"] = get_str(t, "field", where)
+    if kind == "mode":
+        kw["mode"] = get_str(t, "mode", where)
+        kw["quantity"] = get_str(t, "quantity", where, MODE_QUANTITIES, default="zeta")
+    delta = get_bool(t, "delta", where, default=kind in ("peak", "event_time")) if "delta" in extra else False
+    limit = get_float(t, "limit", where, default=None)
+    side = get_str(t, "limit_side", where, ("above", "below"), default="above")
+    return Metric(name=name, kind=kind, channels=chans, delta=delta, limit=limit, limit_side=side,
+                  description=get_str(t, "description", where, default=""), **kw)
+
+
+def _series(rec, trim_of, name: str, delta: bool) -> np.ndarray:
+    x = np.asarray(rec[name], dtype=float)
+    return x - trim_of(name) if delta else x
+
+
+def metric_value(m: Metric, res, modes=None) -> float:
+    """The value of metric ``m`` for a run result (an :class:`hla_mj.experiments.runner.Result`)
+    or, for ``mode`` metrics, its :class:`hla_mj.analysis.modes.ModeSet`.
+
+    Raises ``ParameterError`` when the run lacks what the metric reads (a
+    channel not recorded, a summary field that does not exist).
+    """
+    if m.kind == "mode":
+        mo = modes.get(m.mode)
+        if mo is None:
+            raise ParameterError(f"outputs.{m.name}: no mode {m.mode!r}{did_you_mean(m.mode, modes.names())}; "
+                                 f"modes: {modes.names()}")
+        if m.quantity == "zeta":
+            return mo.zeta if mo.oscillatory else math.nan
+        if m.quantity == "omega_rad_s":
+            return mo.omega
+        if m.quantity == "inv_T_1_s":
+            return mo.inv_T
+        if m.quantity == "real_1_s":
+            return float(mo.eigenvalue.real)
+        return float(2 * math.pi / mo.eigenvalue.imag) if mo.eigenvalue.imag else math.inf
+    if m.kind == "summary":
+        cur: Any = res.summary
+        for p in m.field.split("."):
+            if isinstance(cur, Mapping) and p in cur:
+                cur = cur[p]
+            elif isinstance(cur, list) and p.isdigit() and int(p) < len(cur):
+                cur = cur[int(p)]
+            else:
+                keys = list(cur) if isinstance(cur, Mapping) else []
+                raise ParameterError(f"outputs.{m.name}.field: the run summary has no {m.field!r} "
+                                     f"(at {p!r}{did_you_mean(p, keys)})")
+        if cur is None:
+            return math.nan
+        if isinstance(cur, bool) or not isinstance(cur, (int, float)):
+            raise ParameterError(f"outputs.{m.name}.field: {m.field!r} is not a number ({cur!r})")
+        return float(cur)
+    rec = res.recording
+    chans = res.summary["channels"]
+    trim_of = lambda c: chans[c]["trim"]  # noqa: E731
+    for c in m.channel_names():
+        if c not in rec:
+            raise ParameterError(f"outputs.{m.name}: channel {c!r} was not recorded"
+                                 f"{did_you_mean(c, rec.names)}")
+    t = np.asarray(rec["t_s"], dtype=float)
+    if m.kind == "peak":
+        best = math.nan
+        for c in m.channels:
+            if isinstance(c, tuple):
+                v = np.sqrt(sum(_series(rec, trim_of, x, m.delta) ** 2 for x in c))
+            else:
+                v = np.abs(_series(rec, trim_of, c, m.delta))
+            if np.isfinite(v).any():
+                best = float(np.nanmax(v)) if math.isnan(best) else max(best, float(np.nanmax(v)))
+        return best
+    x = _series(rec, trim_of, m.channels[0], m.delta)
+    if not np.isfinite(x).any():
+        return math.nan
+    if m.kind == "max":
+        return float(np.nanmax(x))
+    if m.kind == "min":
+        return float(np.nanmin(x))
+    if m.kind == "value_at":
+        if not len(t) or m.time_s < t[0] or m.time_s > t[-1]:
+            return math.nan
+        return float(np.interp(m.time_s, t, x))
+    hit = np.flatnonzero(np.abs(x) > m.threshold)
+    return float(t[hit[0]]) if hit.size else math.nan
+
+

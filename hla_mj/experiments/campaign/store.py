@@ -1,0 +1,176 @@
+"""A campaign's output folder: ``campaign.json``, part files, ``runs.parquet``, ``runs/``."""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from hla_mj.core.validation import ParameterError
+from hla_mj.experiments.campaign.spec import Campaign, _json_default, _thaw
+
+__all__ = ["RunStore"]
+
+
+# ---------------------------------------------------------------------------- the store
+class RunStore:
+    """The output folder: ``campaign.json``, part files, ``runs.parquet``, ``runs/``.
+
+    Rows are appended as part files (``parts/part-NNNNNN.parquet``, each
+    written whole, then renamed into place) and ``runs.parquet`` is
+    rewritten from all rows (to a temporary file, then renamed) at each
+    flush, so readers never see a half-written file. Reading takes
+    ``runs.parquet`` and every part, the last row of a run id winning.
+    """
+
+    def __init__(self, out: str | Path, camp: Campaign, restart: bool = False):
+        self.out = Path(out)
+        self.camp = camp
+        self.hash = camp.hash()
+        self.meta_path = self.out / "campaign.json"
+        self.parts = self.out / "parts"
+        self.runs_path = self.out / "runs.parquet"
+        self.hist = self.out / "runs"
+        if self.meta_path.exists() and not restart:
+            old = json.loads(self.meta_path.read_text())
+            if old.get("hash") != self.hash:
+                raise ParameterError(
+                    f"{self.out}: holds campaign {old.get('name')!r} with hash {old.get('hash')}, and this "
+                    f"campaign (or a file it uses) differs (hash {self.hash}); use another --out, or "
+                    f"--restart to discard the folder's runs")
+        elif restart or not self.meta_path.exists():
+            self._clear()
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.schema = self._schema()
+        self.rows: dict[int, dict] = {}
+        if self.meta_path.exists():
+            for r in self._read_existing():
+                self.rows[int(r["run_id"])] = r
+        self.meta_path.write_text(json.dumps(
+            {"name": camp.name, "hash": self.hash, "campaign_file": str(camp.path),
+             "experiment_file": str(camp.experiment_path), "runs": camp.n_runs,
+             "resolved": camp.resolved()}, indent=2, default=_json_default))
+        self.pending: list[dict] = []
+        self.last_flush = time.monotonic()
+        self._seq = self._next_seq()
+
+    def _clear(self) -> None:
+        import shutil
+        for p in (self.parts, self.hist):
+            if p.is_dir():
+                shutil.rmtree(p)
+        if not self.out.is_dir():
+            return
+        for p in [self.runs_path, self.meta_path, self.out / "summary.md", *self.out.glob("fig_*.png")]:
+            if p.exists():
+                p.unlink()
+
+    def _schema(self):
+        import pyarrow as pa
+        fields = [pa.field("run_id", pa.int64()), pa.field("point", pa.int64()), pa.field("sample", pa.int64())]
+        for p in self.camp.input_paths:
+            fields.append(pa.field(p, _input_type(_values_of(self.camp, p))))
+        fields += [pa.field("status", pa.string()), pa.field("reason", pa.string()),
+                   pa.field("notes", pa.string())]
+        fields += [pa.field(m.name, pa.float64()) for m in self.camp.metrics]
+        fields += [pa.field("wall_s", pa.float64()), pa.field("sim_s", pa.float64()),
+                   pa.field("worker", pa.string())]
+        return pa.schema(fields, metadata={"hla_mj_campaign": json.dumps(
+            {"name": self.camp.name, "hash": self.hash,
+             "metrics": {m.name: m.description or m.kind for m in self.camp.metrics}})})
+
+    def _read_existing(self) -> list[dict]:
+        import pyarrow.parquet as pq
+        rows: dict[int, dict] = {}
+        files = ([self.runs_path] if self.runs_path.exists() else []) + sorted(self.parts.glob("part-*.parquet"))
+        for f in files:
+            try:
+                for r in pq.read_table(f).to_pylist():
+                    rows[int(r["run_id"])] = r
+            except Exception:   # a part cut off by a crash: its runs run again
+                continue
+        return list(rows.values())
+
+    def _next_seq(self) -> int:
+        nums = [int(p.stem.split("-")[1]) for p in self.parts.glob("part-*.parquet")] if self.parts.is_dir() else []
+        return max(nums, default=-1) + 1
+
+    def finished(self, retry_failed: bool = False) -> set[int]:
+        return {i for i, r in self.rows.items() if not (retry_failed and r["status"] == "failed")}
+
+    def add(self, row: dict, history: bytes | None = None) -> None:
+        if history is not None:
+            self.hist.mkdir(exist_ok=True)
+            p = self.hist / f"run-{row['run_id']:06d}.parquet"
+            tmp = p.with_suffix(".tmp")
+            tmp.write_bytes(history)
+            os.replace(tmp, p)
+        self.rows[int(row["run_id"])] = row
+        self.pending.append(row)
+
+    def maybe_flush(self, every_s: float = 2.0) -> None:
+        if self.pending and time.monotonic() - self.last_flush >= every_s:
+            self.flush()
+
+    def _table(self, rows: list[dict]):
+        import pyarrow as pa
+        cols = {f.name: [_cell(r.get(f.name), f.type) for r in rows] for f in self.schema}
+        return pa.table(cols, schema=self.schema)
+
+    def flush(self, compact: bool = False) -> None:
+        """Write the pending rows as a part file and rewrite ``runs.parquet``;
+        ``compact``: then remove the parts (``runs.parquet`` holds them all)."""
+        import pyarrow.parquet as pq
+        if self.pending:
+            self.parts.mkdir(exist_ok=True)
+            p = self.parts / f"part-{self._seq:06d}.parquet"
+            self._seq += 1
+            pq.write_table(self._table(self.pending), p.with_suffix(".tmp"))
+            os.replace(p.with_suffix(".tmp"), p)
+            self.pending = []
+        rows = [self.rows[i] for i in sorted(self.rows)]
+        tmp = self.runs_path.with_suffix(".tmp")
+        pq.write_table(self._table(rows), tmp)
+        os.replace(tmp, self.runs_path)
+        self.last_flush = time.monotonic()
+        if compact and self.parts.is_dir():
+            for p in self.parts.glob("part-*.parquet"):
+                p.unlink()
+
+    def dataframe(self):
+        import pyarrow.parquet as pq
+        return pq.read_table(self.runs_path).to_pandas() if self.runs_path.exists() else None
+
+
+def _values_of(camp: Campaign, p: str) -> list:
+    for q, v in camp.sweep:
+        if q == p:
+            return list(v)
+    for q, d in camp.draws:
+        if q == p:
+            return list(d.values) if d.dist == "choice" else d.representatives()
+    return []
+
+
+def _input_type(values: list):
+    import pyarrow as pa
+    if all(isinstance(v, bool) for v in values):
+        return pa.bool_()
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        return pa.int64()
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return pa.float64()
+    return pa.string()
+
+
+def _cell(v, typ):
+    import pyarrow as pa
+    if v is None:
+        return None
+    if typ == pa.string() and not isinstance(v, str):
+        return json.dumps(_thaw(v))
+    if typ == pa.float64():
+        return float(v)
+    return v
+
+
