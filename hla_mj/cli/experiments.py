@@ -38,7 +38,7 @@ def _cmd_simulate(args) -> int:
         return 0 if res.completed else 3
     for name, t, base in cases:   # validate every case before starting any
         experiment_from_dict(t, base_dir=base, name_default=name)
-    status = run_batch(cases, out, jobs=args.jobs, video=video)
+    status = run_batch(cases, out, jobs=args.jobs, video=video, scheduler=args.scheduler)
     print_result({"cases": len(status), "completed": sum(s["completed"] for s in status),
                   "out": str(out), "status": {s["name"]: s["stop_reason"] for s in status}}, args.json)
     return 0 if all(s["completed"] for s in status) else 3
@@ -72,7 +72,10 @@ def register_cli(sub) -> None:
                    "run in parallel, one folder each under --out")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--video", action="store_true", help="also write video.mp4")
-    p.add_argument("--jobs", type=int, default=None, help="parallel processes for batches (default: cores)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="worker processes for batches, on an embedded Dask cluster (default: cores)")
+    p.add_argument("--scheduler", default=None,
+                   help="run a batch on an existing Dask cluster, tcp://host:port (as hla-mj campaign)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar even on a terminal")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_simulate)

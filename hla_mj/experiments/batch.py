@@ -1,5 +1,12 @@
 """Batches: an experiment file's ``[batch]`` grid over dotted paths expanded into cases,
-run in local processes, one folder per case.
+one folder per case (plots, video), run on the campaign engine's Dask cluster.
+
+A batch is the quick form of a campaign (:mod:`hla_mj.experiments.campaign`):
+the same dotted paths (:func:`~hla_mj.experiments.campaign.set_dotted`), the
+same cluster (:func:`~hla_mj.experiments.campaign.dask_session`: an embedded
+LocalCluster of ``jobs`` processes, or an existing scheduler) and the same
+one-simulation-a-process lock. For statistics, Monte Carlo draws, a table of
+metrics and resuming, write a campaign file.
 """
 from __future__ import annotations
 
@@ -8,9 +15,10 @@ import itertools
 import json
 import os
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Mapping, Sequence
 
 from hla_mj.core.validation import ParameterError
+from hla_mj.experiments.campaign import SIM_LOCK, as_finished, dask_session, set_dotted
 from hla_mj.experiments.experiment import _check_keys, experiment_from_dict
 from hla_mj.experiments.runner import run_experiment
 
@@ -18,29 +26,6 @@ __all__ = ["expand_batch", "run_batch"]
 
 
 # ---------------------------------------------------------------------------- batches
-def _set_path(d: dict, dotted: str, value, path: str) -> None:
-    parts = dotted.split(".")
-    cur: Any = d
-    for i, p in enumerate(parts[:-1]):
-        if isinstance(cur, list):
-            try:
-                cur = cur[int(p)]
-            except (ValueError, IndexError):
-                raise ParameterError(f"{path}: {dotted!r}: no element {p!r}") from None
-        else:
-            if p not in cur:
-                cur[p] = {}
-            cur = cur[p]
-    last = parts[-1]
-    if isinstance(cur, list):
-        try:
-            cur[int(last)] = value
-        except (ValueError, IndexError):
-            raise ParameterError(f"{path}: {dotted!r}: no element {last!r}") from None
-    else:
-        cur[last] = value
-
-
 def _fmt_val(v) -> str:
     s = f"{v:g}" if isinstance(v, float) else str(v)
     return "".join(c if c.isalnum() or c in "-.+" else "_" for c in s)
@@ -74,7 +59,7 @@ def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str
         c = copy.deepcopy(d)
         tag = "__".join(f"{k.split('.')[-1]}={_fmt_val(v)}" for k, v in zip(keys, combo))
         for k, v in zip(keys, combo):
-            _set_path(c, k, v, f"batch.grid.{k}")
+            set_dotted(c, k, v, f"batch.grid.{k}")
         c.setdefault("experiment", {})["name"] = f"{name}__{tag}"
         cases.append((c["experiment"]["name"], c))
     return cases
@@ -82,28 +67,48 @@ def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str
 
 def _run_case(args) -> dict:
     table, base_dir, out, video = args
-    try:
-        exp = experiment_from_dict(table, base_dir=Path(base_dir))
-        res = run_experiment(exp, out, video=video, progress=False)
-        return {"name": exp.name, "out": str(out), "completed": res.completed,
-                "stop_reason": res.stop_reason, "wall_time_s": res.summary["wall_time_s"]}
-    except Exception as e:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        err = {"name": table.get("experiment", {}).get("name"), "out": str(out), "completed": False,
-               "stop_reason": f"error: {type(e).__name__}: {e}"}
-        (Path(out) / "summary.json").write_text(json.dumps(err, indent=2))
-        return err
+    with SIM_LOCK:
+        try:
+            exp = experiment_from_dict(table, base_dir=Path(base_dir))
+            res = run_experiment(exp, out, video=video, progress=False)
+            return {"name": exp.name, "out": str(out), "completed": res.completed,
+                    "stop_reason": res.stop_reason, "wall_time_s": res.summary["wall_time_s"]}
+        except Exception as e:
+            return _error_status(table, out, e)
+
+
+def _error_status(table: Mapping, out, e: BaseException) -> dict:
+    Path(out).mkdir(parents=True, exist_ok=True)
+    err = {"name": table.get("experiment", {}).get("name"), "out": str(out), "completed": False,
+           "stop_reason": f"error: {type(e).__name__}: {e}"}
+    (Path(out) / "summary.json").write_text(json.dumps(err, indent=2))
+    return err
 
 
 def run_batch(cases: Sequence[tuple[str, Mapping, Path]], out: str | Path, *, jobs: int | None = None,
-              video: bool | None = None) -> list[dict]:
-    """Run cases ``[(name, table, base_dir)]`` in parallel processes, one folder each.
+              video: bool | None = None, scheduler: str | None = None, client=None) -> list[dict]:
+    """Run cases ``[(name, table, base_dir)]`` on Dask, one folder each.
 
-    Returns one status dict per case (name, folder, completed, stop reason)
-    and writes them to ``out/batch.json``.
+    Parameters
+    ----------
+    cases : list of (name, table, base_dir)
+    out : path
+        Parent folder: ``out/<name>/`` per case, ``out/batch.json``.
+    jobs : int, optional
+        Worker processes of the embedded cluster (default: the cores, at most
+        one a case).
+    video : bool, optional
+        Force each case's video on or off.
+    scheduler, client : optional
+        An existing Dask scheduler's address, or a client (see
+        :func:`hla_mj.experiments.campaign.dask_session`).
+
+    Returns
+    -------
+    list of dict
+        One status per case, in the order given (name, folder, completed,
+        stop reason), also written to ``out/batch.json``.
     """
-    import concurrent.futures as cf
-    import multiprocessing as mp
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     names = [c[0] for c in cases]
@@ -111,10 +116,9 @@ def run_batch(cases: Sequence[tuple[str, Mapping, Path]], out: str | Path, *, jo
         raise ParameterError(f"batch: case names are not unique: {names}")
     args = [(dict(t), str(b), str(out / n), video) for n, t, b in cases]
     jobs = max(1, min(len(args), jobs or os.cpu_count() or 1))
-    if jobs == 1:
-        status = [_run_case(a) for a in args]
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-            status = list(ex.map(_run_case, args))
+    status: list = [None] * len(args)
+    with dask_session(jobs, scheduler, client) as c:
+        for i, res, err in as_finished(c, _run_case, args, "batch"):
+            status[i] = res if err is None else _error_status(args[i][0], args[i][2], err)
     (out / "batch.json").write_text(json.dumps(status, indent=2))
     return status

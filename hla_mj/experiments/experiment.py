@@ -108,7 +108,16 @@ import tomllib
 from hla_mj.atmosphere.gusts import SPATIAL_MODES, GustDisturbance, OneMinusCosineGust
 from hla_mj.atmosphere.turbulence import DrydenTurbulence, milspec_scales
 from hla_mj.core import units
-from hla_mj.core.validation import ParameterError, check_range, get_bool, get_float, get_int, get_str, get_vec
+from hla_mj.core.validation import (
+    ParameterError,
+    check_keys,
+    check_range,
+    get_bool,
+    get_float,
+    get_int,
+    get_str,
+    get_vec,
+)
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS
 from hla_mj.vehicle.mjcf import CTRL_NAMES
@@ -401,9 +410,7 @@ def _read_toml(path: str | Path) -> dict:
 
 
 def _check_keys(table: Mapping, allowed: Iterable[str], path: str) -> None:
-    bad = sorted(set(table) - set(allowed))
-    if bad:
-        raise ParameterError(f"{path}: unknown key(s) {bad}; accepted: {sorted(allowed)}")
+    check_keys(table, list(allowed), path)     # names the closest accepted key of each unknown one
 
 
 def _table(d: Mapping, key: str, path: str = "") -> Mapping:

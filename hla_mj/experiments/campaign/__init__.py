@@ -85,7 +85,7 @@ embedded cluster also has one thread a worker).
 """
 from __future__ import annotations
 
-from hla_mj.experiments.campaign.engine import dask_client, run_campaign
+from hla_mj.experiments.campaign.engine import as_finished, dask_session, run_campaign
 from hla_mj.experiments.campaign.metrics import METRIC_KINDS, Metric, metric_value
 from hla_mj.experiments.campaign.spec import (
                                               Campaign,
@@ -101,5 +101,5 @@ from hla_mj.experiments.campaign.summary import write_summary
 from hla_mj.experiments.campaign.worker import SIM_LOCK, STATUSES, execute_run
 
 __all__ = ["Campaign", "Metric", "Distribution", "RunSpec", "RunStore", "load_campaign", "campaign_from_dict",
-           "run_campaign", "dask_client", "execute_run", "write_summary", "describe", "exceedance",
+           "run_campaign", "dask_session", "as_finished", "execute_run", "write_summary", "describe", "exceedance",
            "wilson_interval", "metric_value", "set_dotted", "METRIC_KINDS", "STATUSES", "SIM_LOCK"]

@@ -5,28 +5,66 @@ import math
 import os
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any, Callable, Iterator, Sequence
 
 from hla_mj.experiments.campaign.spec import Campaign, load_campaign
 from hla_mj.experiments.campaign.store import RunStore
 from hla_mj.experiments.campaign.summary import write_summary
 from hla_mj.experiments.campaign.worker import STATUSES, execute_run
 
-__all__ = ["run_campaign", "dask_client"]
+__all__ = ["run_campaign", "dask_session", "as_finished"]
 
 
-# ---------------------------------------------------------------------------- running
-def dask_client(workers: int | None, scheduler: str | None):
-    """A Dask client: to ``scheduler``, or to a new embedded LocalCluster."""
+# ---------------------------------------------------------------------------- Dask
+@contextmanager
+def dask_session(workers: int | None = None, scheduler: str | None = None, client=None):
+    """A Dask client for a set of runs, closed on exit if made here.
+
+    ``client`` is used as it is; else a client of the scheduler at
+    ``scheduler`` (``tcp://host:port``); else a new embedded ``LocalCluster``
+    of ``workers`` processes (default: the cores), one thread each (MuJoCo's
+    callback is process-global), without a dashboard on a fixed port.
+    """
+    if client is not None:
+        yield client
+        return
     import logging
 
     from distributed import Client, LocalCluster
     if scheduler:
-        return Client(scheduler), None
+        with Client(scheduler) as c:
+            yield c
+        return
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as c:
+        yield c
+
+
+def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task") -> Iterator[tuple[int, Any, BaseException | None]]:
+    """Run ``fn(task)`` for every task on the cluster; yield ``(index, result, None)``, or
+    ``(index, None, error)`` for a task that raised (or whose worker died more often
+    than the scheduler allows: Dask reschedules a dead worker's tasks), in the order
+    they finish. Leaving early (an interrupt) cancels the tasks not yet finished.
+    """
+    from distributed import as_completed
+    token = os.urandom(4).hex()     # this call's task keys (a scheduler may remember older ones)
+    futures = [client.submit(fn, t, key=f"{name}-{token}-{i}", pure=False) for i, t in enumerate(tasks)]
+    index = {f.key: i for i, f in enumerate(futures)}
+    try:
+        for f in as_completed(futures):
+            try:
+                res, err = f.result(), None
+            except Exception as e:
+                res, err = None, e
+            f.release()
+            yield index[f.key], res, err
+    finally:
+        for f in futures:
+            if not f.done():
+                f.cancel()
 
 
 def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: int | None = None,
@@ -66,7 +104,6 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
         ``failed`` and ``diverged`` (of those run now), ``remaining`` (not
         yet run), ``out``, ``wall_s``.
     """
-    from distributed import as_completed
     from tqdm import tqdm
     t0 = time.perf_counter()
     camp = load_campaign(campaign) if isinstance(campaign, (str, Path)) else campaign
@@ -79,56 +116,33 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
         todo = todo[:max(0, int(max_runs))]
     counts = {s: 0 for s in STATUSES}
     if todo:
-        own = None
-        if client is None:
-            client, own = dask_client(workers, scheduler)
-            close = client
-        else:
-            close = None
-        by_key = {}
+        metrics = list(camp.metrics)
+        tasks = [{"run_id": r.run_id, "point": r.point, "sample": r.sample, "case": camp.case(r),
+                  "base_dir": str(camp.base_dir), "metrics": metrics, "simulate": camp.simulates,
+                  "histories": keep} for r in todo]
         bar = tqdm(total=len(todo), desc=camp.name, unit="run", file=sys.stderr, dynamic_ncols=True,
                    disable=(not sys.stderr.isatty()) if progress is None else not progress)
-        futures = []
-        token = os.urandom(4).hex()     # this invocation's task keys (a scheduler may remember old ones)
         try:
-            metrics = list(camp.metrics)
-            for r in todo:
-                task = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "case": camp.case(r),
-                        "base_dir": str(camp.base_dir), "metrics": metrics, "simulate": camp.simulates,
-                        "histories": keep}
-                f = client.submit(execute_run, task, key=f"{camp.name}-{token}-run-{r.run_id}",
-                                  pure=False)
-                by_key[f.key] = r
-                futures.append(f)
-            for f in as_completed(futures):
-                r = by_key[f.key]
-                try:
-                    got = f.result()
-                    row, hist = got["row"], got["history"]
-                except Exception as e:   # the task itself failed (e.g. its worker died too often)
-                    row = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "status": "failed",
-                           "reason": f"{type(e).__name__}: {e}", "notes": "", "wall_s": math.nan,
-                           "sim_s": math.nan, "worker": ""}
-                    hist = None
-                row.update(r.inputs)
-                store.add(row, hist)
-                counts[row["status"]] += 1
-                f.release()
-                bar.update(1)
-                bar.set_postfix(ok=counts["ok"], diverged=counts["diverged"], failed=counts["failed"],
-                                refresh=False)
-                store.maybe_flush()
-        except KeyboardInterrupt:
-            for f in futures:
-                f.cancel()
-            raise
+            with dask_session(workers, scheduler, client) as c:
+                for i, got, err in as_finished(c, execute_run, tasks, f"{camp.name}-run"):
+                    r = todo[i]
+                    if err is None:
+                        row, hist = got["row"], got["history"]
+                    else:   # the task itself failed (e.g. its worker died too often)
+                        row = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "status": "failed",
+                               "reason": f"{type(err).__name__}: {err}", "notes": "", "wall_s": math.nan,
+                               "sim_s": math.nan, "worker": ""}
+                        hist = None
+                    row.update(r.inputs)
+                    store.add(row, hist)
+                    counts[row["status"]] += 1
+                    bar.update(1)
+                    bar.set_postfix(ok=counts["ok"], diverged=counts["diverged"], failed=counts["failed"],
+                                    refresh=False)
+                    store.maybe_flush()
         finally:
             bar.close()
             store.flush(compact=True)
-            if close is not None:
-                close.close()
-            if own is not None:
-                own.close()
     elif not store.runs_path.exists():
         store.flush(compact=True)
     if summary:
