@@ -14,6 +14,9 @@ the cluster's start is timed apart. Per run:
 * ``build`` and ``trim``: an Airship built from the vehicle file, its trim;
 * ``in-worker rest``: the row's ``wall_s`` less ``sim_s`` (parsing the
   experiment, metrics, the lock);
+* ``CPU a run got``: the rows' process CPU time over their wall time (on a
+  machine shared with other work, below 1: then the speed-up measures the
+  machine, not the engine);
 * ``scheduling + writing``: the campaign's wall time times the workers over
   the runs, less the mean ``wall_s`` (what a worker slot spends not running
   a task: dispatch, result transfer, the client's Parquet writes, idling at
@@ -61,6 +64,12 @@ def _build_and_trim(n: int = 5) -> tuple[float, float]:
     return statistics.median(tb), statistics.median(tt)
 
 
+def _warm() -> None:
+    import hla_mj.experiments.campaign  # noqa: F401
+    import hla_mj.experiments.runner  # noqa: F401
+    import hla_mj.simulation.airship  # noqa: F401
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=8)
@@ -84,7 +93,7 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0",
                               silence_logs=logging.ERROR) as lc, Client(lc) as c:
-                c.run(lambda: __import__("hla_mj.campaign"))      # warm the workers' imports
+                c.run(_warm)      # the workers import what a run needs before the clock starts
                 t_start = time.perf_counter() - t0
                 t1 = time.perf_counter()
                 rep = run_campaign(camp, d, client=c, progress=False, summary=False)
@@ -99,6 +108,8 @@ def main(argv=None) -> int:
               f"{rate[w]:.0f} runs/hour")
         print(f"  per run: sim {sim - build - trim_s:.2f} s, build {build:.2f} s, trim {trim_s:.2f} s, "
               f"in-worker rest {rest:.3f} s, scheduling + writing {slot:.3f} s")
+        print(f"  CPU a run got: {df['cpu_s'].sum() / df['wall_s'].sum():.2f} of a core (below 1: the "
+              f"machine's cores were shared with other work)")
         print(f"  overhead beyond the time stepping: {build + trim_s + rest + slot:.2f} s a run "
               f"({100 * (build + trim_s + rest + slot) / (sim - build - trim_s):.1f} % of it)")
     if 1 in rate and 2 in rate:

@@ -186,6 +186,47 @@ def test_same_rows_with_two_worker_processes(client, tmp_path):
     assert b["worker"].nunique() == 2
 
 
+def _die_once(marker):
+    """Kill this worker process the first time (a crash mid-run), return its pid after."""
+    import os
+    p = Path(marker)
+    if not p.exists():
+        p.write_text("died")
+        os._exit(1)
+    return os.getpid()
+
+
+def test_a_dead_workers_run_is_rescheduled(tmp_path):
+    """A worker process that dies mid-task has the task run again on a live worker: the
+    engine's as_finished still yields its result (Dask's rescheduling, through our loop)."""
+    from distributed import Client, LocalCluster
+    from hla_mj.experiments.campaign import as_finished
+    marker = tmp_path / "marker"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as lc, \
+            Client(lc) as c:
+        got = list(as_finished(c, _die_once, [str(marker)], "die"))
+    assert marker.read_text() == "died"
+    assert len(got) == 1 and got[0][0] == 0 and got[0][2] is None and isinstance(got[0][1], int)
+
+
+def test_rows_survive_a_crash_before_the_merge(tmp_path):
+    """Rows flushed as part files count as finished even when runs.parquet was lost (a crash
+    between the part and the merge); a part cut off mid-write (a .tmp) is ignored."""
+    from hla_mj.experiments.campaign import RunStore
+    camp = _camp(runs=3)
+    st = RunStore(tmp_path, camp)
+    for i in (0, 1):
+        st.add({"run_id": i, "point": 0, "sample": i, "status": "ok", "reason": "", "notes": "",
+                "peak_pitch_deg": 0.1 * i, "wall_s": 1.0, "sim_s": 1.0, "worker": "w",
+                **camp.plan()[i].inputs})
+        st.flush()
+    (tmp_path / "runs.parquet").unlink()
+    (tmp_path / "parts" / "part-000009.tmp").write_bytes(b"cut off")
+    again = RunStore(tmp_path, camp)
+    assert again.finished() == {0, 1}
+    assert again.rows[1]["peak_pitch_deg"] == pytest.approx(0.1)
+
+
 def test_mode_metric_and_vehicle_override(client, tmp_path):
     """A mode metric trims and linearizes the run's own vehicle: a larger tail (vehicle
     override by dotted path) damps the pitch mode more; a campaign of mode metrics only

@@ -131,7 +131,7 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
                     else:   # the task itself failed (e.g. its worker died too often)
                         row = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "status": "failed",
                                "reason": f"{type(err).__name__}: {err}", "notes": "", "wall_s": math.nan,
-                               "sim_s": math.nan, "worker": ""}
+                               "sim_s": math.nan, "cpu_s": math.nan, "worker": ""}
                         hist = None
                     row.update(r.inputs)
                     store.add(row, hist)

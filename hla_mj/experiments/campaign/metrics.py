@@ -15,7 +15,8 @@ __all__ = ["Metric", "metric_from_table", "metric_value", "METRIC_KINDS", "MODE_
 METRIC_KINDS = ("peak", "max", "min", "value_at", "event_time", "summary", "mode")
 MODE_QUANTITIES = ("zeta", "omega_rad_s", "inv_T_1_s", "real_1_s", "period_s")
 #: Columns every row has besides the inputs and the metrics.
-META_COLUMNS = ("run_id", "point", "sample", "status", "reason", "notes", "wall_s", "sim_s", "worker")
+META_COLUMNS = ("run_id", "point", "sample", "status", "reason", "notes", "wall_s", "sim_s", "cpu_s",
+                "worker")
 
 
 # ---------------------------------------------------------------------------- metrics

@@ -74,6 +74,7 @@ class RunStore:
                    pa.field("notes", pa.string())]
         fields += [pa.field(m.name, pa.float64()) for m in self.camp.metrics]
         fields += [pa.field("wall_s", pa.float64()), pa.field("sim_s", pa.float64()),
+                   pa.field("cpu_s", pa.float64()),
                    pa.field("worker", pa.string())]
         return pa.schema(fields, metadata={"hla_mj_campaign": json.dumps(
             {"name": self.camp.name, "hash": self.hash,

@@ -54,7 +54,7 @@ def execute_run(task: Mapping) -> dict:
     """
     from hla_mj.experiments.experiment import experiment_from_dict
     from hla_mj.experiments.runner import run_experiment
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     metrics: list[Metric] = list(task["metrics"])
     row = {"run_id": task["run_id"], "point": task["point"], "sample": task["sample"],
            "status": "failed", "reason": "", "notes": "", "sim_s": math.nan,
@@ -81,6 +81,7 @@ def execute_run(task: Mapping) -> dict:
         except Exception as e:  # a failing run is a row, not the end of the campaign
             row["status"], row["reason"] = "failed", f"{type(e).__name__}: {e}"
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0      # below wall_s: the core was shared
     return {"row": row, "history": history}
 
 
