@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import difflib
 import math
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+import tomllib
 
 __all__ = ["ParameterError", "get_float", "get_vec", "get_int", "get_str",
-           "get_bool", "get_table", "check_range", "check_keys", "did_you_mean"]
+           "get_bool", "get_table", "check_range", "check_keys", "did_you_mean", "read_toml"]
 
 
 class ParameterError(ValueError):
@@ -157,3 +159,16 @@ def check_keys(table: Mapping[str, Any], allowed: Sequence[str], path: str) -> N
     if bad:
         named = ", ".join(f"{b!r}{did_you_mean(b, list(allowed))}" for b in bad)
         raise ParameterError(f"{path}: unknown key(s) {named}; accepted: {sorted(map(str, allowed))}")
+
+
+def read_toml(path: str | Path, what: str = "file") -> dict:
+    """Parse a TOML file; a missing file or bad TOML raises ParameterError naming the file
+    (``what``: the kind of file, for the message)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{p}: {what} not found")
+    with open(p, "rb") as f:
+        try:
+            return tomllib.load(f)
+        except tomllib.TOMLDecodeError as e:
+            raise ParameterError(f"{p}: not valid TOML: {e}") from None

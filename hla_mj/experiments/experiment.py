@@ -103,7 +103,6 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
-import tomllib
 
 from hla_mj.atmosphere.gusts import SPATIAL_MODES, GustDisturbance, OneMinusCosineGust
 from hla_mj.atmosphere.turbulence import DrydenTurbulence, milspec_scales
@@ -117,6 +116,7 @@ from hla_mj.core.validation import (
     get_int,
     get_str,
     get_vec,
+    read_toml,
 )
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS
@@ -399,14 +399,7 @@ def load_experiment(path: str | Path, controller: "Controller | None" = None) ->
 
 
 def _read_toml(path: str | Path) -> dict:
-    p = Path(path)
-    if not p.exists():
-        raise ParameterError(f"{p}: experiment file not found")
-    with open(p, "rb") as f:
-        try:
-            return tomllib.load(f)
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    return read_toml(path, "experiment file")
 
 
 def _check_keys(table: Mapping, allowed: Iterable[str], path: str) -> None:

@@ -12,9 +12,17 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import tomllib
 
-from hla_mj.core.validation import ParameterError, check_keys, check_range, did_you_mean, get_bool, get_int, get_str
+from hla_mj.core.validation import (
+    ParameterError,
+    check_keys,
+    check_range,
+    did_you_mean,
+    get_bool,
+    get_int,
+    get_str,
+    read_toml,
+)
 from hla_mj.experiments.campaign.metrics import metric_from_table
 from hla_mj.experiments.campaign.worker import SIM_LOCK
 
@@ -371,13 +379,7 @@ _CAMPAIGN_KEYS = ("campaign", "set", "sweep", "monte_carlo", "outputs")
 def load_campaign(path: str | Path) -> Campaign:
     """Read and validate a campaign TOML file (see the module notes)."""
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"{p}: campaign file not found")
-    with open(p, "rb") as f:
-        try:
-            d = tomllib.load(f)
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    d = read_toml(p, "campaign file")
     return campaign_from_dict(d, base_dir=p.resolve().parent, name_default=p.stem, path=p.resolve())
 
 
