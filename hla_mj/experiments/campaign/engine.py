@@ -103,6 +103,11 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
         ``runs`` (planned), ``ran`` (now), ``skipped`` (finished before),
         ``failed`` and ``diverged`` (of those run now), ``remaining`` (not
         yet run), ``out``, ``wall_s``.
+
+    Notes
+    -----
+    The embedded cluster starts worker processes by ``spawn``: a script that
+    calls this at its top level needs the ``if __name__ == "__main__":`` guard.
     """
     from tqdm import tqdm
     t0 = time.perf_counter()
