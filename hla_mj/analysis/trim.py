@@ -68,6 +68,18 @@ class TrimCondition:
         pi/2 from the right).
     phi, theta, psi : float
         Fixed attitude, rad (default wings level, zero pitch, heading north).
+    payload_on_ground : bool
+        ``slung`` only: the container rests on the ground (the ship needs
+        ground contact) under the hull's sling point with every cable slack;
+        the trim is the ship's alone (the slack sling carries nothing), the
+        container's pose is its rest on the ground.
+    sling_slack : float
+        With ``payload_on_ground``: how much shorter than its rest length the
+        tightest cable is, m (sets the hull's height above the ground).
+    altitude : float, optional
+        Height of the hull c.v. above the ground plane, m (default: the
+        model's initial 1000 ft; with ``payload_on_ground`` it follows from
+        the sling).
     """
     speed: float = 0.0
     sideslip: float = 0.0
@@ -77,6 +89,9 @@ class TrimCondition:
     phi: float = 0.0
     theta: float = 0.0
     psi: float = 0.0
+    payload_on_ground: bool = False
+    sling_slack: float = 0.6
+    altitude: float | None = None
 
     def wind(self) -> WindField:
         return WindField(wind_from(self.wind_speed, math.degrees(self.wind_from), math.degrees(self.psi)))
@@ -251,16 +266,27 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
     d.ctrl[:] = 0.0
     d.time = 0.0
 
-    free_payload = ship.payload_free
+    on_ground = cond.payload_on_ground
+    if on_ground and not (ship.payload_free and ship.ground_contact and ship.sling_attached):
+        raise TrimError("payload_on_ground: needs the slung configuration with ground contact "
+                        "(Airship(config='slung', ground_contact=True)) and the sling attached")
+    free_payload = ship.payload_free and not on_ground
     hull_free = ship.hull_free
     n_cmd = 6 if hull_free else 0
     n_pay = 6 if free_payload else 0
+    altitude = cond.altitude
+    if on_ground:
+        ship.set_flight_state(u=vel_b[0], v=vel_b[1], w=vel_b[2], phi=cond.phi, theta=cond.theta,
+                              psi=cond.psi, place_payload=False)
+        altitude, p_pos, p_quat = ship.ground_pose(cond.sling_slack)
+        ship.set_payload_pose(p_pos, p_quat)
 
     def set_state(x):
         if hull_free:
             d.ctrl[0:6] = x[:6]
             ship.set_flight_state(u=vel_b[0], v=vel_b[1], w=vel_b[2], phi=cond.phi,
-                                  theta=cond.theta, psi=cond.psi)
+                                  theta=cond.theta, psi=cond.psi, altitude_m=altitude,
+                                  place_payload=not on_ground)
         if free_payload:
             _set_payload_pose(ship, x[n_cmd:n_cmd + 6])
         mujoco.mj_forward(m, d)
@@ -278,7 +304,7 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
 
     x0 = np.zeros(n_cmd + n_pay)
     if hull_free:
-        x0[:6] = initial if initial is not None else _initial_commands(ship)
+        x0[:6] = initial if initial is not None else _initial_commands(ship, not on_ground)
     if not hull_free:
         ship_wind = WindField(ship.wind.steady_e - np.array([u, v, 0.0]) @ R_eb.T)
         ship.set_wind(ship_wind)
@@ -295,8 +321,16 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
             nfev += 2 * len(x) + 1
             if np.max(np.abs(r)) <= tol:
                 break
-    point = _point(ship, cond, x, r, nfev)
+    if on_ground:
+        set_state(x)
+        ship.settle_payload()
+        r = resid(x)
+    point = _point(ship, cond, x, r, nfev, payload_trimmed=free_payload)
     point.wind_e = ship.wind.steady_e.copy()
+    if on_ground:
+        point.extras["payload_on_ground"] = True
+        point.extras["payload_ground_force_lb"] = ship.payload_ground_force() / units.LBF
+        point.extras["hull_height_ft"] = float(altitude / units.FT)
     if np.max(np.abs(r)) > tol:
         point.converged = False
         raise TrimError(f"trim did not converge: max residual acceleration {np.max(np.abs(r)):.3g} "
@@ -316,12 +350,12 @@ def _jac(f, x, fx, eps=1e-7):
     return J
 
 
-def _initial_commands(ship: Airship) -> np.ndarray:
+def _initial_commands(ship: Airship, payload_carried: bool = True) -> np.ndarray:
     """Heave command for the hover thrust share of the static heaviness."""
     v = ship.vehicle
     w = ship.mass_properties()["mass"] * v.g
-    if ship.rigid_payload or ship.payload_free:
-        w += v.payload.mass * v.g if ship.payload_free else 0.0
+    if ship.payload_free and payload_carried:
+        w += v.payload.mass * v.g
     thrust = max((w - v.displaced_air_weight) / 4.0, 1.0)
     rp = v.components["rotor"]
     from hla_mj.forces.rotor import hover_collective
@@ -362,7 +396,8 @@ def _set_payload_pose(ship: Airship, xp: np.ndarray) -> None:
     d.qvel[b + 3:b + 6] = 0.0
 
 
-def _point(ship: Airship, cond: TrimCondition, x: np.ndarray, r: np.ndarray, nfev: int) -> OperatingPoint:
+def _point(ship: Airship, cond: TrimCondition, x: np.ndarray, r: np.ndarray, nfev: int,
+           payload_trimmed: bool = True) -> OperatingPoint:
     d = ship.data
     loads = ship.loads
     rot, prop = loads.rotor, loads.propeller
@@ -371,7 +406,7 @@ def _point(ship: Airship, cond: TrimCondition, x: np.ndarray, r: np.ndarray, nfe
     rt = np.asarray(rot.thrust) if rot is not None else np.zeros(4)
     pt = np.asarray(prop.thrust) if prop is not None else np.zeros(4)
     extras = {}
-    if ship.payload_free:
+    if ship.payload_free and payload_trimmed:
         extras["payload_offset_ft"] = (x[-6:-3] * _FLIP / units.FT).tolist()
         extras["payload_rotation_deg"] = (x[-3:] * _FLIP / units.DEG).tolist()
         if loads.cable_tension is not None:

@@ -216,7 +216,8 @@ class FlightControlSystem:
     """
 
     def __init__(self, params: FCSParams | str | Path | None = None, ship=None, *,
-                 position_hold: bool | None = None, sample_time: float | None = None):
+                 position_hold: bool | None = None, sample_time: float | None = None,
+                 load_feedforward: bool = False):
         if params is None:
             params = load_controller(vehicle=ship.vehicle if ship is not None else None)
         elif isinstance(params, (str, Path)):
@@ -249,6 +250,11 @@ class FlightControlSystem:
         self._t_next = -math.inf
         self._dt = 0.0
         self._pilot = np.zeros(6)
+        #: Hook-load feed-forward into the heave loop (see :meth:`_load_feedforward`).
+        self.load_feedforward = bool(load_feedforward)
+        self._hook0 = 0.0
+        self._dF_dheave = 0.0
+        self.internals["load_feedforward"] = np.zeros(1)
         if ship is not None:
             self.bind(ship)
 
@@ -310,6 +316,9 @@ class FlightControlSystem:
         self.reference[:] = self._ref0
         self._i_step = 0
         I["airspeed"][0] = self._airspeed()
+        I["load_feedforward"][0] = 0.0
+        if self.load_feedforward:
+            self._hook0, self._dF_dheave = self.ship.hook_load(), self._heave_force_derivative(trim_cmd[2])
         s = self.params.at(I["airspeed"][0])
         lo, hi = s["int_lo"], s["int_hi"]
         out = (trim_cmd < lo - 1e-12) | (trim_cmd > hi + 1e-12)
@@ -450,7 +459,37 @@ class FlightControlSystem:
         y = np.where(self._en, y, self._y0)
         I["output"][:] = y
         I["command"][:] = y + X @ (y - self._y0) + self._pilot
+        if self.load_feedforward and self._dF_dheave > 0.0:
+            ff = (self.ship.hook_load() - self._hook0) / self._dF_dheave
+            I["load_feedforward"][0] = ff
+            I["command"][2] += ff
         I["time"][0] = t
+
+    def _heave_force_derivative(self, heave_cmd: float, eps: float = 0.5 * units.DEG) -> float:
+        """Upward rotor and propeller force per heave command at the ship's state, N/rad.
+
+        The hook-load feed-forward (``load_feedforward``): a load cell at the
+        hook measures the sling's vertical pull on the hull, and the heave
+        command moves at once by ``(load - load at trim) / (dF/d heave)``, as
+        heavy-lift flight control systems do at pick-up, set-down and release,
+        instead of waiting for the heave loop's integrator: a release hands a
+        heave loop sized for 50,300 lb of net thrust 10,300 lb in an instant.
+        The derivative is taken once, at the trim, by centred differences on
+        the force models (the ship's state is restored).
+        """
+        ship = self.ship
+        m, d = ship.model, ship.data
+        c0 = d.ctrl[2]
+        fz = []
+        for dc in (eps, -eps):
+            d.ctrl[2] = heave_cmd + dc
+            mujoco.mj_forward(m, d)
+            R = d.xmat[ship.hull_id].reshape(3, 3)
+            F = (ship.loads.force_b[3:11].sum(0)) * _FLIP         # rotors and propellers, hull FLU
+            fz.append(float((R @ F)[2]))                          # world up
+        d.ctrl[2] = c0
+        mujoco.mj_forward(m, d)
+        return (fz[0] - fz[1]) / (2.0 * eps)
 
     # ------------------------------------------------------------------ recording
     def channels(self) -> dict:
@@ -473,6 +512,8 @@ class FlightControlSystem:
                      else ("ft", fts))
             out[f"fcs_meas_{r}_{u}"] = (lambda i=i, sc=sc: float(I["measurement"][i] * sc))
         out["fcs_airspeed_ft_s"] = lambda: float(I["airspeed"][0] * fts)
+        if self.load_feedforward:
+            out["fcs_heave_load_feedforward_deg"] = lambda: float(I["load_feedforward"][0] * deg)
         return out
 
     # ------------------------------------------------------------------ linear controller

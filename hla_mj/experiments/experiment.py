@@ -174,13 +174,15 @@ def _controller_from_table(table: Mapping, provided=None, path: str = "controlle
     if provided is not None:
         return provided
     from hla_mj.control.fcs import FlightControlSystem
+    hold = get_bool(table, "position_hold", path, default=None) if "position_hold" in table else None
+    ff = get_bool(table, "load_feedforward", path, default=False)
     f = get_str(table, "file", path, default="")
     if not f:
-        return FlightControlSystem()
+        return FlightControlSystem(position_hold=hold, load_feedforward=ff)
     p = Path(base_dir or ".") / f
     if not p.is_file():
         raise ParameterError(f"{path}.file: controller file {p} not found")
-    return FlightControlSystem(p)
+    return FlightControlSystem(p, position_hold=hold, load_feedforward=ff)
 
 
 # ---------------------------------------------------------------------------- input signals
@@ -341,6 +343,12 @@ class Experiment:
     stop_max_abs_delta: dict = field(default_factory=dict)
     source: dict | None = None
     turbulence_specs: list = field(default_factory=list)
+    #: Ground contact for the container and the vehicle (operations near the ground).
+    ground_contact: bool = False
+    #: Commanded events (:class:`hla_mj.experiments.events.EventSpec`).
+    events: list = field(default_factory=list)
+    #: Flight-control reference schedules (:class:`hla_mj.experiments.events.ReferenceSchedule`).
+    references: list = field(default_factory=list)
 
     def __post_init__(self):
         from hla_mj.analysis.trim import TrimCondition
@@ -383,12 +391,17 @@ class Experiment:
             "plots": [p.__dict__ for p in self.plots],
             "video": None if self.video is None else self.video.__dict__,
             "stop": {"max_abs": self.stop_max_abs, "max_abs_delta": self.stop_max_abs_delta},
+            "altitude_ft": None if c.altitude is None else c.altitude / units.FT,
+            "ground_contact": self.ground_contact,
+            "payload_on_ground": bool(c.payload_on_ground),
+            "events": [e.describe() for e in self.events],
+            "references": [r.describe() for r in self.references],
         }
 
 
 # ---------------------------------------------------------------------------- file parsing
 _TOP_KEYS = {"experiment", "vehicle", "trim", "controller", "inputs", "gusts", "turbulence",
-             "record", "plots", "video", "stop", "batch"}
+             "record", "plots", "video", "stop", "batch", "events"}
 
 
 def load_experiment(path: str | Path, controller: "Controller | None" = None) -> Experiment:
@@ -464,7 +477,8 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     seed = get_int(ex, "seed", "experiment", 0, 2 ** 63 - 1, default=0)
 
     vt = _table(d, "vehicle")
-    _check_keys(vt, {"file", "config", "overrides"}, "vehicle")
+    _check_keys(vt, {"file", "config", "overrides", "ground_contact"}, "vehicle")
+    ground_contact = get_bool(vt, "ground_contact", "vehicle", default=False)
     vfile = get_str(vt, "file", "vehicle", default="builtin")
     vehicle = None if vfile == "builtin" else (base_dir / vfile).resolve()
     config = get_str(vt, "config", "vehicle", CONFIGURATIONS, default="unloaded")
@@ -481,12 +495,21 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
             "phi_deg": ("phi", units.DEG, -90.0, 90.0, "deg"),
             "theta_deg": ("theta", units.DEG, -90.0, 90.0, "deg"),
             "psi_deg": ("psi", units.DEG, -360.0, 360.0, "deg")}
-    _check_keys(tt, spec, "trim")
+    _check_keys(tt, {*spec, "payload_on_ground", "sling_slack_ft", "altitude_ft"}, "trim")
+    alt = get_float(tt, "altitude_ft", "trim", 30.0, 60000.0, unit="ft", default=None)
+    on_ground = get_bool(tt, "payload_on_ground", "trim", default=False)
+    if on_ground and (config != "slung" or not ground_contact):
+        raise ParameterError("trim.payload_on_ground: needs vehicle.config = 'slung' and "
+                             "vehicle.ground_contact = true")
     cond = TrimCondition(**{f: get_float(tt, k, "trim", lo, hi, unit=u, default=0.0) * sc
-                            for k, (f, sc, lo, hi, u) in spec.items()})
+                            for k, (f, sc, lo, hi, u) in spec.items()},
+                         payload_on_ground=on_ground,
+                         sling_slack=get_float(tt, "sling_slack_ft", "trim", 0.0, 20.0, lo_open=True, unit="ft",
+                                               default=2.0) * units.FT,
+                         altitude=None if alt is None else alt * units.FT)
 
     ct = _table(d, "controller")
-    _check_keys(ct, {"enabled", "gains", "file"}, "controller")
+    _check_keys(ct, {"enabled", "gains", "file", "position_hold", "load_feedforward", "references"}, "controller")
     get_bool(ct, "enabled", "controller", default=False)
 
     inputs = []
@@ -597,13 +620,22 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
         extra += list(tb)
 
     controller = _controller_from_table(ct, controller, base_dir=base_dir)
+    from hla_mj.experiments.events import parse_events, parse_references
+    events = parse_events(_tables(d, "events"), duration)
+    refs = ct.get("references", [])
+    if not isinstance(refs, list):
+        raise ParameterError("controller.references: expected an array of tables ([[controller.references]])")
+    references = parse_references(refs)
+    if references and controller is None:
+        raise ParameterError("controller.references: needs controller.enabled = true")
     exp = Experiment(name=name, description=desc, vehicle=vehicle, config=config,
                      vehicle_overrides={k: dict(v) for k, v in overrides.items()}, trim=cond,
                      duration=duration, seed=seed, inputs=inputs, disturbances=dist,
                      controller=controller, record_channels=list(chans) + [c for c in extra if c not in chans],
                      record_rate=rate, plots=plots, video=video, stop_max_abs=stops["max_abs"],
                      stop_max_abs_delta=stops["max_abs_delta"], source=copy.deepcopy(dict(d)),
-                     turbulence_specs=turb_specs)
+                     turbulence_specs=turb_specs, ground_contact=ground_contact, events=events,
+                     references=references)
     exp._video_table = video_table
     return exp
 

@@ -329,18 +329,32 @@ class Catalogue:
                     Rh = s._R_fixed
                 rel = ((d.xpos[s.payload_id] - d.xpos[s.hull_id]) @ Rh) * _FLIP
                 h = d.xpos[s.payload_id][2]
-                return np.concatenate([v, w, eul, rel, [h]])
+                return np.concatenate([v, w, eul, rel, [h, s.payload_height(), s.hook_offset()]])
             names = (["payload_u_ft_s", "payload_v_ft_s", "payload_w_ft_s", "payload_p_deg_s",
                       "payload_q_deg_s", "payload_r_deg_s", "payload_phi_deg", "payload_theta_deg",
                       "payload_psi_deg", "payload_x_rel_ft", "payload_y_rel_ft", "payload_z_rel_ft",
-                      "payload_h_ft"])
+                      "payload_cg_h_ft", "payload_h_ft", "hook_offset_ft"])
             desc = ([f"payload c.g. velocity, payload axes {a}" for a in "uvw"]
                     + [f"payload angular rate {a}" for a in "pqr"]
                     + [f"payload attitude {a}" for a in ("phi", "theta", "psi")]
                     + [f"payload c.g. relative to the hull c.v., hull axes {a}" for a in "xyz"]
-                    + ["payload c.g. height"])
+                    + ["payload c.g. height above the ground plane",
+                       "payload height above the ground: the container's lowest corner",
+                       "hook offset: horizontal distance of the hull's sling attachment point (mean of the "
+                       "hull cable points) from the container c.g."])
             self._add("payload_state", payload_state, False, names, desc,
-                      [_FT] * 3 + [_DEG] * 6 + [_FT] * 4)
+                      [_FT] * 3 + [_DEG] * 6 + [_FT] * 6)
+
+            def sling_state(s):
+                T = s.loads.cable_tension
+                taut = float(T is not None and np.any(np.asarray(T) > 0.0))
+                return np.array([float(s.sling_attached), taut * float(s.sling_attached),
+                                 s.payload_ground_force()])
+            self._add("sling_state", sling_state, True,
+                      ["sling_attached_nd", "sling_taut_nd", "payload_ground_force_lb"],
+                      ["sling attached (1) or released (0)", "some cable carries load (1) or every one is slack (0)",
+                       "normal contact force of the ground on the container (0 without ground contact)"],
+                      [1.0, 1.0, _LB])
 
         # raw MuJoCo state
         nq, nv = m.nq, m.nv
@@ -429,7 +443,7 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "inputs": src("ctrl"), "controls": src("controls", "clipped"),
         "rotors": src("rotor"), "propellers": src("prop"), "power": src("power"),
         "points": src("point_air", "point_force", "point_moment"), "wind": src("point_wind"),
-        "payload": src("cables", "payload_loads", "payload_state"), "mujoco": src("mj"),
+        "payload": src("cables", "payload_loads", "payload_state", "sling_state"), "mujoco": src("mj"),
         "all": names,
     }
 

@@ -171,7 +171,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
 
     wall0 = time.perf_counter()
     veh = _vehicle_of(exp)
-    ship = Airship(veh, exp.config)
+    ship = Airship(veh, exp.config, ground_contact=exp.ground_contact)
     warnings: list[str] = []
     try:
         point = trim(ship, exp.trim)
@@ -220,6 +220,9 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             ctl.reset(ship, point)
             n_ctl = max(1, int(round(ctl.sample_time / dt)))
         capture = FrameCapture(ship, vspec, exp.duration, title=exp.name) if vspec is not None else None
+        from hla_mj.experiments.events import EventRunner
+        events = EventRunner(ship, exp.events, exp.references, ctl,
+                             break_load=veh.payload.sling.break_load if ship.payload_free else None)
 
         meta = {"experiment": exp.describe(), "vehicle": {"name": veh.name, "path": str(veh.path),
                 "sha256_16": _file_hash(veh.path), "config": exp.config},
@@ -240,6 +243,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         try:
             for k in range(n_steps):
                 t_good = float(d.time)
+                events.before_step(t_good)
                 if ctl is not None:
                     d.ctrl[6:] = sched[k, 6:]
                     if k % n_ctl == 0:
@@ -247,6 +251,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 else:
                     d.ctrl[:] = sched[k]
                 ship.step(1)
+                events.after_step(float(d.time))
                 cl = ship.loads.clipped != 0       # of the step's last (4th RK4) evaluation
                 if cl.any():
                     clip_steps += cl
@@ -254,6 +259,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                     clip_first[new] = d.time
                 if (k + 1) % dec == 0:
                     row = recorder.sample(ship)
+                    events.after_sample(float(d.time), row, idx)
                     for j, c, lim in stop_abs:
                         if abs(row[j]) > lim:
                             raise _StopCondition(f"stop condition: |{c}| = {abs(row[j]):.4g} > {lim:g} "
@@ -295,6 +301,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                      "wall_time_s": wall})
         summary = _summary(exp, recording, row0, point, final, warnings, stop_reason, completed,
                            t_good, wall, k + 1 if completed else k, meta)
+        summary["events"] = sorted(events.log, key=lambda e: e["t_s"])
         res = Result(recording, summary, point, completed, stop_reason)
         if out is not None:
             _write_products(res, exp, Path(out), capture, ship, warnings)

@@ -11,6 +11,7 @@ paper (x forward, y right, z down) measured from the hull centre of volume.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -71,6 +72,7 @@ class SlingDef:
     damping: float                    #: N s/m, each cable
     rest_length: np.ndarray           #: (4,) m, unstretched lengths (derived)
     static_tension: np.ndarray        #: (4,) N at the nominal hanging pose (derived)
+    break_load: float = float("inf")  #: N, each cable (the weak link of a hook-up)
 
 
 @dataclass(frozen=True)
@@ -366,7 +368,11 @@ def _payload_from_dict(raw: Mapping[str, Any], g: float, L: float, D: float) -> 
     k = get_float(s, "stiffness_lb_ft", "payload.sling", 100.0, 1e8, unit="lb/ft") * units.LBF_FT
     c = get_float(s, "damping_lb_s_ft", "payload.sling", 0.0, 1e6, unit="lb s/ft") * units.LBF_S_FT
     rest, tension, cg = _sling_statics(hp, pp, cg, pitch, m * g, k)
-    sling = SlingDef(tuple(names), hp, pp, k, c, rest, tension)
+    brk = get_float(s, "break_load_lb", "payload.sling", 1.0, 1e8, unit="lb", default=math.inf) * units.LBF
+    if brk <= float(np.max(tension)):
+        raise ParameterError(f"payload.sling.break_load_lb: {brk / units.LBF:.0f} lb does not carry the static "
+                             f"leg tension {np.max(tension) / units.LBF:.0f} lb; accepted: above it")
+    sling = SlingDef(tuple(names), hp, pp, k, c, rest, tension, brk)
     return PayloadDef(m, size, _box_inertia(m, *size), cg, pitch, aero, sling)
 
 

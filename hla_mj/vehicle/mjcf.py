@@ -76,7 +76,7 @@ def _quat_of_pitch(theta: float) -> list:
 
 
 def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True,
-               altitude_m: float = INITIAL_ALTITUDE_M) -> mujoco.MjSpec:
+               altitude_m: float = INITIAL_ALTITUDE_M, ground_contact: bool = False) -> mujoco.MjSpec:
     """The vehicle's MjSpec for a configuration, every number from ``vehicle``.
 
     Parameters
@@ -87,6 +87,9 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
         Include the environment (ground, sky, light) of ``scene.xml``.
     altitude_m : float
         Initial height of the hull c.v. above the ground, m.
+    ground_contact : bool
+        Contact between the ground plane and the container and vehicle
+        (:func:`hla_mj.vehicle.ground.enable_ground_contact`); off in flight.
     """
     if config not in CONFIGURATIONS:
         raise ParameterError(f"config: {config!r} is not one of {list(CONFIGURATIONS)}")
@@ -114,6 +117,11 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     elif config == "payload-only":
         spec.delete(spec.joint("hull_free"))
 
+    if ground_contact:
+        if not scene:
+            raise ParameterError("ground_contact needs the scene (its ground plane)")
+        from hla_mj.vehicle.ground import enable_ground_contact
+        enable_ground_contact(spec, vehicle)
     _add_ctrl_channels(spec)
     return spec
 

@@ -1,0 +1,114 @@
+"""The ground under the ship: its MuJoCo contact, for operations near the ground.
+
+In flight the ground is scenery (contacts are disabled in the vehicle's MJCF).
+Ground operations (payload pickup, set-down and release; a ship flown into the
+ground) turn contact on with :func:`enable_ground_contact`:
+
+* the scene's ground plane (``scene.xml``, geom ``ground``, the world plane
+  z = 0) collides with the container and with the vehicle's hard parts: the
+  envelope, the tail panels, the LPU nacelles, masts, outriggers and rotor
+  discs;
+* the container does not collide with the vehicle (the sling keeps them
+  apart; a contact between them is not a load path the model represents);
+* contact parameters (friction, MuJoCo's ``solref`` time constant and damping
+  ratio) come from the vehicle file's ``[ground]`` table, each with its source.
+
+The container has no apparent mass in hla_mj (its added mass is negligible,
+about 1 % of its 40,000 lb), and its free joint does not share a degree of
+freedom with the hull, so MuJoCo's contact solver, which works with the mass
+matrix alone, gives the container's exact constrained motion. A hull that
+touches the ground meets a contact that does not see the hull's apparent mass
+(the added-mass solve in :mod:`hla_mj.simulation.airship` is unconstrained):
+the contact response of the hull is then too stiff in the sense of a lighter
+body; such a touch is an end state to be seen, not a load case.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+from hla_mj.core.validation import ParameterError, get_float, get_table
+
+__all__ = ["GroundParams", "ground_params", "enable_ground_contact", "GROUND_GEOM", "VEHICLE_CONTACT_GEOMS"]
+
+#: The scene's ground plane geom (world z = 0).
+GROUND_GEOM = "ground"
+#: Geoms of the vehicle that touch the ground: the envelope, tail panels and LPU parts.
+VEHICLE_CONTACT_GEOMS = ("envelope", "tail_right_panel", "tail_left_panel",
+                         *(f"lpu{i}_{p}" for i in range(1, 5)
+                           for p in ("nacelle", "mast", "outrigger", "rotor_disc")))
+#: contype/conaffinity bits: the vehicle 1, the container 2; the ground accepts both.
+_VEHICLE_BIT, _CONTAINER_BIT = 1, 2
+
+
+@dataclass(frozen=True)
+class GroundParams:
+    """Contact of the ground with the container and the vehicle (SI).
+
+    Attributes
+    ----------
+    friction : float
+        Sliding friction coefficient, container (steel) on the ground.
+    time_constant : float
+        MuJoCo ``solref[0]``, s: the contact's stiffness as a time constant.
+    damping_ratio : float
+        MuJoCo ``solref[1]``.
+    """
+    friction: float = 0.5
+    time_constant: float = 0.02
+    damping_ratio: float = 1.0
+
+
+def ground_params(vehicle) -> GroundParams:
+    """The vehicle file's ``[ground]`` table (defaults where it has none)."""
+    raw = vehicle.toml.get("ground")
+    if raw is None:
+        return GroundParams()
+    t = get_table(vehicle.toml, "ground", "")
+    dt = vehicle.timestep
+    p = GroundParams(
+        friction=get_float(t, "friction", "ground", lo=0.0, hi=2.0, default=GroundParams.friction),
+        time_constant=get_float(t, "contact_time_constant_s", "ground", lo=2.0 * dt, hi=1.0,
+                                default=max(GroundParams.time_constant, 2.0 * dt)),
+        damping_ratio=get_float(t, "contact_damping_ratio", "ground", lo=0.1, hi=10.0,
+                                default=GroundParams.damping_ratio))
+    return p
+
+
+def enable_ground_contact(spec: mujoco.MjSpec, vehicle) -> None:
+    """Turn on contact between the ground plane and the container and vehicle.
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+        A vehicle spec built with its scene (the ground plane must exist).
+    vehicle : Vehicle
+        Source of the ``[ground]`` parameters.
+    """
+    p = ground_params(vehicle)
+    try:
+        ground = spec.geom(GROUND_GEOM)
+    except Exception:
+        ground = None
+    if ground is None:
+        raise ParameterError(f"ground contact needs the scene's ground plane (a geom named {GROUND_GEOM!r} "
+                             "in scene.xml)")
+    spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    solref = [p.time_constant, p.damping_ratio]
+    ground.contype = 0
+    ground.conaffinity = _VEHICLE_BIT | _CONTAINER_BIT
+    ground.friction = [p.friction, 0.005, 0.0001]
+    ground.solref = solref
+    for name in VEHICLE_CONTACT_GEOMS:
+        g = spec.geom(name)
+        if g is not None:
+            g.contype, g.conaffinity = _VEHICLE_BIT, 0
+            g.solref = solref
+    box = spec.geom("container")
+    if box is not None:
+        box.contype, box.conaffinity = _CONTAINER_BIT, 0
+        box.friction = [p.friction, 0.005, 0.0001]
+        box.solref = solref
+        # Contact pairs combine by the larger solref/min friction rules of MuJoCo (geom
+        # priorities equal): both geoms carry the same values, so the pair uses them.
