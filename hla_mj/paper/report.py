@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hla_mj.paper.formatting import _mark, _num
+from hla_mj.paper.payload_ops import markdown_payload_ops
 from hla_mj.paper.stages import _F4_LABEL, STAGES
 
 __all__ = ["NOT_MODELLED"]
@@ -112,6 +113,7 @@ def _markdown(r: dict) -> str:
     _md_fig6(r, a)
     _md_fig7(r, a)
     _md_fig8(r, a)
+    markdown_payload_ops(r, a)
     _md_calibrated(r, a)
     a("## What the model does not capture")
     a("")

@@ -14,6 +14,7 @@ from typing import Callable
 import numpy as np
 
 from hla_mj.paper.formatting import _clean, _num
+from hla_mj.paper.payload_ops import stage_payload_ops
 
 __all__ = ["STAGES", "FIG4_TOLERANCE_FT_S", "FIG5_TOLERANCE_FT_S", "TABLE1_TOLERANCE"]
 
@@ -46,12 +47,12 @@ def _settings(quick: bool) -> dict:
     if quick:
         return {"power_speeds_ft_s": list(range(0, 165, 20)), "crosswind_ft_s": list(range(0, 31, 5)),
                 "sweep_ft_s": [0, 35, 70, 105, 140], "fig7_duration_s": 10.0, "fig7_sample_s": 0.2,
-                "fig8_duration_s": 12.0,
+                "fig8_duration_s": 12.0, "quick": True,
                 "video": {"enabled": True, "width": 320, "height": 180, "fps": 2.0, "speed": 4.0,
                           "antialias": 0}}
     return {"power_speeds_ft_s": list(range(0, 165, 5)), "crosswind_ft_s": list(range(0, 31, 2)),
             "sweep_ft_s": list(range(0, 141, 10)), "fig7_duration_s": 60.0, "fig7_sample_s": 0.1,
-            "fig8_duration_s": 60.0,
+            "fig8_duration_s": 60.0, "quick": False,
             "video": {"enabled": True, "width": 960, "height": 540, "fps": 12.0, "speed": 3.0}}
 
 
@@ -385,6 +386,7 @@ def _run_stage(args) -> tuple[str, dict, float, str | None]:
 #: The parts of the report: (key, label, function); the heavy ones first (scheduling).
 STAGES: list[tuple[str, str, Callable]] = [
     ("fig8", "Fig. 8 gust runs + video", _stage_fig8),
+    ("payload_ops", "payload release and pickup (beyond the paper)", stage_payload_ops),
     ("fig7_slung", "Fig. 7c-d slung steps", _stage_fig7_slung),
     ("fig7_unloaded", "Fig. 7a-b unloaded steps", _stage_fig7_unloaded),
     ("fig4", "Fig. 4 power", _stage_fig4),
