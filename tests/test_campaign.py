@@ -151,7 +151,8 @@ def test_statistics_against_numpy(client, tmp_path):
 
 def test_seeded_draws_do_not_depend_on_order():
     """The same seed gives the same inputs whichever order the samples are drawn in; another
-    seed other inputs; adding a draw leaves the others' values unchanged."""
+    seed other inputs; adding a draw leaves the others' values unchanged; runs start sample by
+    sample across the sweep points."""
     camp = _camp(runs=8, speeds=(30.0, 44.0))
     fwd = [camp.sample_inputs(k) for k in range(8)]
     rev = [camp.sample_inputs(k) for k in reversed(range(8))][::-1]
@@ -166,6 +167,9 @@ def test_seeded_draws_do_not_depend_on_order():
     more = campaign_from_dict(t, base_dir=EXPERIMENTS)
     assert [{k: v for k, v in more.sample_inputs(i).items() if k != "turbulence.seed"}
             for i in range(8)] == [_camp(runs=8).sample_inputs(i) for i in range(8)]
+    # runs start sample by sample across the sweep points: a part of a campaign is balanced
+    from hla_mj.experiments.campaign.engine import interleaved
+    assert [(r.sample, r.point) for r in interleaved(plan)[:4]] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     vals = np.array([d["gusts.0.peak_ft_s"] for d in fwd])
     assert ((vals >= 2.0) & (vals <= 8.0)).all()
 

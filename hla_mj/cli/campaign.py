@@ -38,7 +38,8 @@ def register_cli(sub) -> None:
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the embedded Dask cluster (default: cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, tcp://host:port")
-    p.add_argument("--max-runs", type=int, default=None, help="run at most N of the unfinished runs now")
+    p.add_argument("--max-runs", type=int, default=None, help="run at most N of the unfinished runs now, "
+                   "sample by sample across the sweep points")
     p.add_argument("--restart", action="store_true", help="discard the folder's runs (a changed campaign)")
     p.add_argument("--retry-failed", action="store_true", help="run the failed runs again")
     p.add_argument("--histories", action="store_true", help="keep each run's channels under OUT/runs/")

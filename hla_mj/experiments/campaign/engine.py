@@ -14,7 +14,7 @@ from hla_mj.experiments.campaign.store import RunStore
 from hla_mj.experiments.campaign.summary import write_summary
 from hla_mj.experiments.campaign.worker import STATUSES, execute_run
 
-__all__ = ["run_campaign", "dask_session", "as_finished"]
+__all__ = ["run_campaign", "dask_session", "as_finished", "interleaved"]
 
 
 # ---------------------------------------------------------------------------- Dask
@@ -67,6 +67,13 @@ def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task") -> It
                 f.cancel()
 
 
+def interleaved(runs: Sequence) -> list:
+    """Runs in the order they are started: sample by sample, every sweep point of a sample
+    before the next sample, so that a part of a campaign (``max_runs``, an interrupt) has
+    as many samples at each point."""
+    return sorted(runs, key=lambda r: (r.sample, r.point))
+
+
 def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: int | None = None,
                  scheduler: str | None = None, client=None, max_runs: int | None = None,
                  restart: bool = False, retry_failed: bool = False, histories: bool | None = None,
@@ -85,7 +92,8 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     client : distributed.Client, optional
         Use this client (e.g. an in-process cluster in tests); not closed.
     max_runs : int, optional
-        Run at most this many of the unfinished runs now.
+        Run at most this many of the unfinished runs now (in the order of
+        :func:`interleaved`).
     restart : bool
         Discard the folder's runs (needed when the campaign changed).
     retry_failed : bool
@@ -116,7 +124,7 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     store = RunStore(out, camp, restart=restart)
     plan = camp.plan()
     done = store.finished(retry_failed) & {r.run_id for r in plan}
-    todo = [r for r in plan if r.run_id not in done]
+    todo = interleaved([r for r in plan if r.run_id not in done])
     if max_runs is not None:
         todo = todo[:max(0, int(max_runs))]
     counts = {s: 0 for s in STATUSES}
