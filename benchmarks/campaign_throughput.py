@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     print(f"campaign: {a.runs} runs of the Fig. 8 open loop, {a.duration_s:g} s at 20 Hz; "
           f"cores {os.cpu_count()}; load average {os.getloadavg()[0]:.2f} at start")
     print(f"model build {1e3 * build:.0f} ms, trim {1e3 * trim_s:.0f} ms (median of 5, this process)")
-    rate = {}
+    rate, share = {}, {}
     for w in [int(x) for x in a.workers.split(",")]:
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
@@ -104,6 +104,7 @@ def main(argv=None) -> int:
         rest = (df["wall_s"] - df["sim_s"]).mean()
         slot = wall * w / a.runs - df["wall_s"].mean()
         rate[w] = a.runs / wall * 3600
+        share[w] = df["cpu_s"].sum() / df["wall_s"].sum()
         print(f"\n{w} worker(s): cluster start {t_start:.1f} s; campaign {wall:.1f} s -> "
               f"{rate[w]:.0f} runs/hour")
         print(f"  per run: sim {sim - build - trim_s:.2f} s, build {build:.2f} s, trim {trim_s:.2f} s, "
@@ -113,8 +114,11 @@ def main(argv=None) -> int:
         print(f"  overhead beyond the time stepping: {build + trim_s + rest + slot:.2f} s a run "
               f"({100 * (build + trim_s + rest + slot) / (sim - build - trim_s):.1f} % of it)")
     if 1 in rate and 2 in rate:
+        ideal = 2 * share[2] / share[1]
         print(f"\nspeed-up 2 workers / 1: {rate[2] / rate[1]:.2f} (goal >= 1.7); load average now "
               f"{os.getloadavg()[0]:.2f}")
+        print(f"the CPU the machine gave allowed {ideal:.2f} (2 x {share[2]:.2f} / {share[1]:.2f} of a core): "
+              f"parallel efficiency of the engine {rate[2] / rate[1] / ideal:.2f}")
     return 0
 
 
