@@ -25,8 +25,8 @@ from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle, load_vehicle
 __version__ = "0.1.0"
 
 __all__ = ["Airship", "CONFIGURATIONS", "Experiment", "ParameterError", "TrimCondition", "Vehicle",
-           "WindField", "linearize", "load_experiment", "load_vehicle", "run_experiment", "trim",
-           "units", "vehicle_info", "__version__"]
+           "WindField", "linearize", "load_campaign", "load_experiment", "load_vehicle", "run_campaign",
+           "run_experiment", "trim", "units", "vehicle_info", "__version__"]
 
 # The simulator pulls in MuJoCo and every force model: these import on first use.
 _LAZY = {
@@ -38,6 +38,8 @@ _LAZY = {
     "Experiment": "hla_mj.experiments.experiment",
     "load_experiment": "hla_mj.experiments.experiment",
     "run_experiment": "hla_mj.experiments.runner",
+    "load_campaign": "hla_mj.experiments.campaign",
+    "run_campaign": "hla_mj.experiments.campaign",
 }
 
 

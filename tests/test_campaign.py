@@ -283,3 +283,9 @@ def test_example_campaigns_load():
     for f in sorted((ROOT / "examples" / "campaigns").glob("*.toml")):
         camp = load_campaign(f)
         assert camp.n_runs > 1 and camp.metrics
+
+
+def test_top_level_names():
+    """hla_mj.run_campaign and hla_mj.load_campaign are the campaign engine's."""
+    import hla_mj
+    assert hla_mj.run_campaign is run_campaign and hla_mj.load_campaign is load_campaign

@@ -1,5 +1,6 @@
 """Stage 6, experiments (JSBSim's ``input_output/``): scripted runs from TOML
-or Python, recorded channels, batches, videos and response plots.
+or Python, recorded channels, batches, campaigns on Dask (sweeps and Monte Carlo with
+statistics: :mod:`hla_mj.experiments.campaign`), videos and response plots.
 
 Takes in: an experiment (vehicle, trim, controller, inputs, gusts,
 turbulence, recording, products), from a file or a dict.
