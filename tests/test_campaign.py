@@ -231,6 +231,21 @@ def test_rows_survive_a_crash_before_the_merge(tmp_path):
     assert again.rows[1]["peak_pitch_deg"] == pytest.approx(0.1)
 
 
+def test_event_time_metric_reads_the_event_log(client, tmp_path):
+    """event_time with event = "release" is the time the run logged the sling's release (the
+    payload_release experiment, hover, slung): the swept release time, to the step."""
+    t = {"campaign": {"name": "ev", "experiment": "payload_release.toml"},
+         "set": {"experiment.duration_s": 0.8, "record.rate_hz": 10.0, "record.channels": ["basic"]},
+         "sweep": {"events.0.at_s": [0.2, 0.5]},
+         "outputs": {"release_s": {"kind": "event_time", "event": "release"},
+                     "liftoff_s": {"kind": "event_time", "event": "liftoff"}}}
+    run_campaign(campaign_from_dict(t, base_dir=EXPERIMENTS), tmp_path, client=client)
+    df = _rows(tmp_path)
+    assert list(df["status"]) == ["ok", "ok"], list(df["reason"])
+    assert df["release_s"].to_numpy() == pytest.approx([0.2, 0.5], abs=0.011)
+    assert df["liftoff_s"].isna().all()          # the container hangs in the air: no lift-off
+
+
 def test_mode_metric_and_vehicle_override(client, tmp_path):
     """A mode metric trims and linearizes the run's own vehicle: a larger tail (vehicle
     override by dotted path) damps the pitch mode more; a campaign of mode metrics only
@@ -267,6 +282,8 @@ def test_mode_metric_and_vehicle_override(client, tmp_path):
     (lambda t: t["outputs"].update(p={"kind": "peek", "channel": "theta_deg"}), r"outputs.p.kind: expected one of"),
     (lambda t: t["outputs"].update(p={"kind": "peak", "channel": "theta_dgg"}),
      r"outputs.p: 'theta_dgg' is not a channel .*did you mean 'theta_deg'"),
+    (lambda t: t["outputs"].update(e={"kind": "event_time", "event": "release", "threshold": 1.0}),
+     r"outputs.e: give event, or channel and threshold, not both"),
     (lambda t: t["monte_carlo"].update(runs=0), r"monte_carlo.runs: expected an integer in \[1, "),
 ])
 def test_bad_input_names_the_field(change, message):

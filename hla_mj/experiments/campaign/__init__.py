@@ -65,7 +65,9 @@ Metric kinds: ``peak`` (``channel``, or ``channels``: each a channel or a
 list of channels taken as one vector, the norm of their changes; the
 largest over the list), ``max`` / ``min`` (signed extremes; ``delta`` for
 the change from trim), ``value_at`` (``time_s``), ``event_time`` (first
-time ``|change|`` exceeds ``threshold``; NaN if never), ``summary`` (a
+time ``|change|`` exceeds ``threshold``, or with ``event = "liftoff"`` the
+first time the run logged that event, :mod:`hla_mj.experiments.events`; NaN
+if never), ``summary`` (a
 number at a dotted ``field`` of the run's ``summary.json``, e.g.
 ``channels.theta_deg.peak_abs_delta`` or, once mooring exists, its mast
 load), ``mode`` (trim and linearize the run's vehicle at its trim condition:

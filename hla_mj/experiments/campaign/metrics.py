@@ -39,6 +39,9 @@ class Metric:
         ``value_at``'s time (s), ``event_time``'s threshold (channel units).
     field : str
         ``summary``: dotted path into the run summary.
+    event : str
+        ``event_time`` of a logged event instead (``release``, ``liftoff``, ...:
+        :mod:`hla_mj.experiments.events`): the first time it happened, NaN if never.
     mode, quantity : str
         ``mode``: the mode's name (:mod:`hla_mj.analysis.modes`) and its quantity.
     limit : float or None
@@ -53,6 +56,7 @@ class Metric:
     time_s: float | None = None
     threshold: float | None = None
     field: str | None = None
+    event: str | None = None
     mode: str | None = None
     quantity: str | None = None
     limit: float | None = None
@@ -90,11 +94,17 @@ def metric_from_table(name: str, t: Any) -> Metric:
     common = ["kind", "limit", "limit_side", "description"]
     extra = {"peak": ["channel", "channels", "delta"], "max": ["channel", "delta"],
              "min": ["channel", "delta"], "value_at": ["channel", "time_s", "delta"],
-             "event_time": ["channel", "threshold", "delta"], "summary": ["field"],
+             "event_time": ["channel", "threshold", "delta", "event"], "summary": ["field"],
              "mode": ["mode", "quantity"]}[kind]
     check_keys(t, common + extra, where)
     chans: tuple = ()
-    if "channel" in extra:
+    kw: dict = {}
+    if kind == "event_time" and "event" in t:       # a logged event, not a channel crossing
+        bad = [k for k in ("channel", "threshold", "delta") if k in t]
+        if bad:
+            raise ParameterError(f"{where}: give event, or channel and threshold, not both ({bad})")
+        kw["event"] = get_str(t, "event", where)
+    elif "channel" in extra:
         if "channel" in t and "channels" in t:
             raise ParameterError(f"{where}: give channel or channels, not both")
         if "channels" in t:
@@ -108,10 +118,9 @@ def metric_from_table(name: str, t: Any) -> Metric:
             chans = tuple(tuple(c) if isinstance(c, list) else c for c in cs)
         else:
             chans = (get_str(t, "channel", where),)
-    kw: dict = {}
     if kind == "value_at":
         kw["time_s"] = get_float(t, "time_s", where, 0.0, 1e5, unit="s")
-    if kind == "event_time":
+    if kind == "event_time" and "event" not in kw:
         kw["threshold"] = get_float(t, "threshold", where, 0.0, math.inf)
     if kind == "summary":
         kw["field"] = get_str(t, "field", where)
@@ -151,6 +160,9 @@ def metric_value(m: Metric, res, modes=None) -> float:
         if m.quantity == "real_1_s":
             return float(mo.eigenvalue.real)
         return float(2 * math.pi / mo.eigenvalue.imag) if mo.eigenvalue.imag else math.inf
+    if m.kind == "event_time" and m.event is not None:
+        times = [e["t_s"] for e in res.summary.get("events", []) if e.get("event") == m.event]
+        return float(min(times)) if times else math.nan
     if m.kind == "summary":
         cur: Any = res.summary
         for p in m.field.split("."):

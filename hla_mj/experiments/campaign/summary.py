@@ -123,6 +123,8 @@ def _metric_text(m: Metric) -> str:
         return f"{'maximum' if m.kind == 'max' else 'minimum'} of {ch}{d}"
     if m.kind == "value_at":
         return f"{ch}{d} at t = {m.time_s:g} s"
+    if m.kind == "event_time" and m.event is not None:
+        return f"first time of the event {m.event!r}, s"
     if m.kind == "event_time":
         return f"first time |{ch}{d}| > {m.threshold:g}, s"
     if m.kind == "summary":
