@@ -40,6 +40,8 @@ class PowerCurve:
     control_limit_speed: float = float("nan")
     control_limit_reason: str = ""
     control_limit_power: float = float("nan")   #: W, power required at that speed
+    #: Whether the trims included the payload's aerodynamics (False: the paper's convention).
+    payload_aero: bool = False
 
     def _interp_max_speed(self) -> float:
         """Largest speed where power equals the power available (linear interpolation
@@ -100,6 +102,7 @@ class PowerCurve:
         ft = 1.0 / units.FT
         return {
             "config": self.config,
+            "payload_aero": self.payload_aero,
             "speeds_ft_s": (self.speeds * ft).tolist(),
             "power_hp": [None if not math.isfinite(x) else x * hp for x in self.power],
             "rotor_power_hp": [None if not math.isfinite(x) else x * hp for x in self.rotor_power],
@@ -180,7 +183,7 @@ def power_curve(vehicle: Vehicle | None = None, config: str = "unloaded",
                 fails[float(v[i])] = str(e)
         limit, reason, p_limit = _control_limit(ship, v, P, fails)
         return PowerCurve(config, v, P, Pr, Pp, ship.vehicle.lpu.total_power_available, fails,
-                          limit, reason, p_limit)
+                          limit, reason, p_limit, payload_aero=payload_aero)
     finally:
         ship.close()
 
@@ -219,6 +222,8 @@ class CrosswindCurve:
     lateral_cyclic: np.ndarray   #: rad (mean of the four rotors)
     limit: float                 #: rad
     failures: dict
+    #: Whether the trims included the payload's aerodynamics (False: the paper's convention).
+    payload_aero: bool = False
 
     @property
     def max_crosswind(self) -> float:
@@ -238,6 +243,7 @@ class CrosswindCurve:
         deg = 1.0 / units.DEG
         return {
             "config": self.config,
+            "payload_aero": self.payload_aero,
             "crosswind_ft_s": (self.winds / units.FT).tolist(),
             "lateral_cyclic_deg": [None if not math.isfinite(x) else x * deg for x in self.lateral_cyclic],
             "lateral_cyclic_limit_deg": self.limit * deg,
@@ -269,7 +275,7 @@ def crosswind_curve(vehicle: Vehicle | None = None, config: str = "unloaded",
                 lat[i] = float(np.mean(op.controls[idx]))
             except TrimError as e:
                 fails[float(w[i])] = str(e)
-        return CrosswindCurve(config, w, lat, float(ship.mixer.upper[1]), fails)
+        return CrosswindCurve(config, w, lat, float(ship.mixer.upper[1]), fails, payload_aero)
     finally:
         ship.close()
 
@@ -315,7 +321,7 @@ def crossfeed_sweep(vehicle: Vehicle | None = None, config: str = "unloaded",
     for row in P:
         ok = [(p, r) for p, r in zip(row, ratios) if p is not None]
         best.append(min(ok)[1] if ok else None)
-    return {"config": config, "ratios": [float(r) for r in ratios],
+    return {"config": config, "payload_aero": False, "ratios": [float(r) for r in ratios],
             "speeds_ft_s": [float(s) for s in speeds_ft_s], "power_hp": P, "rotor_power_hp": Pr,
             "propeller_power_hp": Pp, "best_ratio": best,
             "file_ratio": float(base.longitudinal_crossfeed), "failures": fails}

@@ -45,10 +45,22 @@ def _fmt(v) -> str:
     return str(v)
 
 
+class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """Descriptions and examples as written; every option's default shown."""
+
+    def _get_help_string(self, action):
+        h = action.help or ""
+        if "default" in h or action.default in (None, False, argparse.SUPPRESS) or not action.option_strings:
+            return h
+        return h + " (default: %(default)s)"
+
+
 def add_common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
     """The options every vehicle subcommand takes."""
-    p.add_argument("--vehicle", default=None, help="vehicle TOML file (default: the built-in BQR)")
-    p.add_argument("--config", default="unloaded", choices=CONFIGURATIONS)
+    p.add_argument("--vehicle", default=None, metavar="FILE",
+                   help="vehicle TOML file, may extend another (default: the built-in BQR)")
+    p.add_argument("--config", default="unloaded", choices=CONFIGURATIONS,
+                   help="configuration: hull and LPUs; payload rigid; payload on its cables; payload under a held hull")
     if json_flag:
         p.add_argument("--json", action="store_true", help="print JSON")
 
@@ -66,7 +78,9 @@ def _cmd_info(args) -> int:
 
 
 def _register_info(sub) -> None:
-    p = sub.add_parser("info", help="vehicle properties (weights, buoyancy, c.g., inertia, added mass)")
+    p = sub.add_parser("info", help="vehicle properties (weights, buoyancy, c.g., inertia, added mass)",
+                       description="Weights, buoyancy, c.g., inertia, added mass, hover power and the "
+                                   "control effectiveness of the six commands.")
     add_common(p)
     p.set_defaults(func=_cmd_info)
 
@@ -78,16 +92,49 @@ SUBCOMMAND_MODULES = (
     "hla_mj.cli.experiments",
     "hla_mj.cli.campaign",
     "hla_mj.cli.reproduce",
+    "hla_mj.cli.vehicle",
 )
+
+#: One example a subcommand (shown at the end of its --help).
+EXAMPLES = {
+    "info": "hla-mj info --config loaded\nhla-mj info --vehicle my_airship.toml --json",
+    "trim": "hla-mj trim --config loaded --speed 44\nhla-mj trim --speed 0 --wind-ft-s 8 --wind-from-deg 90",
+    "power": "hla-mj power --config unloaded --plot fig4.png",
+    "crossfeed": "hla-mj crossfeed --config loaded --speeds 44,100,140",
+    "crosswind": "hla-mj crosswind --config loaded --plot fig5.png",
+    "modes": "hla-mj modes --config unloaded --speed 44 --compare-paper\n"
+             "hla-mj modes --sweep 0:140:10 --plot fig6.png\nhla-mj modes --closed-loop --config slung",
+    "simulate": "hla-mj simulate examples/experiments/fig8_open_loop.toml --out runs/fig8 --video",
+    "channels": "hla-mj channels --config slung 'payload_*'",
+    "reproduce": "hla-mj reproduce --out report\nhla-mj reproduce --out report_quick --quick",
+}
+
+
+def _finish_help(sub) -> None:
+    """Every subcommand: its description, an example, each option's default."""
+    for name, p in sub.choices.items():
+        p.formatter_class = HelpFormatter
+        if p.description is None:
+            p.description = next((a.help for a in sub._choices_actions if a.dest == name), None)
+        if p.epilog is None and name in EXAMPLES:
+            p.epilog = "example:\n" + "\n".join("  " + line for line in EXAMPLES[name].splitlines())
 
 
 def build_parser() -> argparse.ArgumentParser:
     import importlib
-    ap = argparse.ArgumentParser(prog="hla-mj", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+
+    from hla_mj import __version__
+    ap = argparse.ArgumentParser(
+        prog="hla-mj", formatter_class=HelpFormatter,
+        description="Flight dynamics of heavy-lift hybrid airships on MuJoCo: the command line over "
+                    "hla_mj's Python API.\nJSON keys name their units; 'hla-mj COMMAND --help' for each.",
+        epilog="example:\n  hla-mj info --config loaded\n  hla-mj reproduce --out report")
+    ap.add_argument("--version", action="version", version=f"hla-mj {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _register_info(sub)
     for mod in SUBCOMMAND_MODULES:
         importlib.import_module(mod).register_cli(sub)
+    _finish_help(sub)
     return ap
 
 

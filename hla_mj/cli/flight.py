@@ -19,33 +19,44 @@ def register_cli(sub) -> None:
     p = sub.add_parser("trim", help="trim for a flight condition")
     add_common(p)
     p.add_argument("--speed", type=float, default=0.0, help="speed over the ground along the nose, ft/s")
-    p.add_argument("--sideslip-deg", type=float, default=0.0)
-    p.add_argument("--climb-ft-s", type=float, default=0.0)
-    p.add_argument("--wind-ft-s", type=float, default=0.0)
+    p.add_argument("--sideslip-deg", type=float, default=0.0, help="sideslip angle, deg (beta = atan(v/u))")
+    p.add_argument("--climb-ft-s", type=float, default=0.0, help="rate of climb, ft/s")
+    p.add_argument("--wind-ft-s", type=float, default=0.0, help="steady wind speed, ft/s")
     p.add_argument("--wind-from-deg", type=float, default=0.0,
                    help="where the wind blows from, relative to the nose: 0 headwind, 90 from the right")
-    p.add_argument("--pitch-deg", type=float, default=0.0, help="fixed pitch attitude")
-    p.add_argument("--roll-deg", type=float, default=0.0, help="fixed roll attitude")
+    p.add_argument("--pitch-deg", type=float, default=0.0, help="fixed pitch attitude, deg")
+    p.add_argument("--roll-deg", type=float, default=0.0, help="fixed roll attitude, deg")
+    p.add_argument("--paper-convention", action="store_true",
+                   help="trim without the payload's aerodynamics, as the paper's performance trims "
+                        "(default: with them, as hla_mj.trim in Python); the output names it (payload_aero)")
     p.set_defaults(func=_cmd_trim)
 
     p = sub.add_parser("power", help="power required against axial speed (Fig. 4)")
     add_common(p)
     p.add_argument("--speeds", default="0:160:5", help="START:STOP:STEP in ft/s")
-    p.add_argument("--crossfeed", type=float, default=None, help="longitudinal crossfeed ratio")
-    p.add_argument("--plot", default=None, help="write the figure to this file")
+    p.add_argument("--crossfeed", type=float, default=None, help="longitudinal crossfeed ratio, deg of cyclic per deg of propeller collective (default: the vehicle file's)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="write the Fig. 4 figure to this file")
+    _payload_aero_flag(p)
     p.set_defaults(func=_cmd_power)
 
     p = sub.add_parser("crossfeed", help="power against the longitudinal crossfeed ratio at a few speeds")
     add_common(p)
-    p.add_argument("--ratios", default="0:0.6:0.15", help="START:STOP:STEP")
+    p.add_argument("--ratios", default="0:0.6:0.15", help="crossfeed ratios START:STOP:STEP")
     p.add_argument("--speeds", default="44,100,140", help="comma-separated speeds, ft/s")
     p.set_defaults(func=_cmd_crossfeed)
 
     p = sub.add_parser("crosswind", help="lateral cyclic for upright hover in a crosswind (Fig. 5)")
     add_common(p)
-    p.add_argument("--winds", default="0:30:2", help="START:STOP:STEP in ft/s")
-    p.add_argument("--plot", default=None)
+    p.add_argument("--winds", default="0:30:2", help="crosswinds START:STOP:STEP in ft/s")
+    p.add_argument("--plot", default=None, metavar="FILE", help="write the Fig. 5 figure to this file")
+    _payload_aero_flag(p)
     p.set_defaults(func=_cmd_crosswind)
+
+
+def _payload_aero_flag(p) -> None:
+    p.add_argument("--payload-aero", action="store_true",
+                   help="include the payload's aerodynamics (default: without, the paper's performance "
+                        "convention, as the Python function); the output names it (payload_aero)")
 
 
 def parse_range(text: str, name: str) -> "np.ndarray":
@@ -74,12 +85,12 @@ def _cmd_trim(args) -> int:
     check_range(args.sideslip_deg, "--sideslip-deg", -89.0, 89.0, unit="deg")
     check_range(args.wind_ft_s, "--wind-ft-s", 0.0, 100.0, unit="ft/s")
     ship = Airship(v, args.config)
-    ship.payload_aero = False
+    ship.payload_aero = not args.paper_convention
     op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
               climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
               wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
               phi=math.radians(args.roll_deg))
-    print_result(op.summary(), args.json)
+    print_result({**op.summary(), "payload_aero": ship.payload_aero}, args.json)
     return 0
 
 
@@ -89,7 +100,7 @@ def _cmd_power(args) -> int:
     from hla_mj.vehicle.definition import load_vehicle
     sp = parse_range(args.speeds, "--speeds")
     pc = power_curve(load_vehicle(args.vehicle), args.config, sp, crossfeed=args.crossfeed,
-                     show_progress=None if not args.json else False)
+                     payload_aero=args.payload_aero, show_progress=None if not args.json else False)
     if args.plot:
         from hla_mj.analysis.plots import plot_power
         plot_power([pc], args.plot)
@@ -118,7 +129,7 @@ def _cmd_crosswind(args) -> int:
     from hla_mj.cli import print_result
     from hla_mj.vehicle.definition import load_vehicle
     w = parse_range(args.winds, "--winds")
-    cc = crosswind_curve(load_vehicle(args.vehicle), args.config, w,
+    cc = crosswind_curve(load_vehicle(args.vehicle), args.config, w, payload_aero=args.payload_aero,
                          show_progress=None if not args.json else False)
     if args.plot:
         from hla_mj.analysis.plots import plot_crosswind

@@ -13,6 +13,10 @@ if TYPE_CHECKING:
 
 
 
+#: Table 2's lines by configuration: a unloaded, b rigid payload, c and e slung, d under a held hull.
+_TABLE2_LINES = {"unloaded": "a", "loaded": "b", "slung": "ce", "payload-only": "d"}
+
+
 # --------------------------------------------------------------------------- CLI
 def _parse_sweep(s: str) -> "np.ndarray":
     from hla_mj.cli.flight import parse_range
@@ -27,6 +31,13 @@ def _cmd_modes(args) -> int:
     from hla_mj.paper.table2 import _fmt, compare_table2
     from hla_mj.vehicle.definition import load_vehicle
     vehicle = load_vehicle(args.vehicle)
+    if args.compare_paper and args.config is not None:      # --config picks Table 2's lines of it
+        lines = "".join(ln for ln in args.lines if ln in _TABLE2_LINES.get(args.config, ""))
+        if not lines:
+            raise ParameterError(f"--config {args.config} with --compare-paper: Table 2 has no line "
+                                 f"{args.lines!r} in it (lines: {_TABLE2_LINES})")
+        args.lines = lines
+    args.config = args.config or "unloaded"
     if args.dt is not None and not (1e-4 <= args.dt <= 0.05):
         raise ParameterError(f"--dt: {args.dt:g} s is outside [0.0001, 0.05] s")
     if args.sweep:
@@ -71,10 +82,12 @@ def register_cli(sub) -> None:
     from hla_mj.cli import add_common
     p = sub.add_parser("modes", help="characteristic roots and modes (Table 2, Fig. 6)")
     add_common(p)
-    p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s (default 44)")
+    p.set_defaults(config=None)   # unloaded; with --compare-paper, given: only that configuration's lines
+    p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s")
     p.add_argument("--dt", type=float, default=None, help="physics timestep, s (roots do not depend on it)")
     p.add_argument("--compare-paper", action="store_true", help="side-by-side Table 2, cells marked")
-    p.add_argument("--lines", default="abcde", help="Table 2 lines for --compare-paper (default abcde)")
+    p.add_argument("--lines", default="abcde", help="Table 2 lines for --compare-paper (a unloaded, b loaded, c/e slung, d payload-only; "
+                        "--config narrows them)")
     p.add_argument("--sweep", default=None, metavar="START:STOP:STEP", help="speed sweep, ft/s (Fig. 6)")
     p.add_argument("--plot", default=None, metavar="FILE", help="with --sweep: write the Fig. 6 plot")
     p.add_argument("--closed-loop", action="store_true",

@@ -173,11 +173,15 @@ def _interp_rows(x: np.ndarray, T: np.ndarray, xq: float) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- file
 def default_controller_path(vehicle=None) -> Path:
-    """The controller file beside a vehicle file (default: the built-in BQR)."""
+    """The controller file beside a vehicle file, else the built-in BQR's."""
     if vehicle is None:
         from hla_mj.vehicle.definition import default_vehicle_path
         return default_vehicle_path().parent / CONTROLLER_FILE
-    return Path(vehicle.path).parent / CONTROLLER_FILE
+    own = Path(vehicle.path).parent / CONTROLLER_FILE
+    if own.exists():
+        return own
+    from hla_mj.vehicle.definition import default_vehicle_path
+    return default_vehicle_path().parent / CONTROLLER_FILE     # a lone vehicle file flies the BQR's gains
 
 
 _ATT_KEYS = {"kp": ("attitude_gain_deg_per_deg", 1.0, 0.0, 100.0),

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hull_radius", "hull_volume", "hull_profile_integrals"]
+__all__ = ["hull_radius", "hull_volume", "hull_profile_integrals", "profile_exponent_for_volume",
+           "thin_shell_radii_of_gyration"]
 
 
 def hull_radius(s: np.ndarray, length: float, diameter: float, exponent: float) -> np.ndarray:
@@ -49,3 +50,61 @@ def hull_profile_integrals(length: float, diameter: float, exponent: float,
     area = np.pi * r * r
     dSdx = np.gradient(area, x)
     return {"x": x, "r": r, "dx": w, "area": area, "dSdx": dSdx}
+
+
+def profile_exponent_for_volume(length: float, diameter: float, volume: float,
+                                lo: float = 1.5, hi: float = 6.0) -> float:
+    """The profile exponent ``n`` whose hull of ``length`` and ``diameter`` holds ``volume``.
+
+    Solves ``hull_volume(L, D, n) = V`` (the quadrature of :func:`hull_volume`, so the
+    loader's volume check passes exactly) by Brent's method on ``[lo, hi]``; the volume
+    grows monotonically with ``n`` (from the ellipsoid's ``pi L D^2 / 6`` at ``n = 2``
+    towards the cylinder's ``pi L D^2 / 4``).
+
+    Parameters
+    ----------
+    length, diameter : float
+        Hull length L and maximum diameter D (any unit, consistent).
+    volume : float
+        Wanted volume, the same unit cubed.
+    lo, hi : float
+        Bracket of accepted exponents.
+
+    Raises
+    ------
+    ValueError
+        When no exponent in ``[lo, hi]`` gives the volume; the message gives the
+        volumes the bracket's ends give.
+    """
+    from scipy.optimize import brentq
+    v_lo, v_hi = hull_volume(length, diameter, lo), hull_volume(length, diameter, hi)
+    if not v_lo <= volume <= v_hi:
+        raise ValueError(f"no profile exponent in [{lo:g}, {hi:g}] gives this volume with this length "
+                         f"and diameter: the profile holds {v_lo:.6g} (n = {lo:g}) to {v_hi:.6g} (n = {hi:g})")
+    return float(brentq(lambda n: hull_volume(length, diameter, n) - volume, lo, hi, xtol=1e-10))
+
+
+def thin_shell_radii_of_gyration(length: float, diameter: float, exponent: float,
+                                 n: int = 4001) -> tuple[float, float, float]:
+    """Radii of gyration of the hull as a thin shell of uniform areal density.
+
+    The envelope's mass is spread over its surface of revolution (meridian profile of
+    :func:`hull_radius`); a ring of radius ``r`` at ``x`` from the c.v. contributes
+    ``r^2`` to the roll and ``x^2 + r^2 / 2`` to the pitch and yaw moments per unit
+    mass. Returned about the c.v. (the shell's centroid).
+
+    Returns
+    -------
+    (k_x, k_y, k_z) : tuple of float
+        Same unit as ``length``; ``k_y == k_z``.
+    """
+    s = np.linspace(0.0, length, n)
+    r = hull_radius(s, length, diameter, exponent)
+    dl = np.hypot(np.diff(s), np.diff(r))               # meridian arc elements (finite at the ends)
+    rm = 0.5 * (r[1:] + r[:-1])
+    xm = 0.5 * length - 0.5 * (s[1:] + s[:-1])
+    dA = 2.0 * np.pi * rm * dl
+    a = dA.sum()
+    kx2 = float((rm * rm * dA).sum() / a)
+    ky2 = float(((xm * xm + 0.5 * rm * rm) * dA).sum() / a)
+    return float(np.sqrt(kx2)), float(np.sqrt(ky2)), float(np.sqrt(ky2))

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import tomllib
 
 from hla_mj.core import units
 from hla_mj.core.geometry import hull_volume
@@ -153,6 +152,9 @@ class Vehicle:
     #: the envelope ([buoyancy] hull_weight_includes_gas): the structure is then that
     #: weight less the gas, and weights and buoyancy are reported the same way.
     weight_includes_gas: bool = False
+    #: ``{dotted key: "given" | "inherited" | "derived: <how>"}`` for every value of
+    #: :attr:`toml` (:mod:`hla_mj.vehicle.derive`; ``hla-mj vehicle show``).
+    provenance: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -177,26 +179,33 @@ class Vehicle:
         ``overrides`` maps a dotted table path to ``{key: value}``, e.g.
         ``{"hull": {"cg_below_cv_ft": 15.0}, "payload.sling": {...}}``.
         """
-        raw = copy.deepcopy(dict(self.toml))
+        from hla_mj.vehicle.derive import resolve_layers
+        layer: dict = {}
         for table, kv in overrides.items():
-            t = raw
+            t = layer
             for part in table.split("."):
                 t = t.setdefault(part, {})
-            t.update(kv)
-        return vehicle_from_dict(raw, self.path)
+            t.update(copy.deepcopy(dict(kv)))
+        raw, prov = resolve_layers(self.toml, self.provenance, layer)   # what follows from a change, follows
+        return _with_provenance(vehicle_from_dict(raw, self.path), prov)
 
 
 def load_vehicle(path: str | Path | None = None) -> Vehicle:
-    """Load and validate a vehicle TOML file (default: the built-in BQR)."""
+    """Load and validate a vehicle TOML file (default: the built-in BQR).
+
+    The file may extend another (``extends = "bqr"`` or a path) and leave out what
+    follows from other values; :func:`hla_mj.vehicle.derive.resolve_vehicle_file`
+    merges and derives before the validation.
+    """
+    from hla_mj.vehicle.derive import resolve_vehicle_file
     p = Path(path) if path is not None else default_vehicle_path()
-    if not p.exists():
-        raise FileNotFoundError(f"vehicle file not found: {p}")
-    with open(p, "rb") as f:
-        try:
-            raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(f"{p}: not valid TOML: {e}") from None
-    return vehicle_from_dict(raw, p)
+    raw, prov = resolve_vehicle_file(p)
+    return _with_provenance(vehicle_from_dict(raw, p), prov)
+
+
+def _with_provenance(v: Vehicle, prov: Mapping[str, str]) -> Vehicle:
+    object.__setattr__(v, "provenance", dict(prov))
+    return v
 
 
 def _box_inertia(m: float, lx: float, ly: float, lz: float) -> np.ndarray:

@@ -53,13 +53,23 @@ _INTEGRATORS = {"RK4": mujoco.mjtIntegrator.mjINT_RK4, "Euler": mujoco.mjtIntegr
 
 
 def mjcf_path(vehicle: Vehicle) -> Path:
-    """The vehicle's MJCF skeleton file."""
-    return vehicle.path.parent / str(vehicle.toml.get("vehicle", {}).get("mjcf", "bqr.xml"))
+    """The vehicle's MJCF skeleton file: ``[vehicle] mjcf`` beside the vehicle file,
+    else the package's (``models/bqr/bqr.xml``; every number in it comes from the
+    vehicle file anyway)."""
+    return _skeleton_file(vehicle, "mjcf", "bqr.xml")
 
 
 def scene_path(vehicle: Vehicle) -> Path:
-    """The vehicle's scene (environment around the vehicle file)."""
-    return vehicle.path.parent / str(vehicle.toml.get("vehicle", {}).get("scene", "scene.xml"))
+    """The vehicle's scene (environment around the vehicle file), else the package's."""
+    return _skeleton_file(vehicle, "scene", "scene.xml")
+
+
+def _skeleton_file(vehicle: Vehicle, key: str, default: str) -> Path:
+    p = vehicle.path.parent / str(vehicle.toml.get("vehicle", {}).get(key, default))
+    if p.exists():
+        return p
+    from hla_mj.vehicle.definition import default_vehicle_path
+    return default_vehicle_path().parent / default
 
 
 def _flu(v_frd: np.ndarray) -> list:

@@ -1,0 +1,70 @@
+"""``hla-mj vehicle show``: a vehicle file resolved (``extends`` followed, derived values
+filled in), each value marked given, inherited or derived.
+"""
+from __future__ import annotations
+
+__all__ = ["register_cli"]
+
+_EPILOG = """\
+example:
+  hla-mj vehicle show my_airship.toml          # every value, marked given / inherited / derived
+  hla-mj vehicle show my_airship.toml --only derived
+  hla-mj vehicle show my_airship.toml --json   # {"values": {key: {"value", "status"}}}
+
+A vehicle file may start with  extends = "bqr"  (or a path) and give only what
+changes; see the README's "Your own airship".
+"""
+
+
+def _cmd_show(args) -> int:
+    import json
+
+    from hla_mj.vehicle.definition import load_vehicle
+    from hla_mj.vehicle.derive import flatten
+    v = load_vehicle(args.file)
+    values = flatten(v.toml)
+    rows = {k: {"value": val, "status": v.provenance.get(k, "given")} for k, val in values.items()}
+    if args.only:
+        rows = {k: r for k, r in rows.items() if r["status"].startswith(args.only)}
+    if args.json:
+        print(json.dumps({"vehicle": v.name, "file": str(v.path), "values": rows}, indent=2))
+        return 0
+    print(f"{v.name}  ({v.path})")
+    width = max((len(k) for k in rows), default=10)
+    table = None
+    for k, r in rows.items():
+        t = k.split(".")[0]
+        if t != table:
+            print(f"[{t}]")
+            table = t
+        status, _, how = r["status"].partition(": ")
+        print(f"  {k:<{width}}  {_show_value(r['value']):<28} {status}" + (f"  ({how})" if how else ""))
+    counts: dict[str, int] = {}
+    for r in rows.values():
+        s = r["status"].split(":")[0].split(" ")[0]
+        counts[s] = counts.get(s, 0) + 1
+    print(", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    return 0
+
+
+def _show_value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_show_value(x) for x in v) + "]"
+    return repr(v) if isinstance(v, str) else str(v)
+
+
+def register_cli(sub) -> None:
+    """Add ``hla-mj vehicle`` to the command line."""
+    from hla_mj.cli import HelpFormatter
+    p = sub.add_parser("vehicle", help="vehicle files: show one resolved, each value given/inherited/derived",
+                       description=__doc__.strip(), epilog=_EPILOG, formatter_class=HelpFormatter)
+    vs = p.add_subparsers(dest="vehicle_command", required=True)
+    s = vs.add_parser("show", help="print the resolved vehicle", description=__doc__.strip(),
+                      epilog=_EPILOG, formatter_class=HelpFormatter)
+    s.add_argument("file", help="vehicle TOML file (may extend another)")
+    s.add_argument("--only", choices=("given", "inherited", "derived"), default=None,
+                   help="show only the values of this status")
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=_cmd_show)

@@ -1,0 +1,174 @@
+"""Your own airship: vehicle files that extend another, derived parameters, a lone
+vehicle file, ``hla-mj vehicle show`` and one trim for the CLI and Python (issue 17)."""
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from hla_mj import Airship, load_vehicle, trim, units
+from hla_mj.core.geometry import hull_volume, profile_exponent_for_volume, thin_shell_radii_of_gyration
+from hla_mj.core.validation import ParameterError
+
+LONG = 'extends = "bqr"\n[hull]\nlength_ft = 260\nvolume_ft3 = 1.75e6\n'
+
+
+@pytest.fixture(scope="module")
+def long_vehicle(tmp_path_factory):
+    p = tmp_path_factory.mktemp("long") / "long.toml"
+    p.write_text(LONG)
+    return load_vehicle(p)
+
+
+def test_partial_file_buoyancy_scales_with_volume(vehicle, long_vehicle):
+    """Closed form: the gross lift (rho_air - rho_gas) g V fill scales with the volume
+    (1.75e6 / 1.5e6), the gas mass too; the derived exponent's profile holds that volume."""
+    v = long_vehicle
+    assert v.buoyancy / vehicle.buoyancy == pytest.approx(1.75 / 1.5, rel=1e-12)
+    assert v.gas_mass / vehicle.gas_mass == pytest.approx(1.75 / 1.5, rel=1e-12)
+    assert v.hull_length == pytest.approx(260 * units.FT)
+    assert hull_volume(v.hull_length, v.hull_diameter, v.hull_profile_exponent) == pytest.approx(
+        1.75e6 * units.FT3, rel=1e-6)
+    assert v.provenance["hull.length_ft"] == "given"
+    assert v.provenance["hull.diameter_ft"] == "inherited"
+    for k in ("hull.profile_exponent", "hull.radius_of_gyration_x_ft", "tail.ac_x_ft", "tail.ac_radius_ft",
+              "lpu.x_ft"):
+        assert v.provenance[k].startswith("derived"), k
+
+
+def test_partial_file_stations_follow_the_hull(vehicle, long_vehicle):
+    """Closed form: the tail and the LPUs keep their stations as fractions of the hull
+    length, and the tail panels' roots stay on the hull surface (a.c. radius minus the
+    hull radius at the station is the parent's 0.42 of the panel span)."""
+    from hla_mj.core.geometry import hull_radius
+    b, v = vehicle, long_vehicle
+    tb, tv = b.components["tail"], v.components["tail"]
+    assert (0.5 * v.hull_length - tv.ac_x) / v.hull_length == pytest.approx(
+        (0.5 * b.hull_length - tb.ac_x) / b.hull_length, rel=1e-5)
+    np.testing.assert_allclose(v.lpu.cg_b[:, 0] / v.hull_length, b.lpu.cg_b[:, 0] / b.hull_length, rtol=1e-5)
+
+    def root_gap(veh, t):
+        return t.ac_radius - hull_radius(0.5 * veh.hull_length - t.ac_x, veh.hull_length, veh.hull_diameter,
+                                         veh.hull_profile_exponent)
+    assert root_gap(v, tv) == pytest.approx(root_gap(b, tb), rel=1e-4)
+
+
+def test_partial_file_trims_and_linearizes(long_vehicle):
+    """Regression: the longer, bigger hull trims loaded at 44 ft/s within the limits
+    and linearizes to a finite plant whose heave root is a stable real root (as the BQR's)."""
+    from hla_mj import linearize
+    ship = Airship(long_vehicle, "loaded")
+    try:
+        op = trim(ship, speed=44 * units.FT)
+        assert op.converged and op.max_residual < 1e-6
+        lin = linearize(op, ship, states="flight")
+        A = np.asarray(lin.ss.A)
+        assert np.all(np.isfinite(A))
+        ev = np.linalg.eigvals(A)
+        assert np.any((np.abs(ev.imag) < 1e-9) & (ev.real < -0.1))
+    finally:
+        ship.close()
+
+
+def test_lone_vehicle_file_works(tmp_path, vehicle):
+    """Regression: a copy of vehicle.toml alone in an empty folder loads, builds its MuJoCo
+    model from the package's MJCF skeleton and finds the package's controller file."""
+    from hla_mj.analysis.info import vehicle_info
+    from hla_mj.control.controller_file import default_controller_path
+    from hla_mj.vehicle.mjcf import mjcf_path, scene_path
+    p = tmp_path / "vehicle.toml"
+    shutil.copyfile(vehicle.path, p)
+    v = load_vehicle(p)
+    assert mjcf_path(v).exists() and scene_path(v).exists() and default_controller_path(v).exists()
+    info = vehicle_info(v, "slung")
+    ref = vehicle_info(vehicle, "slung")
+    assert info["weight_lb"] == ref["weight_lb"]
+    Airship(v, "slung").close()
+
+
+def test_profile_exponent_solve_and_error():
+    """Closed form: the BQR's L, D, V give the file's n = 2.5005 (to 1e-4); a volume beyond
+    the cylinder-like n = 6 has no exponent, and the error names the field and the volumes."""
+    assert profile_exponent_for_volume(240.0, 103.0, 1.5e6) == pytest.approx(2.5005, abs=1e-4)
+    with pytest.raises(ValueError, match="no profile exponent"):
+        profile_exponent_for_volume(240.0, 103.0, 2.0e6)
+
+
+def test_underivable_exponent_is_a_parameter_error(tmp_path):
+    """A hull too thin for its volume: ParameterError naming hull.profile_exponent and what to change."""
+    p = tmp_path / "v.toml"
+    p.write_text('extends = "bqr"\n[hull]\nlength_ft = 200\nvolume_ft3 = 1.75e6\n')
+    with pytest.raises(ParameterError, match=r"hull.profile_exponent: cannot be derived.*hull.volume_ft3"):
+        load_vehicle(p)
+
+
+def test_thin_shell_radii_closed_forms():
+    """Closed form: a thin spherical shell (n = 2, L = D) has k^2 = 2/3 R^2 about every axis."""
+    kx, ky, kz = thin_shell_radii_of_gyration(2.0, 2.0, 2.0, n=20001)
+    assert kx == pytest.approx(np.sqrt(2.0 / 3.0), rel=2e-3)
+    assert ky == pytest.approx(np.sqrt(2.0 / 3.0), rel=2e-3)
+
+
+def test_derived_keyword_station_fraction_and_chain(tmp_path, vehicle):
+    """A file may ask for a value "derived" and give stations as fractions; an extends chain
+    of two files resolves; a circle is refused."""
+    a = tmp_path / "a.toml"
+    a.write_text('extends = "bqr"\n[hull]\nprofile_exponent = "derived"\n[tail]\nac_station_fraction = 0.9\n')
+    b = tmp_path / "b.toml"
+    b.write_text('extends = "a.toml"\n[lpu]\nstation_fraction = [0.25, 0.25, 0.75, 0.75]\n')
+    v = load_vehicle(b)
+    assert v.hull_profile_exponent == pytest.approx(2.5005, abs=1e-4)
+    assert v.components["tail"].ac_x == pytest.approx((0.5 - 0.9) * 240 * units.FT, rel=1e-6)
+    np.testing.assert_allclose(v.lpu.cg_b[:, 0] / units.FT, [60, 60, -60, -60], rtol=1e-6)
+    assert "ac_station_fraction" not in v.toml["tail"]
+    assert v.provenance["tail.ac_x_ft"].startswith("inherited")
+    c = tmp_path / "c.toml"
+    c.write_text('extends = "d.toml"\n')
+    (tmp_path / "d.toml").write_text('extends = "c.toml"\n')
+    with pytest.raises(ParameterError, match="circle"):
+        load_vehicle(c)
+    with pytest.raises(ParameterError, match="built-in"):
+        (tmp_path / "e.toml").write_text('extends = "nosuchship"\n')
+        load_vehicle(tmp_path / "e.toml")
+
+
+def test_overrides_rederive(vehicle):
+    """Vehicle.with_overrides: a changed length re-derives the exponent and stations
+    instead of tripping the volume check (the same rule as a file that extends)."""
+    v = vehicle.with_overrides({"hull": {"length_ft": 260.0, "volume_ft3": 1.75e6}})
+    assert v.provenance["hull.profile_exponent"].startswith("derived")
+    assert v.buoyancy / vehicle.buoyancy == pytest.approx(1.75 / 1.5)
+    same = vehicle.with_overrides({"tail": {"efficiency": 0.7}})
+    assert same.hull_profile_exponent == vehicle.hull_profile_exponent
+
+
+def test_vehicle_show_cli(tmp_path, capsys):
+    """hla-mj vehicle show: every value with its status; JSON and text agree."""
+    from hla_mj.cli import main
+    p = tmp_path / "long.toml"
+    p.write_text(LONG)
+    assert main(["vehicle", "show", str(p), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)["values"]
+    assert out["hull.length_ft"] == {"value": 260, "status": "given"}
+    assert out["hull.diameter_ft"]["status"] == "inherited"
+    assert out["hull.profile_exponent"]["status"].startswith("derived")
+    assert main(["vehicle", "show", str(p), "--only", "derived"]) == 0
+    text = capsys.readouterr().out
+    assert "hull.profile_exponent" in text and "hull.diameter_ft" not in text
+
+
+def test_cli_trim_is_python_trim(capsys):
+    """Regression: hla-mj trim gives the Python trim's operating point (payload aerodynamics
+    on); --paper-convention turns them off and the output says so."""
+    from hla_mj.cli import main
+    ship = Airship(config="loaded")
+    try:
+        ref = trim(ship, speed=44 * units.FT).summary()["power_hp"]["total"]
+    finally:
+        ship.close()
+    assert main(["trim", "--config", "loaded", "--speed", "44", "--json"]) == 0
+    on = json.loads(capsys.readouterr().out)
+    assert on["payload_aero"] is True and on["power_hp"]["total"] == pytest.approx(ref, rel=1e-9)
+    assert main(["trim", "--config", "loaded", "--speed", "44", "--json", "--paper-convention"]) == 0
+    off = json.loads(capsys.readouterr().out)
+    assert off["payload_aero"] is False and off["power_hp"]["total"] < ref
