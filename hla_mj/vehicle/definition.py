@@ -199,7 +199,7 @@ def load_vehicle(path: str | Path | None = None) -> Vehicle:
     """
     from hla_mj.vehicle.derive import resolve_vehicle_file
     p = Path(path) if path is not None else default_vehicle_path()
-    raw, prov = resolve_vehicle_file(p)
+    raw, prov = resolve_vehicle_file(p, models_dir())
     return _with_provenance(vehicle_from_dict(raw, p), prov)
 
 

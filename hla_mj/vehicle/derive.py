@@ -74,12 +74,11 @@ _FRACTION_KEYS = {("tail", "ac_station_fraction"), ("lpu", "station_fraction")}
 _TAIL_AC_SPAN_FRACTION = 0.42
 
 
-def builtin_vehicle(name: str) -> Path:
-    """The vehicle file of a built-in vehicle (``models/<name>/vehicle.toml``)."""
-    from hla_mj.vehicle.definition import models_dir
-    p = models_dir() / name / "vehicle.toml"
+def builtin_vehicle(name: str, models: Path) -> Path:
+    """The vehicle file of a built-in vehicle (``<models>/<name>/vehicle.toml``)."""
+    p = models / name / "vehicle.toml"
     if not p.exists():
-        known = sorted(d.name for d in models_dir().iterdir() if (d / "vehicle.toml").exists())
+        known = sorted(d.name for d in models.iterdir() if (d / "vehicle.toml").exists())
         raise ParameterError(f"extends: {name!r} is neither a built-in vehicle ({', '.join(known)}) "
                              f"nor an existing file")
     return p
@@ -94,7 +93,7 @@ def _read(p: Path) -> dict:
         raise ParameterError(f"{p}: not valid TOML: {e}") from None
 
 
-def _parent_path(ref: Any, child: Path) -> Path:
+def _parent_path(ref: Any, child: Path, models: Path) -> Path:
     if not isinstance(ref, str) or not ref:
         raise ParameterError(f"{child}: extends: expected a built-in vehicle name or a file path, got {ref!r}")
     cand = Path(ref).expanduser()
@@ -102,7 +101,7 @@ def _parent_path(ref: Any, child: Path) -> Path:
     if cand.is_file():
         return cand.resolve()
     if "/" not in ref and not ref.endswith(".toml"):
-        return builtin_vehicle(ref)
+        return builtin_vehicle(ref, models)
     raise ParameterError(f"{child}: extends: {ref!r}: no such vehicle file ({cand})")
 
 
@@ -126,13 +125,15 @@ def _merge(base: dict, child: Mapping[str, Any]) -> None:
             base[k] = copy.deepcopy(v)
 
 
-def resolve_vehicle_file(path: str | Path, _seen: tuple = ()) -> tuple[dict, dict]:
+def resolve_vehicle_file(path: str | Path, models: Path, _seen: tuple = ()) -> tuple[dict, dict]:
     """Read a vehicle file, following ``extends``, and derive what it leaves out.
 
     Parameters
     ----------
     path : path
         The vehicle TOML file.
+    models : Path
+        Folder of the built-in vehicles (``extends = "<name>"`` is ``<models>/<name>/vehicle.toml``).
 
     Returns
     -------
@@ -156,7 +157,7 @@ def resolve_vehicle_file(path: str | Path, _seen: tuple = ()) -> tuple[dict, dic
     ref = child.pop("extends", None)
     if ref is None:
         return resolve_layers({}, {}, child)
-    base, base_prov = resolve_vehicle_file(_parent_path(ref, p), (*_seen, p))
+    base, base_prov = resolve_vehicle_file(_parent_path(ref, p, models), models, (*_seen, p))
     status = {k: INHERITED + (" (derived there)" if v.startswith(DERIVED) else "") for k, v in base_prov.items()}
     return resolve_layers(base, status, child)
 
