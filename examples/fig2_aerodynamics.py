@@ -2,9 +2,10 @@
 
 Usage::
 
-    PYTHONPATH=. python examples/fig2_aerodynamics.py [out.png] [vehicle.toml]
+    python examples/fig2_aerodynamics.py [out.png] [vehicle.toml]
 
-Writes ``examples/out/fig2.png`` by default and prints the key numbers. The
+Writes ``out/fig2.png`` (in the current folder) by default and prints the key
+numbers; the vehicle defaults to the installed package's built-in BQR. The
 figure logic lives in :mod:`hla_mj.paper.fig2` (``make_fig2``) so that the
 command-line ``reproduce`` can import it.
 """
@@ -19,7 +20,7 @@ from hla_mj.paper.fig2 import aero_setup, fig2_data, make_fig2
 
 
 def main(argv: list[str]) -> int:
-    out = Path(argv[1]) if len(argv) > 1 else Path(__file__).resolve().parent / "out" / "fig2.png"
+    out = Path(argv[1]) if len(argv) > 1 else Path("out") / "fig2.png"
     toml = argv[2] if len(argv) > 2 else None
     d = fig2_data(aero_setup(toml))
     make_fig2(out, data=d)

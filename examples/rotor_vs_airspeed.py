@@ -2,19 +2,18 @@
 
 Usage::
 
-    PYTHONPATH=. python examples/rotor_vs_airspeed.py [out.png] [vehicle.toml]
+    python examples/rotor_vs_airspeed.py [out.png] [vehicle.toml]
 
 Sweeps the airspeed from 0 to 160 ft/s (level shaft, edgewise flow along
 body x, no cyclic, sea level) at the hover collectives of the loaded
 (16,500 lb a rotor) and unloaded (6,500 lb) vehicle and plots thrust,
 coning and flapping, and the shaft power with its parts. Headless
-(matplotlib Agg); writes ``examples/out/rotor_vs_airspeed.png`` by default
+(matplotlib Agg); writes ``out/rotor_vs_airspeed.png`` (current folder) by default
 and prints a few numbers.
 """
 from __future__ import annotations
 
 import sys
-import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -23,15 +22,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hla_mj import units  # noqa: E402
+from hla_mj import load_vehicle, units  # noqa: E402
 from hla_mj.forces.rotor import RotorParams, hover_power, rotor_forces  # noqa: E402
 
 
 def main(argv: list[str]) -> int:
-    here = Path(__file__).resolve().parent
-    out = Path(argv[1]) if len(argv) > 1 else here / "out" / "rotor_vs_airspeed.png"
-    toml = Path(argv[2]) if len(argv) > 2 else here.parent / "models" / "bqr" / "vehicle.toml"
-    raw = tomllib.loads(toml.read_text())
+    out = Path(argv[1]) if len(argv) > 1 else Path("out") / "rotor_vs_airspeed.png"
+    raw = load_vehicle(argv[2] if len(argv) > 2 else None).toml     # default: the installed BQR
     rp = RotorParams.from_toml(raw["rotor"])
     rho = raw["environment"]["air_density_slug_ft3"] * units.SLUG_FT3
 

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
 from hla_mj.core.units import DEG, FT, FT3, FT_LBF, LBF, SLUG_FT3
 from hla_mj.forces.added_mass import kirchhoff_velocity_terms, spheroid_added_mass
@@ -27,7 +26,6 @@ from hla_mj.forces.tail import TailParams, tail_loads_about_cv
 __all__ = ["AeroSetup", "aero_setup", "fig2_data", "make_fig2", "FIG2_SPEED_FT_S"]
 
 FIG2_SPEED_FT_S = 50.0          #: the paper's Fig. 2 flight speed
-_DEFAULT_TOML = Path(__file__).resolve().parent.parent / "models" / "bqr" / "vehicle.toml"
 
 
 @dataclass(frozen=True)
@@ -41,11 +39,11 @@ class AeroSetup:
 
 
 def aero_setup(vehicle_toml_path: str | Path | None = None) -> AeroSetup:
-    """Read the hull, tail and added-mass parameters of a vehicle file.
-
-    The one place to switch to :func:`hla_mj.vehicle.definition.load_vehicle` later.
-    """
-    raw: dict[str, Any] = tomllib.loads(Path(vehicle_toml_path or _DEFAULT_TOML).read_text())
+    """Read the hull, tail and added-mass parameters of a vehicle file (default: the
+    installed built-in BQR), resolved as :func:`hla_mj.vehicle.definition.load_vehicle`
+    resolves it (``extends`` followed, derived values filled in)."""
+    from hla_mj.vehicle.definition import load_vehicle
+    raw: dict[str, Any] = dict(load_vehicle(vehicle_toml_path).toml)
     hull = HullAeroParams.from_toml(raw["hull_aero"], raw["hull"], raw["added_mass"])
     tail = TailParams.from_toml(raw["tail"], hull_section=raw["hull"])
     rho = float(raw["environment"]["air_density_slug_ft3"]) * SLUG_FT3
