@@ -21,6 +21,8 @@ def _cmd_simulate(args) -> int:
     for f in files:
         tbl = _read_toml(f)
         for name, t in expand_batch(tbl, f.stem):
+            if args.video == "hd":
+                t = {**t, "video": {**t.get("video", {}), "preset": "hd"}}
             cases.append((name, t, f.resolve().parent))
     out = Path(args.out)
     video = True if args.video else None
@@ -34,6 +36,10 @@ def _cmd_simulate(args) -> int:
                  "peak_abs_delta": {k: v["peak_abs_delta"] for k, v in s["channels"].items()
                                     if k != "t_s" and k in ("theta_deg", "q_deg_s", "airspeed_ft_s",
                                                             "hdot_ft_s", "phi_deg", "psi_deg")}}
+        if "video" in res.files:
+            v = s.get("video", {})
+            brief["video"] = res.files["video"]
+            brief["video_render_time_s"] = round(v.get("render_time_s", float("nan")), 1)
         print_result(brief, args.json)
         return 0 if res.completed else 3
     for name, t, base in cases:   # validate every case before starting any
@@ -71,7 +77,10 @@ def register_cli(sub) -> None:
     p.add_argument("experiments", nargs="+", help="experiment TOML file(s); several, or a [batch] grid, "
                    "run in parallel, one folder each under --out")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--video", action="store_true", help="also write video.mp4")
+    p.add_argument("--video", nargs="?", const="quick", default=None, choices=("quick", "hd"),
+                   help="also write video.mp4: 'quick' (640x360, 15 frame/s: 60 s of flight in under "
+                        "a minute on two cores) or 'hd' (1280x720, 30 frame/s, about ten times the cost); "
+                        "an experiment's [video] table overrides either")
     p.add_argument("--jobs", type=int, default=None,
                    help="worker processes for batches, on an embedded Dask cluster (default: cores)")
     p.add_argument("--scheduler", default=None,

@@ -21,7 +21,9 @@ no degree of freedom is added.
 
 Set ``MUJOCO_GL=egl`` before importing mujoco on a machine without a
 display (the tests do); if it is unset there, the renderer uses EGL anyway.
-Defaults: 1280 x 720 at 30 frames/s, real time.
+Defaults (preset ``"quick"``): 640 x 360 at 15 frames/s, real time, so that a
+minute of flight renders in well under a minute on two cores; ``preset = "hd"``
+gives 1280 x 720 at 30 frames/s (about ten times the cost).
 """
 from __future__ import annotations
 
@@ -36,9 +38,9 @@ from typing import Mapping
 import numpy as np
 
 from hla_mj.core import units
-from hla_mj.core.validation import ParameterError, get_bool, get_float, get_int
+from hla_mj.core.validation import ParameterError, get_bool, get_float, get_int, get_str
 
-__all__ = ["VideoSpec", "FrameCapture", "SceneRenderer", "render_frames"]
+__all__ = ["VideoSpec", "VIDEO_PRESETS", "FrameCapture", "SceneRenderer", "render_frames"]
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 
@@ -79,9 +81,9 @@ class VideoSpec:
     Attributes
     ----------
     width, height : int
-        Pixels (default 1280 x 720).
+        Pixels (default 640 x 360, the ``quick`` preset; ``hd``: 1280 x 720).
     fps : float
-        Frames per second of the file (default 30).
+        Frames per second of the file (default 15; ``hd``: 30).
     speed : float
         Simulated seconds per second of video (default 1: real time).
     distance : float
@@ -99,11 +101,12 @@ class VideoSpec:
         Shadow mapping (off by default: it doubles the cost of software
         rendering, and the vehicle flies far above its shadow).
     antialias : int
-        Multisampling samples of the offscreen buffer (default 2).
+        Multisampling samples of the offscreen buffer (default 0; ``hd``: 2; software
+        rendering pays about three times the cost for 2).
     """
-    width: int = 1280
-    height: int = 720
-    fps: float = 30.0
+    width: int = 640
+    height: int = 360
+    fps: float = 15.0
     speed: float = 1.0
     distance: float = 400.0 * units.FT
     azimuth_deg: float = 30.0
@@ -111,17 +114,17 @@ class VideoSpec:
     overlay: bool = True
     cable_width: float = 0.35
     shadows: bool = False
-    antialias: int = 2
+    antialias: int = 0
 
     @classmethod
     def from_table(cls, t: Mapping, path: str = "video") -> "VideoSpec":
         """From an experiment file's ``[video]`` table (paper units)."""
-        allowed = {"enabled", "width", "height", "fps", "speed", "distance_ft", "azimuth_deg",
+        allowed = {"enabled", "preset", "width", "height", "fps", "speed", "distance_ft", "azimuth_deg",
                    "elevation_deg", "overlay", "cable_width_ft", "shadows", "antialias"}
         bad = sorted(set(t) - allowed)
         if bad:
             raise ParameterError(f"{path}: unknown key(s) {bad}; accepted: {sorted(allowed)}")
-        d = cls()
+        d = cls.preset(get_str(t, "preset", path, tuple(VIDEO_PRESETS), default="quick"))
         return cls(width=get_int(t, "width", path, 16, 4096, default=d.width),
                    height=get_int(t, "height", path, 16, 4096, default=d.height),
                    fps=get_float(t, "fps", path, 1.0, 240.0, default=d.fps),
@@ -136,10 +139,22 @@ class VideoSpec:
                    shadows=get_bool(t, "shadows", path, default=False),
                    antialias=get_int(t, "antialias", path, 0, 16, default=d.antialias))
 
+    @classmethod
+    def preset(cls, name: str = "quick", **kw) -> "VideoSpec":
+        """A preset of :data:`VIDEO_PRESETS` (``quick`` or ``hd``), with ``kw`` on top."""
+        if name not in VIDEO_PRESETS:
+            raise ParameterError(f"video.preset: {name!r} is not one of {sorted(VIDEO_PRESETS)}")
+        return cls(**{**VIDEO_PRESETS[name], **kw})
+
     def n_frames(self, duration: float) -> int:
         """Frames for ``duration`` s of simulation: ``round(duration fps / speed)``, at least 1."""
         return max(1, int(round(duration * self.fps / self.speed)))
 
+
+#: Named video settings: ``quick`` (the default; a minute of flight renders in under a
+#: minute on two cores) and ``hd`` (report quality, about eight times the cost).
+VIDEO_PRESETS = {"quick": {"width": 640, "height": 360, "fps": 15.0, "antialias": 0},
+                 "hd": {"width": 1280, "height": 720, "fps": 30.0, "antialias": 2}}
 
 _OVERLAY_KEYS = ("t_s", "airspeed_ft_s", "phi_deg", "theta_deg", "psi_deg", "h_ft", "hdot_ft_s")
 
@@ -176,12 +191,16 @@ class FrameCapture:
             self.values[self.count, 0] = self.times[self.count]
             self.count += 1
 
-    def write(self, path: str | Path) -> int:
-        """Render the captured frames into an mp4; returns the number of frames."""
+    def write(self, path: str | Path, progress: bool | None = None) -> int:
+        """Render the captured frames into an mp4; returns the number of frames.
+
+        ``progress``: a bar of the frames rendered, with their rate and ETA (default:
+        on a terminal)."""
         if self.count == 0:
             raise RuntimeError("no frame was captured")
         return render_frames(self.ship.model, self.ship.vehicle, self.qpos[:self.count],
-                             self.values[:self.count], self.spec, path, title=self.title)
+                             self.values[:self.count], self.spec, path, title=self.title,
+                             progress=progress)
 
 
 def _font(size: int):
@@ -289,7 +308,7 @@ class SceneRenderer:
 
 
 def render_frames(model, vehicle, qpos: np.ndarray, values: np.ndarray, spec: VideoSpec,
-                  path: str | Path, title: str = "") -> int:
+                  path: str | Path, title: str = "", progress: bool | None = False) -> int:
     """Render positions to an mp4 with a following camera, turning rotors and an overlay.
 
     Parameters
@@ -306,6 +325,8 @@ def render_frames(model, vehicle, qpos: np.ndarray, values: np.ndarray, spec: Vi
         Output mp4 (H.264 through the ffmpeg of imageio-ffmpeg).
     title : str
         First overlay line.
+    progress : bool, optional
+        A bar of the frames rendered with rate and ETA (None: on a terminal).
 
     Returns
     -------
@@ -314,13 +335,16 @@ def render_frames(model, vehicle, qpos: np.ndarray, values: np.ndarray, spec: Vi
     """
     import imageio_ffmpeg
     import mediapy
+
+    from hla_mj.core.progress import progress as _progress
     mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     font = _font(max(10, spec.height // 36))
     n = 0
     sr = SceneRenderer(model, vehicle, spec)
     try:
         with mediapy.VideoWriter(str(path), shape=(spec.height, spec.width), fps=spec.fps) as w:
-            for j in range(qpos.shape[0]):
+            for j in _progress(range(qpos.shape[0]), f"video {spec.width}x{spec.height}", progress,
+                               unit="frame"):
                 v = values[j]
                 img = sr.image(qpos[j], float(v[0]))
                 if spec.overlay:

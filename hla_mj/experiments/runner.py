@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import json
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,35 +59,30 @@ class _StopCondition(Exception):
 
 
 class _Progress:
-    """A one-line progress bar on a terminal (stderr); silent otherwise."""
+    """The run's progress bar (tqdm, :func:`hla_mj.core.progress.progress_bar`): simulated
+    seconds against the duration, the real-time factor and the ETA; silent off a terminal."""
+
+    _FORMAT = "{desc}: {percentage:5.1f}%|{bar}| t = {n:.1f}/{total:g} s [{elapsed}<{remaining}{postfix}]"
 
     def __init__(self, total: float, label: str, enabled: bool | None):
-        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
-        self.total, self.label = total, label
-        self.t0 = time.perf_counter()
-        self.last = -1.0
+        from hla_mj.core.progress import progress_bar
+        self.bar = progress_bar(total, label, enabled, unit="s", bar_format=self._FORMAT)
+        self.t0, self.last = time.perf_counter(), -1.0
 
     def update(self, t: float, force: bool = False) -> None:
-        if not self.enabled:
+        if self.bar.disable:
             return
         now = time.perf_counter()
         if not force and now - self.last < 0.25:
             return
         self.last = now
-        f = min(max(t / self.total, 0.0), 1.0)
-        n = 30
-        bar = "#" * int(f * n) + "." * (n - int(f * n))
+        self.bar.n = min(max(t, 0.0), self.bar.total)
         el = now - self.t0
-        rate = t / el if el > 0 else 0.0
-        eta = (self.total - t) / rate if rate > 0 else float("nan")
-        sys.stderr.write(f"\r{self.label} [{bar}] {100 * f:5.1f}%  t = {t:6.1f}/{self.total:g} s  "
-                         f"{rate:4.2f}x real time  ETA {eta:5.0f} s ")
-        sys.stderr.flush()
+        self.bar.set_postfix_str(f"{t / el if el > 0 else 0.0:.2f}x real time", refresh=False)
+        self.bar.refresh()
 
     def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        self.bar.close()
 
 
 def _versions() -> dict:
@@ -304,7 +298,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         summary["events"] = sorted(events.log, key=lambda e: e["t_s"])
         res = Result(recording, summary, point, completed, stop_reason)
         if out is not None:
-            _write_products(res, exp, Path(out), capture, ship, warnings)
+            _write_products(res, exp, Path(out), capture, ship, warnings, progress)
         return res
     finally:
         ship.close()
@@ -345,7 +339,8 @@ def _summary(exp, recording, row0, point, final, warnings, stop_reason, complete
     }
 
 
-def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warnings) -> None:
+def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warnings,
+                    progress: bool | None = None) -> None:
     from hla_mj.experiments.recorder import _json_default
     out.mkdir(parents=True, exist_ok=True)
     files = {}
@@ -366,7 +361,7 @@ def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warn
     if capture is not None:
         try:
             t0 = time.perf_counter()
-            n = capture.write(out / "video.mp4")
+            n = capture.write(out / "video.mp4", progress=progress)
             files["video"] = str(out / "video.mp4")
             res.summary["video"] = {"frames": n, "fps": capture.spec.fps, "width": capture.spec.width,
                                     "height": capture.spec.height, "render_time_s": time.perf_counter() - t0}

@@ -40,7 +40,6 @@ import json
 import multiprocessing as mp
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
@@ -100,27 +99,21 @@ __all__ = ["reproduce"]
 
 # ============================================================================ progress
 class _Bar:
-    """One progress line on stderr for the stages (silent when not a terminal)."""
+    """The stages' progress bar (tqdm, :func:`hla_mj.core.progress.progress_bar`): parts done,
+    elapsed time and ETA, what runs; silent off a terminal."""
 
     def __init__(self, n: int, enabled: bool | None):
-        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
-        self.n, self.done, self.t0 = n, 0, time.perf_counter()
+        from hla_mj.core.progress import progress_bar
+        self.bar = progress_bar(n, "reproduce", enabled, unit="part")
+        self.n, self.done = n, 0
 
     def draw(self, running: list[str]) -> None:
-        if not self.enabled:
-            return
-        k = int(30 * self.done / max(self.n, 1))
-        el = time.perf_counter() - self.t0
-        now = ", ".join(running)[:50]
-        sys.stderr.write(f"\rreproduce [{'#' * k}{'.' * (30 - k)}] {self.done}/{self.n} parts  "
-                         f"{el:5.0f} s  {now:<50}")
-        sys.stderr.flush()
+        self.bar.n = self.done
+        self.bar.set_postfix_str(", ".join(running)[:50])      # refreshes
 
     def close(self) -> None:
-        if self.enabled:
-            self.draw(["done"])
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        self.draw(["done"])
+        self.bar.close()
 
 
 # ============================================================================ main entry

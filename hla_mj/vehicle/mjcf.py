@@ -38,7 +38,7 @@ from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
 __all__ = ["CTRL_NAMES", "GUST_NAMES", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
-           "INITIAL_ALTITUDE_M"]
+           "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M"]
 
 #: Gust input channels, m/s, body axes (x fwd, y right, z down) at the hull
 #: (hull, rotors and propellers) and at the tail panels.
@@ -163,7 +163,11 @@ def _set_hull(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
     hull.ipos = _flu(v.hull_cg_b)
     hull.iquat = [1.0, 0.0, 0.0, 0.0]
     hull.inertia = v.hull_inertia.tolist()
-    spec.geom("envelope").size = [0.5 * v.hull_length, 0.5 * v.hull_diameter, 0.5 * v.hull_diameter]
+    verts, faces = hull_mesh(v)
+    spec.add_mesh(name="hull_envelope", uservert=verts.ravel().tolist(), userface=faces.ravel().tolist())
+    env = spec.geom("envelope")                 # drawn only: the hull's forces are hla_mj's
+    env.type = mujoco.mjtGeom.mjGEOM_MESH
+    env.meshname = "hull_envelope"
     gas = spec.body("lifting_gas")
     gas.explicitinertial = True
     gas.mass = v.gas_mass
@@ -176,21 +180,99 @@ def _set_hull(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
     from hla_mj.forces.tail import tail_panel_geometry
     geo = tail_panel_geometry(tail)
     for i, side in enumerate(("right", "left")):
-        pos = _flu(geo["position_b"][i])
-        spec.site(f"tail_{side}").pos = pos
-        panel = spec.geom(f"tail_{side}_panel")
-        panel.pos = pos
-        span, chord = float(geo["span"]), float(geo["chord"])
-        panel.size = [0.5 * chord, 0.5 * span, 0.05 * chord / 3.0 + 0.1]
-        # Panel plane holds x and the span direction; its y axis is the span.
-        span_dir = flip_yz(geo["span_direction_b"][i])
-        normal = np.cross([1.0, 0.0, 0.0], span_dir)
-        q = np.zeros(4)
-        mujoco.mju_mat2Quat(q, np.column_stack([[1.0, 0.0, 0.0], span_dir, normal]).ravel())
-        panel.quat = q.tolist()
+        spec.site(f"tail_{side}").pos = _flu(geo["position_b"][i])
+        pv, pf = tail_panel_mesh(v, geo, i)
+        spec.add_mesh(name=f"tail_{side}_plate", uservert=pv.ravel().tolist(), userface=pf.ravel().tolist())
+        panel = spec.geom(f"tail_{side}_panel")      # drawn only: the tail's forces are hla_mj's
+        panel.type = mujoco.mjtGeom.mjGEOM_MESH
+        panel.meshname = f"tail_{side}_plate"
+        panel.pos, panel.quat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]
+        panel.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT     # the skeleton's euler= no longer applies
     for name, pos in zip(("fore_left", "fore_right", "aft_left", "aft_right"),
                          v.payload.sling.hull_points_b):
         spec.site(f"hull_{name}").pos = _flu(pos)
+
+
+def hull_mesh(v: Vehicle, n_stations: int = 72, n_around: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """The envelope as a closed triangle mesh of its meridian profile (MuJoCo body frame).
+
+    Rings of ``n_around`` vertices at ``n_stations`` stations between the tips, spaced
+    as the cosine of a uniform angle (dense at the blunt nose and stern), radius from
+    :func:`hla_mj.core.geometry.hull_radius`; one vertex at each tip. Faces wind
+    counter-clockwise seen from outside.
+
+    Returns
+    -------
+    verts : ndarray (n_stations * n_around + 2, 3)
+        m, x forward from the c.v., y left, z up.
+    faces : ndarray (2 * n_around * n_stations, 3)
+        Vertex indices.
+    """
+    L, D, n = v.hull_length, v.hull_diameter, v.hull_profile_exponent
+    s = 0.5 * L * (1.0 - np.cos(np.linspace(0.0, np.pi, n_stations + 2)[1:-1]))     # from the nose
+    r = hull_radius(s, L, D, n)
+    a = np.linspace(0.0, 2.0 * np.pi, n_around, endpoint=False)
+    ring = np.stack([np.repeat(0.5 * L - s, n_around), np.outer(r, np.cos(a)).ravel(),
+                     np.outer(r, np.sin(a)).ravel()], axis=1)
+    verts = np.vstack([ring, [[0.5 * L, 0.0, 0.0], [-0.5 * L, 0.0, 0.0]]])
+    nose, tail = len(ring), len(ring) + 1
+    j = np.arange(n_around)
+    jn = (j + 1) % n_around
+    faces = [np.stack([np.full(n_around, nose), j, jn], axis=1)]
+    for k in range(n_stations - 1):
+        a0, b0 = k * n_around + j, k * n_around + jn
+        a1, b1 = a0 + n_around, b0 + n_around
+        faces += [np.stack([a0, a1, b0], axis=1), np.stack([b0, a1, b1], axis=1)]
+    last = (n_stations - 1) * n_around
+    faces.append(np.stack([np.full(n_around, tail), last + jn, last + j], axis=1))
+    return verts.astype(float), np.vstack(faces).astype(int)
+
+
+def tail_panel_mesh(v: Vehicle, geo: dict, i: int, n_chord: int = 12) -> tuple[np.ndarray, np.ndarray]:
+    """Tail panel ``i`` as a thin plate whose root follows the hull surface (body frame).
+
+    The plate lies in the panel's plane (the body x axis and its span direction), its
+    chord from a quarter chord ahead of the a.c. to three quarters aft; the root edge is
+    on the hull's meridian profile at each chord station, the tip a straight edge one
+    span outboard of the hull radius at the a.c. station. Thickness 3 % of the chord.
+
+    Returns
+    -------
+    verts : ndarray (4 n_chord, 3), faces : ndarray (8 (n_chord - 1) + 4, 3)
+        m in the MuJoCo body frame (x forward, y left, z up); faces wound outward.
+    """
+    L, D, n = v.hull_length, v.hull_diameter, v.hull_profile_exponent
+    span, chord = float(geo["span"]), float(geo["chord"])
+    x_ac = float(geo["position_b"][i][0])
+    xs = np.linspace(x_ac + 0.25 * chord, x_ac - 0.75 * chord, n_chord)
+    d = np.asarray(geo["span_direction_b"][i], dtype=float)
+    d = np.array([0.0, d[1], d[2]]) / max(float(np.linalg.norm(d[1:])), 1e-9)
+    nrm = np.cross([1.0, 0.0, 0.0], d)
+    r_root = hull_radius(np.clip(0.5 * L - xs, 0.0, L), L, D, n)
+    r_tip = float(hull_radius(0.5 * L - x_ac, L, D, n)) + span
+    h = 0.015 * chord * nrm
+    ex = np.array([1.0, 0.0, 0.0])
+    pts = []
+    for x, r0 in zip(xs, r_root):
+        root, tip = x * ex + r0 * d, x * ex + r_tip * d
+        pts += [root + h, root - h, tip + h, tip - h]      # 0 root top, 1 root bottom, 2 tip top, 3 tip bottom
+    verts = flip_yz(np.array(pts))
+    quads = []
+    for k in range(n_chord - 1):
+        a, b = 4 * k, 4 * (k + 1)
+        quads += [(a + 0, a + 2, b + 2, b + 0), (a + 1, b + 1, b + 3, a + 3),
+                  (a + 0, b + 0, b + 1, a + 1), (a + 2, a + 3, b + 3, b + 2)]
+    last = 4 * (n_chord - 1)
+    quads += [(0, 1, 3, 2), (last, last + 2, last + 3, last + 1)]
+    centre = verts.mean(axis=0)
+    faces = []
+    for q in quads:
+        for tri in ((q[0], q[1], q[2]), (q[0], q[2], q[3])):
+            p0, p1, p2 = verts[list(tri)]
+            if np.dot(np.cross(p1 - p0, p2 - p0), (p0 + p1 + p2) / 3.0 - centre) < 0.0:
+                tri = (tri[0], tri[2], tri[1])
+            faces.append(tri)
+    return verts, np.array(faces, dtype=int)
 
 
 def _set_lpus(spec: mujoco.MjSpec, v: Vehicle) -> None:
