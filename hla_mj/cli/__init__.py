@@ -28,21 +28,8 @@ def _print(obj, as_json: bool) -> None:
     if as_json:
         print(json.dumps(obj, indent=2, default=_json_default))
         return
-    for k, val in obj.items():
-        if isinstance(val, dict):
-            print(f"{k}:")
-            for k2, v2 in val.items():
-                print(f"  {k2}: {_fmt(v2)}")
-        else:
-            print(f"{k}: {_fmt(val)}")
-
-
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    if isinstance(v, list):
-        return json.dumps(v, default=_json_default)
-    return str(v)
+    from hla_mj.cli.text import render
+    print(render(obj))
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):

@@ -47,7 +47,11 @@ def _cmd_modes(args) -> int:
         if args.plot:
             from hla_mj.analysis.plots_modes import plot_fig6
             res["plot"] = str(plot_fig6(sw, args.plot))
-        print_result(res, args.json)
+        if args.json:
+            print_result(res, True)
+        else:
+            from hla_mj.cli.text import sweep_table
+            print(sweep_table(res))
         return 0
     if args.compare_paper:
         cmp = compare_table2(args.lines, vehicle=vehicle, speed_ft_s=args.speed)
@@ -60,7 +64,11 @@ def _cmd_modes(args) -> int:
         from hla_mj.analysis.closed_loop import closed_loop_analysis
         cl = closed_loop_analysis(args.config, args.speed, vehicle=vehicle, dt=args.dt,
                                   controller=args.controller)
-        print_result(cl.as_dict(), args.json)
+        if args.json:
+            print_result(cl.as_dict(), True)
+        else:
+            from hla_mj.cli.text import closed_loop_text
+            print(closed_loop_text(cl.as_dict()))
         return 0
     an = analyze(args.config, args.speed, vehicle=vehicle, dt=args.dt, check_limits=False)
     if args.json:
