@@ -25,13 +25,15 @@ _COLOURS = {"surge": "tab:blue", "heave": "tab:orange", "pitch": "tab:red", "pit
 def plot_fig6(sweep, path: str | Path) -> Path:
     """Fig. 6: roots of the unloaded vehicle against speed.
 
-    Left: the s-plane, each named root's path with the speed marked at its
-    ends and at 60 ft/s. Right: 1/T of the real roots and zeta of the pitch
-    and roll pairs against speed.
+    Left: the s-plane, each named root's path, the oscillatory ones with the speed
+    marked at their ends and at 60 ft/s, the real ones at their top speed (they all
+    start near the origin at hover). Middle: 1/T of the real roots against speed.
+    Right: zeta (left axis) and omega (right axis) of the pitch and roll pairs.
     """
     plt = pyplot()
     V = sweep.speeds_ft_s
     fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 5))
+    n_real = 0
     for name in _VEHICLE:
         re, im = sweep.series(name, "re"), sweep.series(name, "im")
         ok = np.isfinite(re)
@@ -39,16 +41,23 @@ def plot_fig6(sweep, path: str | Path) -> Path:
             continue
         c = _COLOURS[name]
         ax.plot(re[ok], im[ok], "o-", ms=3, color=c, label=name)
+        idx = np.flatnonzero(ok)
         if name in ("pitch", "roll"):
             ax.plot(re[ok], -im[ok], "o-", ms=3, color=c)
-        idx = np.flatnonzero(ok)
-        marks = {int(idx[0]), int(idx[-1])}
-        if name in ("pitch", "roll"):
-            marks |= {int(i) for i in idx if V[i] == 60.0}
-        for k, i in enumerate(sorted(marks)):
-            dy = 3 if name in ("pitch", "roll") else 4 + 8 * (_VEHICLE.index(name) % 3)
-            ax.annotate(f"{V[i]:g}", (re[i], im[i]), fontsize=7, color=c, xytext=(2, dy),
-                        textcoords="offset points")
+            # the ends and 60 ft/s, each label on its own side so neighbours do not overlap
+            marks = [int(idx[0]), *(int(i) for i in idx if V[i] == 60.0), int(idx[-1])]
+            offsets = [(4, 4), (6, -11), (-26, 6)]
+            for i, off in zip(dict.fromkeys(marks), offsets):
+                ax.annotate(f"{V[i]:g}", (re[i], im[i]), fontsize=7, color=c, xytext=off,
+                            textcoords="offset points")
+        else:
+            # real roots all start near the origin at hover: label only the top speed, on
+            # its own lane above the axis with a leader line
+            i = int(idx[-1])
+            ax.annotate(f"{V[i]:g}", (re[i], 0.0), fontsize=7, color=c, xytext=(0, 10 + 11 * n_real),
+                        textcoords="offset points", ha="center",
+                        arrowprops={"arrowstyle": "-", "color": c, "lw": 0.6})
+            n_real += 1
     ax.axvline(0.0, color="k", lw=0.6)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("real part, 1/s")
@@ -64,14 +73,20 @@ def plot_fig6(sweep, path: str | Path) -> Path:
     bx.set_ylabel("1/T, 1/s (negative: divergent)")
     bx.set_title("real roots")
     bx.legend(fontsize=7)
+    wx = cx.twinx()
     for name in ("pitch", "roll"):
         z, w = sweep.series(name, "zeta"), sweep.series(name, "omega_rad_s")
         cx.plot(V, z, "o-", ms=3, color=_COLOURS[name], label=f"zeta {name}")
-        cx.plot(V, w, "s--", ms=3, color=_COLOURS[name], alpha=0.6, label=f"omega {name}, rad/s")
+        wx.plot(V, w, "s--", ms=3, color=_COLOURS[name], alpha=0.6, label=f"omega {name}")
     cx.axhline(0.0, color="k", lw=0.6)
     cx.set_xlabel("speed, ft/s")
+    cx.set_ylabel("damping ratio zeta (solid)")
+    wx.set_ylabel("natural frequency omega, rad/s (dashed)")
+    wx.set_ylim(bottom=0.0)
     cx.set_title("oscillatory roots")
-    cx.legend(fontsize=7)
+    h1, l1 = cx.get_legend_handles_labels()
+    h2, l2 = wx.get_legend_handles_labels()
+    cx.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower left")
     return save_figure(plt, fig, path, dpi=120,
                        suptitle=f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
 

@@ -169,7 +169,8 @@ class Catalogue:
         # flight state (the Airship's own definition)
         keys = list(ship.flight_state().keys())
         self._add("flight_state", lambda s: np.fromiter(s.flight_state().values(), float, len(keys)),
-                  False, keys, [f"vehicle c.g. {k} (Airship.flight_state)" for k in keys], 1.0)
+                  False, keys, [_FLIGHT_STATE_TEXT.get(k, f"vehicle c.g. {k} (Airship.flight_state)")
+                                for k in keys], 1.0)
 
         # position and ground velocity of the c.g., NED
         def nav(s):
@@ -448,6 +449,16 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
     }
 
 
+#: What each :meth:`Airship.flight_state` key is (paper axes, at the vehicle c.g.).
+_FLIGHT_STATE_TEXT = {
+    "t_s": "time", "u_ft_s": "forward velocity u", "v_ft_s": "side velocity v (right +)",
+    "w_ft_s": "vertical velocity w (down +)", "p_deg_s": "roll rate p", "q_deg_s": "pitch rate q",
+    "r_deg_s": "yaw rate r", "phi_deg": "roll attitude phi", "theta_deg": "pitch attitude theta",
+    "psi_deg": "heading psi", "h_ft": "height of the c.g.", "hdot_ft_s": "rate of climb",
+    "airspeed_ft_s": "airspeed", "alpha_deg": "angle of attack alpha", "beta_deg": "sideslip beta",
+}
+
+
 @dataclass
 class Recording:
     """Recorded channels: ``data[:n]`` rows of ``names`` columns, in ``units``.
@@ -468,6 +479,14 @@ class Recording:
     data: np.ndarray
     n: int = 0
     meta: dict = field(default_factory=dict)
+    #: ``{name: description}`` of the channels (from the :class:`Catalogue`; plot labels).
+    descriptions: dict = field(default_factory=dict)
+
+    def label(self, name: str) -> str:
+        """An axis label: the channel's description and unit, else its name and unit."""
+        u = self.units[self.names.index(name)] if name in self.names else ""
+        d = self.descriptions.get(name) or self.meta.get("descriptions", {}).get(name) or name
+        return f"{d}, {u}" if u else d
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Column ``name`` (a view of the valid rows)."""
@@ -508,7 +527,8 @@ class Recording:
         path = Path(path)
         fields = [pa.field(n, pa.float64(), metadata={"unit": u}) for n, u in zip(self.names, self.units)]
         meta = {"hla_mj": json.dumps(self.meta, default=_json_default),
-                "hla_mj_units": json.dumps(dict(zip(self.names, self.units)))}
+                "hla_mj_units": json.dumps(dict(zip(self.names, self.units))),
+                "hla_mj_descriptions": json.dumps(self.descriptions)}
         schema = pa.schema(fields, metadata=meta)
         cols = [pa.array(np.ascontiguousarray(self.data[:self.n, i])) for i in range(len(self.names))]
         pq.write_table(pa.Table.from_arrays(cols, schema=schema), path)
@@ -524,7 +544,8 @@ class Recording:
         units_map = json.loads(md.get(b"hla_mj_units", b"{}"))
         meta = json.loads(md.get(b"hla_mj", b"{}"))
         data = np.column_stack([t.column(n).to_numpy() for n in names]) if names else np.zeros((0, 0))
-        return cls(names, [units_map.get(n, "") for n in names], data, data.shape[0], meta)
+        desc = json.loads(md.get(b"hla_mj_descriptions", b"{}"))
+        return cls(names, [units_map.get(n, "") for n in names], data, data.shape[0], meta, desc)
 
 
 def _json_default(o):
@@ -565,7 +586,8 @@ class Recorder:
                       for s, (d, i, k) in by_src.items()]
         self.needs_forward = any(catalogue.sources[s].needs_forward for s in by_src)
         self.recording = Recording(self.names, [c.unit for c in chans],
-                                   np.full((max(int(capacity), 1), len(chans)), np.nan))
+                                   np.full((max(int(capacity), 1), len(chans)), np.nan),
+                                   descriptions={c.name: c.description for c in chans})
 
     def sample(self, ship=None) -> np.ndarray:
         """Record one row now; returns it. Grows the array if it is full."""

@@ -60,8 +60,9 @@ def plot_channels(runs: Sequence[tuple[str, object]], channels: Sequence[str], p
                 y = y - y[0]
             ax.plot(rec["t_s"], y, styles[k % len(styles)], color="k" if len(runs) <= 2 else None,
                     lw=1.3, label=label)
-        unit = next((r.units[r.names.index(ch)] for _, r in runs if ch in r), "")
-        ax.set_ylabel(_LABELS.get(ch, f"{ch} ({unit})") + (" (change)" if delta else ""), fontsize=8)
+        rec = next((r for _, r in runs if ch in r), None)
+        label = _LABELS.get(ch) or (rec.label(ch) if hasattr(rec, "label") else ch)
+        ax.set_ylabel(_wrap(label + (" (change)" if delta else "")), fontsize=8)
         ax.grid(True, lw=0.3)
     axes[-1, 0].set_xlabel("time, s")
     if len(runs) > 1:
@@ -69,6 +70,12 @@ def plot_channels(runs: Sequence[tuple[str, object]], channels: Sequence[str], p
     return save_figure(plt, fig, path, suptitle=title, fontsize=10)
 
 
+
+
+def _wrap(text: str, width: int = 28) -> str:
+    """A long axis label over lines (the panels are short)."""
+    import textwrap
+    return "\n".join(textwrap.wrap(text, width)) or text
 
 
 def fig7_plot(runs: Sequence[tuple[str, object]], path: str | Path, channel: str = "theta_deg") -> Path:
