@@ -141,6 +141,11 @@ def _md_table1(r, a):
                 [[x["quantity"], x["unit"], _num(x["paper"], ",.6g"), _num(x["model"], ",.6g"),
                   {True: "yes", False: "**no**", None: "-"}[x["matches"]]] for x in t["rows"]]))
     a("")
+    a("The hull weight is read as the vehicle file reads Table 1 ([buoyancy] hull_weight_includes_gas): "
+      "its 88,900 lb hold the helium inside the envelope, so the structure is that weight less the gas, and "
+      "the rotors carry the composite weight less the displaced air (the README's \"How close it is\" gives "
+      "the paper's results that require this reading).")
+    a("")
     a("Properties the paper does not tabulate, as the model holds them (c.g. and c.v. from the hull nose, "
       "body axes x forward, z down; inertia about the c.g.; added mass: Lamb's prolate spheroid; slung: "
       "c.g. and inertia of the vehicle without its payload, weight with it):")
