@@ -172,3 +172,23 @@ def test_cli_trim_is_python_trim(capsys):
     assert main(["trim", "--config", "loaded", "--speed", "44", "--json", "--paper-convention"]) == 0
     off = json.loads(capsys.readouterr().out)
     assert off["payload_aero"] is False and off["power_hp"]["total"] < ref
+
+
+def test_experiment_flies_a_partial_vehicle_file(tmp_path):
+    """An experiment's [vehicle] file may extend the built-in vehicle: it trims and flies
+    (1 s) with the derived hull (regression: the run completes, the trim power is the
+    Python trim's for that file)."""
+    from hla_mj.experiments.experiment import experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
+    (tmp_path / "long.toml").write_text(LONG)
+    exp = experiment_from_dict({"experiment": {"name": "long", "duration_s": 1.0},
+                                "vehicle": {"file": "long.toml", "config": "loaded"},
+                                "trim": {"speed_ft_s": 44.0}}, base_dir=tmp_path)
+    res = run_experiment(exp, None, progress=False)
+    assert res.completed
+    ship = Airship(load_vehicle(tmp_path / "long.toml"), "loaded")
+    try:
+        ref = trim(ship, speed=44 * units.FT).summary()["power_hp"]["total"]
+    finally:
+        ship.close()
+    assert res.point.summary()["power_hp"]["total"] == pytest.approx(ref, rel=1e-6)
