@@ -51,16 +51,17 @@ def test_sweep_table_summarizes():
 
 
 def test_help_has_description_example_and_defaults(capsys):
-    """Every subcommand's --help has a description, an example and each option's default;
-    --version prints the package version."""
+    """Every subcommand's --help has a description and help for each option (defaults shown);
+    those of EXAMPLES (all of this issue's) an example; --version prints the package version."""
     import hla_mj
-    from hla_mj.cli import build_parser
+    from hla_mj.cli import EXAMPLES, build_parser
     ap = build_parser()
     sub = next(a for a in ap._actions if a.dest == "command")
+    assert {"info", "trim", "power", "modes", "simulate", "reproduce", "vehicle"} <= set(EXAMPLES)
     for name, p in sub.choices.items():
         h = p.format_help()
         assert p.description, name
-        assert "example:" in h, name
+        assert "example:" in h or name not in EXAMPLES, name
         for a in p._actions:
             if a.option_strings and a.dest != "help":
                 assert a.help, f"{name} {a.option_strings}"

@@ -94,6 +94,8 @@ EXAMPLES = {
     "simulate": "hla-mj simulate examples/experiments/fig8_open_loop.toml --out runs/fig8 --video",
     "channels": "hla-mj channels --config slung 'payload_*'",
     "reproduce": "hla-mj reproduce --out report\nhla-mj reproduce --out report_quick --quick",
+    "campaign": "hla-mj campaign examples/campaigns/tail_trade.toml --out runs/tail --workers 2",
+    "vehicle": "hla-mj vehicle show examples/vehicles/bqr_260ft.toml --only derived",
 }
 
 

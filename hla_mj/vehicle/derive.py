@@ -251,6 +251,8 @@ def _hull_exponent(c: _Ctx) -> None:
     if not c.wants("hull.profile_exponent", _HULL_GEOMETRY):
         return
     L, D, V = (c.num(k) for k in _HULL_GEOMETRY)
+    if min(L, D, V) <= 0.0 or D >= L:
+        return                      # out of range: the loader's check names the field
     try:
         n = profile_exponent_for_volume(L, D, V)
     except ValueError as e:
@@ -313,8 +315,10 @@ def _tail_radius(c: _Ctx) -> None:
     try:
         r0 = c.num("tail.ac_radius_ft", base=True)
         eta = (r0 - _hull_r(c, c.num("tail.ac_x_ft", base=True), base=True)) / _tail_span(c, base=True)
-    except ParameterError:
+    except (ParameterError, ZeroDivisionError, ValueError):
         pass
+    if min(c.num("tail.panel_aspect_ratio"), c.num("tail.total_area_ft2")) <= 0.0:
+        return                      # out of range: the tail's reader names the field
     r_h, span = _hull_r(c, c.num("tail.ac_x_ft")), _tail_span(c)
     c.set("tail.ac_radius_ft", _r(r_h + eta * span),
           f"hull radius {r_h:.4g} ft at the tail station plus {eta:.3g} of the panel span ({span:.4g} ft)")
