@@ -261,6 +261,23 @@ def test_mode_metric_and_vehicle_override(client, tmp_path):
     assert df["sim_s"].isna().all()
     assert df.loc[1, "pitch_zeta"] > df.loc[0, "pitch_zeta"] > 0
     assert "Trade table" in (tmp_path / "summary.md").read_text()
+    assert (tmp_path / "fig_trade_pitch_zeta.png").is_file()
+
+
+def test_two_parameter_sweep_gives_a_trade_map(client, tmp_path):
+    """Tail area by c.g. height (mode metrics only, no simulation): a map figure of each
+    metric, and a lower c.g. (larger cg_below_cv_ft) raises the pitch frequency."""
+    t = {"campaign": {"name": "map", "experiment": "fig8_open_loop.toml"},
+         "sweep": {"vehicle.overrides.tail.total_area_ft2": [2000.0, 3000.0],
+                   "vehicle.overrides.hull.cg_below_cv_ft": [20.0, 33.8]},
+         "outputs": {"pitch_omega_rad_s": {"kind": "mode", "mode": "pitch", "quantity": "omega_rad_s"}}}
+    run_campaign(campaign_from_dict(t, base_dir=EXPERIMENTS), tmp_path, client=client)
+    df = _rows(tmp_path)
+    assert list(df["status"]) == ["ok"] * 4
+    low, high = (df[df["vehicle.overrides.hull.cg_below_cv_ft"] == h]["pitch_omega_rad_s"].to_numpy()
+                 for h in (20.0, 33.8))
+    assert (high > low).all()
+    assert (tmp_path / "fig_map_pitch_omega_rad_s.png").is_file()
 
 
 @pytest.mark.parametrize("change, message", [
