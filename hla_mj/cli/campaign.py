@@ -23,9 +23,8 @@ def _cmd_campaign(args) -> int:
     if args.json:
         print(json.dumps(rep))
     else:
-        for k, v in rep.items():
-            print(f"{k}: {v}")
-        print(f"summary: {Path(rep['out']) / 'summary.md'}")
+        from hla_mj.cli import print_result
+        print_result({**rep, "summary": str(Path(rep["out"]) / "summary.md")}, False)
     return 3 if rep["failed"] else 0
 
 

@@ -330,15 +330,21 @@ class Campaign:
             except OSError:
                 files[key] = None
         return {"name": self.name, "base": self.base, "sweep": [[p, v] for p, v in self.sweep],
-                "draws": [[p, d.__dict__ | {"values": [_thaw(x) for x in d.values]}] for p, d in self.draws],
+                "draws": [[p, _set_fields(d) | {"values": [_thaw(x) for x in d.values]}] for p, d in self.draws],
                 "samples": self.samples, "seed": self.seed,
-                "metrics": [m.__dict__ | {"channels": [list(c) if isinstance(c, tuple) else c
-                                                       for c in m.channels]} for m in self.metrics],
+                "metrics": [_set_fields(m) | {"channels": [list(c) if isinstance(c, tuple) else c
+                                                           for c in m.channels]} for m in self.metrics],
                 "files": files}
 
     def hash(self) -> str:
         s = json.dumps(self.resolved(), sort_keys=True, default=_json_default)
         return hashlib.sha256(s.encode()).hexdigest()[:16]
+
+
+def _set_fields(obj) -> dict:
+    """A dataclass's fields that are set (not None): a field added to the code later, unset,
+    leaves the hash of a campaign unchanged."""
+    return {k: v for k, v in obj.__dict__.items() if v is not None}
 
 
 def _where(camp: Campaign, p: str) -> str:
