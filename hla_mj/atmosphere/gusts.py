@@ -329,6 +329,9 @@ class GustDisturbance:
         self._L, self._D = v.hull_length, v.hull_diameter
         self._ref_b = four_point_reference_b(self._L, self._D)
         self._on_attach()
+        changed = getattr(ship, "_wind_changed", None)   # the compiled kernel holds a copy
+        if changed is not None:
+            changed()
         return self
 
     def _on_attach(self) -> None:

@@ -27,13 +27,25 @@ Frames: MuJoCo world z up and body y left, z up; the force models use the
 paper's body axes (x fwd, y right, z down). Both differ by flipping y and z
 (:mod:`hla_mj.core.frames`).
 
-The callback is global in MuJoCo; a dispatcher routes each call to the
-:class:`Airship` owning that ``MjData``, so many vehicles can live in one
-process.
+Two implementations of that callback compute the same forces. The default,
+``kernel="native"``, is the compiled kernel of :mod:`hla_mj.simulation.kernel`,
+installed as MuJoCo's callback itself (no Python inside ``mj_step``). The
+reference, ``kernel="reference"``, is :meth:`Airship._callback` below, the
+numpy force models of :mod:`hla_mj.forces` called from Python: the
+readable statement of the physics the kernel is tested against. A wind the
+kernel cannot evaluate (a user's own Python disturbance) switches that
+vehicle to the reference with a warning naming it.
+
+The callback is global in MuJoCo. While only kernel-mode vehicles are alive
+the kernel is installed directly and routes each call by its ``mjModel``;
+while a reference-mode vehicle is alive a Python dispatcher routes each call
+to the :class:`Airship` owning that ``MjData`` (which calls the kernel for a
+kernel-mode one), so many vehicles of either kind can live in one process.
 """
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,9 +66,10 @@ from hla_mj.forces.propeller import propeller_forces
 from hla_mj.forces.rotor import rotor_forces
 from hla_mj.forces.tail import tail_forces, tail_panel_geometry
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
-from hla_mj.vehicle.mjcf import CTRL_NAMES, build_model
+from hla_mj.vehicle.mjcf import CTRL_NAMES, build_spec, compile_spec
 
-__all__ = ["Airship", "SimulationDiverged", "ComponentLoads"]
+__all__ = ["Airship", "SimulationDiverged", "ComponentLoads", "KERNELS", "default_kernel",
+           "set_default_kernel"]
 
 N_CMD, N_CTL, N_GUST = 6, 16, 6
 _FLIP = np.array([1.0, -1.0, -1.0])
@@ -66,22 +79,56 @@ P_HULL, P_TAIL, P_ROTOR, P_PROP, P_PAYLOAD = 0, slice(1, 3), slice(3, 7), slice(
 
 _SIMS: dict[int, "Airship"] = {}
 _INSTALLED = [False]
+#: Kernels: "native" (compiled, the default) or "reference" (numpy, Python).
+KERNELS = ("native", "reference")
 
 
 def _dispatch(m, d) -> None:
     sim = _SIMS.get(id(d))
     if sim is not None:
-        sim._callback(m, d)
+        if sim._native is not None:
+            sim._native_call(m._address, d._address)
+        else:
+            sim._callback(m, d)
 
 
 def _install() -> None:
+    """Install the callback the live vehicles need: the kernel itself while every one
+    is kernel-mode, else the Python dispatcher."""
     cur = mujoco.get_mjcb_control()
-    if cur is not None and cur is not _dispatch:
+    ours = cur is None or cur is _dispatch or getattr(cur, "_hla_mj_kernel", False)
+    if not ours:
         raise RuntimeError("another mjcb_control callback is installed; hla_mj needs MuJoCo's "
                            "control callback for its forces")
-    if cur is None:
-        mujoco.set_mjcb_control(_dispatch)
+    want = _dispatch
+    if all(s._native is not None for s in _SIMS.values()) and _SIMS:
+        from hla_mj.simulation.kernel import kernel
+        want = kernel.ctypes
+        want._hla_mj_kernel = True
+    if cur is not want:
+        mujoco.set_mjcb_control(want)
     _INSTALLED[0] = True
+
+
+#: Doubles of ``mjData.userdata`` the compiled kernel writes its outputs to
+#: (:data:`hla_mj.simulation.kernel.USERDATA_SIZE`, repeated here so that a
+#: reference-only run never imports numba; a test checks they agree).
+USERDATA_SIZE = 301
+
+
+class _Switches(dict):
+    """The ``enable`` dict of an :class:`Airship`: assigning an item updates the kernel."""
+
+    def __init__(self, ship, **kw):
+        super().__init__(**kw)
+        self._ship = ship
+
+    def __setitem__(self, key, value):
+        if key not in self:
+            raise KeyError(f"enable: {key!r} is not one of {list(self)}")
+        super().__setitem__(key, bool(value))
+        if self._ship._native is not None:
+            self._ship._native.set_enable()
 
 
 class SimulationDiverged(RuntimeError):
@@ -135,6 +182,11 @@ class Airship:
         Contact of the ground plane with the container and the vehicle
         (:mod:`hla_mj.vehicle.ground`), for operations near the ground
         (default False: in flight the ground is scenery).
+    kernel : {"native", "reference"}
+        Which implementation evaluates the forces (:data:`KERNELS`): the
+        compiled kernel (default) or the numpy reference. Same physics (tested
+        to 1e-12 of each load); the reference is the one to read, and to
+        step when changing a force model.
 
     Examples
     --------
@@ -146,21 +198,77 @@ class Airship:
 
     def __init__(self, vehicle: Vehicle | None = None, config: str = "unloaded",
                  wind: WindField | None = None, *, aero: bool = True, rotors: bool = True,
-                 buoyancy: bool = True, added_mass: bool = True, ground_contact: bool = False):
+                 buoyancy: bool = True, added_mass: bool = True, ground_contact: bool = False,
+                 kernel: str = "native"):
+        if kernel not in KERNELS:
+            raise ValueError(f"kernel: {kernel!r} is not one of {list(KERNELS)}")
         self.vehicle = vehicle if vehicle is not None else load_vehicle()
         self.config = config
         self.ground_contact = bool(ground_contact)
-        self.model = build_model(self.vehicle, config, ground_contact=self.ground_contact)
+        spec = build_spec(self.vehicle, config, ground_contact=self.ground_contact)
+        spec.nuserdata = USERDATA_SIZE       # the kernel's outputs (loads), per MjData
+        self.model = compile_spec(spec)
         self.data = mujoco.MjData(self.model)
-        self.enable = {"aero": aero, "rotors": rotors, "buoyancy": buoyancy,
-                       "added_mass": added_mass}
+        self._native = None
+        self._enable = _Switches(self, aero=aero, rotors=rotors, buoyancy=buoyancy,
+                                 added_mass=added_mass)
         self._check_model()
         self._setup()
+        if kernel == "native":
+            from hla_mj.simulation.kernel import NativeForces, kernel as _k
+            self._native = NativeForces(self)
+            self._native_call = _k.ctypes
+            self.loads = self._native.loads
         self.set_wind(wind if wind is not None else WindField())
-        _install()
         _SIMS[id(self.data)] = self
+        _install()
         mujoco.mj_forward(self.model, self.data)
         self.initial_state = self.get_state()
+
+    @property
+    def kernel(self) -> str:
+        """The force implementation in use: "native" or "reference" (:data:`KERNELS`)."""
+        return "reference" if self._native is None else "native"
+
+    @property
+    def enable(self) -> dict:
+        """Effects on/off: "aero", "rotors", "buoyancy", "added_mass" (assignable)."""
+        return self._enable
+
+    @property
+    def mixer(self):
+        """The mixer in use (trim swaps in one without limits to measure saturation)."""
+        return self._mixer
+
+    @mixer.setter
+    def mixer(self, value) -> None:
+        self._mixer = value
+        if self._native is not None:
+            self._native.set_mixer(value)
+
+    @property
+    def payload_aero(self) -> bool:
+        """Payload aerodynamics on (the paper neglects them in its performance trims)."""
+        return self._payload_aero
+
+    @payload_aero.setter
+    def payload_aero(self, value: bool) -> None:
+        self._payload_aero = bool(value)
+        if self._native is not None:
+            self._native.set_enable()
+
+    def use_reference(self, reason: str | None = None) -> None:
+        """Switch this vehicle to the reference kernel (warning once if ``reason`` is given)."""
+        if self._native is None:
+            return
+        if reason is not None:
+            warnings.warn(f"hla_mj: the compiled kernel cannot evaluate {reason}; this vehicle "
+                          f"uses the reference (numpy) force path", RuntimeWarning, stacklevel=3)
+        self._native.close()
+        self._native = None
+        self.loads = self._ref_loads
+        if id(self.data) in _SIMS:
+            _install()
 
     # ------------------------------------------------------------------ set-up
     def _check_model(self) -> None:
@@ -220,10 +328,8 @@ class Airship:
         self._hull_p, self._tail_p = comp["hull"], comp["tail"]
         self._rotor_p, self._prop_p = comp["rotor"], comp["propeller"]
         self._payload_p = comp["payload"]
-        #: The mixer in use (trim swaps in one without limits to measure saturation).
-        self.mixer = v.mixer
-        #: Payload aerodynamics on (the paper neglects them in its performance trims).
-        self.payload_aero = True
+        self._mixer = v.mixer
+        self._payload_aero = True
         self._am = np.asarray(v.added_mass["diag"], dtype=float)
         self._buoy = v.displaced_air_weight   # with gravity on the gas body: net = gross lift
         self._drag_area = v.vehicle_drag_area / 4.0
@@ -233,9 +339,11 @@ class Airship:
         self._Rp_rel = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # payload -> hull (FRD)
         self._payload_buoy = v.rho * v.g * float(np.prod(v.payload.size))
 
-        self.loads = ComponentLoads(v_rel_b=np.zeros((n, 3)), force_b=np.zeros((n, 3)),
-                                    moment_b=np.zeros((n, 3)), controls=np.zeros(16),
-                                    clipped=np.zeros(16, dtype=np.int8))
+        self._ref_loads = ComponentLoads(v_rel_b=np.zeros((n, 3)), force_b=np.zeros((n, 3)),
+                                         moment_b=np.zeros((n, 3)), controls=np.zeros(16),
+                                         clipped=np.zeros(16, dtype=np.int8))
+        #: The loads of the last evaluation (:class:`ComponentLoads`).
+        self.loads = self._ref_loads
         nv = m.nv
         self._qf = np.zeros(nv)
         self._M = np.zeros((nv, nv))
@@ -254,20 +362,43 @@ class Airship:
         self.cg_flu = R.T @ (self.data.subtree_com[self.hull_id] - self.data.xpos[self.hull_id])
 
     def set_wind(self, wind: WindField) -> None:
-        """Replace the wind field."""
+        """Replace the wind field.
+
+        With the compiled kernel, a wind it cannot evaluate (see
+        :func:`hla_mj.simulation.kernel.representable`) switches this vehicle to
+        the reference path, with a warning naming the effect.
+        """
         self.wind = wind
+        if self._native is not None:
+            from hla_mj.simulation.kernel import representable
+            why = representable(wind)
+            if why is None:
+                self._native.set_wind(wind)
+            else:
+                self.use_reference(why)
         self._wind_eval = None if wind.is_calm else wind.bind(self.point_groups)
         self._pay_wind_eval = (None if wind.is_calm or not self.payload_free
                                else wind.bind(("payload",)))
         self._hull_wind_eval = None if wind.is_calm else wind.bind(("hull",))
 
+    def _wind_changed(self) -> None:
+        """A disturbance of this vehicle's wind was (re-)attached: repack it."""
+        if self._native is not None:
+            self.set_wind(self.wind)
+
     def close(self) -> None:
         """Detach from MuJoCo's callback (the model stays usable without forces)."""
         _SIMS.pop(id(self.data), None)
+        if self._native is not None:
+            self._native.close()
+        if _SIMS:
+            _install()
 
     def __del__(self):
         try:
             _SIMS.pop(id(self.data), None)
+            if self._native is not None:
+                self._native.close()
         except Exception:
             pass
 
@@ -400,6 +531,8 @@ class Airship:
     # ------------------------------------------------------------------ use
     def forward(self) -> None:
         """``mj_forward``: recompute all forces and accelerations."""
+        if self._native is not None and self._native.wind_stale():
+            self.set_wind(self.wind)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, n: int = 1) -> None:
@@ -413,9 +546,16 @@ class Airship:
         m, d = self.model, self.data
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         n_bad = bad.number
+        nat = self._native
+        if nat is not None and nat.wind_stale():
+            self.set_wind(self.wind)
+            nat = self._native
+        track = nat is not None and bool(nat._turb)
         for _ in range(n):
             t = d.time
             mujoco.mj_step(m, d)
+            if track:
+                nat.after_step()
             if bad.number != n_bad:
                 raise SimulationDiverged(f"simulation diverged at t = {t:.3f} s (MuJoCo: bad "
                                          f"accelerations; state reset)", t, self.flight_state())
