@@ -290,7 +290,8 @@ def tail_forces(p: TailParams, v_rel_panels_b: np.ndarray,
     V2 = np.sqrt(v2sq)
     # Attached-flow weight W: C1 cubic of the clamped ramp in the folded incidence.
     t = np.interp(np.arctan2(aUW[..., 1], aUW[..., 0]), k.ramp_x, _RAMP_Y)
-    W = (1.0 - t * t * (3.0 - 2.0 * t))[..., None]
+    sep = t * t * (3.0 - 2.0 * t)              # 1 - W, formed without cancellation
+    W = (1.0 - sep)[..., None]
     cl = (p.lift_slope * u) * wn / v2sq
     # Attached: V2 (C_L (w, -u) - C_D (u, w)); cross-flow: -(C_D0 |u| u, C_N90 |w| w).
     f_cf = k.cf * aUW * UW
@@ -299,8 +300,9 @@ def tail_forces(p: TailParams, v_rel_panels_b: np.ndarray,
     r = np.asarray(rho, dtype=float)
     f2 = (f_cf + W * (f_att - f_cf)) * ((0.5 * p.panel_area) * (r[..., None, None] if r.ndim else r))
     force = (f2[..., None, :] @ k.basis)[..., 0, :]
-    # C.p. aft of the a.c.: 0.25 c in cross-flow, 0.5 c in attached reverse flow.
-    dx = p.chord * (0.25 - W[..., 0] * (0.25 - 0.5 * (u < 0.0)))
+    # C.p. aft of the a.c.: 0.25 c in cross-flow, 0.5 c in attached reverse flow,
+    # dx = c (0.25 (1 - W) + 0.5 W [u < 0]).
+    dx = p.chord * (0.25 * sep + 0.5 * W[..., 0] * (u < 0.0))
     return force, (dx * f2[..., 1])[..., None] * p._mdir
 
 

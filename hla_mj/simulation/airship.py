@@ -81,6 +81,27 @@ _SIMS: dict[int, "Airship"] = {}
 _INSTALLED = [False]
 #: Kernels: "native" (compiled, the default) or "reference" (numpy, Python).
 KERNELS = ("native", "reference")
+_DEFAULT_KERNEL = [None]
+
+
+def default_kernel() -> str:
+    """The kernel an :class:`Airship` gets without ``kernel=``: the one set by
+    :func:`set_default_kernel`, else the environment variable ``HLA_MJ_KERNEL``, else
+    "native"."""
+    import os
+    k = _DEFAULT_KERNEL[0] or os.environ.get("HLA_MJ_KERNEL") or "native"
+    if k not in KERNELS:
+        raise ValueError(f"HLA_MJ_KERNEL: {k!r} is not one of {list(KERNELS)}")
+    return k
+
+
+def set_default_kernel(kernel: str | None) -> None:
+    """Set the process-wide default kernel ("native", "reference"; None: back to the
+    environment's / "native"). Vehicles built inside experiments, trims, sweeps and
+    ``reproduce`` use it."""
+    if kernel is not None and kernel not in KERNELS:
+        raise ValueError(f"kernel: {kernel!r} is not one of {list(KERNELS)}")
+    _DEFAULT_KERNEL[0] = kernel
 
 
 def _dispatch(m, d) -> None:
@@ -182,9 +203,10 @@ class Airship:
         Contact of the ground plane with the container and the vehicle
         (:mod:`hla_mj.vehicle.ground`), for operations near the ground
         (default False: in flight the ground is scenery).
-    kernel : {"native", "reference"}
+    kernel : {"native", "reference"}, optional
         Which implementation evaluates the forces (:data:`KERNELS`): the
-        compiled kernel (default) or the numpy reference. Same physics (tested
+        compiled kernel or the numpy reference; default :func:`default_kernel`
+        ("native" unless set). Same physics (tested
         to 1e-12 of each load); the reference is the one to read, and to
         step when changing a force model.
 
@@ -199,7 +221,9 @@ class Airship:
     def __init__(self, vehicle: Vehicle | None = None, config: str = "unloaded",
                  wind: WindField | None = None, *, aero: bool = True, rotors: bool = True,
                  buoyancy: bool = True, added_mass: bool = True, ground_contact: bool = False,
-                 kernel: str = "native"):
+                 kernel: str | None = None):
+        if kernel is None:
+            kernel = default_kernel()
         if kernel not in KERNELS:
             raise ValueError(f"kernel: {kernel!r} is not one of {list(KERNELS)}")
         self.vehicle = vehicle if vehicle is not None else load_vehicle()
@@ -531,8 +555,10 @@ class Airship:
     # ------------------------------------------------------------------ use
     def forward(self) -> None:
         """``mj_forward``: recompute all forces and accelerations."""
-        if self._native is not None and self._native.wind_stale():
-            self.set_wind(self.wind)
+        if self._native is not None:
+            if self._native.wind_stale():
+                self.set_wind(self.wind)
+            self._native.check_ready(self.data.time)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, n: int = 1) -> None:
@@ -547,9 +573,10 @@ class Airship:
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         n_bad = bad.number
         nat = self._native
-        if nat is not None and nat.wind_stale():
-            self.set_wind(self.wind)
-            nat = self._native
+        if nat is not None:
+            if nat.wind_stale():
+                self.set_wind(self.wind)
+            nat.check_ready(d.time)
         track = nat is not None and bool(nat._turb)
         for _ in range(n):
             t = d.time

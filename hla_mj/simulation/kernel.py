@@ -249,9 +249,22 @@ _jit = njit(cache=True, inline="always")
 
 
 @_jit
+def ramp_t(angle, a1, a2):
+    """The clamped ramp ``t`` in [0, 1] from ``a1`` to ``a2``, formed as ``numpy.interp``
+    forms it (slope times offset)."""
+    if angle < a1:
+        return 0.0
+    if angle >= a2:
+        return 1.0
+    return (1.0 / (a2 - a1)) * (angle - a1)
+
+
+@_jit
 def smooth_down(angle, a1, a2):
-    t = min(max((angle - a1) / (a2 - a1), 0.0), 1.0)
+    """1 below ``a1``, 0 above ``a2``, the C1 cubic ``1 - t^2 (3 - 2 t)`` between."""
+    t = ramp_t(angle, a1, a2)
     return 1.0 - t * t * (3.0 - 2.0 * t)
+
 
 @_jit
 def dist_field(B, o, tau, eta, out, j):
@@ -334,6 +347,8 @@ def wind_at(B, U, t, pts, groups, g0, npts, cx, cy, cz, Rn, out, tmp):
         out[3 * j + 2] = B[B_STEADY + 2]
     for k in range(int(B[B_NDIST])):
         o = B_DIST + k * D_SIZE
+        if B[o + D_TYPE] == 0.0:
+            continue
         hit = False
         for j in range(npts):
             if B[o + D_GROUPS + groups[g0 + j]] != 0.0:
@@ -427,7 +442,9 @@ def tail_panel(B, i, vx, vy, vz, rho, F, M):
     aw = abs(wn)
     v2sq = u * u + wn * wn + 1e-24
     V2 = math.sqrt(v2sq)
-    W = smooth_down(math.atan2(aw, au), B[B_T_A1P], B[B_T_A2P])
+    t = ramp_t(math.atan2(aw, au), B[B_T_A1P], B[B_T_A2P])
+    sep = t * t * (3.0 - 2.0 * t)              # 1 - W, formed without cancellation
+    W = 1.0 - sep
     cl = (B[B_T_A] * u) * wn / v2sq
     fcx = -B[B_T_CD0] * au * u
     fcz = -B[B_T_CN90] * aw * wn
@@ -440,7 +457,7 @@ def tail_panel(B, i, vx, vy, vz, rho, F, M):
     F[0] = f0 + f1 * nx
     F[1] = f1 * ny
     F[2] = f1 * nz
-    dx = B[B_T_CHORD] * (0.25 - W * (0.25 - (0.5 if u < 0.0 else 0.0)))
+    dx = B[B_T_CHORD] * (0.25 * sep + 0.5 * W * (1.0 if u < 0.0 else 0.0))
     M[0] = 0.0
     M[1] = dx * f1 * nz
     M[2] = -dx * f1 * ny
@@ -1040,12 +1057,15 @@ def representable(wind) -> str | None:
         name = type(dist).__name__
         if type(dist) not in (OneMinusCosineGust, DrydenTurbulence):
             return f"the wind disturbance {name}"
-        if dist.spatial != "uniform" or isinstance(dist, DrydenTurbulence):
-            if dist.anchor is None:
-                return f"{name} not attached to the vehicle"
-        if isinstance(dist, OneMinusCosineGust) and dist.direction_e is None:
-            return f"{name} with a body-relative direction before it is attached"
     return None
+
+
+def _ready(dist) -> bool:
+    """False for a disturbance that cannot be evaluated yet (not attached): the reference
+    raises when asked for it, and so does :meth:`NativeForces.check_ready`."""
+    if (dist.needs_anchor and dist.anchor is None) or getattr(dist, "direction_e", 0) is None:
+        return False
+    return True
 
 
 def pack_wind(B: np.ndarray, wind) -> list:
@@ -1059,6 +1079,8 @@ def pack_wind(B: np.ndarray, wind) -> list:
     B[B_NDIST] = len(wind.disturbances)
     for k, dist in enumerate(wind.disturbances):
         o = B_DIST + k * D_SIZE
+        if not _ready(dist):
+            continue                    # type 0: inactive until attached
         B[o + D_SPATIAL] = ("uniform", "penetration", "four_point").index(dist.spatial)
         for g, gi in _GROUP_INDEX.items():
             B[o + D_GROUPS + gi] = 1.0 if dist.applies_to is None or g in dist.applies_to else 0.0
@@ -1330,6 +1352,12 @@ class NativeForces:
             dist._extend(rows)
             return True
         return False
+
+    def check_ready(self, t: float) -> None:
+        """Raise the reference's error for a disturbance that is not ready (not attached)."""
+        for dist in self._wind.disturbances:
+            if not _ready(dist):
+                dist(t, np.zeros((1, 3)))
 
     def wind_stale(self) -> bool:
         """True if a disturbance was re-attached or its field regenerated since packing."""
