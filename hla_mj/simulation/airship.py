@@ -78,7 +78,7 @@ _FLIP = np.array([1.0, -1.0, -1.0])
 P_HULL, P_TAIL, P_ROTOR, P_PROP, P_PAYLOAD = 0, slice(1, 3), slice(3, 7), slice(7, 11), 11
 
 _SIMS: dict[int, "Airship"] = {}
-_INSTALLED = [False]
+_INSTALLED = [None]        # which callback is installed: "native", "dispatch"
 #: Kernels: "native" (compiled, the default) or "reference" (numpy, Python).
 KERNELS = ("native", "reference")
 _DEFAULT_KERNEL = [None]
@@ -121,14 +121,14 @@ def _install() -> None:
     if not ours:
         raise RuntimeError("another mjcb_control callback is installed; hla_mj needs MuJoCo's "
                            "control callback for its forces")
-    want = _dispatch
+    want, name = _dispatch, "dispatch"
     if all(s._native is not None for s in _SIMS.values()) and _SIMS:
         from hla_mj.simulation.kernel import kernel
-        want = kernel.ctypes
+        want, name = kernel.ctypes, "native"
         want._hla_mj_kernel = True
     if cur is not want:
         mujoco.set_mjcb_control(want)
-    _INSTALLED[0] = True
+    _INSTALLED[0] = name
 
 
 #: Doubles of ``mjData.userdata`` the compiled kernel writes its outputs to
@@ -574,6 +574,8 @@ class Airship:
         n_bad = bad.number
         nat = self._native
         if nat is not None:
+            if _INSTALLED[0] != "native":
+                _install()              # reference vehicles may have gone since
             if nat.wind_stale():
                 self.set_wind(self.wind)
             nat.check_ready(d.time)
