@@ -53,9 +53,11 @@ on a machine compiles (about 10 to 20 s), later imports load the cache.
 from __future__ import annotations
 
 import ctypes
+import functools
 import glob
 import math
 import os
+import re
 
 import numpy as np
 import llvmlite.binding as llvm
@@ -966,56 +968,56 @@ def _struct_words(address: int, nbytes: int) -> np.ndarray:
 def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     """Byte offsets in the ``mjData`` struct of the fields the kernel reads.
 
-    Each pointer field is found by matching the address of the bindings' array
-    (``data.qvel.ctypes.data``, ...) against the struct's 8-byte words; it must
-    match exactly one word (fields of zero size may alias and are skipped:
-    the kernel does not read them). ``time`` is found the same way from its
-    value, with a probe value written and restored.
+    The pointer fields of ``mjData`` follow one another in the order MuJoCo's shipped
+    header ``mjdata.h`` declares them. The struct's position of that run is found from
+    ``qvel``: each 8-byte word of the struct holding the address of the bindings'
+    ``data.qvel`` array is a candidate, and the one for which every field the kernel
+    reads holds exactly its bindings' array address (``data.xmat.ctypes.data``, ...)
+    is taken. ``time`` is found by a probe value written and restored.
 
     Returns
     -------
     dict
-        Block slot -> byte offset (-1 for a zero-size field).
+        Block slot -> byte offset (-1 for a field of zero size, which the kernel skips).
 
     Raises
     ------
     RuntimeError
-        A field the kernel needs was not found exactly once.
+        No consistent layout was found.
     """
+    order = _header_order()
     base = data._address
-    words = None
-    nbytes = 4096
-    out = {}
     needed = {B_OFF_QVEL, B_OFF_XMAT, B_OFF_XPOS, B_OFF_CTRL, B_OFF_QFRC_PASSIVE,
               B_OFF_QFRC_BIAS, B_OFF_QFRC_APPLIED, B_OFF_XFRC_APPLIED, B_OFF_USERDATA,
               B_OFF_XIPOS}
     if model.ntendon:
         needed |= {B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J}
-    targets = {slot: getattr(data, name).ctypes.data for slot, name in _DATA_POINTER_FIELDS.items()
-               if slot in needed}
-    # grow the scanned range until every needed pointer is seen (the pointer block sits
-    # after mjData's fixed-size arrays); never beyond _SCAN_BYTES
+    targets = {slot: getattr(data, _DATA_POINTER_FIELDS[slot]).ctypes.data for slot in needed}
+    span = 8 * len(order)
+    nbytes = 1 << 12
     while True:
-        words = _struct_words(base, nbytes)
-        if all(np.any(words == v) for v in targets.values()) or nbytes >= _SCAN_BYTES:
-            break
-        nbytes *= 2
-    for slot, addr in targets.items():
-        hits = np.flatnonzero(words == addr)
-        if hits.size == 0:
-            raise RuntimeError(f"mjData.{_DATA_POINTER_FIELDS[slot]}: not found in the struct")
-        # Zero-size arrays allocated just before a field point where it starts, and
-        # come before it in the struct: the field is the last word holding its address.
-        out[slot] = int(hits[-1]) * 8
-    _check_order(out)
-    for slot in _DATA_POINTER_FIELDS:
-        out.setdefault(slot, -1)
+        words = _struct_words(base, nbytes + span)
+        cands = np.flatnonzero(words[:nbytes // 8] == targets[B_OFF_QVEL])
+        for c in cands:
+            run0 = int(c) * 8 - 8 * order.index("qvel")
+            if run0 < 0:
+                continue
+            offs = {slot: run0 + 8 * order.index(_DATA_POINTER_FIELDS[slot]) for slot in needed}
+            if all(words[o // 8] == targets[slot] for slot, o in offs.items()):
+                out = {slot: offs.get(slot, -1) for slot in _DATA_POINTER_FIELDS}
+                break
+        else:
+            if nbytes >= _SCAN_BYTES:
+                raise RuntimeError("mjData: no struct layout consistent with mjdata.h found")
+            nbytes *= 2
+            continue
+        break
     # time: a double field; find it by a probe value
     saved = data.time
     probe = 1234.5678910111213
     data.time = probe
     pw = np.frombuffer(np.float64(probe).tobytes(), dtype=np.int64)[0]
-    hits = np.flatnonzero(words == pw)
+    hits = np.flatnonzero(_struct_words(base, out[B_OFF_QVEL]) == pw)
     data.time = saved
     if hits.size != 1:
         raise RuntimeError(f"mjData.time: found {hits.size} times in the struct")
@@ -1023,28 +1025,14 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def _header_order() -> list:
     """Pointer fields of ``mjData`` in declaration order, read from MuJoCo's shipped header."""
-    import re
     path = os.path.join(os.path.dirname(mujoco.__file__), "include", "mujoco", "mjdata.h")
     with open(path) as fh:
         text = fh.read()
     body = text[text.index("struct mjData_"):]
     return re.findall(r"^\s*\w+\*\s+(\w+);", body, flags=re.M)
-
-
-def _check_order(offsets: dict) -> None:
-    """The offsets found must follow the header's declaration order (a cross-check)."""
-    try:
-        order = _header_order()
-    except (OSError, ValueError):
-        return
-    found = sorted((off, _DATA_POINTER_FIELDS[slot]) for slot, off in offsets.items()
-                   if slot in _DATA_POINTER_FIELDS and off >= 0)
-    names = [n for _, n in found]
-    pos = [order.index(n) for n in names if n in order]
-    if pos != sorted(pos):
-        raise RuntimeError(f"mjData pointer offsets disagree with mjdata.h's field order: {names}")
 
 
 def representable(wind) -> str | None:
