@@ -411,7 +411,7 @@ def hull(B, u, v, w, p, q, r, rho, F, M):
         b = B[B_H_B + i]
         cy = v + r * x
         cz = w - q * x
-        h = math.hypot(cy, cz)
+        h = _hyp(cy, cz)
         fy += -eta_half * b * cy * h
         fz += -eta_half * b * cz * h
         my += eta_half * b * x * cy * h
@@ -425,7 +425,7 @@ def hull(B, u, v, w, p, q, r, rho, F, M):
     jgy = c_jd * u * v + k * B[B_H_JD1] * au * r
     jgz = c_jd * u * w - k * B[B_H_JD1] * au * q
     c_mr = k * (B[B_H_FCF] - 1.0) * B[B_H_VOL]
-    g = smooth_down(math.atan2(math.hypot(v, w), au), B[B_H_A1], B[B_H_A2])
+    g = smooth_down(math.atan2(_hyp(v, w), au), B[B_H_A1], B[B_H_A2])
     hy = jgy * g + c_mr * u * v + my
     hz = jgz * g + c_mr * u * w + mz
     F[0] = -0.5 * B[B_H_CD0] * B[B_H_VOL] ** (2.0 / 3.0) * (u * au) * rho
@@ -465,36 +465,51 @@ def tail_panel(B, i, vx, vy, vz, rho, F, M):
     M[2] = -dx * f1 * ny
 
 @_jit
+def _hyp(a, b):
+    """sqrt(a^2 + b^2) (numpy's hypot in the reference: equal to an ulp, several times faster)."""
+    return math.sqrt(a * a + b * b)
+
+
+@_jit
 def inflow(C, wz, mu2, kB, kBh, kappa):
     """Glauert momentum inflow by the fixed Newton steps of hla_mj.forces.rotor."""
     w_ = max(wz * C, 1e-30)
     aC = abs(C)
     sm = math.sqrt(mu2 + (w_ * w_) * 0.6 / (aC * (aC + wz * wz) + 1e-30))
     bp = wz * math.copysign(0.5, C) + kBh
-    u = C / (math.hypot(sm, math.sqrt(bp * bp + aC) - bp) + kB)
+    u = C / (_hyp(sm, math.sqrt(bp * bp + aC) - bp) + kB)
     for _ in range(3):
         lam = u - wz
-        s = math.hypot(sm, lam)
+        s = _hyp(sm, lam)
         rr = u * lam / s
         u = (u * rr + C) / (s + rr + kB)
     return u * kappa
 
+
 @_jit
 def rotor(B, U, i, vx, vy, vz, p, q, th, lat, lon, d, rho, F, M):
-    """One rotor (hla_mj.forces.rotor.rotor_forces), writes its outputs to U."""
+    """One rotor (hla_mj.forces.rotor.rotor_forces), writes its outputs to U.
+
+    The in-plane quantities are complex numbers in the reference; here their real and
+    imaginary parts, multiplied as numpy multiplies them."""
     ivt = B[B_R_INV_VT]
     nx, ny, nz = vx * ivt, vy * ivt, vz * ivt
-    mx = nx
+    mr = nx                                   # m = mu_x + i mu_y (counter-clockwise frame)
     wz = nz
-    my = ny * d
-    mu2 = mx * mx + my * my
-    m = complex(mx, my)
-    W = complex(p * B[B_R_INV_OM] * d, q * B[B_R_INV_OM])
-    Cc = complex(lon, lat * d) * complex(B[B_R_PHASE_RE], B[B_R_PHASE_IM])
-    A2 = (th * (mu2 + 2.0 / 3.0) - mu2 * (B[B_R_TW] / 4.0)
-          + (m.conjugate() * (Cc + W * 0.5)).real)
-    C = (A2 + wz) * B[B_R_KA]
-    qi = inflow(C, wz, mu2, B[B_R_KB], B[B_R_KBH], B[B_R_KAPPA])
+    mi = ny * d
+    mu2 = mr * mr + mi * mi
+    Wr = p * B[B_R_INV_OM] * d                 # W = (p + i q) / Omega
+    Wi = q * B[B_R_INV_OM]
+    ar, ai = lon, lat * d                     # C = (lon + i lat) * neg_phase
+    br, bi = B[B_R_PHASE_RE], B[B_R_PHASE_IM]
+    Cr = ar * br - ai * bi
+    Ci = ar * bi + ai * br
+    # A2 = th (mu2 + 2/3) - mu2 tw/4 + Re(conj(m) (C + W/2))
+    xr = Cr + Wr * 0.5
+    xi = Ci + Wi * 0.5
+    A2 = (th * (mu2 + 2.0 / 3.0) - mu2 * (B[B_R_TW] / 4.0)) + (mr * xr - (-mi) * xi)
+    Cth = (A2 + wz) * B[B_R_KA]
+    qi = inflow(Cth, wz, mu2, B[B_R_KB], B[B_R_KBH], B[B_R_KAPPA])
     lam = qi - wz
     ct2 = A2 - lam
     T = ct2 * (0.5 * B[B_R_CT] * rho)
@@ -503,18 +518,46 @@ def rotor(B, U, i, vx, vy, vz, p, q, th, lat, lon, d, rho, F, M):
     tw = B[B_R_TW]
     b0 = (((ct2 * 12.0 + th) + mu2 * (tw * 72.0 / 32.0 - th * 3.0) + tw * 72.0 / 160.0)
           * (gam / (72.0 * B[B_R_NU2])))
-    ac = complex(lam * 2.0 - th * (8.0 / 3.0), b0 * (4.0 / 3.0))
-    mh = m * m * 0.5
-    G = m * ac - Cc * (mu2 + 1.0) - mh * Cc.conjugate() - W * complex(1.0, 16.0 / gam)
-    G += m * (qi * complex(0.0, B[B_R_IGRAD]) / (math.sqrt(mu2 + lam * lam) + abs(lam) + 1e-30))
-    tau = (G * complex(1.0, eps) + mh * G.conjugate()) / ((1.0 + eps * eps) - mu2 * mu2 * 0.25)
-    tx = tau.real
-    ty = tau.imag * d
-    sc = T / math.hypot(1.0, abs(tau))
+    acr = lam * 2.0 - th * (8.0 / 3.0)
+    aci = b0 * (4.0 / 3.0)
+    # mh = m m / 2
+    mmr = mr * mr - mi * mi
+    mmi = mr * mi + mi * mr
+    mhr = mmr * 0.5 - mmi * 0.0
+    mhi = mmr * 0.0 + mmi * 0.5
+    # G = m ac - C (mu2 + 1) - mh conj(C) - W (1 + 16 i / gam)
+    g1r = mr * acr - mi * aci
+    g1i = mr * aci + mi * acr
+    k1 = mu2 + 1.0
+    g2r = Cr * k1 - Ci * 0.0
+    g2i = Cr * 0.0 + Ci * k1
+    g3r = mhr * Cr - mhi * (-Ci)
+    g3i = mhr * (-Ci) + mhi * Cr
+    gy = 16.0 / gam
+    g4r = Wr * 1.0 - Wi * gy
+    g4i = Wr * gy + Wi * 1.0
+    Gr = ((g1r - g2r) - g3r) - g4r
+    Gi = ((g1i - g2i) - g3i) - g4i
+    # inflow gradient: G += m (q i f / (|(mu, lambda)| + |lambda| + tiny))
+    den = math.sqrt(mu2 + lam * lam) + abs(lam) + 1e-30
+    hr = (qi * 0.0 - 0.0 * B[B_R_IGRAD]) / den
+    hi = (qi * B[B_R_IGRAD] + 0.0 * 0.0) / den
+    Gr += mr * hr - mi * hi
+    Gi += mr * hi + mi * hr
+    # tau = (G (1 + i eps) + mh conj(G)) / ((1 + eps^2) - mu2^2 / 4)
+    t1r = Gr * 1.0 - Gi * eps
+    t1i = Gr * eps + Gi * 1.0
+    t2r = mhr * Gr - mhi * (-Gi)
+    t2i = mhr * (-Gi) + mhi * Gr
+    dd = (1.0 + eps * eps) - mu2 * mu2 * 0.25
+    tx = (t1r + t2r) / dd
+    tyc = (t1i + t2i) / dd
+    ty = tyc * d
+    sc = T / _hyp(1.0, _hyp(tx, tyc))
     kd = B[B_R_KD] * rho
     F[0] = tx * sc - nx * kd
     F[1] = ty * sc - ny * kd
-    F[2] = -sc
+    F[2] = -1.0 * sc - nz * 0.0
     vt = B[B_R_VT]
     p_i = T * qi * vt
     p_0 = (mu2 * B[B_R_P0K] + 1.0) * (B[B_R_P0] * rho)
@@ -523,7 +566,7 @@ def rotor(B, U, i, vx, vy, vz, p, q, th, lat, lon, d, rho, F, M):
     Q = P * B[B_R_INV_OM]
     kh = B[B_R_KH]
     M[0] = ty * kh
-    M[1] = -tx * kh
+    M[1] = tx * -kh
     M[2] = Q * d
     s = U_ROT_S + i
     U[s] = T
@@ -539,6 +582,7 @@ def rotor(B, U, i, vx, vy, vz, p, q, th, lat, lon, d, rho, F, M):
     U[s + 40] = -tx
     U[s + 44] = ty
     U[s + 48] = ct2 * B[B_R_SA4]
+
 
 @_jit
 def propeller(B, U, i, vx, vy, vz, th, d, rho, F, M):

@@ -345,9 +345,15 @@ def _delete_cables(spec: mujoco.MjSpec) -> None:
 
 
 def _add_ctrl_channels(spec: mujoco.MjSpec) -> None:
+    # The channels carry inputs, never a force (zero gain). They sit on a joint (the hull's
+    # free joint, the payload's in "payload-only"): a joint transmission costs MuJoCo
+    # nothing per step, where a site transmission computes a site Jacobian per channel
+    # (bare step 18.5 -> 13.8 us, trajectories bitwise the same; issue 18).
+    names = [j.name for j in spec.joints]
+    target = "hull_free" if "hull_free" in names else "payload_free"
     for name in CTRL_NAMES:
-        a = spec.add_actuator(name=name, target="hull_cv")
-        a.trntype = mujoco.mjtTrn.mjTRN_SITE
+        a = spec.add_actuator(name=name, target=target)
+        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
         a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
         a.biastype = mujoco.mjtBias.mjBIAS_NONE
         a.gainprm = [0.0] * 10
