@@ -81,51 +81,6 @@ from hla_mj.forces.added_mass import lamb_coefficients
 __all__ = ["HullAeroParams", "hull_forces", "potential_weight"]
 
 
-@dataclass(frozen=True)
-class _HotConstants:
-    """Per-unit-density matrices used by :func:`hull_forces` (SI).
-
-    ``A`` (6, 2n + 5) maps ``(u, v, w, p, q, r)`` to the station cross-flow
-    components ``c_y(x_i) = v + r x_i`` (n), ``c_z(x_i) = w - q x_i`` (n),
-    then ``u, v, w, r, -q``. ``W`` (n, 2) holds the cross-flow weights
-    (column 0 force, column 1 moment integral, with ``-/+ eta C_dc / 2``).
-    ``K`` (3, 4) maps the outer products ``(u, |u|) x (c0, c1)`` (row-major)
-    to the Jones & DeLaurier force, its moment and the Munk-removal moment.
-    """
-
-    A: np.ndarray
-    W: np.ndarray
-    K: np.ndarray
-    n: int
-    axial: np.float64      # -1/2 C_D0 Vol^(2/3)
-    ramp_x: np.ndarray     # (alpha_1, alpha_2)
-
-
-def _hot_constants(x: np.ndarray, b: np.ndarray, *, cd0: float, eta_cdc: float, volume: float,
-                   munk: float, area_s: float, x_s: float, jd0: float, jd1: float, fcf: float,
-                   alpha_1: float, alpha_2: float) -> _HotConstants:
-    n = x.size
-    A = np.zeros((6, 2 * n + 5))
-    A[1, :n], A[5, :n] = 1.0, x
-    A[2, n:2 * n], A[4, n:2 * n] = 1.0, -x
-    A[0, 2 * n] = A[1, 2 * n + 1] = A[2, 2 * n + 2] = A[5, 2 * n + 3] = 1.0
-    A[4, 2 * n + 4] = -1.0
-    W = 0.5 * eta_cdc * np.stack([-b, b * x], axis=-1)
-    # columns: u c0, u c1, |u| c0, |u| c1
-    K = np.zeros((3, 4))
-    K[0, 1] = -munk * area_s * x_s               # J&D force, u c1
-    K[0, 2] = -munk * area_s                     # J&D force, |u| c0
-    K[1, 0] = munk * (jd0 - fcf * volume)        # J&D moment less f_cf Munk, u c0
-    K[1, 3] = munk * jd1                         # J&D damping, |u| c1
-    K[2, 0] = munk * (fcf - 1.0) * volume        # (f_cf - 1) Munk, u c0
-    return _HotConstants(A=A, W=W, K=K, n=n, axial=np.float64(-0.5 * cd0 * volume ** (2.0 / 3.0)),
-                         ramp_x=np.array([alpha_1, alpha_2]))
-
-
-_RAMP_Y = np.array([0.0, 1.0])
-_FLIP = np.array([1.0, -1.0])
-
-
 def _smoothstep_down(angle: np.ndarray, a1: float, inv_span: float) -> np.ndarray:
     """1 below ``a1``, 0 above ``a1 + 1/inv_span``, C1 cubic in between."""
     t = np.clip((angle - a1) * inv_span, 0.0, 1.0)
@@ -187,8 +142,6 @@ class HullAeroParams:
     area_sep: float = 0.0
     jd_c0: float = 0.0
     jd_c1: float = 0.0
-    # Precomputed combinations for the hot path.
-    _k: Any = field(default=None, repr=False)
 
     # ------------------------------------------------------------------
     @classmethod
@@ -234,12 +187,7 @@ class HullAeroParams:
                    separation_station=separation_station, alpha_1=alpha_1, alpha_2=alpha_2,
                    munk_factor=munk_factor, profile_exponent=n,
                    crossflow_munk_fraction=crossflow_munk_fraction, x_stations=x,
-                   planform_weights=b, x_sep=x_s, area_sep=area_s, jd_c0=jd0, jd_c1=jd1,
-                   _k=_hot_constants(x, b, cd0=axial_drag_coefficient,
-                                     eta_cdc=crossflow_efficiency * crossflow_drag_coefficient,
-                                     volume=volume, munk=munk_factor, area_s=area_s, x_s=x_s,
-                                     jd0=jd0, jd1=jd1, fcf=crossflow_munk_fraction,
-                                     alpha_1=alpha_1, alpha_2=alpha_2))
+                   planform_weights=b, x_sep=x_s, area_sep=area_s, jd_c0=jd0, jd_c1=jd1)
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], hull_section: Mapping[str, Any],
@@ -346,31 +294,47 @@ def hull_forces(p: HullAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarray,
         must be added to it (this function's moment already contains the
         correction that turns it into the separated-flow value).
     """
-    k = p._k
-    n = k.n
     v = np.asarray(v_rel_b, dtype=float)
-    L = np.concatenate([v, np.asarray(omega_b, dtype=float)], axis=-1) @ k.A
-    bs = L.shape[:-1]
-    # Viscous cross-flow, Allen & Perkins strip integral: R[..., j, 0] is the
-    # force, R[..., j, 1] the moment integral of the y (j = 0) and z (j = 1)
-    # cross-flow.
-    cyz = L[..., :2 * n].reshape(bs + (2, n))
-    R = (cyz * np.hypot(cyz[..., 0, :], cyz[..., 1, :])[..., None, :]) @ k.W
-    u = L[..., 2 * n:2 * n + 1]
+    om = np.asarray(omega_b, dtype=float)
+    u, vy, w = v[..., 0], v[..., 1], v[..., 2]
+    q, r = om[..., 1], om[..., 2]
     au = np.abs(u)
-    C = L[..., 2 * n + 1:].reshape(bs + (2, 2))       # rows c0 = (v, w), c1 = (r, -q)
-    # Jones & DeLaurier truncated potential flow and the Munk removal.
-    X = k.K @ (np.concatenate([u, au], axis=-1)[..., :, None, None]
-               * C[..., None, :, :]).reshape(bs + (4, 2))
-    # Regime weight g of the potential lift (total incidence), C1 cubic of
-    # the clamped ramp t (np.interp clamps).
-    t = np.interp(np.arctan2(np.hypot(C[..., 0, 0:1], C[..., 0, 1:2]), au), k.ramp_x, _RAMP_Y)
-    X01 = X[..., :2, :] * (1.0 - t * t * (3.0 - 2.0 * t))[..., None]
-    out = np.empty(bs + (6,))
-    out[..., 0:1] = k.axial * (u * au)
-    out[..., 1:3] = X01[..., 0, :] + R[..., 0]
+    # 1. Axial drag, -1/2 C_D0 Vol^(2/3) u |u| (per unit density).
+    X = -0.5 * p.axial_drag_coefficient * p.volume ** (2.0 / 3.0) * (u * au)
+    # 2. Allen & Perkins viscous cross-flow: each strip i at x_i sees the cross-flow
+    #    c_i = (v + r x_i, w - q x_i) and feels -eta C_dc / 2 b_i |c_i| c_i.
+    x, b = p.x_stations, p.planform_weights
+    cy = vy[..., None] + r[..., None] * x
+    cz = w[..., None] - q[..., None] * x
+    k_cf = 0.5 * p.crossflow_efficiency * p.crossflow_drag_coefficient
+    speed = np.hypot(cy, cz)
+    fy = -k_cf * b * speed * cy
+    fz = -k_cf * b * speed * cz
+    Y_cf, Z_cf = fy.sum(-1), fz.sum(-1)
+    M_cf, N_cf = -(x * fz).sum(-1), (x * fy).sum(-1)        # moments x cross f about the c.v.
+    # 3. Jones & DeLaurier potential flow truncated at x_s, with c0 = (v, w), c1 = (r, -q):
+    #    F = -k S_s (|u| c0 + u x_s c1),  G = k [(x_s S_s + V_f) u c0 + (x_s^2 S_s + Q_f) |u| c1],
+    #    and Munk's moment (of hla_mj.forces.added_mass) as G_munk = k Vol u c0.
+    kj = p.munk_factor
+    Y_jd = -kj * p.area_sep * (au * vy + u * p.x_sep * r)
+    Z_jd = -kj * p.area_sep * (au * w - u * p.x_sep * q)
+    Gy_jd = kj * (p.jd_c0 * u * vy + p.jd_c1 * au * r)
+    Gz_jd = kj * (p.jd_c0 * u * w - p.jd_c1 * au * q)
+    Gy_munk = kj * p.volume * u * vy
+    Gz_munk = kj * p.volume * u * w
+    # 4. Regimes: g = 1 attached, 0 cross-flow (C1 in the total incidence); the potential
+    #    part is g (F, G) + ((1 - g) f_cf - 1) G_munk.
+    g = potential_weight(p, v)
+    f_munk = (1.0 - g) * p.crossflow_munk_fraction - 1.0
+    Gy = g * Gy_jd + f_munk * Gy_munk
+    Gz = g * Gz_jd + f_munk * Gz_munk
+    out = np.empty(np.shape(u) + (6,))
+    out[..., 0] = X
+    out[..., 1] = g * Y_jd + Y_cf
+    out[..., 2] = g * Z_jd + Z_cf
     out[..., 3] = 0.0
-    out[..., 4:] = (X01[..., 1, :] + X[..., 2, :] + R[..., 1])[..., ::-1] * _FLIP  # (h_z, -h_y)
-    r = np.asarray(rho, dtype=float)
-    out *= r[..., None] if r.ndim else r
+    out[..., 4] = Gz + M_cf                                  # M = G_z
+    out[..., 5] = -Gy + N_cf                                 # N = -G_y
+    rr = np.asarray(rho, dtype=float)
+    out *= rr[..., None] if rr.ndim else rr
     return out[..., :3], out[..., 3:]

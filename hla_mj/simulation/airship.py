@@ -239,7 +239,8 @@ class Airship:
         self._check_model()
         self._setup()
         if kernel == "native":
-            from hla_mj.simulation.kernel import NativeForces, kernel as _k
+            from hla_mj.simulation.kernel import NativeForces
+            from hla_mj.simulation.kernel import kernel as _k
             self._native = NativeForces(self)
             self._native_call = _k.ctypes
             self.loads = self._native.loads

@@ -59,13 +59,12 @@ import math
 import os
 import re
 
-import numpy as np
 import llvmlite.binding as llvm
+import mujoco
+import numpy as np
 from llvmlite import ir
 from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
-
-import mujoco
 
 __all__ = ["kernel", "pack_block", "data_offsets", "register", "unregister", "BLOCK_SIZE",
            "USERDATA_SIZE", "MAX_DIST", "representable", "kernel_address"]
@@ -247,7 +246,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 # ---------------------------------------------------------------------------- the kernel
-_jit = njit(cache=True, inline="always")
+_jit = njit(cache=True, inline="always", error_model="numpy")
 
 
 @_jit
@@ -689,7 +688,7 @@ _S_QF, _S_V, _S_F, _S_M, _S_PW, _S_WIND, _S_TMP = 0, 16, 52, 88, 124, 160, 196
 _S_F3, _S_M3, _S_RN, _S_R, _S_A, _S_SIZE = 211, 214, 217, 226, 235, 244
 
 
-@cfunc(types.void(types.voidptr, types.voidptr), cache=True, nopython=True)
+@cfunc(types.void(types.voidptr, types.voidptr), cache=True, nopython=True, error_model="numpy")
 def kernel(m, d):
     """MuJoCo control callback: every hla_mj force of one evaluation into qfrc_passive."""
     blk = _lookup(_addr(m))
