@@ -200,7 +200,8 @@ def test_wind_field_hits_tail_alone(vehicle):
         ship.forward()
         v0 = ship.loads.v_rel_b.copy()
         f0 = ship.loads.force_b.copy()
-        ship.set_wind(WindField(disturbances=[TailDowndraft()]))
+        with pytest.warns(RuntimeWarning, match="TailDowndraft"):   # a Python disturbance:
+            ship.set_wind(WindField(disturbances=[TailDowndraft()]))  # the reference path
         ship.forward()
         dv = ship.loads.v_rel_b - v0
         df = np.abs(ship.loads.force_b - f0).sum(1)
