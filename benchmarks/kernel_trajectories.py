@@ -3,8 +3,8 @@
 The suite compares the first 8 s of each (tests/test_kernel.py); this is the full
 check of issue #18: every recorded channel within 1e-9 of its largest value (or of
 one unit of it, for channels that stay near zero by symmetry). Where a case
-misses, it also runs the reference against itself with its initial side
-velocity moved by one part in 1e15: the spread rounding alone reaches.
+misses, it also runs the reference against itself with its side velocity moved
+by one part in 1e15 at every step: the spread rounding alone reaches.
 
     python benchmarks/kernel_trajectories.py [--seconds 60]
 """
@@ -23,8 +23,9 @@ from hla_mj.simulation import airship as _airship  # noqa: E402
 
 
 def reference_sensitivity(d: dict, seconds: float) -> tuple[float, str]:
-    """The reference against itself with its initial side velocity moved by one part in
-    1e15: how far rounding alone carries the trajectory (the unstable modes amplify it)."""
+    """The reference against itself with its side velocity moved by one part in 1e15 at
+    every step (a rounding error's size, injected as rounding is): how far rounding alone
+    carries the trajectory (the unstable lateral modes amplify it)."""
     import numpy as np
     from hla_mj.experiments.experiment import experiment_from_dict
     from hla_mj.experiments.runner import run_experiment
@@ -36,14 +37,10 @@ def reference_sensitivity(d: dict, seconds: float) -> tuple[float, str]:
     step = _airship.Airship.step
     recs = []
     for eps in (0.0, 1e-15):
-        seen = set()
-
-        def nudged(self, n=1, _eps=eps, _seen=seen):
-            if id(self) not in _seen:
-                _seen.add(id(self))
-                if self.hull_free and _eps:
-                    a = self.hull_dof
-                    self.data.qvel[a + 1] += _eps * np.abs(self.data.qvel).max()
+        def nudged(self, n=1, _eps=eps):
+            if self.hull_free and _eps:
+                a = self.hull_dof
+                self.data.qvel[a + 1] += _eps * np.abs(self.data.qvel).max()
             return step(self, n)
 
         _airship.Airship.step = nudged
@@ -73,7 +70,7 @@ def main() -> int:
               f"{time.perf_counter() - t0:.1f} s", flush=True)
         if e > tk.TRAJ_RTOL:
             es, ws = reference_sensitivity(d, args.seconds)
-            print(f"{'':60s} reference vs itself, side velocity moved 1e-15: {es:.2e} ({ws})",
+            print(f"{'':60s} reference vs itself, side velocity moved 1e-15 a step: {es:.2e} ({ws})",
                   flush=True)
     print(f"worst over all: {worst:.2e} (tolerance {tk.TRAJ_RTOL:g})")
     return 0 if worst <= tk.TRAJ_RTOL else 1
