@@ -486,6 +486,20 @@ def inflow(C, wz, mu2, kB, kBh, kappa):
 
 
 @_jit
+def _write_unit(U, s, T, P, Q, p_i, p_0, p_p, lam, qi):
+    """The outputs a rotor and a propeller share, unit ``i`` at ``U[s + 4 k]``
+    (the field order of :data:`ROTOR_FIELDS` / :data:`PROP_FIELDS`)."""
+    U[s] = T
+    U[s + 4] = P
+    U[s + 8] = Q
+    U[s + 12] = p_i
+    U[s + 16] = p_0
+    U[s + 20] = p_p
+    U[s + 24] = lam
+    U[s + 28] = qi
+
+
+@_jit
 def rotor(B, U, i, vx, vy, vz, p, q, th, lat, lon, d, rho, F, M):
     """One rotor (hla_mj.forces.rotor.rotor_forces), writes its outputs to U.
 
@@ -568,14 +582,7 @@ def rotor(B, U, i, vx, vy, vz, p, q, th, lat, lon, d, rho, F, M):
     M[1] = tx * -kh
     M[2] = Q * d
     s = U_ROT_S + i
-    U[s] = T
-    U[s + 4] = P
-    U[s + 8] = Q
-    U[s + 12] = p_i
-    U[s + 16] = p_0
-    U[s + 20] = p_p
-    U[s + 24] = lam
-    U[s + 28] = qi
+    _write_unit(U, s, T, P, Q, p_i, p_0, p_p, lam, qi)
     U[s + 32] = math.sqrt(mu2)
     U[s + 36] = b0
     U[s + 40] = -tx
@@ -609,14 +616,7 @@ def propeller(B, U, i, vx, vy, vz, th, d, rho, F, M):
     M[1] = 0.0
     M[2] = 0.0
     s = U_PROP_S + i
-    U[s] = T
-    U[s + 4] = P
-    U[s + 8] = Q
-    U[s + 12] = p_i
-    U[s + 16] = p_0
-    U[s + 20] = p_p
-    U[s + 24] = lam
-    U[s + 28] = qi
+    _write_unit(U, s, T, P, Q, p_i, p_0, p_p, lam, qi)
     U[s + 32] = wz * (-math.pi)
     U[s + 36] = ct2 * B[B_P_SA4]
 
