@@ -330,6 +330,9 @@ def run_both(d: dict, seconds: float):
     from hla_mj.experiments.runner import run_experiment
     d = copy.deepcopy(d)
     d["experiment"]["duration_s"] = seconds
+    if "events" in d:           # events after the shortened end are out of the run
+        d["events"] = [e for e in d["events"]
+                       if e.get("at_s", 0.0) <= seconds and e.get("after_s", 0.0) <= seconds]
     d.pop("video", None)
     d.pop("plots", None)
     rec = {}
@@ -368,3 +371,23 @@ def test_example_experiment_trajectories_match(name, d):
     assert a.n > 10
     e, where = trajectory_error(a, b)
     assert e <= TRAJ_RTOL, f"{name}: channel {where} differs by {e:.2e}"
+
+
+def test_sling_release_and_hookup_follow_the_reference():
+    """After release_sling every cable tension is exactly zero in the kernel too, and after
+    hookup_sling the cables act again: both kernels step to the same states (reference
+    equality)."""
+    nat = Airship(config="slung")
+    ref = Airship(config="slung", kernel="reference")
+    for s in (nat, ref):
+        s.set_flight_state(u=13.4)
+        s.step(20)
+        s.release_sling()
+    assert np.all(np.asarray(nat.loads.cable_tension) == 0.0)
+    for s in (nat, ref):
+        s.step(20)
+        s.hookup_sling()
+        s.step(20)
+    assert np.any(np.asarray(nat.loads.cable_tension) > 0.0)
+    np.testing.assert_allclose(nat.data.qvel, ref.data.qvel, rtol=0,
+                               atol=1e-10 * np.abs(ref.data.qvel).max())

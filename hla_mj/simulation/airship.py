@@ -272,6 +272,16 @@ class Airship:
             self._native.set_mixer(value)
 
     @property
+    def _sling_attached(self) -> bool:
+        return self.__sling
+
+    @_sling_attached.setter
+    def _sling_attached(self, value: bool) -> None:
+        self.__sling = bool(value)
+        if getattr(self, "_native", None) is not None:
+            self._native.set_enable()
+
+    @property
     def payload_aero(self) -> bool:
         """Payload aerodynamics on (the paper neglects them in its performance trims)."""
         return self._payload_aero

@@ -183,6 +183,8 @@ B_HULL_ID, B_HULL_FREE, B_HULL_DOF = _b(), _b(), _b()
 B_PAY_ID, B_PAY_FREE, B_PAY_DOF, B_RIGID_PAY, B_NPTS = _b(), _b(), _b(), _b(), _b()
 B_NCABLE, B_CABLE_ID = _b(), _b(4)
 B_EN_AERO, B_EN_ROTORS, B_EN_BUOY, B_EN_AM, B_PAY_AERO = _b(), _b(), _b(), _b(), _b()
+#: 1 while the sling is attached (Airship.release_sling: every cable tension exactly 0)
+B_SLING = _b()
 B_RHO, B_BUOY, B_PAY_BUOY, B_DRAG_AREA = _b(), _b(), _b(), _b()
 B_R_FLU, B_R_VEL_FLU, B_R_FIXED, B_AM = _b(36), _b(36), _b(9), _b(6)
 B_RDIR, B_PDIR, B_RP_REL = _b(4), _b(4), _b(9)
@@ -920,11 +922,14 @@ def kernel(m, d):
         tl = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_TEN_LENGTH]))), nten)
         tv = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_TEN_VELOCITY]))), nten)
         tJ = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_TEN_J]))), nten * nv)
+        attached = B[B_SLING] != 0.0
         for c in range(int(B[B_NCABLE])):
             tid = int(B[B_CABLE_ID + c])
             stretch = tl[tid] - B[B_CAB_L0 + c]
             T = B[B_CAB_K + c] * stretch + B[B_CAB_C + c] * tv[tid]
             T = max(T, 0.0) if stretch > 0.0 else 0.0
+            if not attached:
+                T = 0.0                       # released: every cable carries exactly nothing
             U[U_CABLE_T + c] = T
             for j in range(nv):
                 qf[j] -= T * tJ[tid * nv + j]
@@ -1154,13 +1159,14 @@ def pack_mixer(B: np.ndarray, mixer) -> None:
     B[B_MIX_HI:B_MIX_HI + 16] = mixer.upper
 
 
-def pack_enable(B: np.ndarray, enable: dict, payload_aero: bool) -> None:
+def pack_enable(B: np.ndarray, enable: dict, payload_aero: bool, sling_attached: bool = True) -> None:
     """Write the on/off switches into block ``B``."""
     B[B_EN_AERO] = bool(enable["aero"])
     B[B_EN_ROTORS] = bool(enable["rotors"])
     B[B_EN_BUOY] = bool(enable["buoyancy"])
     B[B_EN_AM] = bool(enable["added_mass"])
     B[B_PAY_AERO] = bool(payload_aero)
+    B[B_SLING] = bool(sling_attached)
 
 
 def pack_block(ship) -> np.ndarray:
@@ -1254,7 +1260,7 @@ def pack_block(ship) -> np.ndarray:
     B[B_Y_TK], B[B_Y_S0] = y.transverse_k, y.transverse_limit
     B[B_Y_DIAG:B_Y_DIAG + 6] = y.added_mass_diag
     pack_mixer(B, ship.mixer)
-    pack_enable(B, ship.enable, ship.payload_aero)
+    pack_enable(B, ship.enable, ship.payload_aero, ship._sling_attached)
     return B
 
 
@@ -1362,7 +1368,8 @@ class NativeForces:
         pack_mixer(self.block, mixer)
 
     def set_enable(self) -> None:
-        pack_enable(self.block, self.ship.enable, self.ship.payload_aero)
+        s = self.ship
+        pack_enable(self.block, s.enable, s.payload_aero, s._sling_attached)
 
     def set_wind(self, wind) -> None:
         """Write ``wind`` (checked with :func:`representable` by the caller)."""
