@@ -391,3 +391,24 @@ def test_sling_release_and_hookup_follow_the_reference():
     assert np.any(np.asarray(nat.loads.cable_tension) > 0.0)
     np.testing.assert_allclose(nat.data.qvel, ref.data.qvel, rtol=0,
                                atol=1e-10 * np.abs(ref.data.qvel).max())
+
+
+def test_step_batch_equals_single_steps_and_reports_the_divergence_time():
+    """Airship.step(n) lets MuJoCo run the n steps itself: the states are bit for bit those
+    of n single steps, and a divergence inside the batch is reported at the time of the
+    step it happened in (reference equality with the step-by-step loop)."""
+    from hla_mj.simulation.airship import SimulationDiverged
+    a, b = Airship(config="slung"), Airship(config="slung")
+    for s in (a, b):
+        s.set_flight_state(u=13.4, w=0.5)
+    a.step(50)
+    for _ in range(50):
+        b.step(1)
+    np.testing.assert_array_equal(a.get_state(), b.get_state())
+    for s in (a, b):
+        s.step(3)
+    t0 = a.data.time
+    a.data.ctrl[22] = np.nan            # the forces of the next evaluation are not finite
+    with pytest.raises(SimulationDiverged) as e:
+        a.step(10)
+    assert e.value.time_s == t0

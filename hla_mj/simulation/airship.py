@@ -591,12 +591,26 @@ class Airship:
                 self.set_wind(self.wind)
             nat.check_ready(d.time)
         track = nat is not None and bool(nat._turb)
+        if n > 1 and not track:
+            # MuJoCo steps the batch itself (no Python between the steps); if it diverged,
+            # the batch is replayed step by step from its start (deterministic) to report
+            # the time it happened, exactly as the loop below does.
+            start = self.get_state()
+            t0, dt = d.time, m.opt.timestep
+            mujoco.mj_step(m, d, nstep=n)
+            if bad.number == n_bad and abs(d.time - (t0 + n * dt)) < 0.5 * dt:
+                n = 0
+            else:
+                self.set_state(start)
+                n_bad = bad.number
         for _ in range(n):
             t = d.time
             mujoco.mj_step(m, d)
             if track:
                 nat.after_step()
-            if bad.number != n_bad:
+            # MuJoCo's reset on bad accelerations also clears its warning counts (then
+            # counts this one): a count that changed, or a time that went back, tells it
+            if bad.number != n_bad or d.time < t:
                 raise SimulationDiverged(f"simulation diverged at t = {t:.3f} s (MuJoCo: bad "
                                          f"accelerations; state reset)", t, self.flight_state())
         mujoco.mj_kinematics(m, d)
