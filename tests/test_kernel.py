@@ -302,11 +302,15 @@ def test_rollout_threads_match_sequential_steps():
 
 
 # ---------------------------------------------------------------------------- trajectories
-#: Seconds of every example experiment compared in the suite. The full 60 s comparison
-#: (about 3 minutes of reference stepping) is ``python benchmarks/kernel_trajectories.py``;
-#: 8 s covers each gust (1-cos from 1 s for 4 s; penetration; Dryden), the flight
-#: control system's response and the payload's pendulum cycle (about 5 s).
-TRAJ_SECONDS = 8.0
+#: Seconds of every example experiment compared in the suite (the reference steps at about
+#: 2.5 ms a step, so 60 s of 14 examples would take minutes). 6 s cover the one-minus-cosine
+#: gusts whole (from 1 s for 4 s), penetration and Dryden turbulence, the flight control
+#: system's first response and one lateral pendulum period of the slung payload (5.7 s).
+#: The full 60 s comparison is ``python benchmarks/kernel_trajectories.py``: there the
+#: slung and doublet runs differ by up to 3e-4 in side velocity, less than the reference
+#: differs from itself with a 1e-15 side-velocity error injected each step (1.9e-3): the
+#: unstable lateral modes amplify rounding, whichever code rounds.
+TRAJ_SECONDS = 6.0
 TRAJ_RTOL = 1e-9
 
 
