@@ -47,8 +47,10 @@ Where the kernel finds things
 * **Scratch** (the mass matrix and the solve) comes from MuJoCo's own stack
   in the ``mjData`` (``mj_markStack``/``mj_stackAllocNum``/``mj_freeStack``).
 
-Compilation is cached on disk by numba (``cache=True``): the first import
-on a machine compiles (about 10 to 20 s), later imports load the cache.
+Compilation is cached on disk by numba (``cache=True``, in ``__pycache__``
+beside this file, or numba's user cache directory if that is not writable):
+the first use on a machine compiles (about 20 s on one core), later imports
+load the cache (about 0.5 s with numba's own import).
 """
 from __future__ import annotations
 
@@ -67,7 +69,7 @@ from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 
 __all__ = ["kernel", "pack_block", "data_offsets", "register", "unregister", "BLOCK_SIZE",
-           "USERDATA_SIZE", "MAX_DIST", "representable", "kernel_address"]
+           "USERDATA_SIZE", "MAX_DIST", "representable", "NativeForces"]
 
 
 # ---------------------------------------------------------------------------- MuJoCo symbols
@@ -185,6 +187,8 @@ B_NCABLE, B_CABLE_ID = _b(), _b(4)
 B_EN_AERO, B_EN_ROTORS, B_EN_BUOY, B_EN_AM, B_PAY_AERO = _b(), _b(), _b(), _b(), _b()
 #: 1 while the sling is attached (Airship.release_sling: every cable tension exactly 0)
 B_SLING = _b()
+#: 1 if only the hull's own 6 dofs share its kinematic tree (its mass-matrix block stands alone)
+B_AM_BLOCK = _b()
 B_RHO, B_BUOY, B_PAY_BUOY, B_DRAG_AREA = _b(), _b(), _b(), _b()
 B_R_FLU, B_R_VEL_FLU, B_R_FIXED, B_AM = _b(36), _b(36), _b(9), _b(6)
 B_RDIR, B_PDIR, B_RP_REL = _b(4), _b(4), _b(9)
@@ -975,14 +979,38 @@ def kernel(m, d):
             for j in range(3):
                 A[3 * i + j] = (R[3 * i] * am0 * R[3 * j] + R[3 * i + 1] * am1 * R[3 * j + 1]
                                 + R[3 * i + 2] * am2 * R[3 * j + 2])
-        for i in range(3):
-            for j in range(3):
-                Mf[(a + i) * nv + a + j] += A[3 * i + j]
-        Mf[(a + 3) * nv + a + 3] += am3
-        Mf[(a + 4) * nv + a + 4] += am4
-        Mf[(a + 5) * nv + a + 5] += am5
-        _mju_cholFactor(pM, nv, 0.0)
-        _mju_cholSolve(px, pM, pf, nv)
+        if B[B_AM_BLOCK] != 0.0:
+            # No other dof shares the hull's tree: M (and M + A) is block diagonal, and
+            # the hull's accelerations are those of its own 6 x 6 block.
+            pH = _mj_stackAllocNum(d, 36)
+            pf6 = _mj_stackAllocNum(d, 6)
+            px6 = _mj_stackAllocNum(d, 6)
+            H = carray(pH, 36)
+            f6 = carray(pf6, 6)
+            x6 = carray(px6, 6)
+            for i in range(6):
+                f6[i] = f[a + i]
+                for j in range(6):
+                    H[6 * i + j] = Mf[(a + i) * nv + a + j]
+            for i in range(3):
+                for j in range(3):
+                    H[6 * i + j] += A[3 * i + j]
+            H[21] += am3
+            H[28] += am4
+            H[35] += am5
+            _mju_cholFactor(pH, 6, 0.0)
+            _mju_cholSolve(px6, pH, pf6, 6)
+            for i in range(6):
+                x[a + i] = x6[i]
+        else:
+            for i in range(3):
+                for j in range(3):
+                    Mf[(a + i) * nv + a + j] += A[3 * i + j]
+            Mf[(a + 3) * nv + a + 3] += am3
+            Mf[(a + 4) * nv + a + 4] += am4
+            Mf[(a + 5) * nv + a + 5] += am5
+            _mju_cholFactor(pM, nv, 0.0)
+            _mju_cholSolve(px, pM, pf, nv)
         for i in range(3):
             qf[a + i] -= A[3 * i] * x[a] + A[3 * i + 1] * x[a + 1] + A[3 * i + 2] * x[a + 2]
         qf[a + 3] -= am3 * x[a + 3]
@@ -991,11 +1019,6 @@ def kernel(m, d):
     for i in range(nv):
         qfp[i] = qf[i]
     _mj_freeStack(d)
-
-
-def kernel_address() -> int:
-    """The compiled callback's address."""
-    return ctypes.cast(kernel.ctypes, ctypes.c_void_p).value
 
 
 # ---------------------------------------------------------------------------- Python side
@@ -1184,6 +1207,9 @@ def pack_block(ship) -> np.ndarray:
     B[B_HULL_ID], B[B_HULL_FREE], B[B_HULL_DOF] = ship.hull_id, ship.hull_free, ship.hull_dof
     B[B_PAY_ID], B[B_PAY_FREE], B[B_PAY_DOF] = ship.payload_id, ship.payload_free, ship.payload_dof
     B[B_RIGID_PAY] = ship.rigid_payload
+    if ship.hull_free:
+        root = m.body_rootid[ship.hull_id]
+        B[B_AM_BLOCK] = int(np.sum(m.body_rootid[m.dof_bodyid] == root)) == 6
     n = len(ship.points_b)
     B[B_NPTS] = n
     B[B_R_FLU:B_R_FLU + 3 * n] = ship._r_flu.ravel()
