@@ -97,6 +97,7 @@ EXAMPLES = {
     "reproduce": "hla-mj reproduce --out report\nhla-mj reproduce --out report_quick --quick",
     "campaign": "hla-mj campaign examples/campaigns/tail_trade.toml --out runs/tail --workers 2",
     "vehicle": "hla-mj vehicle show examples/vehicles/bqr_260ft.toml --only derived",
+    "bench": "hla-mj bench --configs slung --kernel native\nhla-mj bench --json",
 }
 
 
