@@ -86,9 +86,10 @@ def register_cli(sub) -> None:
                                      "and force kernel")
     p.add_argument("--configs", default="unloaded,loaded,slung,payload-only",
                    help="comma-separated configurations")
-    p.add_argument("--kernel", default="both", choices=("native", "reference", "both"))
+    p.add_argument("--kernel", default="both", choices=("native", "reference", "both"),
+                   help="force kernel(s) to time: the compiled one, the numpy reference, or both")
     p.add_argument("--seconds", type=float, default=2.0,
                    help="simulated seconds a round (compiled kernel; the reference runs 0.2 s)")
-    p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--rounds", type=int, default=5, help="interleaved rounds; the figures are their medians")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_bench)
