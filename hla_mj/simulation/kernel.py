@@ -492,6 +492,17 @@ def inflow(C, wz, mu2, kB, kBh, kappa):
 
 
 @_jit
+def _add_unit_loads(Fp, Mp, U, j, uf, um, f3, m3):
+    """A rotor's or propeller's force and moment: onto its point's (at ``j``) and into its
+    outputs (at ``uf``, ``um``)."""
+    for k in range(3):
+        Fp[j + k] += f3[k]
+        Mp[j + k] += m3[k]
+        U[uf + k] = f3[k]
+        U[um + k] = m3[k]
+
+
+@_jit
 def _write_unit(U, s, T, P, Q, p_i, p_0, p_p, lam, qi):
     """The outputs a rotor and a propeller share, unit ``i`` at ``U[s + 4 k]``
     (the field order of :data:`ROTOR_FIELDS` / :data:`PROP_FIELDS`)."""
@@ -838,20 +849,12 @@ def kernel(m, d):
             rotor(B, U, i, Vf[j], Vf[j + 1], Vf[j + 2], p, q,
                   U[U_CONTROLS + 4 * i], U[U_CONTROLS + 4 * i + 1], U[U_CONTROLS + 4 * i + 2],
                   B[B_RDIR + i], rho, f3, m3)
-            for k in range(3):
-                Fp[j + k] += f3[k]
-                Mp[j + k] += m3[k]
-                U[U_ROT_F + 3 * i + k] = f3[k]
-                U[U_ROT_M + 3 * i + k] = m3[k]
+            _add_unit_loads(Fp, Mp, U, j, U_ROT_F + 3 * i, U_ROT_M + 3 * i, f3, m3)
         for i in range(4):
             j = 3 * (7 + i)
             propeller(B, U, i, Vf[j], Vf[j + 1], Vf[j + 2], U[U_CONTROLS + 4 * i + 3],
                       B[B_PDIR + i], rho, f3, m3)
-            for k in range(3):
-                Fp[j + k] += f3[k]
-                Mp[j + k] += m3[k]
-                U[U_PROP_F + 3 * i + k] = f3[k]
-                U[U_PROP_M + 3 * i + k] = m3[k]
+            _add_unit_loads(Fp, Mp, U, j, U_PROP_F + 3 * i, U_PROP_M + 3 * i, f3, m3)
     am_on = B[B_EN_AM] != 0.0
     am0, am1, am2 = B[B_AM], B[B_AM + 1], B[B_AM + 2]
     am3, am4, am5 = B[B_AM + 3], B[B_AM + 4], B[B_AM + 5]
