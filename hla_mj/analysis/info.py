@@ -31,13 +31,22 @@ def vehicle_info(vehicle: Vehicle | None = None, config: str = "unloaded", *,
         payload ``payload_aero`` (container size and coefficients); with
         ``performance`` (free hull only) ``hover_power_hp`` (total and per
         LPU, from a hover trim) and ``control_effectiveness`` (six commands x
-        six body accelerations at hover and at 44 ft/s).
+        six body accelerations at hover and at 44 ft/s); moored: ``mooring`` (the
+        mast and coupling, instead of the performance figures).
     """
     v = vehicle if vehicle is not None else load_vehicle()
     ship = Airship(v, config)
     try:
         out = _info(ship)
-        if performance and ship.hull_free:
+        if ship.mooring is not None:
+            mo = ship.mooring
+            out["mooring"] = {"mast_height_ft": mo.mast_height / units.FT,
+                              "fitting_ft": (mo.fitting_b / units.FT).tolist(), "fitting_type": mo.fitting_type,
+                              "weak_link_break_load_lb": mo.break_load / units.LBF,
+                              "heaviness_lb": mo.heaviness / units.LBF, "lpus": mo.lpus,
+                              "static_lift_lb": ship.static_lift / units.LBF,
+                              "file": str(mo.path) if mo.path else None}
+        elif performance and ship.hull_free:
             out.update(_performance_info(ship))
         return out
     finally:

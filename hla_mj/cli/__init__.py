@@ -80,6 +80,7 @@ SUBCOMMAND_MODULES = (
     "hla_mj.cli.campaign",
     "hla_mj.cli.reproduce",
     "hla_mj.cli.vehicle",
+    "hla_mj.cli.mooring",
 )
 
 #: One example a subcommand (shown at the end of its --help).

@@ -40,6 +40,8 @@ def _cmd_modes(args) -> int:
     args.config = args.config or "unloaded"
     if args.dt is not None and not (1e-4 <= args.dt <= 0.05):
         raise ParameterError(f"--dt: {args.dt:g} s is outside [0.0001, 0.05] s")
+    if args.config == "moored":
+        return _moored_modes(args, vehicle)
     if args.sweep:
         sw = speed_sweep(_parse_sweep(args.sweep), args.config, vehicle=vehicle)
         from hla_mj.paper.fig6 import fig6_trends
@@ -85,6 +87,39 @@ def _cmd_modes(args) -> int:
     return 0
 
 
+def _moored_modes(args, vehicle) -> int:
+    """``--config moored``: modes about a moored equilibrium (riding, or ``--head-to-wind``)."""
+    from hla_mj.analysis.mooring import moored_trim
+    from hla_mj.cli import print_result
+    from hla_mj.core.validation import ParameterError
+    if args.sweep:
+        from hla_mj.analysis.plots_mooring import plot_moored_modes
+        from hla_mj.cli.mooring import sweep_command
+        return sweep_command(args, plot_moored_modes, vehicle=vehicle)
+    if args.wind_ft_s is None:
+        raise ParameterError("--wind-ft-s: required with --config moored (or --sweep, wind speeds)")
+    tr = moored_trim(args.wind_ft_s, args.wind_from_deg, vehicle=vehicle)
+    eq = tr.head_to_wind if args.head_to_wind else tr.riding
+    if eq is None:
+        raise ParameterError("--config moored: no " + ("head-to-wind" if args.head_to_wind else "stable riding")
+                             + f" equilibrium at {args.wind_ft_s:g} ft/s")
+    d = eq.as_dict()
+    res = {"config": "moored", "wind_ft_s": args.wind_ft_s, "wind_from_deg": args.wind_from_deg,
+           "equilibrium": "head_to_wind" if args.head_to_wind else "riding",
+           **{k: d[k] for k in ("heading_deg", "sideslip_deg", "theta_deg", "phi_deg", "stable", "mast_load_lb")},
+           "modes": d["modes"], "constraint_roots_filtered": d["constraint_roots_filtered"]}
+    if args.json:
+        print_result(res, True)
+        return 0
+    print(f"config: moored  wind_ft_s: {args.wind_ft_s:g}  {res['equilibrium']}: sideslip "
+          f"{d['sideslip_deg']:+.2f} deg, {'stable' if d['stable'] else 'unstable'}; "
+          f"{d['constraint_roots_filtered']} coupling roots filtered")
+    for m in d["modes"]:
+        txt = (f"[{m['zeta']:.3g}, {m['omega_rad_s']:.3g}]" if "omega_rad_s" in m else f"({m['inv_T_1_s']:.3g})")
+        print(f"  {m['name']:24} {txt:>18}")
+    return 0
+
+
 def register_cli(sub) -> None:
     """Add ``hla-mj modes`` to the command line."""
     from hla_mj.cli import add_common
@@ -102,4 +137,9 @@ def register_cli(sub) -> None:
                    help="roots with the flight control system closed (hla_mj.control.fcs), same JSON")
     p.add_argument("--controller", default=None, metavar="FILE",
                    help="with --closed-loop: controller TOML (default: the vehicle's controller.toml)")
+    p.add_argument("--wind-ft-s", type=float, default=None,
+                   help="--config moored: steady wind speed, ft/s (--sweep: wind speeds)")
+    p.add_argument("--wind-from-deg", type=float, default=0.0, help="--config moored: wind direction FROM, deg")
+    p.add_argument("--head-to-wind", action="store_true",
+                   help="--config moored: about the head-to-wind equilibrium (default: the riding one)")
     p.set_defaults(func=_cmd_modes)

@@ -36,10 +36,13 @@ Experiment file
 
     [vehicle]
     file = "path/to/vehicle.toml"  # optional; default the built-in BQR
-    config = "unloaded"            # unloaded | loaded | slung | payload-only
+    config = "unloaded"            # unloaded | loaded | slung | payload-only | moored
     overrides = { hull = { cg_below_cv_ft = 10.0 } }   # optional, paper units
 
     [trim]                         # hla_mj.analysis.trim.TrimCondition in paper units
+                                   # (moored: wind_ft_s and wind_from_deg, from north,
+                                   # give the steady wind; the ship starts at its riding
+                                   # equilibrium, hla_mj.analysis.mooring)
     speed_ft_s = 44.0              # also sideslip_deg, climb_ft_s, wind_ft_s,
                                    # wind_from_deg, phi_deg, theta_deg, psi_deg
 
@@ -61,6 +64,12 @@ Experiment file
     direction = "down"             # or [n, e, d], or forward | aft | right | left
     apply_to = ["tail"]            # or "all"; groups hull tail rotor propeller payload
     spatial = "uniform"            # uniform | penetration | four_point
+
+    [[gusts]]                      # a wind shift: the steady wind turns (free flight or moored)
+    type = "wind_shift"
+    angle_deg = 90.0               # positive veers (clockwise seen from above)
+    duration_s = 10.0
+    start_s = 5.0
 
     [turbulence]                   # or [[turbulence]] for several
     model = "dryden"
@@ -106,6 +115,7 @@ import numpy as np
 
 from hla_mj.atmosphere.gusts import SPATIAL_MODES, GustDisturbance, OneMinusCosineGust
 from hla_mj.atmosphere.turbulence import DrydenTurbulence, milspec_scales
+from hla_mj.atmosphere.wind_shift import WindShift
 from hla_mj.core import units
 from hla_mj.core.validation import (
     ParameterError,
@@ -125,6 +135,9 @@ from hla_mj.vehicle.mjcf import CTRL_NAMES
 __all__ = ["Experiment", "Signal", "Controller", "load_experiment", "experiment_from_dict", "resolve_channel", "SIGNAL_TYPES"]
 
 SIGNAL_TYPES = ("step", "pulse", "ramp", "doublet", "sine", "one_minus_cosine")
+#: ``[[gusts]]`` types: a one-minus-cosine gust, or a wind shift (the steady wind's
+#: direction turned by ``angle_deg`` over ``duration_s``: hla_mj.atmosphere.wind_shift).
+GUST_TYPES = ("one_minus_cosine", "wind_shift")
 
 
 # ---------------------------------------------------------------------------- controller hook
@@ -541,8 +554,19 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     dist: list[GustDisturbance] = []
     for i, t in enumerate(_tables(d, "gusts")):
         p = f"gusts[{i}]"
+        kind = get_str(t, "type", p, GUST_TYPES, default="one_minus_cosine")
+        if kind == "wind_shift":
+            _check_keys(t, {"type", "angle_deg", "duration_s", "start_s", "apply_to"}, p)
+            try:
+                dist.append(WindShift(
+                    angle=get_float(t, "angle_deg", p, -360.0, 360.0, unit="deg") * units.DEG,
+                    duration=get_float(t, "duration_s", p, 0.0, 1e4, lo_open=True, unit="s"),
+                    start=get_float(t, "start_s", p, 0.0, 1e5, unit="s", default=0.0),
+                    applies_to=_apply_to(t, p)))
+            except ParameterError as e:
+                raise ParameterError(f"{p}.{e}") from None
+            continue
         _check_keys(t, {"type", "peak_ft_s", "duration_s", "start_s", "direction", "apply_to", "spatial"}, p)
-        get_str(t, "type", p, ("one_minus_cosine",), default="one_minus_cosine")
         direction = t.get("direction", "down")
         if not isinstance(direction, str):
             direction = get_vec(t, "direction", p, 3)

@@ -357,6 +357,18 @@ class Catalogue:
                        "normal contact force of the ground on the container (0 without ground contact)"],
                       [1.0, 1.0, _LB])
 
+        # the mast's coupling (moored)
+        if getattr(ship, "mooring", None) is not None:
+            def mooring(s):
+                F = s.mast_force() * _FLIP                  # NED, the ship's force on the masthead
+                return np.concatenate([F, [np.linalg.norm(F), float(s.moored)]])
+            self._add("mooring", mooring, True,
+                      ["mast_load_north_lb", "mast_load_east_lb", "mast_load_down_lb", "mast_load_total_lb",
+                       "mooring_coupled_nd"],
+                      [f"force of the ship on the masthead, earth {a}" for a in ("north", "east", "down")]
+                      + ["magnitude of the mast load", "nose coupling on (1) or released (0)"],
+                      [_LB] * 4 + [1.0])
+
         # raw MuJoCo state
         nq, nv = m.nq, m.nv
         self._add("mj", lambda s: np.concatenate([s.data.qpos, s.data.qvel, s.data.qacc]), False,
@@ -392,7 +404,7 @@ class Catalogue:
         Groups (see :func:`channel_groups`): ``"basic"``, ``"state"``,
         ``"longitudinal"``, ``"lateral"``, ``"inputs"``, ``"controls"``,
         ``"rotors"``, ``"propellers"``, ``"points"``, ``"wind"``,
-        ``"payload"``, ``"mujoco"``, ``"all"``. ``t_s`` is always first.
+        ``"payload"``, ``"mooring"``, ``"mujoco"``, ``"all"``. ``t_s`` is always first.
         Unknown names raise :class:`ParameterError` with the closest matches.
         """
         if patterns is None:
@@ -445,6 +457,7 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "rotors": src("rotor"), "propellers": src("prop"), "power": src("power"),
         "points": src("point_air", "point_force", "point_moment"), "wind": src("point_wind"),
         "payload": src("cables", "payload_loads", "payload_state", "sling_state"), "mujoco": src("mj"),
+        "mooring": src("mooring"),
         "all": names,
     }
 

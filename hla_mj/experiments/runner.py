@@ -168,7 +168,11 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     ship = Airship(veh, exp.config, ground_contact=exp.ground_contact)
     warnings: list[str] = []
     try:
-        point = trim(ship, exp.trim)
+        if exp.config == "moored":      # on the mast: the riding equilibrium in the trim's wind
+            from hla_mj.analysis.mooring import moored_operating_point
+            point = moored_operating_point(ship, exp.trim)
+        else:
+            point = trim(ship, exp.trim)
         point.apply(ship)
         for i, dm in enumerate(np.flatnonzero(point.limit_margin < 1.0 * units.DEG)):
             warnings.append(f"trim: {CONTROL_NAMES[dm]} is {point.limit_margin[dm] / units.DEG:.2f} deg "
@@ -176,7 +180,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         # disturbances: the trim's steady wind plus the experiment's, anchored now (t = 0)
         dists = [copy.copy(dd) for dd in exp.disturbances]
         turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
-        wf = WindField(point.condition.wind().steady_e, dists + turb)
+        steady = point.condition.wind().steady_e if point.wind_e is None else point.wind_e
+        wf = WindField(steady, dists + turb)
         ship.set_wind(wf)
         for dd in dists + turb:
             if hasattr(dd, "attach"):
@@ -234,6 +239,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         d = ship.data
         k = 0
         t_good = float(d.time)          # time of the last good state
+        moor = _MooringWatch(ship)
         try:
             for k in range(n_steps):
                 t_good = float(d.time)
@@ -246,6 +252,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                     d.ctrl[:] = sched[k]
                 ship.step(1)
                 events.after_step(float(d.time))
+                if moor.on:
+                    moor.update()
                 cl = ship.loads.clipped != 0       # of the step's last (4th RK4) evaluation
                 if cl.any():
                     clip_steps += cl
@@ -296,12 +304,44 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         summary = _summary(exp, recording, row0, point, final, warnings, stop_reason, completed,
                            t_good, wall, k + 1 if completed else k, meta)
         summary["events"] = sorted(events.log, key=lambda e: e["t_s"])
+        if ship.mooring is not None:
+            summary["mooring"] = moor.summary()
         res = Result(recording, summary, point, completed, stop_reason)
         if out is not None:
             _write_products(res, exp, Path(out), capture, ship, warnings, progress)
         return res
     finally:
         ship.close()
+
+
+class _MooringWatch:
+    """Peak mast load over every physics step and the weak link's release (moored runs)."""
+
+    def __init__(self, ship):
+        self.ship = ship
+        self.on = ship.mooring is not None and ship.moored
+        self.peak = float(np.linalg.norm(ship.mast_force())) if self.on else 0.0
+        self.t_peak = float(ship.data.time)
+
+    def update(self) -> None:
+        s = self.ship
+        if not s.moored:
+            self.on = False
+            return
+        f = float(np.linalg.norm(s.mast_force()))
+        if f > self.peak:
+            self.peak, self.t_peak = f, float(s.data.time)
+
+    def summary(self) -> dict:
+        s = self.ship
+        ev = s.break_event
+        if ev is not None and ev["load_N"] > self.peak:
+            self.peak, self.t_peak = ev["load_N"], ev["time_s"]
+        out = {"peak_mast_load_lb": self.peak / units.LBF, "t_peak_s": self.t_peak, "broke": ev is not None,
+               "break_load_setting_lb": s.mooring.break_load / units.LBF, "coupled_at_end": bool(s.moored)}
+        if ev is not None:
+            out.update(break_time_s=ev["time_s"], break_load_lb=ev["load_N"] / units.LBF)
+        return out
 
 
 def mujoco_warning_name(i: int) -> str:

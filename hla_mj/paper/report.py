@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hla_mj.paper.formatting import _mark, _num
+from hla_mj.paper.mooring_section import md_mooring
 from hla_mj.paper.payload_ops import markdown_payload_ops
 from hla_mj.paper.stages import _F4_LABEL, STAGES
 
@@ -114,6 +115,7 @@ def _markdown(r: dict) -> str:
     _md_fig7(r, a)
     _md_fig8(r, a)
     markdown_payload_ops(r, a)
+    md_mooring(r, a, _md_table)
     _md_calibrated(r, a)
     a("## What the model does not capture")
     a("")

@@ -14,6 +14,7 @@ from typing import Callable
 import numpy as np
 
 from hla_mj.paper.formatting import _clean, _num
+from hla_mj.paper.mooring_section import stage_mooring
 from hla_mj.paper.payload_ops import stage_payload_ops
 
 __all__ = ["STAGES", "FIG4_TOLERANCE_FT_S", "FIG5_TOLERANCE_FT_S", "TABLE1_TOLERANCE"]
@@ -44,6 +45,11 @@ _STATE_UNIT = {"u": "ft/s", "v": "ft/s", "p": "deg/s", "r": "deg/s", "phi": "deg
 # ============================================================================ settings
 def _settings(quick: bool) -> dict:
     """Resolution of every part (full or quick)."""
+    from hla_mj.paper.mooring_section import MOORING_SETTINGS
+    return {**_paper_settings(quick), **MOORING_SETTINGS[bool(quick)]}
+
+
+def _paper_settings(quick: bool) -> dict:
     if quick:
         return {"power_speeds_ft_s": list(range(0, 165, 20)), "crosswind_ft_s": list(range(0, 31, 5)),
                 "sweep_ft_s": [0, 35, 70, 105, 140], "fig7_duration_s": 10.0, "fig7_sample_s": 0.2,
@@ -390,6 +396,7 @@ def _run_stage(args) -> tuple[str, dict, float, str | None]:
 STAGES: list[tuple[str, str, Callable]] = [
     ("fig8", "Fig. 8 gust runs + video", _stage_fig8),
     ("payload_ops", "payload release and pickup (beyond the paper)", stage_payload_ops),
+    ("mooring", "mooring (beyond the paper)", stage_mooring),
     ("fig7_slung", "Fig. 7c-d slung steps", _stage_fig7_slung),
     ("fig7_unloaded", "Fig. 7a-b unloaded steps", _stage_fig7_unloaded),
     ("fig4", "Fig. 4 power", _stage_fig4),

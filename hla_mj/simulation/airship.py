@@ -17,6 +17,11 @@ velocity stages and before the accelerations are computed:
    computes are those of the augmented mass matrix in the same step (never
    a force lagged by a step), and ``mjd_transitionFD`` sees it too.
 
+On the mast (``config="moored"``) the nose coupling is an equality
+constraint; the solve then includes it, exactly, with MuJoCo's own reference
+acceleration (:mod:`hla_mj.simulation.constrained`), and the masthead load is
+that constraint force (:meth:`Airship.mast_force`).
+
 Everything goes into ``qfrc_passive`` by assignment (MuJoCo's own passive
 forces are absent from these models: no joint springs or dampers, tendon
 stiffness and damping zero, fluid model off; checked at set-up). Because it
@@ -53,8 +58,10 @@ from hla_mj.forces.payload import payload_forces
 from hla_mj.forces.propeller import propeller_forces
 from hla_mj.forces.rotor import rotor_forces
 from hla_mj.forces.tail import tail_forces, tail_panel_geometry
+from hla_mj.simulation.constrained import augmented_constrained_solve, dense_efc_rows, equality_rows
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
-from hla_mj.vehicle.mjcf import CTRL_NAMES, build_model
+from hla_mj.vehicle.mjcf import CTRL_NAMES, MOORING_EQUALITY, build_model
+from hla_mj.vehicle.mooring import MooringDef, load_mooring
 
 __all__ = ["Airship", "SimulationDiverged", "ComponentLoads"]
 
@@ -120,7 +127,8 @@ class Airship:
     ----------
     vehicle : Vehicle, optional
         Default: the built-in BQR (:func:`hla_mj.vehicle.definition.load_vehicle`).
-    config : {"unloaded", "loaded", "slung", "payload-only"}
+    config : {"unloaded", "loaded", "slung", "payload-only", "moored"}
+        ``moored``: the unloaded vehicle on its mast (see ``mooring``).
     wind : WindField, optional
         Default: calm air.
     aero : bool
@@ -134,7 +142,16 @@ class Airship:
     ground_contact : bool
         Contact of the ground plane with the container and the vehicle
         (:mod:`hla_mj.vehicle.ground`), for operations near the ground
-        (default False: in flight the ground is scenery).
+        (default False: in flight the ground is scenery; always on when moored).
+    mooring : MooringDef, optional
+        ``moored`` only: the mast and coupling (default: the vehicle folder's
+        ``mooring.toml``). Its ballast condition sets the static lift to the
+        weight less the heaviness (weigh-off: the mass properties stay the
+        vehicle's; see :attr:`static_lift`); with ``lpus = "off"`` the rotor and
+        propeller forces are off (their parasite drag stays, it is aerodynamic).
+    weak_link : bool
+        ``moored`` only: release the coupling when the mast load exceeds the
+        weak link's break load (default True; :attr:`break_event` records it).
 
     Examples
     --------
@@ -146,14 +163,25 @@ class Airship:
 
     def __init__(self, vehicle: Vehicle | None = None, config: str = "unloaded",
                  wind: WindField | None = None, *, aero: bool = True, rotors: bool = True,
-                 buoyancy: bool = True, added_mass: bool = True, ground_contact: bool = False):
+                 buoyancy: bool = True, added_mass: bool = True, ground_contact: bool = False,
+                 mooring: MooringDef | None = None, weak_link: bool = True):
         self.vehicle = vehicle if vehicle is not None else load_vehicle()
         self.config = config
-        self.ground_contact = bool(ground_contact)
-        self.model = build_model(self.vehicle, config, ground_contact=self.ground_contact)
+        self.mooring = None
+        if config == "moored":
+            self.mooring = mooring if mooring is not None else load_mooring(self.vehicle)
+            if self.mooring.lpus == "off":
+                rotors = False
+        self.ground_contact = bool(ground_contact) or self.mooring is not None
+        self.model = build_model(self.vehicle, config, ground_contact=self.ground_contact,
+                                 mooring=self.mooring)
         self.data = mujoco.MjData(self.model)
         self.enable = {"aero": aero, "rotors": rotors, "buoyancy": buoyancy,
                        "added_mass": added_mass}
+        #: Whether the weak link parts the coupling above its break load.
+        self.weak_link = bool(weak_link)
+        #: ``None``, or ``{"time_s", "load_N"}`` once the weak link has parted.
+        self.break_event: dict | None = None
         self._check_model()
         self._setup()
         self.set_wind(wind if wind is not None else WindField())
@@ -252,6 +280,15 @@ class Airship:
         # Vehicle (hull subtree) c.g. in hull FLU axes: constant for the rigid tree.
         R = self.data.xmat[self.hull_id].reshape(3, 3)
         self.cg_flu = R.T @ (self.data.subtree_com[self.hull_id] - self.data.xpos[self.hull_id])
+        # The mast's coupling (moored): an equality constraint solved with the apparent mass.
+        self._eq_id = -1
+        self._eq_rows = np.zeros(0, dtype=int)
+        self._mast_lam = np.zeros(3)
+        if self.mooring is not None:
+            self._eq_id = int(m.equality(MOORING_EQUALITY).id)
+            # Weigh-off: the static lift is set to the weight less the heaviness.
+            weight = float(m.body_subtreemass[self.hull_id]) * v.g
+            self._buoy = weight - self.mooring.heaviness
 
     def set_wind(self, wind: WindField) -> None:
         """Replace the wind field."""
@@ -350,8 +387,11 @@ class Airship:
         if self.payload_free:
             self._payload_and_cables(m, d, qf)
 
-        # 4. added mass: exact solve with the augmented mass matrix
-        if en["added_mass"] and self.hull_free:
+        # 4. added mass: exact solve with the augmented mass matrix (with the
+        #    mast's coupling in it while it is active)
+        if self._eq_id >= 0 and d.eq_active[self._eq_id]:
+            self._constrained_solve(m, d, qf, R)
+        elif en["added_mass"] and self.hull_free:
             self._added_mass_solve(m, d, qf, R)
         d.qfrc_passive[:] = qf
 
@@ -379,16 +419,36 @@ class Airship:
         qf -= T @ J
 
     def _added_mass_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
-        a = self.hull_dof
-        A = self._A
-        am = self._am
-        A[a:a + 3, a:a + 3] = (R * am[:3]) @ R.T       # R M11 R^T; the rotational block is constant
-        f = qf - d.qfrc_bias + d.qfrc_applied
-        if d.xfrc_applied.any():
-            f = f + self._xfrc_generalized(m, d)
+        A = self._update_A(R)
+        f = self._smooth_force(m, d, qf)
         mujoco.mj_fullM(m, d, self._M)
         qacc = np.linalg.solve(self._M + A, f)
         qf -= A @ qacc
+
+    def _update_A(self, R: np.ndarray) -> np.ndarray:
+        a = self.hull_dof
+        A = self._A
+        A[a:a + 3, a:a + 3] = (R * self._am[:3]) @ R.T   # R M11 R^T; the rotational block is constant
+        return A
+
+    def _smooth_force(self, m, d, qf: np.ndarray) -> np.ndarray:
+        f = qf - d.qfrc_bias + d.qfrc_applied
+        if d.xfrc_applied.any():
+            f = f + self._xfrc_generalized(m, d)
+        return f
+
+    def _constrained_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
+        """The augmented-mass solve with the mast's coupling (hla_mj.simulation.constrained)."""
+        rows = equality_rows(d, self._eq_id)
+        self._eq_rows = rows
+        A = self._update_A(R) if self.enable["added_mass"] else np.zeros_like(self._A)
+        f = self._smooth_force(m, d, qf)
+        mujoco.mj_fullM(m, d, self._M)
+        J = dense_efc_rows(m, d, rows)
+        qacc, lam = augmented_constrained_solve(self._M + A, f, J, d.efc_aref[rows])
+        self._mast_lam[:] = lam
+        self._f_smooth = f      # every force but the coupling's (moored statics read it)
+        qf += J.T @ lam - A @ qacc
 
     def _xfrc_generalized(self, m, d) -> np.ndarray:
         out = self._xfrc_tmp
@@ -413,12 +473,18 @@ class Airship:
         m, d = self.model, self.data
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         n_bad = bad.number
+        watch = self._eq_id >= 0 and self.weak_link
         for _ in range(n):
             t = d.time
             mujoco.mj_step(m, d)
             if bad.number != n_bad:
                 raise SimulationDiverged(f"simulation diverged at t = {t:.3f} s (MuJoCo: bad "
                                          f"accelerations; state reset)", t, self.flight_state())
+            if watch and d.eq_active[self._eq_id]:
+                load = float(np.linalg.norm(self.mast_force()))
+                if load > self.mooring.break_load:
+                    self.release_mooring()
+                    self.break_event = {"time_s": float(d.time), "load_N": load}
         mujoco.mj_kinematics(m, d)
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
                 np.max(np.abs(d.qvel)) > 1e4:
@@ -429,6 +495,61 @@ class Airship:
         """Back to the initial state (time 0), the sling attached."""
         self._sling_attached = self.payload_free
         self.set_state(self.initial_state)
+        if self._eq_id >= 0:
+            self.break_event = None
+
+    # the mast ------------------------------------------------------------------
+    @property
+    def moored(self) -> bool:
+        """Whether the nose coupling is on (``False`` once released or without a mast)."""
+        return self._eq_id >= 0 and bool(self.data.eq_active[self._eq_id])
+
+    def release_mooring(self) -> None:
+        """Release the nose coupling now (breakaway or unmooring); the ship flies on free.
+
+        Sets ``MjData.eq_active`` off (the model is not rebuilt) and recomputes
+        the forces, so no constraint force acts from this instant on.
+        """
+        if self._eq_id < 0:
+            raise ValueError("this configuration has no mast (config='moored' has)")
+        self.data.eq_active[self._eq_id] = 0
+        self._mast_lam[:] = 0.0
+        self._eq_rows = np.zeros(0, dtype=int)
+        mujoco.mj_forward(self.model, self.data)
+
+    def mast_force(self) -> np.ndarray:
+        """The force the ship puts on the masthead, N, world axes (MuJoCo: x north, y west, z up).
+
+        From the last force evaluation: the augmented solve's constraint force
+        plus any share MuJoCo's solver gave the coupling's rows (non-zero only
+        while a ground contact acts). Zero when released.
+        """
+        if not self.moored or len(self._eq_rows) == 0:
+            return np.zeros(3)
+        d = self.data
+        return -(self._mast_lam + d.efc_force[self._eq_rows])
+
+    @property
+    def static_lift(self) -> float:
+        """The buoyant force applied at the c.v., N (moored: weight less heaviness)."""
+        return float(self._buoy)
+
+    def mechanical_energy(self) -> float:
+        """Kinetic energy with the apparent mass plus the potential of weight and static lift, J.
+
+        ``0.5 qvel^T (M + A) qvel + sum m_i g z_i - B z_cv`` (z up, from the ground);
+        conserved by the coupling and the Kirchhoff terms when aerodynamics and
+        rotors are off.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_fullM(m, d, self._M)
+        A = self._update_A(d.xmat[self.hull_id].reshape(3, 3)) if (self.enable["added_mass"] and
+                                                                    self.hull_free) else 0.0 * self._A
+        T = 0.5 * d.qvel @ (self._M + A) @ d.qvel
+        V = float(np.sum(m.body_mass * d.xipos[:, 2])) * self.vehicle.g
+        if self.enable["buoyancy"]:
+            V -= self._buoy * float(d.xpos[self.hull_id][2])
+        return float(T + V)
 
     def get_state(self) -> np.ndarray:
         """Full physics state (MuJoCo ``mjSTATE_FULLPHYSICS`` plus ctrl)."""

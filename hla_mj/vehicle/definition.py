@@ -28,7 +28,7 @@ from hla_mj.forces.mixer import MixerParams
 __all__ = ["CONFIGURATIONS", "Vehicle", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
            "default_vehicle_path", "models_dir"]
 
-CONFIGURATIONS = ("unloaded", "loaded", "slung", "payload-only")
+CONFIGURATIONS = ("unloaded", "loaded", "slung", "payload-only", "moored")
 
 
 def models_dir() -> Path:

@@ -18,6 +18,14 @@ then it shapes the configuration:
     the hull fixed in the world (held in steady flight; the flight speed
     comes from the wind), the payload on its cables (the paper's Table 2,
     line d).
+``moored``
+    the unloaded vehicle on its mast (:mod:`hla_mj.vehicle.mooring`): a world
+    body ``mast`` with a visible column and the ``masthead`` site, a hull site
+    ``mooring_fitting``, and the nose coupling as an equality constraint
+    ``mooring`` (a ball: ``connect`` between the two sites) that can be
+    released at run time (``MjData.eq_active``) without rebuilding; the ground
+    plane takes contacts with the hull, LPU and tail geoms
+    (:func:`hla_mj.vehicle.ground.enable_ground_contact`, always on when moored).
 
 It also adds the ``ctrl`` channels read by the callbacks: the six mixer
 commands, the 16 direct controls and six gust inputs (see :data:`CTRL_NAMES`).
@@ -38,7 +46,14 @@ from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
 __all__ = ["CTRL_NAMES", "GUST_NAMES", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
-           "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M"]
+           "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M", "add_mast", "MOORING_EQUALITY"]
+
+#: Name of the nose coupling's equality constraint in the moored model.
+MOORING_EQUALITY = "mooring"
+#: The coupling's constraint reference (time constant s, damping ratio): MuJoCo's
+#: default; with the exact augmented solve (hla_mj.simulation.constrained) it sets
+#: only how fast a drift off the masthead is pulled back (roots near -53 1/s).
+MOORING_SOLREF = (0.02, 1.0)
 
 #: Gust input channels, m/s, body axes (x fwd, y right, z down) at the hull
 #: (hull, rotors and propellers) and at the tail panels.
@@ -86,7 +101,8 @@ def _quat_of_pitch(theta: float) -> list:
 
 
 def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True,
-               altitude_m: float = INITIAL_ALTITUDE_M, ground_contact: bool = False) -> mujoco.MjSpec:
+               altitude_m: float = INITIAL_ALTITUDE_M, ground_contact: bool = False,
+               mooring=None) -> mujoco.MjSpec:
     """The vehicle's MjSpec for a configuration, every number from ``vehicle``.
 
     Parameters
@@ -96,15 +112,24 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     scene : bool
         Include the environment (ground, sky, light) of ``scene.xml``.
     altitude_m : float
-        Initial height of the hull c.v. above the ground, m.
+        Initial height of the hull c.v. above the ground, m (``moored``: set by
+        the mast, the fitting at the masthead with the hull level).
     ground_contact : bool
         Contact between the ground plane and the container and vehicle
-        (:func:`hla_mj.vehicle.ground.enable_ground_contact`); off in flight.
+        (:func:`hla_mj.vehicle.ground.enable_ground_contact`); off in flight,
+        always on when ``moored``.
+    mooring : MooringDef, optional
+        ``moored`` only; default the vehicle folder's (:func:`~hla_mj.vehicle.mooring.load_mooring`).
     """
     if config not in CONFIGURATIONS:
         raise ParameterError(f"config: {config!r} is not one of {list(CONFIGURATIONS)}")
     spec = mujoco.MjSpec.from_file(str(scene_path(vehicle) if scene else mjcf_path(vehicle)))
     spec.modelname = f"{vehicle.name} ({config})"
+    if config == "moored":
+        if mooring is None:
+            from hla_mj.vehicle.mooring import load_mooring
+            mooring = load_mooring(vehicle)
+        altitude_m = mooring.mast_height - float(flip_yz(mooring.fitting_b)[2])
 
     opt = spec.option
     opt.timestep = vehicle.timestep
@@ -117,7 +142,7 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     _set_lpus(spec, vehicle)
     _set_payload(spec, vehicle, altitude_m)
 
-    if config == "unloaded":
+    if config in ("unloaded", "moored"):
         _delete_cables(spec)
         spec.delete(spec.body("payload"))
     elif config == "loaded":
@@ -126,6 +151,9 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
         _add_payload_body(spec, spec.body("hull"), vehicle, rigid=True, altitude_m=altitude_m)
     elif config == "payload-only":
         spec.delete(spec.joint("hull_free"))
+    if config == "moored":
+        add_mast(spec, vehicle, mooring)
+        ground_contact = True          # a ship that drops its tail touches the ground
 
     if ground_contact:
         if not scene:
@@ -342,6 +370,37 @@ def _delete_cables(spec: mujoco.MjSpec) -> None:
     for t in list(spec.tendons):
         if t.name.startswith("cable_"):
             spec.delete(t)
+
+
+def add_mast(spec: mujoco.MjSpec, vehicle: Vehicle, mooring) -> None:
+    """Put the mast in the world and couple the hull's nose fitting to it.
+
+    The masthead is at world ``(0, 0, mast_height)``; the hull (already in the
+    spec) is moved so that its fitting sits there with the hull level, heading
+    north. Adds the world body ``mast`` (column geom, visual only: contype 0,
+    so a ship pitched nose down passes through it; the ground is what the
+    tail and LPUs touch), the site ``masthead``, the hull site
+    ``mooring_fitting`` and the equality :data:`MOORING_EQUALITY` (``connect``
+    between the two sites: a ball joint at the masthead, free in yaw, pitch
+    and roll; active at start).
+    """
+    h = float(mooring.mast_height)
+    fit = np.asarray(flip_yz(mooring.fitting_b), dtype=float)
+    spec.body("hull").pos = [-fit[0], -fit[1], h - fit[2]]
+    spec.body("hull").add_site(name="mooring_fitting", pos=fit.tolist(), size=[0.6, 0, 0],
+                               rgba=[0.9, 0.2, 0.1, 1.0], group=4)
+    mast = spec.worldbody.add_body(name="mast", pos=[0.0, 0.0, 0.0])
+    r = 0.5 * float(mooring.mast_diameter)
+    mast.add_geom(name="mast_column", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                  fromto=[0.0, 0.0, 0.0, 0.0, 0.0, h - 2.0 * r], size=[r, 0.0, 0.0],
+                  rgba=[0.55, 0.3, 0.2, 1.0], contype=0, conaffinity=0, group=1)
+    mast.add_geom(name="mast_head", type=mujoco.mjtGeom.mjGEOM_SPHERE, pos=[0.0, 0.0, h - r],
+                  size=[1.2 * r, 0.0, 0.0], rgba=[0.3, 0.3, 0.3, 1.0], contype=0, conaffinity=0, group=1)
+    mast.add_site(name="masthead", pos=[0.0, 0.0, h], size=[0.6, 0, 0], group=4)
+    eq = spec.add_equality(name=MOORING_EQUALITY, type=mujoco.mjtEq.mjEQ_CONNECT,
+                           objtype=mujoco.mjtObj.mjOBJ_SITE, name1="mooring_fitting", name2="masthead")
+    eq.active = True
+    eq.solref = list(MOORING_SOLREF)
 
 
 def _add_ctrl_channels(spec: mujoco.MjSpec) -> None:
