@@ -369,7 +369,7 @@ def test_contact_apparent_mass_error(vehicle):
     contacts in the moored scene) and pushes the ship up."""
     from hla_mj.analysis.mooring import lowest_point, place_on_mast
     ship = Airship(vehicle, "moored")
-    for deg in np.arange(18.0, 25.0, 0.05):          # just touching
+    for deg in np.arange(12.0, 25.0, 0.05):          # just touching
         place_on_mast(ship, 0.0, np.radians(deg), 0.0)
         if lowest_point(ship)[0] < -0.01:
             break

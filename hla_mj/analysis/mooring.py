@@ -102,9 +102,13 @@ def lowest_point(ship: Airship) -> tuple[float, str]:
             continue
         R = d.geom_xmat[g].reshape(3, 3)
         s = m.geom_size[g]
-        t = m.geom_type[g]
+        t = mujoco.mjtGeom(int(m.geom_type[g]))
         c = d.geom_xpos[g][2]
-        if t == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        if t == mujoco.mjtGeom.mjGEOM_MESH:
+            k = int(m.geom_dataid[g])
+            v = m.mesh_vert[m.mesh_vertadr[k]:m.mesh_vertadr[k] + m.mesh_vertnum[k]]
+            z = c + float(np.min(v @ R[2]))
+        elif t == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
             z = c - math.sqrt(float(np.sum((R[2] * s) ** 2)))
         elif t == mujoco.mjtGeom.mjGEOM_BOX:
             z = c - float(np.sum(np.abs(R[2]) * s))

@@ -42,9 +42,9 @@ solve, so a contact impulse sees ``M`` only, not the apparent mass (and, when a
 contact acts, MuJoCo's solver shares the contact's effect with the equality
 rows, whose force ``efc_force`` then is added to ``lam`` for the mast load).
 This is the one place the apparent mass is inexact: the acceleration a contact
-force produces is ``M^-1 J_c^T f_c`` instead of ``(M + A)^-1 J_c^T f_c``, 1.26 times
+force produces is ``M^-1 J_c^T f_c`` instead of ``(M + A)^-1 J_c^T f_c``, 1.27 times
 too large (norm) for the envelope touching the ground with the ship pitched
-21 deg nose up on the mast (measured in
+17 deg nose up on the mast (measured in
 ``tests/test_mooring.py::test_contact_apparent_mass_error``). A touchdown impulse
 is therefore over-effective by up to the ratio of the augmented to the bare mass
 in the contact's direction (at most 1.7 for heave of this hull).
