@@ -91,12 +91,14 @@ EXAMPLES = {
     "crossfeed": "hla-mj crossfeed --config loaded --speeds 44,100,140",
     "crosswind": "hla-mj crosswind --config loaded --plot fig5.png",
     "modes": "hla-mj modes --config unloaded --speed 44 --compare-paper\n"
+             "hla-mj modes --config moored --wind-ft-s 30 --head-to-wind\n"
              "hla-mj modes --sweep 0:140:10 --plot fig6.png\nhla-mj modes --closed-loop --config slung",
     "simulate": "hla-mj simulate examples/experiments/fig8_open_loop.toml --out runs/fig8 --video",
     "channels": "hla-mj channels --config slung 'payload_*'",
     "reproduce": "hla-mj reproduce --out report\nhla-mj reproduce --out report_quick --quick",
     "campaign": "hla-mj campaign examples/campaigns/tail_trade.toml --out runs/tail --workers 2",
     "vehicle": "hla-mj vehicle show examples/vehicles/bqr_260ft.toml --only derived",
+    "moor": "hla-mj moor --wind-ft-s 30 --json\nhla-mj moor --sweep 0:60:10 --plot mast_load.png",
 }
 
 

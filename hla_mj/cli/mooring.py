@@ -36,11 +36,15 @@ def _cmd_moor(args) -> int:
         from hla_mj.analysis.mooring import yaw_loop_check
         res["head_to_wind_yaw_loop"] = yaw_loop_check(tr)
     if not args.json:
-        res = {k: v for k, v in res.items() if k != "equilibria"}
-        res["equilibria"] = [f"sideslip {e['sideslip_deg']:+.2f} deg, heading {e['heading_deg']:.2f}, "
-                             f"theta {e['theta_deg']:+.2f}, phi {e['phi_deg']:+.2f}, "
-                             f"mast load {e['mast_load_lb']['total']:.0f} lb, "
-                             f"{'stable' if e['stable'] else 'unstable'}" for e in tr.as_dict()["equilibria"]]
+        eqs = res.pop("equilibria")
+        print_result(res, False)
+        print("equilibria:")
+        print(f"  {'sideslip_deg':>12} {'heading_deg':>11} {'theta_deg':>9} {'phi_deg':>8} "
+              f"{'mast_load_total_lb':>18}  stability")
+        for e in eqs:
+            print(f"  {e['sideslip_deg']:12.2f} {e['heading_deg']:11.2f} {e['theta_deg']:9.2f} {e['phi_deg']:8.2f} "
+                  f"{e['mast_load_lb']['total']:18.0f}  {'stable' if e['stable'] else 'unstable'}")
+        return 0 if tr.converged else 1
     print_result(res, args.json)
     return 0 if tr.converged else 1
 
