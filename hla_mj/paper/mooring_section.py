@@ -139,7 +139,8 @@ def md_mooring(r: dict, a, md_table) -> None:
         wv = next((m for m in s.get("riding_modes", []) if m["name"] == "weathervane"), {})
         hd = [m for m in s.get("head_to_wind_modes", []) if m["name"].startswith("weathervane")]
         div = max((m["real_1_s"] for m in hd), default=None)
-        rows.append([_num(s["wind_ft_s"], "g"), _num(s.get("sideslip_deg"), ".2f"), _num(s.get("theta_deg"), ".2f"),
+        calm = s["wind_ft_s"] <= 0           # still air: the heading and sideslip are neutral
+        rows.append([_num(s["wind_ft_s"], "g"), "-" if calm else _num(s.get("sideslip_deg"), ".2f"), _num(s.get("theta_deg"), ".2f"),
                      _num(s.get("phi_deg"), ".2f"), _num(L.get("downwind"), ".0f"), _num(L.get("crosswind"), ".0f"),
                      _num(L.get("up"), ".0f"), _num(L.get("total"), ".0f"),
                      (f"[{wv['zeta']:.2f}, {wv['omega_rad_s']:.3f}]" if "omega_rad_s" in wv else "-"),
