@@ -192,3 +192,13 @@ def test_experiment_flies_a_partial_vehicle_file(tmp_path):
     finally:
         ship.close()
     assert res.point.summary()["power_hp"]["total"] == pytest.approx(ref, rel=1e-6)
+
+
+def test_volume_check_names_the_exponent(vehicle):
+    """A given exponent that does not hold the volume: the error gives the one that does
+    (closed form: that exponent's profile holds the volume)."""
+    import re
+    with pytest.raises(ParameterError, match=r"n = ([\d.]+) holds it") as e:
+        vehicle.with_overrides({"hull": {"length_ft": 260.0, "profile_exponent": 2.5005}})
+    n = float(re.search(r"n = ([\d.]+) holds it", str(e.value)).group(1))
+    assert hull_volume(260.0, 103.0, n) == pytest.approx(1.5e6, rel=1e-4)

@@ -120,7 +120,19 @@ def _cmd_crossfeed(args) -> int:
         raise ParameterError(f"--speeds: expected comma-separated numbers (ft/s), got {args.speeds!r}") from None
     res = crossfeed_sweep(load_vehicle(args.vehicle), args.config, ratios, speeds,
                           show_progress=None if not args.json else False)
-    print_result(res, args.json)
+    if args.json:
+        print_result(res, True)
+        return 0
+    from hla_mj.cli.text import render, table
+    head = {k: v for k, v in res.items() if k not in ("power_hp", "rotor_power_hp", "propeller_power_hp",
+                                                      "ratios", "speeds_ft_s", "best_ratio", "failures")}
+    print(render(head))
+    for key in ("power_hp", "rotor_power_hp", "propeller_power_hp"):
+        print(f"{key} (rows: speed, ft/s; columns: crossfeed ratio):")
+        print(table([[s, *row] for s, row in zip(res["speeds_ft_s"], res[key])],
+                    ["speed_ft_s", *(f"{r:g}" for r in res["ratios"])], "  "))
+    print(render({"best_ratio": dict(zip((f"{s:g}_ft_s" for s in res["speeds_ft_s"]), res["best_ratio"])),
+                  "failures": res["failures"]}))
     return 0
 
 

@@ -59,7 +59,8 @@ def _paper_settings(quick: bool) -> dict:
     return {"power_speeds_ft_s": list(range(0, 165, 5)), "crosswind_ft_s": list(range(0, 31, 2)),
             "sweep_ft_s": list(range(0, 141, 10)), "fig7_duration_s": 60.0, "fig7_sample_s": 0.1,
             "fig8_duration_s": 60.0, "quick": False,
-            "video": {"enabled": True, "width": 960, "height": 540, "fps": 12.0, "speed": 3.0}}
+            # the hd preset (1280 x 720, 2x multisampling) at 12 frames/s, 3 times real time
+            "video": {"enabled": True, "preset": "hd", "fps": 12.0, "speed": 3.0}}
 
 
 def _vehicle(path):

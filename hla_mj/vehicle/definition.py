@@ -233,8 +233,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     if abs(v_prof / V - 1.0) > 0.005:
         raise ParameterError(
             f"hull.profile_exponent: {n_prof:g} gives a profile volume of {v_prof / units.FT3:.4g} ft^3, "
-            f"more than 0.5 % from hull.volume_ft3 = {V / units.FT3:.4g} ft^3; choose the exponent "
-            f"that matches the volume")
+            f"more than 0.5 % from hull.volume_ft3 = {V / units.FT3:.4g} ft^3; {_exponent_hint(L, D, V)}")
     m_h = (get_float(h, "weight_lb", "hull", 1.0, 1e7, unit="lb")
            + get_float(h, "systems_weight_lb", "hull", 0.0, 1e6, unit="lb")) * units.LBM
     cg_below = get_float(h, "cg_below_cv_ft", "hull", -0.5 * D / units.FT, 0.5 * D / units.FT, unit="ft") * units.FT
@@ -317,6 +316,16 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
                   timestep=dt, integrator=integ, weight_includes_gas=includes_gas)
     object.__setattr__(veh, "components", _component_params(raw))
     return veh
+
+
+def _exponent_hint(L: float, D: float, V: float) -> str:
+    """What to write for hull.profile_exponent so that the profile holds V."""
+    from hla_mj.core.geometry import profile_exponent_for_volume
+    try:
+        n = profile_exponent_for_volume(L, D, V)
+    except ValueError as e:
+        return f"{e} ft^3: change hull.volume_ft3 or hull.diameter_ft"
+    return f"n = {n:.5g} holds it (or write profile_exponent = \"derived\", or leave it out)"
 
 
 def _check_rotor_clearance(raw: Mapping[str, Any], lpu: "LPUDef", L: float, D: float,
