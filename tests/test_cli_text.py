@@ -70,3 +70,11 @@ def test_help_has_description_example_and_defaults(capsys):
         main(["--version"])
     assert hla_mj.__version__ in capsys.readouterr().out
     assert "``" not in ap.format_help()
+
+
+def test_config_narrows_compare_paper(capsys):
+    """modes --compare-paper --config loaded compares Table 2's line b only (the loaded
+    vehicle), instead of ignoring --config."""
+    assert main(["modes", "--compare-paper", "--config", "loaded"]) == 0
+    lines = [ln.split()[0] for ln in capsys.readouterr().out.splitlines()[1:] if ln[:1] in "abcde"]
+    assert lines and set(lines) == {"b"}
