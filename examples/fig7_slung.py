@@ -19,7 +19,7 @@ Usage::
 
 Writes ``fig7_slung.png`` (theta, both steps) and ``fig7_slung_lateral.png``
 into ``out/`` (current folder) by default and prints the comparison (about a
-minute: two 60-s nonlinear runs; ``--quick``: 10 s each, a smoke test).
+minute: two 60-s nonlinear runs; ``--quick``: 5 s each, a smoke test).
 """
 from __future__ import annotations
 
@@ -95,7 +95,7 @@ def main(argv: list[str]) -> int:
     out = Path(argv[1]) if len(argv) > 1 else Path("out")
     out.mkdir(parents=True, exist_ok=True)
     vehicle = load_vehicle(argv[2]) if len(argv) > 2 else None
-    res = fig7_comparison(STEPS_DEG, config="slung", duration_s=10.0 if quick else 60.0, vehicle=vehicle,
+    res = fig7_comparison(STEPS_DEG, config="slung", duration_s=5.0 if quick else 60.0, vehicle=vehicle,
                           extra_states=LATERAL)
     p1 = plot_fig7(res, out / "fig7_slung.png")
     p2 = plot_lateral(res, STEPS_DEG[-1], out / "fig7_slung_lateral.png")

@@ -24,10 +24,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(Path("out") / "fig8"), help="output folder")
     ap.add_argument("--video", action="store_true", help="also write the open-loop video")
-    ap.add_argument("--quick", action="store_true", help="8-s runs of the same experiments (a smoke test)")
+    ap.add_argument("--quick", action="store_true", help="6-s runs of the same experiments (a smoke test)")
     args = ap.parse_args()
     if args.quick:
-        runs = {"open_loop": fig8_table(False, 8.0), "closed_loop": fig8_table(True, 8.0)}
+        runs = {"open_loop": fig8_table(False, 6.0), "closed_loop": fig8_table(True, 6.0)}
     else:
         runs = {"open_loop": HERE / "experiments" / "fig8_open_loop.toml",
                 "closed_loop": HERE / "experiments" / "fig8_closed_loop.toml"}
