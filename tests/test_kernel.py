@@ -416,3 +416,11 @@ def test_step_batch_equals_single_steps_and_reports_the_divergence_time():
     with pytest.raises(SimulationDiverged) as e:
         a.step(10)
     assert e.value.time_s == t0
+
+
+def test_moored_vehicle_uses_the_reference_and_says_so():
+    """The mast's coupling (the constrained augmented solve) is the reference's alone: a
+    moored vehicle asked for the kernel warns, naming it, and runs the reference."""
+    with pytest.warns(RuntimeWarning, match="mast"):
+        ship = Airship(config="moored")
+    assert ship.kernel == "reference"
