@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -117,7 +116,7 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     The embedded cluster starts worker processes by ``spawn``: a script that
     calls this at its top level needs the ``if __name__ == "__main__":`` guard.
     """
-    from tqdm import tqdm
+    from hla_mj.core.progress import progress_bar
     t0 = time.perf_counter()
     camp = load_campaign(campaign) if isinstance(campaign, (str, Path)) else campaign
     keep = camp.histories if histories is None else bool(histories)
@@ -133,8 +132,7 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
         tasks = [{"run_id": r.run_id, "point": r.point, "sample": r.sample, "case": camp.case(r),
                   "base_dir": str(camp.base_dir), "metrics": metrics, "simulate": camp.simulates,
                   "histories": keep} for r in todo]
-        bar = tqdm(total=len(todo), desc=camp.name, unit="run", file=sys.stderr, dynamic_ncols=True,
-                   disable=(not sys.stderr.isatty()) if progress is None else not progress)
+        bar = progress_bar(len(todo), camp.name, progress, unit="run")
         try:
             with dask_session(workers, scheduler, client) as c:
                 for i, got, err in as_finished(c, execute_run, tasks, f"{camp.name}-run"):
