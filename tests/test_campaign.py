@@ -246,6 +246,21 @@ def test_event_time_metric_reads_the_event_log(client, tmp_path):
     assert df["liftoff_s"].isna().all()          # the container hangs in the air: no lift-off
 
 
+def test_summary_field_metric():
+    """A summary metric reads a number at a dotted field of the run summary (a moored run's
+    mooring.peak_mast_load_lb), a flag as 1/0; a missing field names the closest one."""
+    from types import SimpleNamespace
+    from hla_mj.experiments.campaign import metric_value
+    from hla_mj.experiments.campaign.metrics import metric_from_table
+    res = SimpleNamespace(summary={"mooring": {"peak_mast_load_lb": 17304.1, "broke": True}})
+    load = metric_from_table("load_lb", {"kind": "summary", "field": "mooring.peak_mast_load_lb"})
+    broke = metric_from_table("broke", {"kind": "summary", "field": "mooring.broke"})
+    assert metric_value(load, res) == 17304.1 and metric_value(broke, res) == 1.0
+    bad = metric_from_table("x", {"kind": "summary", "field": "mooring.peak_mast_lod_lb"})
+    with pytest.raises(ParameterError, match="did you mean 'peak_mast_load_lb'"):
+        metric_value(bad, res)
+
+
 def test_mode_metric_and_vehicle_override(client, tmp_path):
     """A mode metric trims and linearizes the run's own vehicle: a larger tail (vehicle
     override by dotted path) damps the pitch mode more; a campaign of mode metrics only

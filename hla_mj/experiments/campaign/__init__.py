@@ -69,8 +69,8 @@ time ``|change|`` exceeds ``threshold``, or with ``event = "liftoff"`` the
 first time the run logged that event, :mod:`hla_mj.experiments.events`; NaN
 if never), ``summary`` (a
 number at a dotted ``field`` of the run's ``summary.json``, e.g.
-``channels.theta_deg.peak_abs_delta`` or, once mooring exists, its mast
-load), ``mode`` (trim and linearize the run's vehicle at its trim condition:
+``channels.theta_deg.peak_abs_delta`` or a moored run's
+``mooring.peak_mast_load_lb``; a true/false field counts 1/0), ``mode`` (trim and linearize the run's vehicle at its trim condition:
 ``mode = "pitch"``, ``quantity`` zeta | omega_rad_s | inv_T_1_s | real_1_s |
 period_s). A campaign whose metrics are all ``mode`` does not simulate.
 

@@ -176,7 +176,9 @@ def metric_value(m: Metric, res, modes=None) -> float:
                                      f"(at {p!r}{did_you_mean(p, keys)})")
         if cur is None:
             return math.nan
-        if isinstance(cur, bool) or not isinstance(cur, (int, float)):
+        if isinstance(cur, bool):         # a flag (the weak link broke): 1 or 0
+            return float(cur)
+        if not isinstance(cur, (int, float)):
             raise ParameterError(f"outputs.{m.name}.field: {m.field!r} is not a number ({cur!r})")
         return float(cur)
     rec = res.recording
