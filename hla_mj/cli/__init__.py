@@ -47,7 +47,8 @@ def add_common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
     p.add_argument("--vehicle", default=None, metavar="FILE",
                    help="vehicle TOML file, may extend another (default: the built-in BQR)")
     p.add_argument("--config", default="unloaded", choices=CONFIGURATIONS,
-                   help="configuration: hull and LPUs; payload rigid; payload on its cables; payload under a held hull")
+                   help="vehicle configuration (unloaded: hull and LPUs; loaded: payload rigid; slung: payload "
+                        "on its cables; payload-only: payload under a held hull; the others: README)")
     if json_flag:
         p.add_argument("--json", action="store_true", help="print JSON")
 

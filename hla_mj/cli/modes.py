@@ -126,6 +126,9 @@ def register_cli(sub) -> None:
     p = sub.add_parser("modes", help="characteristic roots and modes (Table 2, Fig. 6)")
     add_common(p)
     p.set_defaults(config=None)   # unloaded; with --compare-paper, given: only that configuration's lines
+    for a in p._actions:
+        if a.dest == "config":
+            a.help += " (default: unloaded; with --compare-paper, given: only its Table 2 lines)"
     p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s")
     p.add_argument("--dt", type=float, default=None, help="physics timestep, s (roots do not depend on it)")
     p.add_argument("--compare-paper", action="store_true", help="side-by-side Table 2, cells marked")
