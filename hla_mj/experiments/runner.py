@@ -76,7 +76,8 @@ class _Progress:
         if not force and now - self.last < 0.25:
             return
         self.last = now
-        self.bar.n = min(max(t, 0.0), self.bar.total)
+        n = min(max(t, 0.0), self.bar.total)
+        self.bar.n = self.bar.total if self.bar.total - n < 1e-6 else n      # the steps' float sum
         el = now - self.t0
         self.bar.set_postfix_str(f"{t / el if el > 0 else 0.0:.2f}x real time", refresh=False)
         self.bar.refresh()
