@@ -202,3 +202,23 @@ def test_volume_check_names_the_exponent(vehicle):
         vehicle.with_overrides({"hull": {"length_ft": 260.0, "profile_exponent": 2.5005}})
     n = float(re.search(r"n = ([\d.]+) holds it", str(e.value)).group(1))
     assert hull_volume(260.0, 103.0, n) == pytest.approx(1.5e6, rel=1e-4)
+
+
+def test_readme_vehicle_show_block_is_what_the_code_prints(tmp_path, capsys, monkeypatch):
+    """Regression against the README: every line of its 'vehicle show' block (but the
+    elisions) is a line hla-mj prints for examples/vehicles/bqr_260ft.toml."""
+    from pathlib import Path
+
+    from hla_mj.cli import main
+    root = Path(__file__).resolve().parent.parent
+    text = (root / "README.md").read_text()
+    start = text.index("$ hla-mj vehicle show bqr_260ft.toml --only derived\n")
+    block = text[start:text.index("```", start)].splitlines()[1:]
+    shutil.copyfile(root / "examples" / "vehicles" / "bqr_260ft.toml", tmp_path / "bqr_260ft.toml")
+    monkeypatch.chdir(tmp_path)
+    assert main(["vehicle", "show", "bqr_260ft.toml", "--only", "derived"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    lines = [ln for ln in block if ln.strip() and ln.strip() != "..."]
+    assert len(lines) >= 5
+    for ln in lines:
+        assert ln in printed, ln
