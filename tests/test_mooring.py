@@ -220,6 +220,19 @@ def test_bad_mooring_input(vehicle):
         moored_equilibria(Airship(vehicle, "moored", mooring=short), wind_speed=0.0)
 
 
+def test_grounded_equilibrium_flagged_not_ridden(vehicle):
+    """A 2000-lb-heavy ship in 30 ft/s: the tail-to-wind statics pitch it 23 deg nose up,
+    the envelope below the ground: that equilibrium is flagged grounded (computed with
+    the ground's contacts off, its mast load the free-hanging one, under 1e4 lb), no
+    error is raised since the ship rides at a stable one clear of the ground (40 ft)."""
+    from hla_mj.analysis.mooring import moored_trim
+    tr = moored_trim(30.0, 0.0, vehicle=vehicle, heaviness_lb=2000.0, modes=True)
+    tail = [e for e in tr.equilibria if abs(abs(np.degrees(e.beta)) - 180.0) < 1.0]
+    assert tail and tail[0].grounded and tail[0].mast_load_lb()["total"] < 1e4
+    assert tr.riding is not None and not tr.riding.grounded and tr.riding.clearance > 30.0 * units.FT
+    assert tr.ship.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT == 0
+
+
 @pytest.fixture(scope="module")
 def trims(vehicle):
     """Moored equilibria at 15 and 30 ft/s (LPUs off, no heaviness), one ship."""

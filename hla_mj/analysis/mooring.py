@@ -140,11 +140,18 @@ class MooredEquilibrium:
     roots: list = field(default_factory=list)      #: named moored modes (dicts)
     constraint_roots: int = 0    #: the coupling's own fast roots, filtered out
     clearance: float = math.inf  #: m, lowest point above the ground
+    lowest_geom: str = ""        #: the geom that is lowest
     state: np.ndarray | None = None
 
     @property
     def head_to_wind(self) -> bool:
         return abs(math.degrees(self.beta)) < 0.5
+
+    @property
+    def grounded(self) -> bool:
+        """Part of the ship (hull, LPU or tail) is below the ground here: the free-hanging
+        statics are not an equilibrium the ship can take (the ground would carry it)."""
+        return self.clearance < 0.0
 
     def mast_load_lb(self) -> dict:
         return wind_frame_load(self.mast_force, self.wind_from_deg)
@@ -154,6 +161,7 @@ class MooredEquilibrium:
         return {"heading_deg": float(_wrap(self.psi * deg) % 360.0), "sideslip_deg": float(_wrap(self.beta * deg)),
                 "theta_deg": float(self.theta * deg), "phi_deg": float(self.phi * deg), "stable": bool(self.stable),
                 "mast_load_lb": self.mast_load_lb(), "clearance_ft": float(self.clearance / units.FT),
+                "grounded": bool(self.grounded),
                 "residual_lb_ft": self.residual / (units.LBF * units.FT),
                 "modes": self.roots, "constraint_roots_filtered": self.constraint_roots}
 
@@ -172,8 +180,9 @@ class MooredTrim:
     @property
     def riding(self) -> MooredEquilibrium | None:
         """The stable equilibrium the ship rides at: head to wind when that is stable,
-        else the stable one of least sideslip (the positive one of a symmetric pair)."""
-        stable = [e for e in self.equilibria if e.stable]
+        else the stable one of least sideslip (the positive one of a symmetric pair);
+        never a grounded one."""
+        stable = [e for e in self.equilibria if e.stable and not e.grounded]
         if not stable:
             return None
         return min(stable, key=lambda e: (not e.head_to_wind, round(abs(e.beta), 4), -e.beta))
@@ -258,7 +267,9 @@ def moored_equilibria(ship: Airship, wind_speed: float, wind_from_deg: float = 0
         Linearize about each equilibrium and judge its stability.
     check_clearance : bool
         Raise :class:`ParameterError` (``mooring.mast_height_ft``) if the hull, an
-        LPU or the tail is below the ground at an equilibrium.
+        LPU or the tail is below the ground at the equilibrium the ship would ride
+        at (or at every one); other equilibria below the ground are flagged
+        ``grounded``.
 
     Returns
     -------
@@ -267,6 +278,24 @@ def moored_equilibria(ship: Airship, wind_speed: float, wind_from_deg: float = 0
     if ship.mooring is None:
         raise ValueError("moored_equilibria needs an Airship with config='moored'")
     check_range(step_deg, "step_deg", 0.5, 15.0, unit="deg")
+    # The statics and modes of the ship hanging on its mast: the ground's contacts are
+    # off while they are computed (an equilibrium below the ground is flagged, not solved
+    # with the ground carrying it), and back on after.
+    opt = ship.model.opt
+    flags = int(opt.disableflags)
+    opt.disableflags = flags | int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    try:
+        tr = _equilibria(ship, wind_speed, wind_from_deg, step_deg, modes)
+    finally:
+        opt.disableflags = flags
+        mujoco.mj_forward(ship.model, ship.data)
+    if check_clearance:
+        _check_clearance(ship, tr)
+    return tr
+
+
+def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg: float,
+                modes: bool) -> MooredTrim:
     if not ship.moored:
         ship.data.eq_active[ship._eq_id] = 1
     ship.set_wind(WindField(earth_wind(wind_speed, wind_from_deg)))
@@ -356,9 +385,7 @@ def moored_equilibria(ship: Airship, wind_speed: float, wind_from_deg: float = 0
         e = MooredEquilibrium(psi=psi, theta=theta, phi=phi, beta=beta, mast_force=ship.mast_force().copy(),
                               wind_from_deg=wind_from_deg, commands=cmd, residual=res * prob.scale,
                               state=ship.get_state())
-        e.clearance = lowest_point(ship)[0]
-        if check_clearance:
-            _check_clearance(ship, e)
+        e.clearance, e.lowest_geom = lowest_point(ship)
         if modes:
             e.roots, e.constraint_roots, e.stable = moored_modes(ship, zero_yaw_ok=wind_speed <= 0.0)
         eqs.append(e)
@@ -368,9 +395,16 @@ def moored_equilibria(ship: Airship, wind_speed: float, wind_from_deg: float = 0
                       ship=ship)
 
 
-def _check_clearance(ship: Airship, e: MooredEquilibrium) -> None:
-    z, name = lowest_point(ship)
-    if z < 0.0:
+def _check_clearance(ship: Airship, tr: MooredTrim) -> None:
+    """The mast is too short if the ship would rest below the ground: the equilibrium it
+    rides at (stable; head to wind when stable) is grounded, or every one is. A grounded
+    unstable equilibrium (e.g. tail to wind) is only flagged (``grounded``)."""
+    cands = [e for e in tr.equilibria if e.stable] or tr.equilibria
+    if not cands:
+        return
+    e = min(cands, key=lambda e: (not e.head_to_wind, round(abs(e.beta), 4), -e.beta))
+    if e.grounded or all(x.grounded for x in tr.equilibria):
+        z, name = e.clearance, e.lowest_geom
         h = ship.mooring.mast_height
         raise ParameterError(
             f"mooring.mast_height_ft: a {h / units.FT:.1f} ft mast is too short for the ship: at the "

@@ -43,7 +43,8 @@ def _cmd_moor(args) -> int:
               f"{'mast_load_total_lb':>18}  stability")
         for e in eqs:
             print(f"  {e['sideslip_deg']:12.2f} {e['heading_deg']:11.2f} {e['theta_deg']:9.2f} {e['phi_deg']:8.2f} "
-                  f"{e['mast_load_lb']['total']:18.0f}  {'stable' if e['stable'] else 'unstable'}")
+                  f"{e['mast_load_lb']['total']:18.0f}  {'stable' if e['stable'] else 'unstable'}"
+                  + ("  (grounded: below the ground, not reachable)" if e["grounded"] else ""))
         return 0 if tr.converged else 1
     print_result(res, args.json)
     return 0 if tr.converged else 1
