@@ -2,10 +2,12 @@
 
 Each configuration is trimmed at 44 ft/s (``payload-only`` starts from its
 initial state: its hull is fixed) and stepped through the public
-:meth:`~hla_mj.simulation.airship.Airship.step`, the compiled kernel and the
-numpy reference interleaved round by round in one process (absolute times on
-a shared machine move by up to 2x between runs; the ratios taken side by
-side are the figures to trust). It prints figures; it asserts nothing.
+:meth:`~hla_mj.simulation.airship.Airship.step`, the configurations
+interleaved round by round in one process, first with the compiled kernel,
+then with the numpy reference (one kernel at a time: with a reference
+vehicle alive the kernel would be called through the Python dispatcher).
+Absolute times on a shared machine move by up to 2x between runs. It prints
+figures; it asserts nothing.
 """
 from __future__ import annotations
 
@@ -70,8 +72,15 @@ def measure(ships: dict, seconds: float = 2.0, rounds: int = 5, reference_second
 def _cmd_bench(args) -> int:
     configs = args.configs.split(",")
     kernels = ("native", "reference") if args.kernel == "both" else (args.kernel,)
-    ships = {f"{c}/{k}": prepare(c, k) for c in configs for k in kernels}
-    res = measure(ships, seconds=args.seconds, rounds=args.rounds)
+    res = {}
+    # One kernel at a time: while a reference vehicle is alive MuJoCo's callback is the
+    # Python dispatcher, which would put a trampoline in front of the compiled kernel.
+    for k in kernels:
+        ships = {f"{c}/{k}": prepare(c, k) for c in configs}
+        res.update(measure(ships, seconds=args.seconds, rounds=args.rounds))
+        for ship in ships.values():
+            ship.close()
+        del ships
     if not args.json:
         print(f"{'configuration/kernel':28s} {'us/step':>10s} {'x real time':>12s}")
         for label, r in res.items():
