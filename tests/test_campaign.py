@@ -182,6 +182,7 @@ def test_same_rows_with_two_worker_processes(client, tmp_path):
     run_campaign(camp, tmp_path / "one", client=client)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as lc, \
             Client(lc) as c2:
+        c2.wait_for_workers(2)             # both processes up before the runs go out (a loaded machine)
         run_campaign(camp, tmp_path / "two", client=c2)
     a, b = _rows(tmp_path / "one"), _rows(tmp_path / "two")
     cols = ["run_id", "gusts.0.peak_ft_s", "gusts.0.direction", "status", "peak_pitch_deg",

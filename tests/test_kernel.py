@@ -214,7 +214,7 @@ def test_clipped_controls_reach_their_limits(pairs):
 def test_userdata_size_agrees():
     """The size the adapter reserves is the kernel's (the adapter keeps its own copy so
     that a reference-only run never imports numba)."""
-    from hla_mj.simulation.kernel import USERDATA_SIZE
+    from hla_mj.simulation.kernel_layout import USERDATA_SIZE
     assert airship_mod.USERDATA_SIZE == USERDATA_SIZE
 
 

@@ -139,7 +139,7 @@ def _install() -> None:
 
 
 #: Doubles of ``mjData.userdata`` the compiled kernel writes its outputs to
-#: (:data:`hla_mj.simulation.kernel.USERDATA_SIZE`, repeated here so that a
+#: (:data:`hla_mj.simulation.kernel_layout.USERDATA_SIZE`, repeated here so that a
 #: reference-only run never imports numba; a test checks they agree).
 USERDATA_SIZE = 301
 
@@ -273,8 +273,8 @@ class Airship:
                           RuntimeWarning, stacklevel=2)
             kernel = "reference"
         if kernel == "native":
-            from hla_mj.simulation.kernel import NativeForces
             from hla_mj.simulation.kernel import kernel as _k
+            from hla_mj.simulation.kernel_packing import NativeForces
             self._native = NativeForces(self)
             self._native_call = _k.ctypes
             self.loads = self._native.loads
@@ -443,12 +443,12 @@ class Airship:
         """Replace the wind field.
 
         With the compiled kernel, a wind it cannot evaluate (see
-        :func:`hla_mj.simulation.kernel.representable`) switches this vehicle to
+        :func:`hla_mj.simulation.kernel_packing.representable`) switches this vehicle to
         the reference path, with a warning naming the effect.
         """
         self.wind = wind
         if self._native is not None:
-            from hla_mj.simulation.kernel import representable
+            from hla_mj.simulation.kernel_packing import representable
             why = representable(wind)
             if why is None:
                 self._native.set_wind(wind)

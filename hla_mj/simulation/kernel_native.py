@@ -1,0 +1,110 @@
+"""MuJoCo's functions and the routing table for the compiled kernel
+(:mod:`hla_mj.simulation.kernel`): MuJoCo's shared library loaded for numba's
+linker, its C functions the kernel calls by symbol, and the native table that maps
+each ``mjModel`` to its vehicle's parameter block."""
+from __future__ import annotations
+
+import glob
+import os
+
+import llvmlite.binding as llvm
+import mujoco
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+__all__ = ["MAX_VEHICLES", "register", "unregister"]
+
+
+# ---------------------------------------------------------------------------- MuJoCo symbols
+def _mujoco_library() -> str:
+    here = os.path.dirname(mujoco.__file__)
+    for pat in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        hits = sorted(glob.glob(os.path.join(here, pat)))
+        if hits:
+            return hits[0]
+    raise ImportError(f"MuJoCo's shared library not found in {here}")
+
+
+llvm.load_library_permanently(_mujoco_library())
+
+_f64p = types.CPointer(types.float64)
+_mj_fullM = types.ExternalFunction("mj_fullM", types.void(types.voidptr, types.voidptr, _f64p))
+_mju_cholFactor = types.ExternalFunction("mju_cholFactor",
+                                         types.int32(_f64p, types.int32, types.float64))
+_mju_cholSolve = types.ExternalFunction("mju_cholSolve",
+                                        types.void(_f64p, _f64p, _f64p, types.int32))
+_mj_markStack = types.ExternalFunction("mj_markStack", types.void(types.voidptr))
+_mj_freeStack = types.ExternalFunction("mj_freeStack", types.void(types.voidptr))
+_mj_stackAllocNum = types.ExternalFunction("mj_stackAllocNum", _f64p(types.voidptr, types.uint64))
+_mj_applyFT = types.ExternalFunction("mj_applyFT", types.void(types.voidptr, types.voidptr, _f64p,
+                                                              _f64p, _f64p, types.int32, _f64p))
+
+# ---------------------------------------------------------------------------- the routing table
+#: Vehicles the table holds at most.
+MAX_VEHICLES = 512
+_TABLE_SYMBOL = "hla_mj_kernel_routing_table"
+#: [0] number of entries n; then n pairs (mjModel address, block address).
+_TABLE = np.zeros(1 + 2 * MAX_VEHICLES, dtype=np.int64)
+llvm.add_symbol(_TABLE_SYMBOL, _TABLE.ctypes.data)
+
+
+@intrinsic
+def _table_address(typingctx):
+    def codegen(context, builder, signature, args):
+        mod = builder.module
+        gv = mod.globals.get(_TABLE_SYMBOL)
+        if gv is None:
+            gv = ir.GlobalVariable(mod, ir.IntType(64), _TABLE_SYMBOL)
+            gv.linkage = "external"
+        return builder.ptrtoint(gv, ir.IntType(64))
+    return types.int64(), codegen
+
+
+@intrinsic
+def _addr(typingctx, p):
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], ir.IntType(64))
+    return types.int64(p), codegen
+
+
+@intrinsic
+def _as_f64p(typingctx, a):
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.DoubleType().as_pointer())
+    return _f64p(a), codegen
+
+
+@intrinsic
+def _as_i64p(typingctx, a):
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.IntType(64).as_pointer())
+    return types.CPointer(types.int64)(a), codegen
+
+
+def register(model_address: int, block: np.ndarray) -> None:
+    """Route ``mjModel`` at ``model_address`` to ``block`` (kept alive by the caller)."""
+    unregister(model_address)
+    n = int(_TABLE[0])
+    if n >= MAX_VEHICLES:
+        raise RuntimeError(f"more than {MAX_VEHICLES} kernel-mode vehicles alive in one process")
+    _TABLE[1 + 2 * n] = model_address
+    _TABLE[2 + 2 * n] = block.ctypes.data
+    _TABLE[0] = n + 1
+
+
+def unregister(model_address: int) -> None:
+    """Remove a model from the routing table (no-op if absent)."""
+    n = int(_TABLE[0])
+    for i in range(n):
+        if _TABLE[1 + 2 * i] == model_address:
+            last = n - 1
+            _TABLE[1 + 2 * i] = _TABLE[1 + 2 * last]
+            _TABLE[2 + 2 * i] = _TABLE[2 + 2 * last]
+            _TABLE[1 + 2 * last] = 0
+            _TABLE[2 + 2 * last] = 0
+            _TABLE[0] = last
+            return
+
+
