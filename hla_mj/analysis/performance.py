@@ -116,6 +116,7 @@ class PowerCurve:
             "max_range_speed_ft_s": _nan_none(self.max_range_speed * ft),
             "max_endurance_speed_ft_s": _nan_none(self.max_endurance_speed * ft),
             "trim_failures": {f"{k / units.FT:g}": v for k, v in self.failures.items()},
+            "all_trimmed": not self.failures and bool(np.all(np.isfinite(self.power))),
         }
 
 
@@ -248,6 +249,8 @@ class CrosswindCurve:
             "lateral_cyclic_deg": [None if not math.isfinite(x) else x * deg for x in self.lateral_cyclic],
             "lateral_cyclic_limit_deg": self.limit * deg,
             "max_crosswind_ft_s": _nan_none(self.max_crosswind / units.FT),
+            "trim_failures": {f"{k / units.FT:g}": v for k, v in self.failures.items()},
+            "all_trimmed": not self.failures and bool(np.all(np.isfinite(self.lateral_cyclic))),
         }
 
 
@@ -263,6 +266,10 @@ def crosswind_curve(vehicle: Vehicle | None = None, config: str = "unloaded",
     ship = _ship(vehicle, config, payload_aero)
     try:
         w = np.asarray(winds_ft_s, dtype=float) * units.FT
+        if w.size and not (np.all(np.isfinite(w)) and np.all(w >= 0.0)):
+            from hla_mj.core.validation import ParameterError
+            raise ParameterError(f"winds_ft_s: crosswind speeds must be finite and >= 0 (the direction is "
+                                 f"from_deg), got {np.asarray(winds_ft_s).tolist()}")
         lat = np.full(w.size, np.nan)
         fails = {}
         guess = None
@@ -324,7 +331,8 @@ def crossfeed_sweep(vehicle: Vehicle | None = None, config: str = "unloaded",
     return {"config": config, "payload_aero": False, "ratios": [float(r) for r in ratios],
             "speeds_ft_s": [float(s) for s in speeds_ft_s], "power_hp": P, "rotor_power_hp": Pr,
             "propeller_power_hp": Pp, "best_ratio": best,
-            "file_ratio": float(base.longitudinal_crossfeed), "failures": fails}
+            "file_ratio": float(base.longitudinal_crossfeed), "failures": fails,
+            "all_trimmed": not fails and all(p is not None for row in P for p in row)}
 
 
 

@@ -536,11 +536,17 @@ def closed_forms(vehicle: Vehicle) -> dict:
     pose = hanging_pose(vehicle)
     W = vehicle.payload.mass * vehicle.g
     T, _ = static_tensions(pose, W)
-    lon = longitudinal_pendulum(vehicle)
+    notes = []
+    try:   # the pendulum closed forms assume a mirror-symmetric sling; others get None
+        lon = longitudinal_pendulum(vehicle)
+    except ValueError as e:
+        lon = {"omega_rad_s": None, "parallel_link_omega_rad_s": None}
+        notes.append(str(e))
     try:
         lat = lateral_pendulum(vehicle)
-    except ValueError:
+    except ValueError as e:
         lat = None
+        notes.append(str(e))
     sm = sling_modes(vehicle)
     ang = np.degrees(np.arccos(np.clip(np.abs(pose.e[:, 2]), 0.0, 1.0)))
     return {
@@ -558,4 +564,5 @@ def closed_forms(vehicle: Vehicle) -> dict:
         "sling_modes_no_aero": sm.table(),
         "heave_mass_ratio": heave_mass_ratio(vehicle)["ratio"],
         "heave_mass_ratio_without_gas": heave_mass_ratio(vehicle, include_gas=False)["ratio"],
+        **({"not_applicable": sorted(set(notes))} if notes else {}),
     }

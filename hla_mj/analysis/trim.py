@@ -26,6 +26,7 @@ from scipy.optimize import root
 
 from hla_mj.atmosphere.wind import WindField, wind_from
 from hla_mj.core import units
+from hla_mj.core.validation import ParameterError
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, MixerParams
 from hla_mj.simulation.airship import Airship
 
@@ -92,6 +93,16 @@ class TrimCondition:
     payload_on_ground: bool = False
     sling_slack: float = 0.6
     altitude: float | None = None
+
+    def __post_init__(self):
+        # A non-finite condition would give a NaN trim that no residual test catches.
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if name == "payload_on_ground" or (name == "altitude" and v is None):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) \
+                    or not math.isfinite(v):
+                raise ParameterError(f"trim.{name}: expected a finite number (SI units), got {v!r}")
 
     def wind(self) -> WindField:
         return WindField(wind_from(self.wind_speed, math.degrees(self.wind_from), math.degrees(self.psi)))
@@ -312,14 +323,16 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
     x = sol.x
     r = resid(x)
     nfev = int(sol.nfev)
-    if np.max(np.abs(r)) > tol:
+    if not _converged(r, tol) and np.all(np.isfinite(r)) and np.all(np.isfinite(x)):
         # Polish with Newton steps on a centred-difference Jacobian.
         for _ in range(8):
             J = _jac(resid, x, r)
+            if not np.all(np.isfinite(J)):
+                break
             x = x - np.linalg.lstsq(J, r, rcond=None)[0]
             r = resid(x)
             nfev += 2 * len(x) + 1
-            if np.max(np.abs(r)) <= tol:
+            if _converged(r, tol) or not np.all(np.isfinite(r)):
                 break
     if on_ground:
         set_state(x)
@@ -331,14 +344,22 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
         point.extras["payload_on_ground"] = True
         point.extras["payload_ground_force_lb"] = ship.payload_ground_force() / units.LBF
         point.extras["hull_height_ft"] = float(altitude / units.FT)
-    if np.max(np.abs(r)) > tol:
+    if not _converged(r, tol) or not (np.all(np.isfinite(x)) and np.isfinite(point.total_power)):
         point.converged = False
-        raise TrimError(f"trim did not converge: max residual acceleration {np.max(np.abs(r)):.3g} "
-                        f"(tolerance {tol:g}); {sol.message}", point=point)
+        what = (f"max residual acceleration {np.max(np.abs(r)):.3g} (tolerance {tol:g})"
+                if np.all(np.isfinite(r)) else "non-finite residual accelerations")
+        if np.all(np.isfinite(r)) and not np.isfinite(point.total_power):
+            what = "non-finite power at the solution"
+        raise TrimError(f"trim did not converge: {what}; {sol.message}", point=point)
     if check_limits and hull_free:
         _check_limits(point, limited)
     point.limit_margin = np.minimum(point.controls - limited.lower, limited.upper - point.controls)
     return point
+
+
+def _converged(r: np.ndarray, tol: float) -> bool:
+    """Every residual finite and within ``tol`` (a NaN residual is a failure, not a pass)."""
+    return bool(np.all(np.isfinite(r)) and np.max(np.abs(r), initial=0.0) <= tol)
 
 
 def _jac(f, x, fx, eps=1e-7):

@@ -24,9 +24,22 @@ def _json_default(o):
     raise TypeError(type(o).__name__)
 
 
+def _finite_or_none(o):
+    """A copy of a result with every non-finite float as None (JSON null): JSON has no NaN."""
+    if isinstance(o, dict):
+        return {k: _finite_or_none(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite_or_none(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _finite_or_none(o.tolist())
+    if isinstance(o, (float, np.floating)):
+        return float(o) if np.isfinite(o) else None
+    return o
+
+
 def _print(obj, as_json: bool) -> None:
     if as_json:
-        print(json.dumps(obj, indent=2, default=_json_default))
+        print(json.dumps(_finite_or_none(obj), indent=2, default=_json_default, allow_nan=False))
         return
     from hla_mj.cli.text import render
     print(render(obj))
@@ -115,16 +128,25 @@ def _finish_help(sub) -> None:
             p.epilog = "example:\n" + "\n".join("  " + line for line in EXAMPLES[name].splitlines())
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (exit 2) instead of the usage block."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 
     from hla_mj import __version__
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="hla-mj", formatter_class=HelpFormatter,
         description="Flight dynamics of heavy-lift hybrid airships on MuJoCo: the command line over "
                     "hla_mj's Python API.\nJSON keys name their units; 'hla-mj COMMAND --help' for each.",
         epilog="example:\n  hla-mj info --config loaded\n  hla-mj reproduce --out report")
     ap.add_argument("--version", action="version", version=f"hla-mj {__version__}")
+    ap.add_argument("--debug", action="store_true",
+                    help="show the Python traceback of every error (expected ones too)")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _register_info(sub)
     for mod in SUBCOMMAND_MODULES:
@@ -134,14 +156,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; an expected error (bad input, no trim) is one line on stderr
+    and exit code 2, a bug keeps its traceback; ``--debug`` shows every traceback."""
     args = build_parser().parse_args(argv)
     from hla_mj.analysis.trim import TrimError
     from hla_mj.core.validation import ParameterError
     try:
         return int(args.func(args) or 0)
     except (ParameterError, TrimError) as e:
-        print(f"hla-mj: {e}", file=sys.stderr)
+        if args.debug:
+            raise
+        msg = " ".join(str(e).split())          # one line, whatever the message holds
+        print(f"hla-mj {args.command}: error: {msg}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"hla-mj {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

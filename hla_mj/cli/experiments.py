@@ -26,10 +26,14 @@ def _cmd_simulate(args) -> int:
             cases.append((name, t, f.resolve().parent))
     out = Path(args.out)
     video = True if args.video else None
+    if args.jobs is not None and args.jobs < 1:
+        from hla_mj.core.validation import ParameterError
+        raise ParameterError(f"--jobs: expected an integer >= 1, got {args.jobs}")
     if len(cases) == 1:
         name, t, base = cases[0]
         exp = experiment_from_dict(t, base_dir=base, name_default=name)
-        res = run_experiment(exp, out, video=video, progress=None if not args.no_progress else False)
+        res = run_experiment(exp, out, video=video, progress=None if not args.no_progress else False,
+                             overwrite=args.overwrite)
         s = res.summary
         brief = {"experiment": s["experiment"], "stop_reason": s["stop_reason"], "out": str(out),
                  "wall_time_s": round(s["wall_time_s"], 2), "warnings": s["warnings"],
@@ -44,7 +48,12 @@ def _cmd_simulate(args) -> int:
         return 0 if res.completed else 3
     for name, t, base in cases:   # validate every case before starting any
         experiment_from_dict(t, base_dir=base, name_default=name)
-    status = run_batch(cases, out, jobs=args.jobs, video=video, scheduler=args.scheduler)
+    from hla_mj.core.outputs import check_writable_dir, safe_child
+    check_writable_dir(out, "--out")
+    for name, _, _ in cases:
+        safe_child(out, name, f"batch case name {name!r}")
+    status = run_batch(cases, out, jobs=args.jobs, video=video, scheduler=args.scheduler,
+                       overwrite=args.overwrite)
     print_result({"cases": len(status), "completed": sum(s["completed"] for s in status),
                   "out": str(out), "status": {s["name"]: s["stop_reason"] for s in status}}, args.json)
     return 0 if all(s["completed"] for s in status) else 3
@@ -81,6 +90,7 @@ def register_cli(sub) -> None:
                    help="also write video.mp4: 'quick' (640x360, 15 frame/s: 60 s of flight in under "
                         "a minute on two cores) or 'hd' (1280x720, 30 frame/s, about ten times the cost); "
                         "an experiment's [video] table overrides either")
+    p.add_argument("--overwrite", action="store_true", help="replace an earlier run in --out (else refused)")
     p.add_argument("--jobs", type=int, default=None,
                    help="worker processes for batches, on an embedded Dask cluster (default: cores)")
     p.add_argument("--scheduler", default=None,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-__all__ = ["register_cli", "parse_range"]
+__all__ = ["register_cli", "parse_range", "parse_list", "MAX_SWEEP_POINTS"]
 
 if TYPE_CHECKING:
     import numpy as np
@@ -59,18 +59,63 @@ def _payload_aero_flag(p) -> None:
                         "convention, as the Python function); the output names it (payload_aero)")
 
 
-def parse_range(text: str, name: str) -> "np.ndarray":
-    """``START:STOP:STEP`` (inclusive) as an array; errors name the option."""
+#: Most points a sweep option may ask for (each is a trim: ~0.1-1 s).
+MAX_SWEEP_POINTS = 2000
+
+
+def parse_range(text: str, name: str, lo: float = -math.inf, hi: float = math.inf, unit: str = "",
+                max_points: int = MAX_SWEEP_POINTS) -> "np.ndarray":
+    """``START:STOP:STEP`` (inclusive) as an array, checked before any work starts.
+
+    START and STOP must be finite and in ``[lo, hi]``, STEP finite and > 0, and
+    the range at most ``max_points`` long; errors name the option and what it accepts.
+    """
     import numpy as np
 
+    from hla_mj.core.validation import ParameterError, check_range
+    try:
+        a, b, c = (float(x) for x in str(text).split(":"))
+    except ValueError:
+        raise ParameterError(f"{name}: expected START:STOP:STEP (numbers), got {text!r}") from None
+    check_range(a, f"{name} START", lo, hi, unit=unit)
+    check_range(b, f"{name} STOP", lo, hi, unit=unit)
+    check_range(c, f"{name} STEP", 0.0, math.inf, lo_open=True, unit=unit)
+    if b < a:
+        raise ParameterError(f"{name}: need STOP >= START, got {text!r}")
+    n = int(math.floor((b - a) / c + 0.5)) + 1
+    if n > max_points:
+        raise ParameterError(f"{name}: {text!r} gives {n} points, more than the {max_points} accepted; "
+                             f"use a larger STEP")
+    return np.arange(a, b + 0.5 * c, c)[:n]
+
+
+def parse_list(text: str, name: str, lo: float, hi: float, unit: str = "",
+               max_points: int = MAX_SWEEP_POINTS) -> list:
+    """Comma-separated finite numbers in ``[lo, hi]``."""
+    from hla_mj.core.validation import ParameterError, check_range
+    try:
+        vals = [float(x) for x in str(text).split(",")]
+    except ValueError:
+        raise ParameterError(f"{name}: expected comma-separated numbers ({unit}), got {text!r}") from None
+    if len(vals) > max_points:
+        raise ParameterError(f"{name}: {len(vals)} values, more than the {max_points} accepted")
+    return [check_range(v, f"{name}[{i}]", lo, hi, unit=unit) for i, v in enumerate(vals)]
+
+
+def _write_plot(fn, curves, path) -> None:
+    """Write a figure; an OS error (disk full, folder gone) is the option's error."""
     from hla_mj.core.validation import ParameterError
     try:
-        a, b, c = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise ParameterError(f"{name}: expected START:STOP:STEP, got {text!r}") from None
-    if c <= 0 or b < a:
-        raise ParameterError(f"{name}: need STEP > 0 and STOP >= START, got {text!r}")
-    return np.arange(a, b + 0.5 * c, c)
+        fn(curves, path)
+    except OSError as e:
+        raise ParameterError(f"--plot: cannot write {path} ({e.strerror or e}); the results are printed above") from None
+
+
+def _check_plot(path) -> None:
+    """A --plot file must be writable before the sweep runs."""
+    if path:
+        from hla_mj.core.outputs import check_writable_file
+        check_writable_file(path, "--plot")
 
 
 def _cmd_trim(args) -> int:
@@ -80,10 +125,14 @@ def _cmd_trim(args) -> int:
     from hla_mj.core.validation import check_range
     from hla_mj.simulation.airship import Airship
     from hla_mj.vehicle.definition import load_vehicle
-    v = load_vehicle(args.vehicle)
     check_range(args.speed, "--speed", -50.0, 250.0, unit="ft/s")
     check_range(args.sideslip_deg, "--sideslip-deg", -89.0, 89.0, unit="deg")
+    check_range(args.climb_ft_s, "--climb-ft-s", -100.0, 100.0, unit="ft/s")
     check_range(args.wind_ft_s, "--wind-ft-s", 0.0, 100.0, unit="ft/s")
+    check_range(args.wind_from_deg, "--wind-from-deg", -360.0, 360.0, unit="deg")
+    check_range(args.pitch_deg, "--pitch-deg", -90.0, 90.0, unit="deg")
+    check_range(args.roll_deg, "--roll-deg", -90.0, 90.0, unit="deg")
+    v = load_vehicle(args.vehicle)
     ship = Airship(v, args.config)
     ship.payload_aero = not args.paper_convention
     op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
@@ -98,26 +147,26 @@ def _cmd_power(args) -> int:
     from hla_mj.analysis.performance import power_curve
     from hla_mj.cli import print_result
     from hla_mj.vehicle.definition import load_vehicle
-    sp = parse_range(args.speeds, "--speeds")
+    sp = parse_range(args.speeds, "--speeds", -50.0, 250.0, "ft/s")
+    if args.crossfeed is not None:
+        from hla_mj.core.validation import check_range
+        check_range(args.crossfeed, "--crossfeed", 0.0, 5.0)
+    _check_plot(args.plot)
     pc = power_curve(load_vehicle(args.vehicle), args.config, sp, crossfeed=args.crossfeed,
                      payload_aero=args.payload_aero, show_progress=None if not args.json else False)
+    print_result(pc.summary(), args.json)      # the results first: a failing plot cannot lose them
     if args.plot:
         from hla_mj.analysis.plots import plot_power
-        plot_power([pc], args.plot)
-    print_result(pc.summary(), args.json)
+        _write_plot(plot_power, [pc], args.plot)
     return 0
 
 
 def _cmd_crossfeed(args) -> int:
     from hla_mj.analysis.performance import crossfeed_sweep
     from hla_mj.cli import print_result
-    from hla_mj.core.validation import ParameterError
     from hla_mj.vehicle.definition import load_vehicle
-    ratios = parse_range(args.ratios, "--ratios")
-    try:
-        speeds = [float(x) for x in args.speeds.split(",")]
-    except ValueError:
-        raise ParameterError(f"--speeds: expected comma-separated numbers (ft/s), got {args.speeds!r}") from None
+    ratios = parse_range(args.ratios, "--ratios", 0.0, 5.0)
+    speeds = parse_list(args.speeds, "--speeds", -50.0, 250.0, "ft/s")
     res = crossfeed_sweep(load_vehicle(args.vehicle), args.config, ratios, speeds,
                           show_progress=None if not args.json else False)
     if args.json:
@@ -140,11 +189,12 @@ def _cmd_crosswind(args) -> int:
     from hla_mj.analysis.performance import crosswind_curve
     from hla_mj.cli import print_result
     from hla_mj.vehicle.definition import load_vehicle
-    w = parse_range(args.winds, "--winds")
+    w = parse_range(args.winds, "--winds", 0.0, 200.0, "ft/s")
+    _check_plot(args.plot)
     cc = crosswind_curve(load_vehicle(args.vehicle), args.config, w, payload_aero=args.payload_aero,
                          show_progress=None if not args.json else False)
+    print_result(cc.summary(), args.json)
     if args.plot:
         from hla_mj.analysis.plots import plot_crosswind
-        plot_crosswind([cc], args.plot)
-    print_result(cc.summary(), args.json)
+        _write_plot(plot_crosswind, [cc], args.plot)
     return 0

@@ -20,16 +20,26 @@ _TABLE2_LINES = {"unloaded": "a", "loaded": "b", "slung": "ce", "payload-only": 
 # --------------------------------------------------------------------------- CLI
 def _parse_sweep(s: str) -> "np.ndarray":
     from hla_mj.cli.flight import parse_range
-    return parse_range(s, "--sweep")
+    return parse_range(s, "--sweep", -50.0, 250.0, "ft/s", max_points=200)
 
 
 def _cmd_modes(args) -> int:
     from hla_mj.analysis.modes import analyze
     from hla_mj.analysis.sweep import speed_sweep
     from hla_mj.cli import print_result
-    from hla_mj.core.validation import ParameterError
+    from hla_mj.core.validation import ParameterError, check_range
     from hla_mj.paper.table2 import _fmt, compare_table2
     from hla_mj.vehicle.definition import load_vehicle
+    check_range(args.speed, "--speed", -50.0, 250.0, unit="ft/s")
+    if args.dt is not None:
+        check_range(args.dt, "--dt", 1e-4, 0.05, unit="s")
+    bad = set(args.lines) - set("abcde")
+    if not args.lines or bad:
+        raise ParameterError(f"--lines: expected letters of 'abcde' (Table 2 lines), got {args.lines!r}")
+    speeds = _parse_sweep(args.sweep) if args.sweep else None
+    if args.plot:
+        from hla_mj.core.outputs import check_writable_file
+        check_writable_file(args.plot, "--plot")
     vehicle = load_vehicle(args.vehicle)
     if args.compare_paper and args.config is not None:      # --config picks Table 2's lines of it
         lines = "".join(ln for ln in args.lines if ln in _TABLE2_LINES.get(args.config, ""))
@@ -38,12 +48,10 @@ def _cmd_modes(args) -> int:
                                  f"{args.lines!r} in it (lines: {_TABLE2_LINES})")
         args.lines = lines
     args.config = args.config or "unloaded"
-    if args.dt is not None and not (1e-4 <= args.dt <= 0.05):
-        raise ParameterError(f"--dt: {args.dt:g} s is outside [0.0001, 0.05] s")
     if args.config == "moored":
         return _moored_modes(args, vehicle)
     if args.sweep:
-        sw = speed_sweep(_parse_sweep(args.sweep), args.config, vehicle=vehicle)
+        sw = speed_sweep(speeds, args.config, vehicle=vehicle)
         from hla_mj.paper.fig6 import fig6_trends
         res = {**sw.as_dict(), "trends": fig6_trends(sw)}   # the paper's Fig. 6 trends, checked
         if args.plot:

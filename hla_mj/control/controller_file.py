@@ -8,11 +8,20 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import tomllib
 
 from hla_mj.core import units
 from hla_mj.core.frames import R_from_euler
-from hla_mj.core.validation import ParameterError, get_bool, get_float, get_str, get_table
+from hla_mj.core.validation import (
+    CheckedTable,
+    ParameterError,
+    check_range,
+    get_bool,
+    get_float,
+    get_int,
+    get_str,
+    get_table,
+    read_toml,
+)
 from hla_mj.forces.mixer import COMMANDS
 from hla_mj.vehicle.mjcf import CTRL_NAMES
 
@@ -210,7 +219,7 @@ def _schedule(d: Mapping, key: str, path: str, n: int, lo: float, hi: float, def
     if isinstance(v, (list, tuple)):
         if len(v) != n:
             raise ParameterError(f"{full}: expected {n} values (one per schedule airspeed), got {len(v)}")
-        return np.array([get_float({f"{key}[{i}]": x}, f"{key}[{i}]", path, lo, hi)
+        return np.array([check_range(x, f"{full}[{i}]", lo, hi)
                          for i, x in enumerate(v)])
     return np.full(n, get_float(d, key, path, lo, hi))
 
@@ -224,7 +233,7 @@ def _limits(d: Mapping, key: str, path: str, n: int, lo: float, hi: float) -> tu
     pairs = v if (isinstance(v, list) and v and isinstance(v[0], list)) else [v] * n
     if len(pairs) != n or any(not isinstance(p, list) or len(p) != 2 for p in pairs):
         raise ParameterError(f"{full}: expected [low, high] or {n} pairs [low, high], got {v!r}")
-    a = np.array([[get_float({"x": x}, "x", f"{full}[{i}]", lo, hi) for x in p] for i, p in enumerate(pairs)])
+    a = np.array([[check_range(x, f"{full}[{i}]", lo, hi, unit="deg") for x in p] for i, p in enumerate(pairs)])
     if np.any(a[:, 0] > a[:, 1]):
         raise ParameterError(f"{full}: low above high")
     return a[:, 0] * units.DEG, a[:, 1] * units.DEG
@@ -239,12 +248,12 @@ def _sensor(d: Mapping, path: str, default_at_cg: bool) -> SensorDef:
     else:
         if not isinstance(pos, list) or len(pos) != 3:
             raise ParameterError(f"{path}.position_ft: expected [x, y, z] (ft) or \"cg\", got {pos!r}")
-        p = np.array([get_float({"x": x}, "x", f"{path}.position_ft[{i}]", -1000.0, 1000.0)
+        p = np.array([check_range(x, f"{path}.position_ft[{i}]", -1000.0, 1000.0, unit="ft")
                       for i, x in enumerate(pos)]) * units.FT
     o = d.get("orientation_deg", [0.0, 0.0, 0.0])
     if not isinstance(o, list) or len(o) != 3:
         raise ParameterError(f"{path}.orientation_deg: expected [roll, pitch, yaw] (deg), got {o!r}")
-    ang = np.array([get_float({"x": x}, "x", f"{path}.orientation_deg[{i}]", -180.0, 180.0)
+    ang = np.array([check_range(x, f"{path}.orientation_deg[{i}]", -180.0, 180.0, unit="deg")
                     for i, x in enumerate(o)]) * units.DEG
     return SensorDef(p, ang)
 
@@ -301,18 +310,26 @@ def load_controller(path: str | Path | None = None, vehicle=None) -> FCSParams:
         [design]                       # the design record (informative)
     """
     p = Path(path) if path is not None else default_controller_path(vehicle)
-    with open(p, "rb") as f:
-        raw = tomllib.load(f)
+    raw = read_toml(p, "controller file")
     return controller_from_dict(raw, str(p))
 
 
 def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSParams:
-    """:class:`FCSParams` from the tables of a controller file (see :func:`load_controller`)."""
+    """:class:`FCSParams` from the tables of a controller file (see :func:`load_controller`).
+
+    A key or table no reader asks for (a misspelling) raises :class:`ParameterError`
+    with the closest accepted name; ``[design]`` is a free-form record.
+    """
+    if not isinstance(raw, Mapping):
+        raise ParameterError("controller file: expected tables")
+    raw = CheckedTable(raw.data if isinstance(raw, CheckedTable) else raw, label="controller file")
     c = get_table(raw, "controller", "")
+    get_int(c, "format_version", "controller", 1, 1, default=1)
+    get_str(c, "source", "controller", default="")
     bp_raw = c.get("schedule_airspeed_ft_s", [0.0])
     if not isinstance(bp_raw, list) or not bp_raw:
         raise ParameterError("controller.schedule_airspeed_ft_s: expected a list of airspeeds (ft/s)")
-    bp = np.array([get_float({"x": x}, "x", f"controller.schedule_airspeed_ft_s[{i}]", 0.0, 500.0)
+    bp = np.array([check_range(x, f"controller.schedule_airspeed_ft_s[{i}]", 0.0, 500.0, unit="ft/s")
                    for i, x in enumerate(bp_raw)])
     if np.any(np.diff(bp) <= 0):
         raise ParameterError("controller.schedule_airspeed_ft_s: must increase")
@@ -341,7 +358,10 @@ def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSPa
         if extra:
             raise ParameterError(f"{path}: unknown key(s) {sorted(extra)}; accepted {sorted(known)}")
     X = np.zeros((n, 6, 6))
-    for key, v in dict(raw.get("crossfeed", {})).items():
+    xf = raw.get("crossfeed", {})
+    if not isinstance(xf, Mapping):
+        raise ParameterError("crossfeed: expected a table of <from>_to_<to>_deg_per_deg keys")
+    for key, v in dict(xf).items():
         if key == "source":
             continue
         parts = key.removesuffix("_deg_per_deg").split("_to_")
@@ -351,11 +371,20 @@ def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSPa
                                  f"{list(CHANNELS)}")
         X[:, CHANNELS.index(parts[1]), CHANNELS.index(parts[0])] = _schedule(
             raw["crossfeed"], key, "crossfeed", n, -10.0, 10.0)
-    sens = dict(raw.get("sensors", {}))
-    sensors = {name: _sensor(dict(sens.get(name, {})), f"sensors.{name}", name == "velocity")
-               for name in ("attitude", "rate", "velocity")}
-    extra = set(sens) - set(sensors)
-    if extra:
-        raise ParameterError(f"sensors: unknown sensor(s) {sorted(extra)}; accepted {sorted(sensors)}")
-    return FCSParams(bp * units.FT, *(T[k] for k in _SCHED), X, enabled, ts, ph, sensors, source,
-                     dict(raw.get("design", {})))
+    sens = raw.get("sensors", {})
+    if not isinstance(sens, Mapping):
+        raise ParameterError("sensors: expected tables [sensors.attitude], [sensors.rate], [sensors.velocity]")
+    sensors = {}
+    for name in ("attitude", "rate", "velocity"):
+        st = sens.get(name, {})
+        if not isinstance(st, Mapping):
+            raise ParameterError(f"sensors.{name}: expected a table")
+        sensors[name] = _sensor(st, f"sensors.{name}", name == "velocity")
+    design = raw.get("design", {})
+    if not isinstance(design, Mapping):
+        raise ParameterError("design: expected a table (the design record)")
+    design = dict(design.data if isinstance(design, CheckedTable) else design)
+    if isinstance(raw.get("design"), CheckedTable):
+        raw["design"].accept_all()
+    raw.reject_unread()
+    return FCSParams(bp * units.FT, *(T[k] for k in _SCHED), X, enabled, ts, ph, sensors, source, design)

@@ -7,14 +7,16 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Mapping as _MappingABC
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 import tomllib
 
 __all__ = ["ParameterError", "get_float", "get_vec", "get_int", "get_str",
-           "get_bool", "get_table", "check_range", "check_keys", "did_you_mean", "read_toml"]
+           "get_bool", "get_table", "check_range", "check_keys", "did_you_mean", "read_toml",
+           "CheckedTable"]
 
 
 class ParameterError(ValueError):
@@ -22,6 +24,13 @@ class ParameterError(ValueError):
 
 
 _MISSING = object()
+
+
+def _missing(d: Mapping[str, Any], key: str, full: str, expected: str) -> "ParameterError":
+    """The error for a missing key, pointing at a present key that looks like a misspelling of it."""
+    close = difflib.get_close_matches(key, [k for k in d if isinstance(k, str)], n=1, cutoff=0.6)
+    hint = f"; the table has {close[0]!r}: a misspelling?" if close else ""
+    return ParameterError(f"{full}: missing (expected {expected}){hint}")
 
 
 def _fmt_range(lo: float, hi: float, lo_open: bool, hi_open: bool) -> str:
@@ -48,7 +57,7 @@ def get_table(d: Mapping[str, Any], key: str, path: str) -> Mapping[str, Any]:
     """Return the sub-table ``d[key]``; raise naming ``path.key`` if absent."""
     full = f"{path}.{key}" if path else key
     if key not in d:
-        raise ParameterError(f"{full}: missing table")
+        raise _missing(d, key, full, "a table")
     v = d[key]
     if not isinstance(v, Mapping):
         raise ParameterError(f"{full}: expected a table, got {type(v).__name__}")
@@ -79,7 +88,7 @@ def get_float(d: Mapping[str, Any], key: str, path: str, lo: float = -math.inf,
     if key not in d:
         if default is _MISSING:
             rng = _fmt_range(lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
-            raise ParameterError(f"{full}: missing (expected a number in {rng})")
+            raise _missing(d, key, full, f"a number in {rng}")
         return default
     return check_range(d[key], full, lo, hi, lo_open, hi_open, unit)
 
@@ -90,8 +99,7 @@ def get_vec(d: Mapping[str, Any], key: str, path: str, n: int, lo: float = -math
     full = f"{path}.{key}" if path else key
     if key not in d:
         if default is _MISSING:
-            raise ParameterError(f"{full}: missing (expected a list of {n} numbers in "
-                                 f"{_fmt_range(lo, hi, False, False)} {unit})".rstrip())
+            raise _missing(d, key, full, f"a list of {n} numbers in {_fmt_range(lo, hi, False, False)} {unit}".rstrip())
         return np.asarray(default, dtype=float)
     v = d[key]
     if not isinstance(v, Sequence) or isinstance(v, str) or len(v) != n:
@@ -106,7 +114,7 @@ def get_int(d: Mapping[str, Any], key: str, path: str, lo: int, hi: int,
     full = f"{path}.{key}" if path else key
     if key not in d:
         if default is _MISSING:
-            raise ParameterError(f"{full}: missing (expected an integer in [{lo}, {hi}])")
+            raise _missing(d, key, full, f"an integer in [{lo}, {hi}]")
         return default
     v = d[key]
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
@@ -120,7 +128,7 @@ def get_str(d: Mapping[str, Any], key: str, path: str, choices: Sequence[str] | 
     full = f"{path}.{key}" if path else key
     if key not in d:
         if default is _MISSING:
-            raise ParameterError(f"{full}: missing" + (f" (one of {list(choices)})" if choices else ""))
+            raise _missing(d, key, full, f"one of {list(choices)}" if choices else "a string")
         return default
     v = d[key]
     if not isinstance(v, str) or (choices is not None and v not in choices):
@@ -134,7 +142,7 @@ def get_bool(d: Mapping[str, Any], key: str, path: str, default: Any = _MISSING)
     full = f"{path}.{key}" if path else key
     if key not in d:
         if default is _MISSING:
-            raise ParameterError(f"{full}: missing (expected true or false)")
+            raise _missing(d, key, full, "true or false")
         return default
     v = d[key]
     if not isinstance(v, bool):
@@ -162,13 +170,108 @@ def check_keys(table: Mapping[str, Any], allowed: Sequence[str], path: str) -> N
 
 
 def read_toml(path: str | Path, what: str = "file") -> dict:
-    """Parse a TOML file; a missing file or bad TOML raises ParameterError naming the file
-    (``what``: the kind of file, for the message)."""
+    """Parse a TOML file; a missing file, a folder, unreadable bytes or bad TOML raise
+    ParameterError naming the file (``what``: the kind of file, for the message)."""
     p = Path(path)
     if not p.is_file():
-        raise ParameterError(f"{p}: {what} not found")
-    with open(p, "rb") as f:
-        try:
+        raise ParameterError(f"{p}: " + (f"is a folder, expected a {what}" if p.is_dir() else f"{what} not found"))
+    try:
+        with open(p, "rb") as f:
             return tomllib.load(f)
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ParameterError(f"{p}: {what} cannot be read ({e})") from None
+
+
+class CheckedTable(_MappingABC):
+    """A read-only view of a parsed TOML table that records which keys its readers asked for.
+
+    The typed readers (:func:`get_float`, :func:`get_table` ...) ask through ``in``,
+    ``[]`` and ``get``; each key asked for counts as known, present or not. Sub-tables
+    come back as :class:`CheckedTable` views of their own, so a file read by several
+    readers (the vehicle loader and each force model's ``from_toml``) is checked once,
+    after all of them, by :meth:`reject_unread`: a key or table no reader asked for is
+    a misspelling or a field this version does not have, and is an error (in the form
+    of :func:`check_keys`) instead of being silently ignored. Iterating the keys does
+    not mark them read; ``dict(view)`` does (it asks for every key), for tables whose
+    keys a reader checks itself.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed table.
+    path : str
+        Its dotted path in the file (``""`` for the file itself).
+    label : str
+        What to call the file itself in messages (``"vehicle file"``).
+    """
+
+    def __init__(self, data: Mapping[str, Any], path: str = "", label: str = "file"):
+        self._data = data
+        self._path = path
+        self._label = label
+        self._asked: set[str] = set()
+        self._children: dict[str, Any] = {}
+        self._free = False
+
+    @property
+    def data(self) -> Mapping[str, Any]:
+        """The plain table under the view."""
+        return self._data
+
+    def _wrap(self, key: str, v: Any) -> Any:
+        if key in self._children:
+            return self._children[key]
+        sub = f"{self._path}.{key}" if self._path else key
+        if isinstance(v, Mapping) and not isinstance(v, CheckedTable):
+            w = CheckedTable(v, sub)
+        elif isinstance(v, list) and v and all(isinstance(x, Mapping) for x in v):
+            w = [CheckedTable(x, f"{sub}[{i}]") for i, x in enumerate(v)]
+        else:
+            return v
+        self._children[key] = w
+        return w
+
+    def __getitem__(self, key: str) -> Any:
+        self._asked.add(key)
+        return self._wrap(key, self._data[key])
+
+    def __contains__(self, key: object) -> bool:
+        if isinstance(key, str):
+            self._asked.add(key)
+        return key in self._data
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self._asked.add(key)
+        return self[key] if key in self._data else default
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def accept(self, *keys: str) -> "CheckedTable":
+        """Mark ``keys`` as known without reading them (keys read elsewhere)."""
+        self._asked.update(keys)
+        return self
+
+    def accept_all(self) -> "CheckedTable":
+        """Take the whole table as read (a free-form table, such as a design record)."""
+        self._asked.update(self._data)
+        self._children.clear()
+        self._free = True
+        return self
+
+    def reject_unread(self) -> None:
+        """Raise :class:`ParameterError` for the keys and tables no reader asked for, each
+        with the closest known name (did you mean) and the accepted ones; recurse into
+        the sub-tables that were read."""
+        if self._free:
+            return
+        if any(k not in self._asked for k in self._data):
+            check_keys(self._data, sorted(self._asked), self._path or self._label)
+        for w in self._children.values():
+            for c in (w if isinstance(w, list) else [w]):
+                c.reject_unread()

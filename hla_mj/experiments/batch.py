@@ -17,6 +17,7 @@ import os
 from pathlib import Path
 from typing import Mapping, Sequence
 
+from hla_mj.core.outputs import atomic_write_text, check_writable_dir, safe_child
 from hla_mj.core.validation import ParameterError
 from hla_mj.experiments.campaign import SIM_LOCK, as_finished, dask_session, set_dotted
 from hla_mj.experiments.experiment import _check_keys, experiment_from_dict
@@ -39,8 +40,12 @@ def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str
     elements by index: ``gusts.0.peak_ft_s``). Case names are the
     experiment name followed by ``__key=value`` for each grid key.
     """
+    if not isinstance(d, Mapping):
+        raise ParameterError("experiment file: expected tables")
     d = copy.deepcopy(dict(d))
     batch = d.pop("batch", None)
+    if not isinstance(d.get("experiment", {}), Mapping):
+        raise ParameterError("experiment: expected a table")
     name = d.get("experiment", {}).get("name", name_default)
     if batch is None:
         return [(name, d)]
@@ -66,11 +71,11 @@ def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str
 
 
 def _run_case(args) -> dict:
-    table, base_dir, out, video = args
+    table, base_dir, out, video, overwrite = args
     with SIM_LOCK:
         try:
             exp = experiment_from_dict(table, base_dir=Path(base_dir))
-            res = run_experiment(exp, out, video=video, progress=False)
+            res = run_experiment(exp, out, video=video, progress=False, overwrite=overwrite)
             return {"name": exp.name, "out": str(out), "completed": res.completed,
                     "stop_reason": res.stop_reason, "wall_time_s": res.summary["wall_time_s"]}
         except Exception as e:
@@ -81,12 +86,14 @@ def _error_status(table: Mapping, out, e: BaseException) -> dict:
     Path(out).mkdir(parents=True, exist_ok=True)
     err = {"name": table.get("experiment", {}).get("name"), "out": str(out), "completed": False,
            "stop_reason": f"error: {type(e).__name__}: {e}"}
-    (Path(out) / "summary.json").write_text(json.dumps(err, indent=2))
+    if not (isinstance(e, ParameterError) and str(e).startswith("out: folder")):   # never over an earlier run
+        atomic_write_text(Path(out) / "summary.json", json.dumps(err, indent=2))
     return err
 
 
 def run_batch(cases: Sequence[tuple[str, Mapping, Path]], out: str | Path, *, jobs: int | None = None,
-              video: bool | None = None, scheduler: str | None = None, client=None) -> list[dict]:
+              video: bool | None = None, scheduler: str | None = None, client=None,
+              overwrite: bool = False) -> list[dict]:
     """Run cases ``[(name, table, base_dir)]`` on Dask, one folder each.
 
     Parameters
@@ -102,6 +109,8 @@ def run_batch(cases: Sequence[tuple[str, Mapping, Path]], out: str | Path, *, jo
     scheduler, client : optional
         An existing Dask scheduler's address, or a client (see
         :func:`hla_mj.experiments.campaign.dask_session`).
+    overwrite : bool
+        Replace earlier runs in the case folders (else a case folder holding one fails).
 
     Returns
     -------
@@ -109,16 +118,16 @@ def run_batch(cases: Sequence[tuple[str, Mapping, Path]], out: str | Path, *, jo
         One status per case, in the order given (name, folder, completed,
         stop reason), also written to ``out/batch.json``.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_writable_dir(out, "out")
     names = [c[0] for c in cases]
     if len(set(names)) != len(names):
         raise ParameterError(f"batch: case names are not unique: {names}")
-    args = [(dict(t), str(b), str(out / n), video) for n, t, b in cases]
+    args = [(dict(t), str(b), str(safe_child(out, n, f"batch case name {n!r}")), video, overwrite)
+            for n, t, b in cases]
     jobs = max(1, min(len(args), jobs or os.cpu_count() or 1))
     status: list = [None] * len(args)
     with dask_session(jobs, scheduler, client) as c:
         for i, res, err in as_finished(c, _run_case, args, "batch"):
             status[i] = res if err is None else _error_status(args[i][0], args[i][2], err)
-    (out / "batch.json").write_text(json.dumps(status, indent=2))
+    atomic_write_text(out / "batch.json", json.dumps(status, indent=2))
     return status

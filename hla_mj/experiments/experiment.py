@@ -106,6 +106,7 @@ flight control system, :class:`hla_mj.control.fcs.FlightControlSystem`) plugs in
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -117,6 +118,7 @@ from hla_mj.atmosphere.gusts import SPATIAL_MODES, GustDisturbance, OneMinusCosi
 from hla_mj.atmosphere.turbulence import DrydenTurbulence, milspec_scales
 from hla_mj.atmosphere.wind_shift import WindShift
 from hla_mj.core import units
+from hla_mj.core.outputs import safe_child
 from hla_mj.core.validation import (
     ParameterError,
     check_keys,
@@ -370,11 +372,11 @@ class Experiment:
         if self.trim is None:
             self.trim = TrimCondition()
         elif isinstance(self.trim, Mapping):
-            bad = [k for k in self.trim if k not in TrimCondition.__dataclass_fields__]
-            if bad:
-                raise ParameterError(f"trim: unknown field(s) {bad}; fields are "
-                                     f"{list(TrimCondition.__dataclass_fields__)} (SI)")
+            check_keys(self.trim, TrimCondition.__dataclass_fields__, "trim")
             self.trim = TrimCondition(**self.trim)
+        elif not isinstance(self.trim, TrimCondition):
+            raise ParameterError(f"trim: expected a TrimCondition or a dict of its fields (SI), "
+                                 f"got {type(self.trim).__name__}")
         check_range(self.duration, "experiment.duration_s", 0.0, 1e5, lo_open=True, unit="s")
         check_range(self.record_rate, "record.rate_hz", 0.0, 1e4, lo_open=True, unit="Hz")
         for s in self.inputs:
@@ -498,6 +500,7 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     overrides = vt.get("overrides", {})
     if not isinstance(overrides, Mapping) or not all(isinstance(v, Mapping) for v in overrides.values()):
         raise ParameterError("vehicle.overrides: expected {table = {key = value}}")
+    _check_vehicle(vehicle, overrides, "vehicle.file" if vehicle is not None else "vehicle")
 
     tt = _table(d, "trim")
     spec = {"speed_ft_s": ("speed", units.FT, -300.0, 300.0, "ft/s"),
@@ -522,7 +525,10 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
                          altitude=None if alt is None else alt * units.FT)
 
     ct = _table(d, "controller")
-    _check_keys(ct, {"enabled", "gains", "file", "position_hold", "load_feedforward", "references"}, "controller")
+    if "gains" in ct:
+        raise ParameterError("controller.gains: an experiment does not set gains; they live in the "
+                             "controller file (controller.file, default the vehicle's controller.toml)")
+    _check_keys(ct, {"enabled", "file", "position_hold", "load_feedforward", "references"}, "controller")
     get_bool(ct, "enabled", "controller", default=False)
 
     inputs = []
@@ -624,13 +630,16 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
         pc = t.get("channels")
         if not isinstance(pc, list) or not pc or not all(isinstance(c, str) for c in pc):
             raise ParameterError(f"{p}.channels: expected a non-empty list of channel names")
-        plots.append(PlotSpec(get_str(t, "name", p, default=f"plot{i}"), list(pc),
+        pname = get_str(t, "name", p, default=f"plot{i}")
+        safe_child(Path("plots"), pname, f"{p}.name", ".png")        # a file name inside plots/
+        plots.append(PlotSpec(pname, list(pc),
                               get_str(t, "title", p, default=""), get_bool(t, "delta", p, default=False)))
     extra = [c for pl in plots for c in pl.channels]
 
     from hla_mj.experiments.render import VideoSpec
     vd = _table(d, "video")
-    video = VideoSpec.from_table(vd, "video") if get_bool(vd, "enabled", "video", default=False) else None
+    vspec = VideoSpec.from_table(vd, "video")           # checked even when off (--video turns it on)
+    video = vspec if get_bool(vd, "enabled", "video", default=False) else None
     video_table = dict(vd)
 
     st = _table(d, "stop")
@@ -662,6 +671,25 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
                      references=references)
     exp._video_table = video_table
     return exp
+
+
+@functools.lru_cache(maxsize=8)
+def _loaded_vehicle(path: str | None, mtime_ns: int):
+    """The validated vehicle of a file (cached on its path and modification time)."""
+    from hla_mj.vehicle.definition import load_vehicle
+    return load_vehicle(path)
+
+
+def _check_vehicle(vehicle: Path | None, overrides: Mapping, path: str) -> None:
+    """Load the experiment's vehicle with its overrides now, so that a missing file or an
+    override naming no field of the vehicle file (a misspelling) is an error before any run."""
+    try:
+        v = _loaded_vehicle(None if vehicle is None else str(vehicle),
+                            vehicle.stat().st_mtime_ns if vehicle is not None and vehicle.is_file() else 0)
+    except ParameterError as e:
+        raise ParameterError(f"{path}: {e}") from None
+    if overrides:
+        v.with_overrides(overrides)       # the error names the vehicle file's field it sets
 
 
 def _build_turbulence(spec: Mapping, ship) -> DrydenTurbulence:

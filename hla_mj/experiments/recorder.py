@@ -50,6 +50,7 @@ import difflib
 import fnmatch
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
@@ -62,7 +63,8 @@ from hla_mj.core.frames import S, euler_from_R
 from hla_mj.core.validation import ParameterError
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 
-__all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups",
+__all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups", "PartWriter",
+           "RunningStats", "memory_budget",
            "POINT_NAMES"]
 
 #: The basic channels, named exactly so.
@@ -544,7 +546,9 @@ class Recording:
                 "hla_mj_descriptions": json.dumps(self.descriptions)}
         schema = pa.schema(fields, metadata=meta)
         cols = [pa.array(np.ascontiguousarray(self.data[:self.n, i])) for i in range(len(self.names))]
-        pq.write_table(pa.Table.from_arrays(cols, schema=schema), path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        pq.write_table(pa.Table.from_arrays(cols, schema=schema), tmp)
+        os.replace(tmp, path)            # whole or not at all
         return path
 
     @classmethod
@@ -620,3 +624,120 @@ class Recorder:
 
     def index(self, name: str) -> int:
         return self.names.index(name)
+
+
+# ---------------------------------------------------------------------------- streaming to disk
+def memory_budget() -> int:
+    """Bytes a run may hold in memory for its recording: a quarter of the memory available
+    now, at most 1 GiB (the rest streams to disk)."""
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        avail = 4 << 30
+    return int(min(1 << 30, avail // 4))
+
+
+class RunningStats:
+    """Per-channel statistics of a recording fed in blocks (so that a streamed run's
+    summary covers every sample): trim row, min, max, peak |change from trim| and its
+    time, final value."""
+
+    def __init__(self, row0: np.ndarray, t_col: int):
+        self.row0 = np.array(row0, dtype=float)
+        n = self.row0.size
+        self.t_col = t_col
+        self.min = np.full(n, np.inf)
+        self.max = np.full(n, -np.inf)
+        self.peak = np.full(n, -1.0)
+        self.t_peak = np.full(n, np.nan)
+        self.final = np.full(n, np.nan)
+        self.rows = 0
+
+    def update(self, block: np.ndarray) -> None:
+        """Add rows ``block`` (k, n_channels)."""
+        if block.shape[0] == 0:
+            return
+        fin = np.isfinite(block)
+        self.min = np.fmin(self.min, np.where(fin, block, np.inf).min(axis=0))
+        self.max = np.fmax(self.max, np.where(fin, block, -np.inf).max(axis=0))
+        dl = np.where(fin, np.abs(block - self.row0), -1.0)
+        j = np.argmax(dl, axis=0)
+        best = dl[j, np.arange(block.shape[1])]
+        better = best > self.peak
+        self.peak[better] = best[better]
+        self.t_peak[better] = block[j[better], self.t_col]
+        self.final = block[-1].copy()
+        self.rows += block.shape[0]
+
+    def channel(self, j: int) -> dict:
+        ok = self.peak[j] >= 0.0
+        return {"trim": float(self.row0[j]),
+                "peak_abs_delta": float(self.peak[j]) if ok else None,
+                "t_peak_s": float(self.t_peak[j]) if ok else None,
+                "min": float(self.min[j]) if ok else None,
+                "max": float(self.max[j]) if ok else None,
+                "final": float(self.final[j]) if self.rows else None}
+
+
+class PartWriter:
+    """Writes a recording to disk in parts while it runs, then joins them.
+
+    Each flush writes one complete Parquet file ``<folder>/data.parts/part-NNNNN.parquet``
+    (readable on its own: a run killed outright keeps every flushed part, which
+    ``pyarrow.dataset.dataset(folder / "data.parts")`` reads as one table);
+    :meth:`finish` joins them, one row group a part, into ``data.parquet`` (written to a
+    temporary name and renamed) and removes the parts.
+    """
+
+    def __init__(self, folder: str | Path, names: Sequence[str], units_: Sequence[str]):
+        import pyarrow as pa
+        self.folder = Path(folder)
+        self.parts_dir = self.folder / "data.parts"
+        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        self.names, self.units = list(names), list(units_)
+        self.fields = [pa.field(n, pa.float64(), metadata={"unit": u}) for n, u in zip(self.names, self.units)]
+        self.parts: list[Path] = []
+        self.rows = 0
+
+    def _schema(self, meta: dict | None, descriptions: dict | None = None):
+        import pyarrow as pa
+        md = {"hla_mj_units": json.dumps(dict(zip(self.names, self.units)))}
+        if meta is not None:
+            md["hla_mj"] = json.dumps(meta, default=_json_default)
+        if descriptions is not None:
+            md["hla_mj_descriptions"] = json.dumps(descriptions)
+        return pa.schema(self.fields, metadata=md)
+
+    def write(self, block: np.ndarray) -> None:
+        """Write rows ``block`` (k, n_channels) as the next part."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        if block.shape[0] == 0:
+            return
+        p = self.parts_dir / f"part-{len(self.parts):05d}.parquet"
+        tmp = p.with_name(f".{p.name}.tmp")
+        cols = [pa.array(np.ascontiguousarray(block[:, i])) for i in range(block.shape[1])]
+        pq.write_table(pa.Table.from_arrays(cols, schema=self._schema(None)), tmp)
+        os.replace(tmp, p)
+        self.parts.append(p)
+        self.rows += block.shape[0]
+
+    def finish(self, meta: dict, descriptions: dict | None = None, name: str = "data.parquet") -> Path:
+        """Join the parts into one file with the run's metadata (as :meth:`Recording.save`
+        writes it); remove the parts."""
+        import shutil
+
+        import pyarrow.parquet as pq
+        out = self.folder / name
+        tmp = out.with_name(f".{name}.tmp")
+        schema = self._schema(meta, descriptions or {})
+        with pq.ParquetWriter(tmp, schema) as w:
+            for part in self.parts:
+                w.write_table(pq.read_table(part).replace_schema_metadata(schema.metadata))
+            if not self.parts:
+                import pyarrow as pa
+                w.write_table(pa.Table.from_arrays([pa.array([], pa.float64()) for _ in self.names],
+                                                   schema=schema))
+        os.replace(tmp, out)
+        shutil.rmtree(self.parts_dir, ignore_errors=True)
+        return out

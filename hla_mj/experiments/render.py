@@ -38,7 +38,7 @@ from typing import Mapping
 import numpy as np
 
 from hla_mj.core import units
-from hla_mj.core.validation import ParameterError, get_bool, get_float, get_int, get_str
+from hla_mj.core.validation import ParameterError, check_keys, get_bool, get_float, get_int, get_str
 
 __all__ = ["VideoSpec", "VIDEO_PRESETS", "FrameCapture", "SceneRenderer", "render_frames"]
 
@@ -121,9 +121,7 @@ class VideoSpec:
         """From an experiment file's ``[video]`` table (paper units)."""
         allowed = {"enabled", "preset", "width", "height", "fps", "speed", "distance_ft", "azimuth_deg",
                    "elevation_deg", "overlay", "cable_width_ft", "shadows", "antialias"}
-        bad = sorted(set(t) - allowed)
-        if bad:
-            raise ParameterError(f"{path}: unknown key(s) {bad}; accepted: {sorted(allowed)}")
+        check_keys(t, allowed, path)
         d = cls.preset(get_str(t, "preset", path, tuple(VIDEO_PRESETS), default="quick"))
         return cls(width=get_int(t, "width", path, 16, 4096, default=d.width),
                    height=get_int(t, "height", path, 16, 4096, default=d.height),

@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import json
 import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -14,6 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.outputs import atomic_write_text
 from hla_mj.core.validation import ParameterError
 from hla_mj.experiments.experiment import (
     Controller,
@@ -120,7 +122,7 @@ def _file_hash(path) -> str | None:
 
 def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Path | None = None, *,
                    video: bool | None = None, progress: bool | None = None,
-                   controller: Controller | None = None) -> Result:
+                   controller: Controller | None = None, overwrite: bool = False) -> Result:
     """Run an experiment: trim, simulate with its inputs, record, and write its products.
 
     Parameters
@@ -135,6 +137,18 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         Progress bar on stderr (default: only if stderr is a terminal).
     controller : Controller, optional
         A flight control system (overrides the experiment's).
+    overwrite : bool
+        Replace an earlier run in ``out`` (its products are removed before this one
+        starts); without it a folder holding a run is refused.
+
+    Crash safety: ``out`` is checked writable (and free of an earlier run) before the
+    trim; the recorded rows go to disk in parts during the run (``data.parts/``,
+    joined into ``data.parquet`` at the end); ``summary.json`` is written last, whole
+    (temporary file and rename), and names the data's rows and run id; SIGTERM stops
+    the run as Ctrl-C does, and a signal while the products are written waits until
+    they are (then is raised). A recording larger than :func:`~hla_mj.experiments.recorder.memory_budget`
+    is not kept in memory: ``Result.recording`` then holds the last part and the
+    summary still covers every sample.
 
     Returns
     -------
@@ -145,7 +159,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     """
     from hla_mj.analysis.trim import trim
     from hla_mj.atmosphere.wind import WindField
-    from hla_mj.experiments.recorder import Catalogue, Recorder
+    from hla_mj.experiments.recorder import Catalogue, PartWriter, Recorder, RunningStats, memory_budget
     from hla_mj.experiments.render import FrameCapture, VideoSpec
     from hla_mj.simulation.airship import Airship, SimulationDiverged
 
@@ -164,6 +178,9 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     elif video is False:
         vspec = None
 
+    out = Path(out) if out is not None else None
+    if out is not None:
+        _prepare_out(out, exp, overwrite)
     wall0 = time.perf_counter()
     veh = _vehicle_of(exp)
     ship = Airship(veh, exp.config, ground_contact=exp.ground_contact)
@@ -210,8 +227,18 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 list(exp.stop_max_abs_delta):
             if c not in rec_names:
                 rec_names.append(c)
-        recorder = Recorder(cat, rec_names, capacity=n_steps // dec + 2)
+        n_rows = n_steps // dec + 2
+        n_ch = len(cat.select(rec_names))
+        need, budget = n_rows * n_ch * 8, memory_budget()
+        keep_all = need <= budget
+        if not keep_all and out is None:
+            raise ParameterError(f"record: {n_rows} samples of {n_ch} channels need {need / 2**30:.2g} GiB, more "
+                                 f"than the {budget / 2**30:.2g} GiB a run may hold in memory; give an "
+                                 f"output folder to stream them to disk, or record fewer channels or a lower rate")
+        chunk = n_rows if keep_all else max(16, min(8 << 20, budget) // (8 * max(n_ch, 1)))   # <= 8 MiB a part
+        recorder = Recorder(cat, rec_names, capacity=chunk)
         recording = recorder.recording
+        writer = PartWriter(out, recording.names, recording.units) if out is not None else None
         idx = {n: recorder.index(n) for n in recording.names}
         stop_abs = [(idx[c], c, lim) for c, lim in exp.stop_max_abs.items() if c in idx]
         stop_del = [(idx[c], c, lim) for c, lim in exp.stop_max_abs_delta.items() if c in idx]
@@ -230,13 +257,36 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 "record_rate_hz": 1.0 / (dec * dt), "trim": point.summary(),
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
         recording.meta = meta
+        if out is not None:
+            meta["run_id"] = uuid.uuid4().hex
+            atomic_write_text(out / "summary.json", json.dumps(
+                {"experiment": exp.name, "run_id": meta["run_id"], "completed": False,
+                 "stop_reason": "running (if this stays, the run was killed: data.parts/ holds what "
+                                "it recorded)", "data": {"parts": "data.parts"}}, indent=2))
         row0 = recorder.sample(ship).copy()
+        stats = RunningStats(row0, recording.names.index("t_s") if "t_s" in recording.names else 0)
+        flushed = [0, time.perf_counter()]
+
+        def flush(final: bool = False) -> None:
+            """Rows not yet on disk to the next part (and the running statistics); a
+            streamed recording keeps its last part in memory."""
+            blk = recording.data[flushed[0]:recording.n]
+            stats.update(blk)
+            if writer is not None:
+                writer.write(blk)
+            if keep_all or final:
+                flushed[0] = recording.n
+            else:
+                recording.n = flushed[0] = 0
+            flushed[1] = time.perf_counter()
+
         if capture is not None:
             capture.maybe(ship)
         clip_steps = np.zeros(16)
         clip_first = np.full(16, np.nan)
         bar = _Progress(exp.duration, exp.name, progress)
-        stop_reason, completed = "", False
+        stop_reason, completed, divergence = "", False, None
+        restore_term = _sigterm_as_interrupt()
         d = ship.data
         k = 0
         t_good = float(d.time)          # time of the last good state
@@ -261,6 +311,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                     new = cl & np.isnan(clip_first)
                     clip_first[new] = d.time
                 if (k + 1) % dec == 0:
+                    if recording.n >= chunk or (writer is not None and time.perf_counter() - flushed[1] > 5.0):
+                        flush()
                     row = recorder.sample(ship)
                     events.after_sample(float(d.time), row, idx)
                     for j, c, lim in stop_abs:
@@ -278,8 +330,10 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             completed = True
             stop_reason = f"completed: reached t = {d.time:.3f} s"
         except SimulationDiverged as e:
-            stop_reason = (f"diverged in the step from t = {t_good:.3f} s ({e}; MuJoCo may have "
-                           f"reset its state; the data end at the last recorded sample)")
+            stop_reason = (f"diverged in the step from t = {t_good:.3f} s ({e}; the data end at the last "
+                           f"recorded sample inside the range)")
+            divergence = {"t_s": t_good, "message": str(e),
+                          "out_of_range": {n: {"value": v, "limit": b} for n, (v, b) in e.out_of_range.items()}}
         except _StopCondition as e:
             t_good = float(d.time)
             stop_reason = str(e)
@@ -288,6 +342,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         finally:
             bar.update(t_good, force=True)
             bar.close()
+            restore_term()
+        flush(final=True)
         for i in np.flatnonzero(clip_steps):
             warnings.append(f"control {CONTROL_NAMES[i]} at its limit for {clip_steps[i] * dt:.2f} s "
                             f"(first at t = {clip_first[i]:.2f} s)")
@@ -297,19 +353,25 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         if completed or stop_reason.startswith("stop condition"):
             final = ship.flight_state()
         else:   # the state after a divergence is not meaningful: the last recorded sample
-            final = {n: float(recording.values[-1, j]) for j, n in enumerate(recording.names)}
+            final = {n: float(stats.final[j]) for j, n in enumerate(recording.names)}
             final["source"] = "last recorded sample before the stop"
         wall = time.perf_counter() - wall0
         meta.update({"stop_reason": stop_reason, "completed": completed, "t_end_s": t_good,
-                     "wall_time_s": wall})
-        summary = _summary(exp, recording, row0, point, final, warnings, stop_reason, completed,
+                     "wall_time_s": wall, "samples": stats.rows})
+        summary = _summary(exp, recording, stats, point, final, warnings, stop_reason, completed,
                            t_good, wall, k + 1 if completed else k, meta)
         summary["events"] = sorted(events.log, key=lambda e: e["t_s"])
         if ship.mooring is not None:
             summary["mooring"] = moor.summary()
+        if divergence is not None:
+            summary["divergence"] = divergence
+        if not keep_all:
+            summary["warnings"].append(f"record: {stats.rows} samples streamed to disk ({need / 2**30:.2g} GiB "
+                                       f"would not fit in memory); Result.recording holds the last part")
         res = Result(recording, summary, point, completed, stop_reason)
         if out is not None:
-            _write_products(res, exp, Path(out), capture, ship, warnings, progress)
+            with _signals_deferred():
+                _write_products(res, exp, out, capture, ship, warnings, progress, writer, keep_all)
         return res
     finally:
         ship.close()
@@ -345,6 +407,67 @@ class _MooringWatch:
         return out
 
 
+#: Files and folders of a run in its output folder (an earlier run is any of them).
+RUN_PRODUCTS = ("summary.json", "data.parquet", "data.parts", "experiment.json", "plots", "video.mp4")
+
+
+def _prepare_out(out: Path, exp: Experiment, overwrite: bool) -> None:
+    """Before any work: the folder is writable, holds no earlier run (or, with
+    ``overwrite``, the earlier run's products are removed whole), and every plot name
+    stays inside it."""
+    import shutil
+
+    from hla_mj.core.outputs import check_writable_dir, safe_child
+    for pl in exp.plots:
+        safe_child(out / "plots", pl.name, f"plots name {pl.name!r}", ".png")
+    check_writable_dir(out, "out")
+    old = [n for n in RUN_PRODUCTS if (out / n).exists()]
+    if old and not overwrite:
+        raise ParameterError(f"out: folder {out} holds an earlier run ({', '.join(old)}); give --overwrite to "
+                             f"replace it, or another folder")
+    for n in old:
+        q = out / n
+        try:
+            shutil.rmtree(q) if q.is_dir() and not q.is_symlink() else q.unlink()
+        except OSError as e:
+            raise ParameterError(f"out: cannot remove the earlier run's {q} ({e.strerror or e})") from None
+
+
+def _sigterm_as_interrupt():
+    """Make SIGTERM raise KeyboardInterrupt (as Ctrl-C) in the main thread; returns the
+    function that restores the previous handler."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt("SIGTERM")
+    prev = signal.signal(signal.SIGTERM, on_term)
+    return lambda: signal.signal(signal.SIGTERM, prev)
+
+
+class _signals_deferred:
+    """While the products are written, Ctrl-C and SIGTERM wait; raised after."""
+
+    def __enter__(self):
+        import signal
+        import threading
+        self.got, self.prev = [], {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.prev[sig] = signal.signal(sig, lambda s, f: self.got.append(s))
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, h in self.prev.items():
+            signal.signal(sig, h)
+        if self.got and exc[0] is None:
+            raise KeyboardInterrupt("signal while writing the run's products (they were written)")
+        return False
+
+
 def mujoco_warning_name(i: int) -> str:
     import mujoco
     try:
@@ -353,26 +476,13 @@ def mujoco_warning_name(i: int) -> str:
         return str(i)
 
 
-def _summary(exp, recording, row0, point, final, warnings, stop_reason, completed, t_end, wall,
+def _summary(exp, recording, stats, point, final, warnings, stop_reason, completed, t_end, wall,
              steps, meta) -> dict:
-    vals = recording.values
-    chans = {}
-    t = recording["t_s"]
-    for j, (n, u) in enumerate(zip(recording.names, recording.units)):
-        col = vals[:, j]
-        dl = np.abs(col - row0[j])
-        ok = np.isfinite(dl)
-        jp = int(np.argmax(np.where(ok, dl, -1.0))) if ok.any() else 0
-        chans[n] = {"unit": u, "trim": float(row0[j]),
-                    "peak_abs_delta": float(dl[jp]) if ok.any() else None,
-                    "t_peak_s": float(t[jp]) if ok.any() else None,
-                    "min": float(np.nanmin(col)) if ok.any() else None,
-                    "max": float(np.nanmax(col)) if ok.any() else None,
-                    "final": float(col[-1]) if len(col) else None}
+    chans = {n: {"unit": u, **stats.channel(j)} for j, (n, u) in enumerate(zip(recording.names, recording.units))}
     return {
         "experiment": exp.name, "description": exp.description, "completed": completed,
         "stop_reason": stop_reason, "t_end_s": t_end, "duration_s": exp.duration,
-        "steps": steps, "samples": recording.n, "wall_time_s": wall,
+        "steps": steps, "samples": stats.rows, "wall_time_s": wall, "run_id": meta.get("run_id"),
         "realtime_factor": t_end / wall if wall > 0 else None,
         "final_state": final, "warnings": list(warnings), "channels": chans,
         "trim": point.summary(), "seed": exp.seed, "versions": meta["versions"],
@@ -381,20 +491,37 @@ def _summary(exp, recording, row0, point, final, warnings, stop_reason, complete
 
 
 def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warnings,
-                    progress: bool | None = None) -> None:
-    from hla_mj.experiments.recorder import _json_default
+                    progress: bool | None = None, writer=None, keep_all: bool = True) -> None:
+    """Write the run's products: data first, summary last (atomically), so a summary
+    always describes the data beside it."""
+    from hla_mj.core.outputs import atomic_write_text, safe_child
+    from hla_mj.experiments.recorder import Recording, _json_default
     out.mkdir(parents=True, exist_ok=True)
     files = {}
-    files["data"] = str(res.recording.save(out / "data.parquet"))
-    (out / "experiment.json").write_text(json.dumps(exp.describe(), indent=2, default=_json_default))
+    if writer is not None:
+        files["data"] = str(writer.finish(res.recording.meta, res.recording.descriptions))
+    else:
+        files["data"] = str(res.recording.save(out / "data.parquet"))
+    res.summary["data"] = {"file": "data.parquet", "rows": res.summary["samples"],
+                           "columns": len(res.recording.names), "run_id": res.summary.get("run_id")}
+    atomic_write_text(out / "experiment.json", json.dumps(exp.describe(), indent=2, default=_json_default))
     files["experiment"] = str(out / "experiment.json")
-    if exp.plots and res.recording.n > 1:
+    if exp.plots and res.summary["samples"] > 1:
         from hla_mj.experiments.response import plot_channels
+        rec = res.recording
+        if not keep_all:     # the plotted channels only, read back from the file
+            import pyarrow.parquet as pq
+            cols = [c for c in dict.fromkeys(["t_s"] + [c for p in exp.plots for c in p.channels])
+                    if c in rec.names]
+            t = pq.read_table(out / "data.parquet", columns=cols)
+            data = np.column_stack([t.column(c).to_numpy() for c in cols])
+            rec = Recording(cols, [rec.units[rec.names.index(c)] for c in cols], data, data.shape[0], rec.meta,
+                            {c: rec.descriptions[c] for c in cols if c in rec.descriptions})
         (out / "plots").mkdir(exist_ok=True)
         for p in exp.plots:
-            path = out / "plots" / f"{p.name}.png"
+            path = safe_child(out / "plots", p.name, f"plots name {p.name!r}", ".png")
             try:
-                plot_channels([(exp.name, res.recording)], p.channels, path, delta=p.delta,
+                plot_channels([(exp.name, rec)], p.channels, path, delta=p.delta,
                               title=p.title or f"{exp.name}: {p.name}")
                 files[f"plot_{p.name}"] = str(path)
             except Exception as e:  # a plot must not lose the data
@@ -408,7 +535,7 @@ def _write_products(res: Result, exp: Experiment, out: Path, capture, ship, warn
                                     "height": capture.spec.height, "render_time_s": time.perf_counter() - t0}
         except Exception as e:
             res.summary["warnings"].append(f"video failed: {type(e).__name__}: {e}")
-    res.summary["files"] = files
-    (out / "summary.json").write_text(json.dumps(res.summary, indent=2, default=_json_default))
     files["summary"] = str(out / "summary.json")
+    res.summary["files"] = files
+    atomic_write_text(out / "summary.json", json.dumps(res.summary, indent=2, default=_json_default))
     res.out_dir, res.files = out, files

@@ -84,7 +84,10 @@ class MixerParams:
                    tuple(gains[c] for c in COMMANDS))
 
     def with_crossfeed(self, crossfeed: float) -> "MixerParams":
-        """A copy with another longitudinal crossfeed ratio (trade studies)."""
+        """A copy with another longitudinal crossfeed ratio (trade studies), in [0, 5]
+        as in the vehicle file's ``mixer.longitudinal_crossfeed``."""
+        from hla_mj.core.validation import check_range
+        crossfeed = check_range(crossfeed, "crossfeed", 0.0, 5.0)
         g = dict(zip(COMMANDS, self.gains))
         return MixerParams(mixing_matrix(g, crossfeed, self.yaw_cyclic_ratio), self.lower,
                            self.upper, float(crossfeed), self.yaw_cyclic_ratio, self.gains)

@@ -70,6 +70,7 @@ from hla_mj.forces.payload import payload_forces
 from hla_mj.forces.propeller import propeller_forces
 from hla_mj.forces.rotor import rotor_forces
 from hla_mj.forces.tail import tail_forces, tail_panel_geometry
+from hla_mj.simulation import limits
 from hla_mj.simulation.constrained import augmented_constrained_solve, dense_efc_rows, equality_rows
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
 from hla_mj.vehicle.mjcf import CTRL_NAMES, MOORING_EQUALITY, build_spec, compile_spec
@@ -162,10 +163,12 @@ class _Switches(dict):
 class SimulationDiverged(RuntimeError):
     """The simulation left the physical range; carries the time and state."""
 
-    def __init__(self, message: str, time_s: float, state: dict):
+    def __init__(self, message: str, time_s: float, state: dict, out_of_range: dict | None = None):
         super().__init__(message)
         self.time_s = time_s
         self.state = state
+        #: ``{variable: (value, bound)}`` outside the range (:mod:`hla_mj.simulation.limits`).
+        self.out_of_range = dict(out_of_range or {})
 
 
 @dataclass
@@ -662,34 +665,41 @@ class Airship:
             # MuJoCo steps the batch itself (no Python between the steps); if it diverged,
             # the batch is replayed step by step from its start (deterministic) to report
             # the time it happened, exactly as the loop below does.
+            # The physical range (hla_mj.simulation.limits) is checked at the batch's end.
             start = self.get_state()
             t0, dt = d.time, m.opt.timestep
+            before = d.warning.number.copy()
             mujoco.mj_step(m, d, nstep=n)
-            if bad.number == n_bad and abs(d.time - (t0 + n * dt)) < 0.5 * dt:
+            if bad.number == n_bad and abs(d.time - (t0 + n * dt)) < 0.5 * dt \
+                    and not limits.new_mujoco_warnings(d, before) and not limits.out_of_range(self):
                 n = 0
             else:
                 self.set_state(start)
                 n_bad = bad.number
         for _ in range(n):
             t = d.time
+            before = d.warning.number.copy()
             mujoco.mj_step(m, d)
             if track:
                 nat.after_step()
             # MuJoCo's reset on bad accelerations also clears its warning counts (then
             # counts this one): a count that changed, or a time that went back, tells it
-            if bad.number != n_bad or d.time < t:
-                raise SimulationDiverged(f"simulation diverged at t = {t:.3f} s (MuJoCo: bad "
-                                         f"accelerations; state reset)", t, self.flight_state())
+            warned = limits.new_mujoco_warnings(d, before)
+            if warned or d.time < t:
+                warned = warned or ["state reset"]
+                raise SimulationDiverged(f"simulation diverged in the step from t = {t:.3f} s (MuJoCo warning "
+                                         f"{', '.join(warned)}; the state may have been reset)", t,
+                                         self.flight_state(), {w: (1.0, 0.0) for w in warned})
             if watch and d.eq_active[self._eq_id]:
                 load = float(np.linalg.norm(self.mast_force()))
                 if load > self.mooring.break_load:
                     self.release_mooring()
                     self.break_event = {"time_s": float(d.time), "load_N": load}
+            off = limits.out_of_range(self)
+            if off:
+                raise SimulationDiverged(f"simulation left its physical range in the step from t = {t:.3f} s: "
+                                         f"{limits.describe(off)}", t, self.flight_state(), off)
         mujoco.mj_kinematics(m, d)
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
-                np.max(np.abs(d.qvel)) > 1e4:
-            raise SimulationDiverged(f"simulation diverged at t = {d.time:.3f} s", d.time,
-                                     self.flight_state())
 
     def reset(self) -> None:
         """Back to the initial state (time 0), the sling attached."""

@@ -21,7 +21,16 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.geometry import hull_volume
-from hla_mj.core.validation import ParameterError, get_bool, get_float, get_int, get_str, get_table, get_vec
+from hla_mj.core.validation import (
+    CheckedTable,
+    ParameterError,
+    get_bool,
+    get_float,
+    get_int,
+    get_str,
+    get_table,
+    get_vec,
+)
 from hla_mj.forces.added_mass import spheroid_added_mass
 from hla_mj.forces.mixer import MixerParams
 
@@ -183,8 +192,12 @@ class Vehicle:
         layer: dict = {}
         for table, kv in overrides.items():
             t = layer
-            for part in table.split("."):
+            for part in str(table).split("."):
                 t = t.setdefault(part, {})
+                if not isinstance(t, dict):
+                    raise ParameterError(f"{table}: {part!r} is a value, not a table of the vehicle file")
+            if not isinstance(kv, Mapping):
+                raise ParameterError(f"{table}: expected {{key = value}}, got {kv!r}")
             t.update(copy.deepcopy(dict(kv)))
         raw, prov = resolve_layers(self.toml, self.provenance, layer)   # what follows from a change, follows
         return _with_provenance(vehicle_from_dict(raw, self.path), prov)
@@ -218,8 +231,20 @@ def _rot_y(theta: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+#: Top-level keys of a vehicle file read elsewhere than here (``extends``: the file a
+#: vehicle file builds on, resolved before validation).
+_TOP_LEVEL_EXTRA = ("extends",)
+
+
 def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
-    """Validate a parsed vehicle TOML (paper units) and convert it to SI."""
+    """Validate a parsed vehicle TOML (paper units) and convert it to SI.
+
+    Every key of the file must be one a reader asks for: a misspelt or unknown
+    key or table raises :class:`ParameterError` with the closest known name.
+    """
+    plain = raw.data if isinstance(raw, CheckedTable) else raw
+    raw = CheckedTable(plain, label="vehicle file").accept(*_TOP_LEVEL_EXTRA)
+    _vehicle_table(raw, Path(path))
     env = get_table(raw, "environment", "")
     rho = get_float(env, "air_density_slug_ft3", "environment", 1e-4, 0.003, unit="slug/ft^3") * units.SLUG_FT3
     g = get_float(env, "gravity_ft_s2", "environment", 30.0, 34.0, unit="ft/s^2") * units.FT
@@ -241,6 +266,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     kx = get_float(h, "radius_of_gyration_x_ft", "hull", 0.0, 0.5 * D / units.FT, lo_open=True, unit="ft") * units.FT
     ky = get_float(h, "radius_of_gyration_y_ft", "hull", 0.0, 0.5 * L / units.FT, lo_open=True, unit="ft") * units.FT
     kz = get_float(h, "radius_of_gyration_z_ft", "hull", 0.0, 0.5 * L / units.FT, lo_open=True, unit="ft") * units.FT
+    _check_inertia_triangle((kx, ky, kz))
 
     b = get_table(raw, "buoyancy", "")
     rho_gas = get_float(b, "gas_density_slug_ft3", "buoyancy", 0.0, rho / units.SLUG_FT3, hi_open=True,
@@ -307,14 +333,21 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     dt = get_float(sim, "timestep_s", "simulation", 1e-4, 0.05, unit="s")
     integ = get_str(sim, "integrator", "simulation", ("RK4", "Euler"))
 
-    veh = Vehicle(path=Path(path), toml=raw, rho=rho, g=g, hull_length=L, hull_diameter=D,
+    object.__setattr__(payload, "aero", payload.aero.data)
+    components = _component_params(raw)
+    from types import SimpleNamespace
+
+    from hla_mj.vehicle.ground import ground_params
+    ground_params(SimpleNamespace(toml=raw, timestep=dt))    # [ground] checked now, not at the first contact
+    raw.reject_unread()
+    veh = Vehicle(path=Path(path), toml=plain, rho=rho, g=g, hull_length=L, hull_diameter=D,
                   hull_volume=V, hull_profile_exponent=n_prof, hull_mass=m_h,
                   hull_cg_b=np.array([-cg_aft, 0.0, cg_below]), hull_inertia=hull_inertia,
                   gas_density=rho_gas, buoyancy=buoyancy, gas_mass=gas_mass,
                   displaced_air_weight=displaced_air_weight, added_mass=added,
                   vehicle_drag_area=drag_area, lpu=lpu, payload=payload, mixer=mixer,
                   timestep=dt, integrator=integ, weight_includes_gas=includes_gas)
-    object.__setattr__(veh, "components", _component_params(raw))
+    object.__setattr__(veh, "components", components)
     return veh
 
 
@@ -326,6 +359,39 @@ def _exponent_hint(L: float, D: float, V: float) -> str:
     except ValueError as e:
         return f"{e} ft^3: change hull.volume_ft3 or hull.diameter_ft"
     return f"n = {n:.5g} holds it (or write profile_exponent = \"derived\", or leave it out)"
+
+
+def _vehicle_table(raw: Mapping[str, Any], path: Path) -> None:
+    """Check ``[vehicle]``: name, configurations, and the MJCF skeleton and scene files
+    beside the vehicle file (present and readable, so that no command fails later
+    in MuJoCo's parser)."""
+    vt = get_table(raw, "vehicle", "")
+    get_str(vt, "name", "vehicle", default="")
+    confs = vt.get("configurations", list(CONFIGURATIONS))
+    if not isinstance(confs, list) or not confs or any(c not in CONFIGURATIONS for c in confs):
+        raise ParameterError(f"vehicle.configurations: expected a list of {list(CONFIGURATIONS)}, got {confs!r}")
+    for key, dflt in (("mjcf", "bqr.xml"), ("scene", "scene.xml")):
+        f = get_str(vt, key, "vehicle", default=dflt)
+        fp = Path(path).parent / f
+        if not fp.is_file():
+            raise ParameterError(f"vehicle.{key}: {fp} " + ("is a folder" if fp.is_dir() else "not found")
+                                 + " (a file name relative to the vehicle file's folder)")
+
+
+def _check_inertia_triangle(k: tuple) -> None:
+    """Principal moments must satisfy the triangle inequality (I_a <= I_b + I_c): with
+    one mass, k_a^2 <= k_b^2 + k_c^2 for the radii of gyration (MuJoCo's compiler
+    rejects any other body)."""
+    names = ("radius_of_gyration_x_ft", "radius_of_gyration_y_ft", "radius_of_gyration_z_ft")
+    k2 = np.square(k)
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        if k2[a] > k2[b] + k2[c] * (1.0 + 1e-12):
+            lim = math.sqrt(k2[b] + k2[c]) / units.FT
+            raise ParameterError(
+                f"hull.{names[a]}: {k[a] / units.FT:g} ft breaks the inertia triangle inequality with "
+                f"hull.{names[b]} and hull.{names[c]}: accepted up to sqrt(k_{'xyz'[b]}^2 + k_{'xyz'[c]}^2)"
+                f" = {lim:.4g} ft")
 
 
 def _check_rotor_clearance(raw: Mapping[str, Any], lpu: "LPUDef", L: float, D: float,
@@ -376,8 +442,14 @@ def _payload_from_dict(raw: Mapping[str, Any], g: float, L: float, D: float) -> 
         get_float(aero, k, "payload.aero", 0.0, 3.0)
     s = get_table(p, "sling", "payload")
     names = s.get("cable_names")
-    if not (isinstance(names, list) and len(names) == 4 and all(isinstance(n, str) for n in names)):
+    if not (isinstance(names, list) and len(names) == 4 and all(isinstance(n, str) and n for n in names)):
         raise ParameterError(f"payload.sling.cable_names: expected a list of 4 names, got {names!r}")
+    if len(set(names)) != 4:
+        raise ParameterError(f"payload.sling.cable_names: names must be unique, got {names!r}")
+    bad = [n for n in names if not all(ch.isalnum() or ch == "_" for ch in n)]
+    if bad:
+        raise ParameterError(f"payload.sling.cable_names: {bad[0]!r}: use letters, digits and '_' only "
+                             f"(the names become MuJoCo and channel names)")
     big = 10 * L / units.FT
     hp = np.stack([get_vec(s, f"hull_points_{a}_ft", "payload.sling", 4, -big, big, unit="ft")
                    for a in "xyz"], axis=1) * units.FT

@@ -53,10 +53,9 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
-import tomllib
 
 from hla_mj.core.geometry import hull_radius, profile_exponent_for_volume, thin_shell_radii_of_gyration
-from hla_mj.core.validation import ParameterError
+from hla_mj.core.validation import ParameterError, read_toml
 
 __all__ = ["DERIVED", "resolve_vehicle_file", "resolve_layers", "builtin_vehicle", "flatten"]
 
@@ -85,12 +84,7 @@ def builtin_vehicle(name: str, models: Path) -> Path:
 
 
 def _read(p: Path) -> dict:
-    if not p.exists():
-        raise FileNotFoundError(f"vehicle file not found: {p}")
-    try:
-        return tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    return read_toml(p, "vehicle file")      # a missing file, a folder or bad TOML: ParameterError
 
 
 def _parent_path(ref: Any, child: Path, models: Path) -> Path:

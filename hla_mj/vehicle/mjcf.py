@@ -123,7 +123,12 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     """
     if config not in CONFIGURATIONS:
         raise ParameterError(f"config: {config!r} is not one of {list(CONFIGURATIONS)}")
-    spec = mujoco.MjSpec.from_file(str(scene_path(vehicle) if scene else mjcf_path(vehicle)))
+    src = scene_path(vehicle) if scene else mjcf_path(vehicle)
+    try:
+        spec = mujoco.MjSpec.from_file(str(src))
+    except ValueError as e:   # MuJoCo's XML parser: a missing or broken skeleton / scene
+        raise ParameterError(f"vehicle.{'scene' if scene else 'mjcf'}: MuJoCo cannot read {src}: "
+                             f"{str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
     spec.modelname = f"{vehicle.name} ({config})"
     if config == "moored":
         if mooring is None:
