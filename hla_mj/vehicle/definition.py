@@ -363,8 +363,9 @@ def _exponent_hint(L: float, D: float, V: float) -> str:
 
 def _vehicle_table(raw: Mapping[str, Any], path: Path) -> None:
     """Check ``[vehicle]``: name, configurations, and the MJCF skeleton and scene files
-    beside the vehicle file (present and readable, so that no command fails later
-    in MuJoCo's parser)."""
+    (beside the vehicle file, or the built-in model's of that name, as
+    :func:`hla_mj.vehicle.mjcf.mjcf_path` finds them), so that no command fails
+    later in MuJoCo's parser."""
     vt = get_table(raw, "vehicle", "")
     get_str(vt, "name", "vehicle", default="")
     confs = vt.get("configurations", list(CONFIGURATIONS))
@@ -373,9 +374,10 @@ def _vehicle_table(raw: Mapping[str, Any], path: Path) -> None:
     for key, dflt in (("mjcf", "bqr.xml"), ("scene", "scene.xml")):
         f = get_str(vt, key, "vehicle", default=dflt)
         fp = Path(path).parent / f
-        if not fp.is_file():
+        if not fp.is_file() and not (default_vehicle_path().parent / f).is_file():   # beside it, or the package's
             raise ParameterError(f"vehicle.{key}: {fp} " + ("is a folder" if fp.is_dir() else "not found")
-                                 + " (a file name relative to the vehicle file's folder)")
+                                 + " (a file name relative to the vehicle file's folder, or one of the "
+                                   "built-in model's)")
 
 
 def _check_inertia_triangle(k: tuple) -> None:
