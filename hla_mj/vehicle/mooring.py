@@ -34,7 +34,7 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.geometry import hull_radius
-from hla_mj.core.validation import ParameterError, check_keys, get_float, get_str, get_table, get_vec, read_toml
+from hla_mj.core.validation import ParameterError, check_keys, did_you_mean, get_float, get_str, get_table, get_vec, read_toml
 
 __all__ = ["MooringDef", "load_mooring", "mooring_path", "mooring_from_dict", "FITTING_TOLERANCE_FT",
            "LPU_STATES"]
@@ -111,8 +111,11 @@ def mooring_from_dict(raw: Mapping[str, Any], vehicle, path: Path | None = None)
     """Validate a parsed mooring file (paper units) against ``vehicle`` and convert to SI."""
     check_keys(raw, ["mooring"], "mooring file")
     t = get_table(raw, "mooring", "")
-    check_keys(t, ["mast_height_ft", "fitting_ft", "fitting_type", "weak_link_break_load_lb", "heaviness_lb",
-                   "lpus", "mast_diameter_ft"], "mooring")
+    known = {"mast_height_ft", "fitting_ft", "fitting_type", "weak_link_break_load_lb", "heaviness_lb",
+             "lpus", "mast_diameter_ft"}
+    for k in t:
+        if k not in known:
+            raise ParameterError(f"mooring.{k}: unknown key{did_you_mean(k, sorted(known))} (known: {sorted(known)})")
     L = vehicle.hull_length
     L_ft = L / units.FT
     h = get_float(t, "mast_height_ft", "mooring", 0.0, 2000.0, lo_open=True, unit="ft") * units.FT
