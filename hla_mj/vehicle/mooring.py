@@ -34,7 +34,16 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.geometry import hull_radius
-from hla_mj.core.validation import ParameterError, check_keys, did_you_mean, get_float, get_str, get_table, get_vec, read_toml
+from hla_mj.core.validation import (
+    ParameterError,
+    check_keys,
+    did_you_mean,
+    get_float,
+    get_str,
+    get_table,
+    get_vec,
+    read_toml,
+)
 
 __all__ = ["MooringDef", "load_mooring", "mooring_path", "mooring_from_dict", "FITTING_TOLERANCE_FT",
            "LPU_STATES"]
