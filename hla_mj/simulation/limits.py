@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from hla_mj.core import units
 
@@ -87,6 +88,71 @@ def _free_body(m, d, body: int, dof: int, prefix: str, speed: float, rate: float
             out[f"{prefix}theta_deg"] = (theta, attitude[1])
 
 
+def _layout(ship, limits: FlightLimits) -> tuple:
+    """Indices and SI bounds of the quick check, computed once a ship and limits."""
+    key = (id(ship.model), limits)
+    c = getattr(ship, "_limits_layout", None)
+    if c is not None and c[0] == key:
+        return c[1]
+    m = ship.model
+    rows = []
+    if ship.hull_free:
+        rows.append((ship.hull_dof, int(m.jnt_qposadr[m.body_jntadr[ship.hull_id]]),
+                     (limits.speed_ft_s * units.FT) ** 2, limits.vertical_speed_ft_s * units.FT,
+                     math.radians(limits.rate_deg_s)))
+    if ship.payload_free:
+        rows.append((ship.payload_dof, -1, (limits.payload_speed_ft_s * units.FT) ** 2, math.inf,
+                     math.radians(limits.payload_rate_deg_s)))
+    r = np.array(rows, dtype=float).reshape(-1, 5)
+    lay = (r[:, 0].astype(np.int64), r[:, 1].astype(np.int64), np.ascontiguousarray(r[:, 2:5]),
+           math.sin(math.radians(limits.pitch_deg)), math.cos(math.radians(limits.roll_deg)),
+           limits.cable_tension_weights * ship.vehicle.payload.mass * ship.vehicle.g)
+    ship._limits_layout = (key, lay)
+    return lay
+
+
+@njit(cache=True)
+def _inside_kernel(qpos, qvel, tension, dofs, qadrs, bounds, s_pitch, c_roll, t_max):   # pragma: no cover
+    """Compiled quick test: every bound holds (NaN fails every comparison)."""
+    for i in range(qvel.size):
+        if not np.isfinite(qvel[i]):
+            return False
+    for i in range(qpos.size):
+        if not np.isfinite(qpos[i]):
+            return False
+    for b in range(dofs.size):
+        a = dofs[b]
+        vx, vy, vz = qvel[a], qvel[a + 1], qvel[a + 2]
+        if not (vx * vx + vy * vy + vz * vz <= bounds[b, 0] and abs(vz) <= bounds[b, 1]):
+            return False
+        for j in range(3):
+            if not abs(qvel[a + 3 + j]) <= bounds[b, 2]:
+                return False
+        qa = qadrs[b]
+        if qa >= 0:
+            w, x, y, z = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+            n2 = w * w + x * x + y * y + z * z
+            r20 = 2.0 * (x * z - w * y) / n2            # sin(theta) (z-up world, FLU body)
+            r22 = 1.0 - 2.0 * (x * x + y * y) / n2      # cos(phi) cos(theta)
+            if not (abs(r20) <= s_pitch and r22 >= c_roll * np.sqrt(max(0.0, 1.0 - r20 * r20)) - 1e-12):
+                return False
+    for i in range(tension.size):
+        if not abs(tension[i]) <= t_max:
+            return False
+    return True
+
+
+_NO_TENSION = np.zeros(0)
+
+
+def _inside(ship, limits: FlightLimits) -> bool:
+    """The quick test, about a microsecond a step; the detailed report only when it fails."""
+    dofs, qadrs, bounds, s_pitch, c_roll, t_max = _layout(ship, limits)
+    T = ship.loads.cable_tension if (ship.payload_free and ship.loads is not None) else None
+    T = _NO_TENSION if T is None else np.asarray(T, dtype=float)
+    return bool(_inside_kernel(ship.data.qpos, ship.data.qvel, T, dofs, qadrs, bounds, s_pitch, c_roll, t_max))
+
+
 def out_of_range(ship, limits: FlightLimits = DEFAULT_LIMITS) -> dict[str, tuple[float, float]]:
     """The variables of ``ship``'s current state outside ``limits``.
 
@@ -96,6 +162,8 @@ def out_of_range(ship, limits: FlightLimits = DEFAULT_LIMITS) -> dict[str, tuple
         ``{name_with_unit: (value, bound)}`` (empty when inside the range);
         ``qpos``/``qvel`` count their non-finite entries.
     """
+    if _inside(ship, limits):
+        return {}
     m, d = ship.model, ship.data
     out: dict[str, tuple[float, float]] = {}
     for name in ("qpos", "qvel"):
