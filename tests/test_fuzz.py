@@ -217,6 +217,7 @@ def test_fuzz_experiments(case):
     raw = _apply(EXPERIMENTS[name], muts)
     heads = set(EXPERIMENTS[name]) | set(raw) | {"experiment", "vehicle", "trim", "batch", "type", "duration",
                                                   "width", "record", "video", "plots", "inputs", "gusts"}
+    heads |= set(VEHICLE)          # vehicle.overrides name the vehicle file's own fields
     with no_hang():
         try:
             cases = expand_batch(raw, Path(name).stem)

@@ -252,6 +252,9 @@ class CheckedTable(_MappingABC):
     def __len__(self) -> int:
         return len(self._data)
 
+    def __repr__(self) -> str:          # messages show the table, not the view
+        return repr(self._data)
+
     def accept(self, *keys: str) -> "CheckedTable":
         """Mark ``keys`` as known without reading them (keys read elsewhere)."""
         self._asked.update(keys)
