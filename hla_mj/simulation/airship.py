@@ -60,18 +60,11 @@ import numpy as np
 from hla_mj.atmosphere.wind import WindField
 from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
-from hla_mj.core.mathutil import cross3, skew
-from hla_mj.forces.added_mass import kirchhoff_velocity_terms
-from hla_mj.forces.cable import cable_tension
-from hla_mj.forces.hull import hull_forces
-from hla_mj.forces.mixer import mix
-from hla_mj.forces.parasite import flat_plate_drag
-from hla_mj.forces.payload import payload_forces
-from hla_mj.forces.propeller import propeller_forces
-from hla_mj.forces.rotor import rotor_forces
-from hla_mj.forces.tail import tail_forces, tail_panel_geometry
+from hla_mj.forces.tail import tail_panel_geometry
 from hla_mj.simulation import limits
-from hla_mj.simulation.constrained import augmented_constrained_solve, dense_efc_rows, equality_rows
+from hla_mj.simulation.ground_ops import SlingAndGround
+from hla_mj.simulation.points import _FLIP, P_TAIL
+from hla_mj.simulation.reference import ReferenceCallback
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
 from hla_mj.vehicle.mjcf import CTRL_NAMES, MOORING_EQUALITY, build_spec, compile_spec
 from hla_mj.vehicle.mooring import MooringDef, load_mooring
@@ -80,10 +73,7 @@ __all__ = ["Airship", "SimulationDiverged", "ComponentLoads", "KERNELS", "defaul
            "set_default_kernel"]
 
 N_CMD, N_CTL, N_GUST = 6, 16, 6
-_FLIP = np.array([1.0, -1.0, -1.0])
 
-# Rows of the component-point table.
-P_HULL, P_TAIL, P_ROTOR, P_PROP, P_PAYLOAD = 0, slice(1, 3), slice(3, 7), slice(7, 11), 11
 
 _SIMS: dict[int, "Airship"] = {}
 _INSTALLED = [None]        # which callback is installed: "native", "dispatch"
@@ -191,7 +181,7 @@ class ComponentLoads:
     buoyancy: float = 0.0        #: N
 
 
-class Airship:
+class Airship(ReferenceCallback, SlingAndGround):
     """One vehicle in MuJoCo with hla_mj's forces.
 
     Parameters
@@ -483,155 +473,6 @@ class Airship:
         except Exception:
             pass
 
-    # ------------------------------------------------------------------ the hot path
-    def _callback(self, m, d) -> None:
-        qf = self._qf
-        qf[:] = 0.0
-        en = self.enable
-        loads = self.loads
-        ctrl = d.ctrl
-        rho = self._rho
-        if self.hull_free:
-            a = self.hull_dof
-            R = d.xmat[self.hull_id].reshape(3, 3)
-            v_o = d.qvel[a:a + 3]
-            w_flu = d.qvel[a + 3:a + 6]
-        else:
-            R = self._R_fixed
-            v_o = np.zeros(3)
-            w_flu = np.zeros(3)
-        # 1. velocity of every point relative to the air, hull FLU axes
-        V = (v_o @ R) + self._r_vel_flu @ skew(w_flu).T
-        if self._wind_eval is not None:
-            p_w = d.xpos[self.hull_id] + self._r_flu @ R.T
-            V -= (self._wind_eval(d.time, p_w * _FLIP) * _FLIP) @ R
-        Vf = V * _FLIP                                        # paper body axes
-        Vf[0:1] -= ctrl[22:25]
-        Vf[P_ROTOR] -= ctrl[22:25]
-        Vf[P_PROP] -= ctrl[22:25]
-        Vf[P_TAIL] -= ctrl[25:28]
-        wf = w_flu * _FLIP
-        loads.v_rel_b[:] = Vf
-        F = loads.force_b
-        Mo = loads.moment_b
-        F[:] = 0.0
-        Mo[:] = 0.0
-
-        # 2. force models, paper axes
-        if en["aero"]:
-            F[0], Mo[0] = hull_forces(self._hull_p, Vf[0], wf, rho)
-            F[P_TAIL], Mo[P_TAIL] = tail_forces(self._tail_p, Vf[P_TAIL], rho)
-            F[P_PROP] += flat_plate_drag(self._drag_area, Vf[P_PROP], rho)
-            if self.rigid_payload and self.payload_aero:
-                vp = Vf[P_PAYLOAD] @ self._Rp_rel                    # hull -> payload axes
-                fp, mp = payload_forces(self._payload_p, vp, wf @ self._Rp_rel, rho)
-                F[P_PAYLOAD] += self._Rp_rel @ fp
-                Mo[P_PAYLOAD] += self._Rp_rel @ mp
-        controls, clipped = mix(self.mixer, ctrl[0:6], ctrl[6:22], out=loads.controls)
-        loads.clipped[:] = clipped
-        if en["rotors"]:
-            rot = rotor_forces(self._rotor_p, Vf[P_ROTOR], wf, controls[0::4],
-                               controls[1::4], controls[2::4], self._rdir, rho)
-            prop = propeller_forces(self._prop_p, Vf[P_PROP], wf,
-                                    controls[3::4], self._pdir, rho)
-            F[P_ROTOR] += rot.force_b
-            Mo[P_ROTOR] += rot.moment_b
-            F[P_PROP] += prop.force_b
-            Mo[P_PROP] += prop.moment_b
-            loads.rotor, loads.propeller = rot, prop
-        if en["added_mass"] and self.hull_free:
-            # Kirchhoff velocity terms, and the frame term M11 (omega x v_r) that
-            # appears because MuJoCo's qacc is the inertial (not body-axis)
-            # acceleration of the origin.
-            fk, mk = kirchhoff_velocity_terms(self._am, Vf[0], wf)
-            F[0] += fk + self._am[:3] * cross3(wf, Vf[0])
-            Mo[0] += mk
-
-        # 3. sum about the hull origin (the c.v.), MuJoCo axes
-        F_flu = F * _FLIP
-        M_flu = Mo * _FLIP
-        F_tot = F_flu.sum(0)
-        M_tot = (cross3(self._r_flu, F_flu) + M_flu).sum(0)
-        if self.hull_free:
-            qf[a:a + 3] = R @ F_tot
-            qf[a + 3:a + 6] = M_tot
-            if en["buoyancy"]:
-                qf[a + 2] += self._buoy
-        loads.buoyancy = self._buoy if en["buoyancy"] else 0.0   # displaced-air weight, N
-
-        if self.payload_free:
-            self._payload_and_cables(m, d, qf)
-
-        # 4. added mass: exact solve with the augmented mass matrix (with the
-        #    mast's coupling in it while it is active)
-        if self._eq_id >= 0 and d.eq_active[self._eq_id]:
-            self._constrained_solve(m, d, qf, R)
-        elif en["added_mass"] and self.hull_free:
-            self._added_mass_solve(m, d, qf, R)
-        d.qfrc_passive[:] = qf
-
-    def _payload_and_cables(self, m, d, qf: np.ndarray) -> None:
-        b = self.payload_dof
-        Rp = d.xmat[self.payload_id].reshape(3, 3)
-        if self.enable["aero"] and self.payload_aero:
-            vp = d.qvel[b:b + 3] @ Rp
-            if self._pay_wind_eval is not None:
-                vp = vp - (self._pay_wind_eval(d.time, d.xpos[self.payload_id][None, :] * _FLIP)[0] * _FLIP) @ Rp
-            fp, mp = payload_forces(self._payload_p, vp * _FLIP,
-                                    d.qvel[b + 3:b + 6] * _FLIP, self._rho)
-            self.loads.payload_force_b, self.loads.payload_moment_b = fp, mp
-            qf[b:b + 3] += Rp @ (fp * _FLIP)
-            qf[b + 3:b + 6] += mp * _FLIP
-        if self.enable["buoyancy"]:
-            qf[b + 2] += self._payload_buoy
-        ids = self.cable_ids
-        sl = self.vehicle.payload.sling
-        T = cable_tension(d.ten_length[ids], d.ten_velocity[ids], sl.rest_length, sl.stiffness, sl.damping)
-        if not self._sling_attached:
-            T = np.zeros_like(T)       # released: every cable carries exactly nothing
-        self.loads.cable_tension = T
-        J = d.ten_J.reshape(m.ntendon, m.nv)[ids]
-        qf -= T @ J
-
-    def _added_mass_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
-        A = self._update_A(R)
-        f = self._smooth_force(m, d, qf)
-        mujoco.mj_fullM(m, d, self._M)
-        qacc = np.linalg.solve(self._M + A, f)
-        qf -= A @ qacc
-
-    def _update_A(self, R: np.ndarray) -> np.ndarray:
-        a = self.hull_dof
-        A = self._A
-        A[a:a + 3, a:a + 3] = (R * self._am[:3]) @ R.T   # R M11 R^T; the rotational block is constant
-        return A
-
-    def _smooth_force(self, m, d, qf: np.ndarray) -> np.ndarray:
-        f = qf - d.qfrc_bias + d.qfrc_applied
-        if d.xfrc_applied.any():
-            f = f + self._xfrc_generalized(m, d)
-        return f
-
-    def _constrained_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
-        """The augmented-mass solve with the mast's coupling (hla_mj.simulation.constrained)."""
-        rows = equality_rows(d, self._eq_id)
-        self._eq_rows = rows
-        A = self._update_A(R) if self.enable["added_mass"] else np.zeros_like(self._A)
-        f = self._smooth_force(m, d, qf)
-        mujoco.mj_fullM(m, d, self._M)
-        J = dense_efc_rows(m, d, rows)
-        qacc, lam = augmented_constrained_solve(self._M + A, f, J, d.efc_aref[rows])
-        self._mast_lam[:] = lam
-        self._f_smooth = f      # every force but the coupling's (moored statics read it)
-        qf += J.T @ lam - A @ qacc
-
-    def _xfrc_generalized(self, m, d) -> np.ndarray:
-        out = self._xfrc_tmp
-        out[:] = 0.0
-        for i in np.flatnonzero(np.any(d.xfrc_applied != 0.0, axis=1)):
-            mujoco.mj_applyFT(m, d, d.xfrc_applied[i, :3], d.xfrc_applied[i, 3:], d.xipos[i], int(i), out)
-        return out
-
     # ------------------------------------------------------------------ use
     def forward(self) -> None:
         """``mj_forward``: recompute all forces and accelerations."""
@@ -786,164 +627,6 @@ class Airship:
         """Uniform gust velocity (body axes, m/s) at the hull (with rotors) and at the tail."""
         self.data.ctrl[22:25] = hull_b
         self.data.ctrl[25:28] = tail_b
-
-    # the sling: release and hook-up ----------------------------------------
-    @property
-    def sling_attached(self) -> bool:
-        """The slung payload hangs on its cables (False after :meth:`release_sling`)."""
-        return bool(self._sling_attached)
-
-    def release_sling(self) -> None:
-        """The sling lets go: every cable tension is exactly zero from now on.
-
-        Takes effect at the next force evaluation (the current step's
-        accelerations are recomputed by :meth:`forward`).
-        """
-        if not self.payload_free:
-            raise ValueError(f"release: the {self.config!r} configuration has no slung payload")
-        self._sling_attached = False
-        mujoco.mj_forward(self.model, self.data)
-
-    def hookup_sling(self, max_tension: float | None = None) -> None:
-        """The sling attaches (the cables act again from now on).
-
-        Parameters
-        ----------
-        max_tension : float, optional
-            Break load of a cable, N: a hook-up whose cables would start
-            stretched beyond it is refused (:class:`ValueError` naming the
-            cable and its tension).
-        """
-        if not self.payload_free:
-            raise ValueError(f"hookup: the {self.config!r} configuration has no slung payload")
-        d = self.data
-        ids = self.cable_ids
-        sl = self.vehicle.payload.sling
-        T = cable_tension(d.ten_length[ids], d.ten_velocity[ids], sl.rest_length, sl.stiffness, sl.damping)
-        if max_tension is not None and np.max(T) > max_tension:
-            i = int(np.argmax(T))
-            raise ValueError(f"hookup: cable {sl.names[i]} would start stretched to {T[i] / units.LBF:.0f} lb, "
-                             f"beyond its break load {max_tension / units.LBF:.0f} lb")
-        self._sling_attached = True
-        mujoco.mj_forward(self.model, self.data)
-
-    # the ground -----------------------------------------------------------------
-    def payload_ground_force(self) -> float:
-        """Normal force of the ground on the container, N (0 without contact)."""
-        if not self.ground_contact or self.container_geom < 0:
-            return 0.0
-        m, d = self.model, self.data
-        total = 0.0
-        f6 = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if {int(c.geom1), int(c.geom2)} == {self.ground_geom, self.container_geom}:
-                mujoco.mj_contactForce(m, d, i, f6)
-                total += f6[0]
-        return float(total)
-
-    def payload_height(self) -> float:
-        """Height of the container's lowest corner above the ground plane, m."""
-        if not self.has_payload_body:
-            return float("nan")
-        d = self.data
-        R = d.xmat[self.payload_id].reshape(3, 3)
-        h = self.vehicle.payload.size * 0.5
-        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
-        return float(np.min(d.xpos[self.payload_id][2] + corners @ R[2]))
-
-    def ground_pose(self, slack: float) -> tuple[float, np.ndarray, np.ndarray]:
-        """Hull height and container position for a container on the ground under the hook.
-
-        The container sits level on the ground plane (its bottom at z = 0),
-        its c.g. under the hull's sling attachment point, with the hull at
-        the height where the tightest cable is ``slack`` shorter than its
-        rest length (every cable slack). The hull keeps its current attitude.
-
-        Returns
-        -------
-        altitude : float
-            Hull c.v. height above the ground, m.
-        payload_pos_w : ndarray (3,)
-            Container c.g., world, m.
-        payload_quat : ndarray (4,)
-            Container orientation (MuJoCo quaternion): level, the hull's heading.
-        """
-        d = self.data
-        R = d.xmat[self.hull_id].reshape(3, 3)
-        sl = self.vehicle.payload.sling
-        hook = np.mean(sl.hull_points_b, axis=0) * _FLIP
-        x_o = d.xpos[self.hull_id].copy()
-        p_c = x_o + R @ hook
-        p_c[2] = 0.5 * float(self.vehicle.payload.size[2])
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        Rz = np.array([[math.cos(yaw), -math.sin(yaw), 0.0], [math.sin(yaw), math.cos(yaw), 0.0], [0, 0, 1.0]])
-        quat = np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
-        apex = (R @ (np.asarray(sl.hull_points_b) * _FLIP).T).T            # world, from the c.v.
-        corner = p_c + (Rz @ (np.asarray(sl.payload_points_p) * _FLIP).T).T  # level container
-        dh = np.hypot(x_o[0] + apex[:, 0] - corner[:, 0], x_o[1] + apex[:, 1] - corner[:, 1])
-        L = np.asarray(sl.rest_length) - slack
-        if np.any(L <= dh):
-            raise ValueError(f"slack: {slack / units.FT:.1f} ft leaves a cable shorter than its horizontal "
-                             "span; give a smaller slack")
-        z = corner[:, 2] - apex[:, 2] + np.sqrt(L * L - dh * dh)
-        return float(np.min(z)), p_c, quat
-
-    def set_payload_pose(self, pos_w: np.ndarray, quat: np.ndarray = (1.0, 0.0, 0.0, 0.0)) -> None:
-        """Put the container at rest at a world position and orientation (MuJoCo quaternion)."""
-        m, d = self.model, self.data
-        pa = m.jnt_qposadr[m.body_jntadr[self.payload_id]]
-        b = self.payload_dof
-        d.qpos[pa:pa + 3] = pos_w
-        d.qpos[pa + 3:pa + 7] = quat
-        d.qvel[b:b + 6] = 0.0
-
-    def settle_payload(self, duration: float = 2.0) -> None:
-        """Let the container settle into its ground contact with the hull held still.
-
-        Steps the model for ``duration`` s, restoring the hull's state every
-        step, then zeroes the container's velocity: the container ends at
-        rest in its equilibrium penetration (MuJoCo's soft contact).
-        """
-        m, d = self.model, self.data
-        qa = m.jnt_qposadr[m.body_jntadr[self.hull_id]]
-        a = self.hull_dof
-        q_h, v_h, t0 = d.qpos[qa:qa + 7].copy(), d.qvel[a:a + 6].copy(), d.time
-        b = self.payload_dof
-        for _ in range(max(1, int(round(duration / m.opt.timestep)))):
-            mujoco.mj_step(m, d)
-            d.qpos[qa:qa + 7], d.qvel[a:a + 6] = q_h, v_h
-            d.qvel[b + 3:b + 6] *= 0.9        # settle the rocking faster; only while settling
-        d.qvel[b:b + 6] = 0.0
-        d.time = t0
-        mujoco.mj_forward(m, d)
-
-    def hook_load(self) -> float:
-        """Downward vertical pull of the sling on the hull, N (world vertical; 0 when released).
-
-        From the last force evaluation's cable tensions through the tendon
-        Jacobian (the hull's vertical degree of freedom): a hook load cell.
-        """
-        T = self.loads.cable_tension
-        if not self.payload_free or T is None or not self._sling_attached:
-            return 0.0
-        m, d = self.model, self.data
-        J = d.ten_J.reshape(m.ntendon, m.nv)[self.cable_ids]
-        return float(np.asarray(T) @ J[:, self.hull_dof + 2])
-
-    def hook_point_w(self) -> np.ndarray:
-        """The hull's sling attachment point (mean of its cable points), world, m."""
-        d = self.data
-        R = d.xmat[self.hull_id].reshape(3, 3)
-        r = np.mean(self.vehicle.payload.sling.hull_points_b, axis=0) * _FLIP
-        return d.xpos[self.hull_id] + R @ r
-
-    def hook_offset(self) -> float:
-        """Horizontal distance of the hull's sling attachment point from the container c.g., m."""
-        if not self.has_payload_body:
-            return float("nan")
-        dx = self.hook_point_w() - self.data.xpos[self.payload_id]
-        return float(math.hypot(dx[0], dx[1]))
 
     # flight state in the paper's terms --------------------------------------
     def set_flight_state(self, *, u: float = 0.0, v: float = 0.0, w: float = 0.0,
