@@ -228,25 +228,26 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     if model.ntendon:
         needed |= {B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J}
     targets = {slot: getattr(data, _DATA_POINTER_FIELDS[slot]).ctypes.data for slot in needed}
-    span = 8 * len(order)
-    nbytes = 1 << 12
-    while True:
-        words = _struct_words(base, nbytes + span)
-        cands = np.flatnonzero(words[:nbytes // 8] == targets[B_OFF_QVEL])
-        for c in cands:
-            run0 = int(c) * 8 - 8 * order.index("qvel")
+    # Read the struct forward in small chunks and stop at the first consistent layout: never
+    # past it (mjData is a few hundred kB, often a mapping of its own: reading beyond its end
+    # faults). A chunk that holds qvel's pointer ends inside the pointer run that follows it.
+    qi = order.index("qvel")
+    chunk = 256
+    out = None
+    pos = 0
+    while out is None:
+        if pos >= _SCAN_BYTES:
+            raise RuntimeError("mjData: no struct layout consistent with mjdata.h found")
+        words = _struct_words(base + pos, chunk)
+        for h in np.flatnonzero(words == targets[B_OFF_QVEL]):
+            run0 = pos + int(h) * 8 - 8 * qi
             if run0 < 0:
                 continue
             offs = {slot: run0 + 8 * order.index(_DATA_POINTER_FIELDS[slot]) for slot in needed}
-            if all(words[o // 8] == targets[slot] for slot, o in offs.items()):
+            if all(_struct_words(base + o, 8)[0] == targets[slot] for slot, o in offs.items()):
                 out = {slot: offs.get(slot, -1) for slot in _DATA_POINTER_FIELDS}
                 break
-        else:
-            if nbytes >= _SCAN_BYTES:
-                raise RuntimeError("mjData: no struct layout consistent with mjdata.h found")
-            nbytes *= 2
-            continue
-        break
+        pos += chunk
     # time: a double field; find it by a probe value
     saved = data.time
     probe = 1234.5678910111213
