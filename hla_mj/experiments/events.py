@@ -50,7 +50,7 @@ from typing import Mapping
 import numpy as np
 
 from hla_mj.core import units
-from hla_mj.core.validation import ParameterError, get_float, get_str
+from hla_mj.core.validation import ParameterError, check_keys, get_float, get_str
 
 __all__ = ["EventSpec", "ReferenceSchedule", "EventRunner", "ACTIONS", "DETECTED", "parse_events",
            "parse_references"]
@@ -138,9 +138,7 @@ def parse_events(tables: list, duration: float) -> list[EventSpec]:
     out = []
     for i, t in enumerate(tables):
         p = f"events[{i}]"
-        bad = set(t) - {"action", "at_s", "when", "after_s"}
-        if bad:
-            raise ParameterError(f"{p}: unknown key(s) {sorted(bad)}; accepted: action, at_s, when, after_s")
+        check_keys(t, ("action", "at_s", "when", "after_s"), p)
         action = get_str(t, "action", p, ACTIONS)
         has_at, has_when = "at_s" in t, "when" in t
         if has_at == has_when:
@@ -155,9 +153,7 @@ def parse_events(tables: list, duration: float) -> list[EventSpec]:
         w = t["when"]
         if not isinstance(w, Mapping):
             raise ParameterError(f"{p}.when: expected {{channel = ..., above = x}} or {{..., below = x}}")
-        bad = set(w) - {"channel", "above", "below"}
-        if bad:
-            raise ParameterError(f"{p}.when: unknown key(s) {sorted(bad)}; accepted: channel, above, below")
+        check_keys(w, ("channel", "above", "below"), f"{p}.when")
         ch = get_str(w, "channel", f"{p}.when")
         if ("above" in w) == ("below" in w):
             raise ParameterError(f"{p}.when: give one of above or below")
@@ -180,10 +176,7 @@ def parse_references(tables: list) -> list[ReferenceSchedule]:
         var = get_str(t, "variable", p, tuple(_REF_UNITS))
         unit, sc = _REF_UNITS[var]
         key = f"change_{unit}"
-        bad = set(t) - {"variable", "type", "start_s", "duration_s", key}
-        if bad:
-            raise ParameterError(f"{p}: unknown key(s) {sorted(bad)}; for {var!r} accepted: variable, type, "
-                                 f"start_s, duration_s, {key}")
+        check_keys(t, ("variable", "type", "start_s", "duration_s", key), p)
         typ = get_str(t, "type", p, ("step", "ramp"), default="step")
         start = get_float(t, "start_s", p, 0.0, 1e5, unit="s", default=0.0)
         dur = get_float(t, "duration_s", p, 0.0, 1e5, lo_open=True, unit="s") if typ == "ramp" else 0.0

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hla_mj.core import units
 from hla_mj.paper.formatting import _mark, _num
 
 __all__ = ["stage_payload_ops", "markdown_payload_ops"]
@@ -72,7 +73,7 @@ def stage_payload_ops(out: str, vpath, st: dict) -> dict:
     W = runs["payload_pickup"].point.extras.get("payload_ground_force_lb")
     from hla_mj.vehicle.definition import load_vehicle
     v = load_vehicle(vpath)
-    w_lb = v.payload.mass * v.g / 4.4482216152605
+    w_lb = v.payload.mass * v.g / units.LBF
     ev = runs["payload_pickup"].summary["events"]
     lift = next((e["t_s"] for e in ev if e["event"] == "liftoff"), None)
     out_d["payload_pickup"] = {
