@@ -21,6 +21,7 @@ import pytest
 from hla_mj.atmosphere.gusts import OneMinusCosineGust
 from hla_mj.atmosphere.turbulence import DrydenTurbulence
 from hla_mj.atmosphere.wind import WindField
+from hla_mj.atmosphere.wind_shift import WindShift
 from hla_mj.simulation import airship as airship_mod
 from hla_mj.simulation.airship import Airship, set_default_kernel
 
@@ -32,10 +33,14 @@ TOL = 1e-12
 N_STATES = 1000
 #: Norm floor, fraction of a vector's largest norm over the sampled states (see _check).
 FLOOR = 1e-2
+#: The wind shifts of _gusty_wind: (angle rad, duration s, start s, groups). The random
+#: states' times (0..20 s) fall before, during and after each turn.
+SHIFTS = ((math.radians(70.0), 8.0, 6.0, None), (math.radians(-25.0), 5.0, 3.0, ["hull"]))
 
 
 def _gusty_wind(ship) -> WindField:
-    """Steady wind plus every disturbance type and spatial mode, attached to ``ship``."""
+    """Steady wind plus every disturbance type and spatial mode (and two wind shifts turning
+    the steady wind, one on the hull alone), attached to ``ship``."""
     dists = [
         OneMinusCosineGust(3.0, 20.0, start=-2.0, direction="down", spatial="penetration"),
         OneMinusCosineGust(2.0, 15.0, start=0.0, direction="right", spatial="four_point"),
@@ -44,7 +49,7 @@ def _gusty_wind(ship) -> WindField:
                          roll_span=20.0),
         DrydenTurbulence([1.0, 1.0, 0.8], [200.0, 200.0, 100.0], seed=3,
                          applies_to=["rotor", "propeller", "payload"]),
-    ]
+    ] + [WindShift(a, dur, start=t0, applies_to=g) for a, dur, t0, g in SHIFTS]
     wf = WindField([2.0, -1.5, 0.3], dists)
     ship.set_wind(wf)
     for dd in dists:
@@ -166,13 +171,15 @@ def test_kernel_equals_reference_at_random_states(pairs, config):
     """Reference equality: 1000 random states (cruise, reverse flow, stall, hover,
     sideways, extreme rates with the controls past their limits; slack and taut cables),
     half with a steady wind and every gust type and spatial mode on (uniform,
-    penetration, four-point; one-minus-cosine and Dryden with the roll gust), plus the
+    penetration, four-point; one-minus-cosine and Dryden with the roll gust; two wind
+    shifts, each state's time before, during or after the turns), plus the
     gust ctrl channels: every load vector within 1e-12 of its norm (floored, see
     _check), the clipped controls identical."""
     nat, ref = pairs[config]
     assert nat.kernel == "native" and ref.kernel == "reference"
     rng = np.random.default_rng(zlib.crc32(config.encode()))
     worst, where = 0.0, ""
+    phases = set()
     for half in (0, 1):
         for s in (nat, ref):
             s.reset()
@@ -180,6 +187,7 @@ def test_kernel_equals_reference_at_random_states(pairs, config):
                 _gusty_wind(s)
             else:
                 s.set_wind(WindField())
+        assert nat.kernel == "native"          # every disturbance here is the kernel's
         base = nat.data.qpos.copy()
         taut = slack = 0
         samples = []
@@ -187,6 +195,9 @@ def test_kernel_equals_reference_at_random_states(pairs, config):
             st = _random_state(nat, rng, i % 6, base)
             _set(nat, *st)
             _set(ref, *st)
+            if half:                           # 0 before each turn, 1 turning, 2 after
+                phases |= {(k, (st[3] >= t0) + (st[3] > t0 + dur))
+                           for k, (_, dur, t0, _) in enumerate(SHIFTS)}
             samples.append((_vectors(nat), _vectors(ref)))
             np.testing.assert_array_equal(nat.loads.clipped, ref.loads.clipped)
             if ref.loads.cable_tension is not None:
@@ -197,6 +208,7 @@ def test_kernel_equals_reference_at_random_states(pairs, config):
         w, k = _check(samples)
         if w > worst:
             worst, where = w, k
+    assert phases == {(k, p) for k in range(len(SHIFTS)) for p in (0, 1, 2)}  # before, mid, after
     assert worst <= TOL, f"{config}: {where} differs by {worst:.2e} of its norm"
 
 
@@ -424,3 +436,31 @@ def test_moored_vehicle_uses_the_reference_and_says_so():
     with pytest.warns(RuntimeWarning, match="mast"):
         ship = Airship(config="moored")
     assert ship.kernel == "reference"
+
+
+#: A free-flight run with the wind turning (issue 18): trimmed at 40 ft/s in a 15 ft/s wind
+#: on the nose, the flight control system closed, the wind veering 60 deg over
+#: 4 s from 1 s; 8 s cover the steady wind before, the turn and the new wind after.
+WIND_SHIFT_RUN = {
+    "experiment": {"name": "kernel_wind_shift", "duration_s": 8.0},
+    "trim": {"speed_ft_s": 40.0, "wind_ft_s": 15.0, "wind_from_deg": 0.0},
+    "controller": {"enabled": True},
+    "gusts": [{"type": "wind_shift", "angle_deg": 60.0, "duration_s": 4.0, "start_s": 1.0}],
+    "record": {"rate_hz": 20.0, "channels": ["basic", "beta_deg", "hull_wind_n_ft_s",
+                                              "hull_wind_e_ft_s"]},
+}
+
+
+@pytest.mark.parametrize("config", ("unloaded", "slung"))
+def test_wind_shift_trajectory_matches(config):
+    """Reference equality over time with a wind shift in free flight: the kernel evaluates
+    it (no fallback to the reference), and every recorded channel agrees with the
+    reference's to 1e-9 of its largest value, before, during and after the turn."""
+    d = copy.deepcopy(WIND_SHIFT_RUN)
+    d["vehicle"] = {"config": config}
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*reference.*", category=RuntimeWarning)
+        a, b = run_both(d, WIND_SHIFT_RUN["experiment"]["duration_s"])
+    assert a.n > 100
+    e, where = trajectory_error(a, b)
+    assert e <= TRAJ_RTOL, f"{config}: channel {where} differs by {e:.2e}"

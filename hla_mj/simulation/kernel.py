@@ -15,8 +15,9 @@ Each evaluation, exactly as the reference:
 
 1. the velocity of every component point relative to the air (the wind
    field at each point at the evaluation's own time: steady wind, one-minus-
-   cosine gusts and Dryden turbulence, uniform, penetrating or four-point;
-   plus the gust ``ctrl`` channels 22..27);
+   cosine gusts and Dryden turbulence, uniform, penetrating or four-point, and
+   the wind shift (the steady wind turning); plus the gust ``ctrl`` channels
+   22..27);
 2. hull, tail, rotor (flapping, inflow gradient), propeller, payload and
    parasite aerodynamics, the mixer with its limits;
 3. buoyancy, cable tensions through the tendon Jacobian, the Kirchhoff
@@ -53,7 +54,9 @@ Where the kernel finds things
 Compilation is cached on disk by numba (``cache=True``, in ``__pycache__``
 beside this file, or numba's user cache directory if that is not writable):
 the first use on a machine compiles (about 20 s on one core), later imports
-load the cache (about 0.5 s with numba's own import).
+load the cache (about 0.5 s with numba's own import). Numba keys the callback's cache on
+this file alone (its time stamp and size), not on the inlined models of
+:mod:`~hla_mj.simulation.kernel_physics`: a change there must come with a change here.
 """
 from __future__ import annotations
 

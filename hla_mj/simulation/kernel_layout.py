@@ -62,9 +62,13 @@ B_Y_TK, B_Y_S0, B_Y_DIAG = _b(), _b(), _b(6)
 B_MIX, B_MIX_LO, B_MIX_HI = _b(96), _b(16), _b(16)
 # wind
 MAX_DIST = 8
+#: D_TYPE: 0 inactive (not attached), 1 one-minus-cosine gust, 2 Dryden turbulence, 3 wind shift
 D_TYPE, D_SPATIAL, D_GROUPS, D_T0, D_ORIGIN, D_AXIS, D_LAT, D_FWD = 0, 1, 2, 7, 8, 11, 14, 17
 D_V, D_WIND, D_L, D_D, D_PEAK, D_DUR, D_START, D_DIR = 20, 21, 24, 25, 26, 27, 28, 29
 D_GRID, D_ROWS, D_NOUT, D_DX, D_X0 = 32, 33, 34, 35, 36
+#: a wind shift (type 3) keeps its start and duration in D_START, D_DUR, its turn (rad)
+#: in D_ANGLE and the steady wind it turns (NED, m/s) in D_BASE..D_BASE + 2
+D_ANGLE, D_BASE = 37, 29
 D_SIZE = 40
 B_WIND_ON, B_STEADY, B_NDIST, B_DIST = _b(), _b(3), _b(), _b(MAX_DIST * D_SIZE)
 BLOCK_SIZE = _b.n

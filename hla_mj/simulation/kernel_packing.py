@@ -137,7 +137,9 @@ from hla_mj.simulation.kernel_layout import (
     B_Y_W,
     B_Y_X,
     BLOCK_SIZE,
+    D_ANGLE,
     D_AXIS,
+    D_BASE,
     D_D,
     D_DIR,
     D_DUR,
@@ -275,11 +277,12 @@ def representable(wind) -> str | None:
     """None if the kernel can evaluate ``wind``; else the name of the effect it cannot."""
     from hla_mj.atmosphere.gusts import OneMinusCosineGust
     from hla_mj.atmosphere.turbulence import DrydenTurbulence
+    from hla_mj.atmosphere.wind_shift import WindShift
     if len(wind.disturbances) > MAX_DIST:
         return f"more than {MAX_DIST} wind disturbances"
     for dist in wind.disturbances:
         name = type(dist).__name__
-        if type(dist) not in (OneMinusCosineGust, DrydenTurbulence):
+        if type(dist) not in (OneMinusCosineGust, DrydenTurbulence, WindShift):
             return f"the wind disturbance {name}"
     return None
 
@@ -287,15 +290,26 @@ def representable(wind) -> str | None:
 def _ready(dist) -> bool:
     """False for a disturbance that cannot be evaluated yet (not attached): the reference
     raises when asked for it, and so does :meth:`NativeForces.check_ready`."""
-    if (dist.needs_anchor and dist.anchor is None) or getattr(dist, "direction_e", 0) is None:
+    if getattr(dist, "needs_attach", False):
+        return False                    # a wind shift with no steady wind to turn yet
+    if (getattr(dist, "needs_anchor", False) and dist.anchor is None) \
+            or getattr(dist, "direction_e", 0) is None:
         return False
     return True
+
+
+def _attachment(dist):
+    """What attaching ``dist`` sets (a gust's anchor, a wind shift's steady wind): a new
+    object after each attach, so :meth:`NativeForces.wind_stale` sees a re-attach."""
+    from hla_mj.atmosphere.wind_shift import WindShift
+    return dist.base_e if isinstance(dist, WindShift) else dist.anchor
 
 
 def pack_wind(B: np.ndarray, wind) -> list:
     """Write the wind field into block ``B``; returns the arrays the block points to
     (the caller keeps them alive)."""
     from hla_mj.atmosphere.turbulence import DrydenTurbulence
+    from hla_mj.atmosphere.wind_shift import WindShift
     keep = []
     B[B_DIST:B_DIST + MAX_DIST * D_SIZE] = 0.0
     B[B_STEADY:B_STEADY + 3] = wind.steady_e
@@ -305,9 +319,16 @@ def pack_wind(B: np.ndarray, wind) -> list:
         o = B_DIST + k * D_SIZE
         if not _ready(dist):
             continue                    # type 0: inactive until attached
-        B[o + D_SPATIAL] = ("uniform", "penetration", "four_point").index(dist.spatial)
         for g, gi in _GROUP_INDEX.items():
             B[o + D_GROUPS + gi] = 1.0 if dist.applies_to is None or g in dist.applies_to else 0.0
+        if isinstance(dist, WindShift):
+            B[o + D_TYPE] = 3           # uniform in space (D_SPATIAL 0), at the evaluation's time
+            B[o + D_ANGLE] = dist.angle
+            B[o + D_DUR] = dist.duration
+            B[o + D_START] = dist.start
+            B[o + D_BASE:o + D_BASE + 3] = dist.base_e
+            continue
+        B[o + D_SPATIAL] = ("uniform", "penetration", "four_point").index(dist.spatial)
         an = dist.anchor
         if an is not None:
             B[o + D_T0] = an.t0
@@ -568,7 +589,7 @@ class NativeForces:
         self._turb = [(k, dist) for k, dist in enumerate(wind.disturbances)
                       if isinstance(dist, DrydenTurbulence)]
         self._wind = wind
-        self._anchors = [dist.anchor for dist in wind.disturbances]
+        self._anchors = [_attachment(dist) for dist in wind.disturbances]
         self.userdata[U_STATUS] = 0.0
         self.userdata[U_GRID_TOP:U_GRID_TOP + MAX_DIST] = 0.0
         for _, dist in self._turb:
@@ -591,7 +612,7 @@ class NativeForces:
     def wind_stale(self) -> bool:
         """True if a disturbance was re-attached or its field regenerated since packing."""
         w = self._wind
-        return any(dist.anchor is not a for dist, a in zip(w.disturbances, self._anchors))
+        return any(_attachment(dist) is not a for dist, a in zip(w.disturbances, self._anchors))
 
     def after_step(self) -> None:
         """Keep the turbulence fields generated ahead of the vehicle; raise on a miss."""

@@ -78,7 +78,9 @@ from hla_mj.simulation.kernel_layout import (
     B_Y_TK,
     B_Y_W,
     B_Y_X,
+    D_ANGLE,
     D_AXIS,
+    D_BASE,
     D_D,
     D_DIR,
     D_DUR,
@@ -146,6 +148,17 @@ def dist_field(B, o, tau, eta, out, j):
         out[3 * j] = mag * B[o + D_DIR]
         out[3 * j + 1] = mag * B[o + D_DIR + 1]
         out[3 * j + 2] = mag * B[o + D_DIR + 2]
+        return 0, 0
+    if int(B[o + D_TYPE]) == 3:
+        # wind shift (hla_mj.atmosphere.wind_shift.WindShift: turned, then __call__), term
+        # by term: the steady wind base turned by angle * x about the vertical, less base
+        x = min(max((tau - B[o + D_START]) / B[o + D_DUR], 0.0), 1.0)
+        a = B[o + D_ANGLE] * x
+        c, s = math.cos(a), math.sin(a)
+        b0, b1 = B[o + D_BASE], B[o + D_BASE + 1]
+        out[3 * j] = c * b0 - s * b1 - b0
+        out[3 * j + 1] = s * b0 + c * b1 - b1
+        out[3 * j + 2] = 0.0
         return 0, 0
     # Dryden (DrydenTurbulence._field): linear interpolation on the generated grid
     xi = B[o + D_V] * (tau - B[o + D_T0])
