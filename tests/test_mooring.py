@@ -435,3 +435,85 @@ def test_moor_cli_json(capsys):
     assert abs(d["sideslip_deg"]) > 10.0          # the model's riding equilibrium is offset
     assert main(["moor", "--wind-ft-s", "-5"]) == 2
     assert "--wind-ft-s" in capsys.readouterr().err
+
+
+def _heading_run(tr, offset_deg: float, seconds: float, closed: bool) -> np.ndarray:
+    """From the head-to-wind equilibrium of ``tr`` turned ``offset_deg`` at rest, the
+    heading (deg, wrapped to +-180) each second for ``seconds``: the yaw loop alone closed
+    (the experiment file's ``[controller] loops = ["yaw"]``, reset at the equilibrium so
+    its heading reference is the wind's direction) or every loop open."""
+    from hla_mj.analysis.mooring import place_on_mast
+    from hla_mj.experiments.experiment import _controller_from_table
+    ship, h = tr.ship, tr.head_to_wind
+    tr.apply(h)
+    ctl = _controller_from_table({"enabled": True, "loops": ["yaw"]}) if closed else None
+    if ctl is not None:
+        ctl.reset(ship)
+    place_on_mast(ship, h.psi + offset_deg * units.DEG, h.theta, h.phi)
+    ship.forward()
+    dt = ship.model.opt.timestep
+    per_s = int(round(1.0 / dt))
+    out = [ship.flight_state()["psi_deg"]]
+    for k in range(int(round(seconds / dt))):
+        if ctl is not None:
+            ctl.step(ship, float(ship.data.time))
+        ship.step(1)
+        if (k + 1) % per_s == 0:
+            out.append(ship.flight_state()["psi_deg"])
+    return (np.asarray(out) + 180.0) % 360.0 - 180.0
+
+
+def test_yaw_loop_holds_head_to_wind_nonlinear(coarse):
+    """Issue 19, model result: with the LPUs holding (30 ft/s), the yaw loop holds the ship
+    head to wind in the nonlinear simulation too, as the linear check says. Linear: the
+    head-to-wind weathervane root is positive open loop and every one negative with the
+    yaw loop closed. Nonlinear (examples/experiments/mooring_yaw_hold.toml's start,
+    3 deg off, 0.05 s step): closed, the heading comes back through the wind's direction
+    within 35 s and overshoots by less than the offset; open, it departs, faster and
+    faster, past 1.3 times the offset in 15 s (towards the 17.5 deg offset equilibrium)."""
+    from hla_mj.analysis.mooring import moored_trim, yaw_loop_check
+    tr = moored_trim(30.0, 0.0, vehicle=coarse, lpus="hold")
+    chk = yaw_loop_check(tr)
+    open_root = max(m["real_1_s"] for m in tr.head_to_wind.roots if m["name"].startswith("weathervane"))
+    closed_root = max(m["real_1_s"] for m in chk["modes"] if m["name"].startswith("weathervane"))
+    assert open_root > 0.0 > closed_root and chk["stable"]
+    off = 3.0
+    psi = _heading_run(tr, off, 35.0, closed=True)
+    assert psi[0] == pytest.approx(off, abs=1e-9)
+    cross = int(np.argmax(psi < 0.0))
+    assert cross > 0, f"closed loop: the heading did not come back through the wind in 35 s: {psi[-1]:.2f}"
+    assert np.all(np.abs(psi[cross:]) < off)
+    psi_open = _heading_run(tr, off, 15.0, closed=False)
+    rate = np.diff(psi_open)
+    assert np.all(rate > 0.0) and np.all(np.diff(rate) > 0.0) and psi_open[-1] > 1.3 * off
+
+
+def test_yaw_hold_example_parses_and_bad_start_input_is_named():
+    """examples/experiments/mooring_yaw_hold.toml: the moored start options parse (mooring
+    file keys replaced, the head-to-wind start turned 3 deg, the yaw loop alone closed;
+    the batch's second case every loop open); bad values name their field."""
+    import tomllib
+    from pathlib import Path
+
+    from hla_mj.experiments.batch import expand_batch
+    from hla_mj.experiments.experiment import experiment_from_dict
+    ex = Path(__file__).resolve().parents[1] / "examples" / "experiments"
+    d = tomllib.loads((ex / "mooring_yaw_hold.toml").read_text())
+    (n1, c1), (n2, c2) = expand_batch(d)
+    e1, e2 = (experiment_from_dict(c, base_dir=ex) for c in (c1, c2))
+    assert e1.mooring_overrides == {"lpus": "hold"} and e1.moored_start == "head_to_wind"
+    assert e1.heading_offset == pytest.approx(3.0 * units.DEG)
+    assert e1.controller._en.tolist() == [False] * 5 + [True] and e2.controller is None
+    assert e1.describe()["moored_start"] == {"equilibrium": "head_to_wind", "heading_offset_deg": pytest.approx(3.0)}
+    bad = [({"controller": {**c1["controller"], "loops": ["yawn"]}}, r"controller\.loops: 'yawn'.*'yaw'"),
+           ({"controller": {**c1["controller"], "loops": "yaw"}}, r"controller\.loops: expected a list"),
+           ({"vehicle": {**c1["vehicle"], "mooring": {"lpus": "on"}}}, r"vehicle\.mooring\.lpus"),
+           ({"vehicle": {**c1["vehicle"], "mooring": {"lpu": "hold"}}}, r"vehicle\.mooring\.lpu: unknown key"),
+           ({"trim": {**c1["trim"], "equilibrium": "upwind"}}, r"trim\.equilibrium"),
+           ({"trim": {**c1["trim"], "heading_offset_deg": 200.0}}, r"trim\.heading_offset_deg"),
+           ({"vehicle": {"config": "unloaded"}, "trim": {"heading_offset_deg": 3.0}},
+            r"trim\.heading_offset_deg: only for vehicle\.config = 'moored'"),
+           ({"vehicle": {"config": "unloaded", "mooring": {"lpus": "hold"}}}, r"vehicle\.mooring: only for")]
+    for change, msg in bad:
+        with pytest.raises(ParameterError, match=msg):
+            experiment_from_dict({**c1, **change}, base_dir=ex)

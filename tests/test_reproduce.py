@@ -12,7 +12,8 @@ import pytest
 
 SECTIONS = ("## Summary", "## Table 1", "## Fig. 2", "## Fig. 4", "## Fig. 5", "## Table 2",
             "### Modal ratios", "## Fig. 6", "## Fig. 7", "## Fig. 8", "### Video", "## Beyond the paper: the ship on its mast",
-            "### Wind shift on the mast", "## Calibrated parameters",
+            "### Wind shift on the mast", "### Head to wind with the yaw loop (LPUs holding)",
+            "## Calibrated parameters",
             "## What the model does not capture", "## Run times")
 
 
@@ -37,7 +38,8 @@ def test_sections_and_referenced_files_exist(report):
     assert pos == sorted(pos)
     links = re.findall(r"\]\(([^)]+)\)", md)
     for name in ("fig2.png", "fig4.png", "fig5.png", "fig6.png", "fig7_unloaded.png", "fig7_slung.png",
-                 "fig8.png", "mooring_load.png", "mooring_modes.png", "mooring_wind_shift.png"):
+                 "fig8.png", "mooring_load.png", "mooring_modes.png", "mooring_wind_shift.png",
+                 "mooring_yaw_hold.png"):
         assert name in links
     assert any(x.endswith(".mp4") for x in links)
     for x in links:

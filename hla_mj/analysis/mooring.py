@@ -42,7 +42,7 @@ from hla_mj.simulation.airship import Airship
 
 __all__ = ["MooredEquilibrium", "MooredTrim", "MooredSweep", "moored_equilibria", "place_on_mast", "mast_moment",
            "moored_modes", "lowest_point", "wind_frame_load", "earth_wind", "moored_ship", "moored_trim",
-           "moored_sweep", "moored_operating_point", "yaw_loop_check"]
+           "moored_sweep", "moored_operating_point", "yaw_loop_check", "MOORED_STARTS"]
 
 _FLIP = np.array([1.0, -1.0, -1.0])      # MuJoCo world (x N, y W, z up) <-> NED
 
@@ -567,27 +567,35 @@ def moored_sweep(speeds_ft_s, wind_from_deg: float = 0.0, *, vehicle=None, heavi
     return MooredSweep(speeds_ft_s=speeds, trims=trims)
 
 
-def moored_operating_point(ship: Airship, condition):
+#: The equilibria a moored run can start at (:func:`moored_operating_point`).
+MOORED_STARTS = ("riding", "head_to_wind")
+
+
+def moored_operating_point(ship: Airship, condition, equilibrium: str = "riding"):
     """The riding equilibrium in a trim condition's steady wind, as an
     :class:`~hla_mj.analysis.trim.OperatingPoint` (for experiments on the mast).
 
     The condition's ``wind_speed`` and ``wind_from`` (with its ``psi``: the
     direction the wind blows from, from north) set the steady wind; speed,
     sideslip and climb must be zero (the ship is on the mast). The point's
-    attitude is the riding equilibrium's (head to wind if no stable one);
+    attitude is the riding equilibrium's (head to wind if no stable one), or
+    with ``equilibrium="head_to_wind"`` the head-to-wind one, stable or not;
     ``extras["mooring"]`` holds that equilibrium (paper units).
     """
     from dataclasses import replace
 
     from hla_mj.analysis.trim import OperatingPoint
+    if equilibrium not in MOORED_STARTS:
+        raise ParameterError(f"trim.equilibrium: {equilibrium!r} is not one of {list(MOORED_STARTS)}")
     if condition.speed or condition.sideslip or condition.climb:
         raise ParameterError("trim: on the mast speed_ft_s, sideslip_deg and climb_ft_s must be 0 "
                              "(the steady wind is wind_ft_s from wind_from_deg)")
     from_deg = math.degrees(condition.wind_from + condition.psi)
     tr = moored_equilibria(ship, condition.wind_speed, from_deg)
-    eq = tr.riding or tr.head_to_wind
+    eq = tr.head_to_wind if equilibrium == "head_to_wind" else (tr.riding or tr.head_to_wind)
     if eq is None:
-        raise ParameterError(f"trim: no moored equilibrium found at {condition.wind_speed / units.FT:g} ft/s")
+        raise ParameterError(f"trim: no moored {'head-to-wind ' if equilibrium == 'head_to_wind' else ''}"
+                             f"equilibrium found at {condition.wind_speed / units.FT:g} ft/s")
     tr.apply(eq)
     d, loads = ship.data, ship.loads
     rot, prop = loads.rotor, loads.propeller

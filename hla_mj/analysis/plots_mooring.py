@@ -7,7 +7,7 @@ import numpy as np
 
 from hla_mj.core.plotting import pyplot, save_figure
 
-__all__ = ["plot_mast_load", "plot_moored_modes"]
+__all__ = ["plot_mast_load", "plot_moored_modes", "plot_yaw_hold"]
 
 
 def plot_mast_load(sweep, path: str | Path) -> Path:
@@ -56,3 +56,25 @@ def plot_moored_modes(sweep, path: str | Path) -> Path:
     ax.grid(alpha=0.3)
     bx.grid(alpha=0.3)
     return save_figure(plt, fig, path, suptitle="Moored modes against wind speed (LPUs off)")
+
+
+def plot_yaw_hold(runs: dict, path: str | Path, offset_deg: float | None = None) -> Path:
+    """Heading and sideslip against time of moored runs started off head to wind
+    (``runs``: label -> recording with ``t_s``, ``psi_deg``, ``beta_deg``), e.g. the yaw
+    loop closed and open (``examples/experiments/mooring_yaw_hold.toml``)."""
+    plt = pyplot()
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for (label, rec), c in zip(runs.items(), ("tab:blue", "tab:red", "tab:green", "tab:purple")):
+        t = rec["t_s"]
+        ax.plot(t, (np.asarray(rec["psi_deg"]) + 180.0) % 360.0 - 180.0, color=c, label=label)
+        bx.plot(t, rec["beta_deg"], color=c, label=label)
+    for x in (ax, bx):
+        x.axhline(0.0, color="k", lw=0.8)
+        x.set_xlabel("time, s")
+        x.grid(alpha=0.3)
+        x.legend(fontsize=8)
+    if offset_deg is not None:
+        ax.axhline(offset_deg, color="gray", ls=":", lw=0.8)
+    ax.set_ylabel("heading from the wind's direction, deg")
+    bx.set_ylabel("sideslip, deg")
+    return save_figure(plt, fig, path, suptitle="Moored, LPUs holding: started off head to wind")

@@ -38,6 +38,7 @@ Experiment file
     file = "path/to/vehicle.toml"  # optional; default the built-in BQR
     config = "unloaded"            # unloaded | loaded | slung | payload-only | moored
     overrides = { hull = { cg_below_cv_ft = 10.0 } }   # optional, paper units
+    mooring = { lpus = "hold" }    # moored: keys of the mooring file's [mooring] replaced
 
     [trim]                         # hla_mj.analysis.trim.TrimCondition in paper units
                                    # (moored: wind_ft_s and wind_from_deg, from north,
@@ -45,9 +46,14 @@ Experiment file
                                    # equilibrium, hla_mj.analysis.mooring)
     speed_ft_s = 44.0              # also sideslip_deg, climb_ft_s, wind_ft_s,
                                    # wind_from_deg, phi_deg, theta_deg, psi_deg
+    # moored: equilibrium = "riding" (default) or "head_to_wind" (stable or not), and
+    # heading_offset_deg: the ship starts at rest turned by it from that equilibrium
+    # (positive clockwise from above; the controller's references stay the equilibrium's)
 
     [controller]
     enabled = false
+    # loops = ["yaw"]              # only these loops closed (of surge sway heave roll pitch
+                                   # yaw; default every loop the controller file enables)
 
     [[inputs]]                     # added to the trim value of a ctrl channel
     type = "step"                  # step | pulse | ramp | doublet | sine | one_minus_cosine
@@ -123,6 +129,7 @@ from hla_mj.core.validation import (
     ParameterError,
     check_keys,
     check_range,
+    did_you_mean,
     get_bool,
     get_float,
     get_int,
@@ -182,22 +189,37 @@ def _controller_from_table(table: Mapping, provided=None, path: str = "controlle
     file enables the controller. Otherwise the flight control system of
     issue 7 (:class:`hla_mj.control.fcs.FlightControlSystem`) with the controller
     file ``file`` (relative to ``base_dir``) or, without one, the built-in
-    vehicle's.
+    vehicle's; with ``loops`` only those loops closed.
     """
     if not get_bool(table, "enabled", path, default=False):
         return None
+    loops = table.get("loops")
+    if loops is not None:
+        if not isinstance(loops, list) or not loops or not all(isinstance(x, str) for x in loops):
+            raise ParameterError(f"{path}.loops: expected a list of loop names (of {list(COMMANDS)})")
+        for x in loops:
+            if x not in COMMANDS:
+                raise ParameterError(f"{path}.loops: {x!r} is not a loop{did_you_mean(x, list(COMMANDS))} "
+                                     f"(one of {list(COMMANDS)})")
     if provided is not None:
-        return provided
+        return provided                 # a Python controller is used as given (loops too)
     from hla_mj.control.fcs import FlightControlSystem
     hold = get_bool(table, "position_hold", path, default=None) if "position_hold" in table else None
     ff = get_bool(table, "load_feedforward", path, default=False)
     f = get_str(table, "file", path, default="")
-    if not f:
-        return FlightControlSystem(position_hold=hold, load_feedforward=ff)
-    p = Path(base_dir or ".") / f
-    if not p.is_file():
-        raise ParameterError(f"{path}.file: controller file {p} not found")
-    return FlightControlSystem(p, position_hold=hold, load_feedforward=ff)
+    p = None
+    if f:
+        p = Path(base_dir or ".") / f
+        if not p.is_file():
+            raise ParameterError(f"{path}.file: controller file {p} not found")
+    if loops is None:
+        return FlightControlSystem(p, position_hold=hold, load_feedforward=ff)
+    from hla_mj.control.controller_file import load_controller
+    params = load_controller(p)
+    # the loops named closed (those of them the controller file enables); the others held
+    # at their trim command, as the flight control system holds a disabled loop
+    enabled = np.asarray(params.enabled, dtype=bool) & np.array([c in loops for c in COMMANDS])
+    return FlightControlSystem(params.with_changes(enabled=enabled), position_hold=hold, load_feedforward=ff)
 
 
 # ---------------------------------------------------------------------------- input signals
@@ -364,6 +386,12 @@ class Experiment:
     events: list = field(default_factory=list)
     #: Flight-control reference schedules (:class:`hla_mj.experiments.events.ReferenceSchedule`).
     references: list = field(default_factory=list)
+    #: Moored: keys of the mooring file's ``[mooring]`` table replaced (its paper units).
+    mooring_overrides: dict = field(default_factory=dict)
+    #: Moored: the equilibrium the run starts at (:data:`hla_mj.analysis.mooring.MOORED_STARTS`).
+    moored_start: str = "riding"
+    #: Moored: the start heading's offset from that equilibrium, rad (the ship at rest).
+    heading_offset: float = 0.0
 
     def __post_init__(self):
         from hla_mj.analysis.trim import TrimCondition
@@ -378,6 +406,16 @@ class Experiment:
             raise ParameterError(f"trim: expected a TrimCondition or a dict of its fields (SI), "
                                  f"got {type(self.trim).__name__}")
         check_range(self.duration, "experiment.duration_s", 0.0, 1e5, lo_open=True, unit="s")
+        from hla_mj.analysis.mooring import MOORED_STARTS
+        if self.moored_start not in MOORED_STARTS:
+            raise ParameterError(f"trim.equilibrium: {self.moored_start!r} is not one of {list(MOORED_STARTS)}")
+        check_range(self.heading_offset, "trim.heading_offset_deg", -math.pi, math.pi)
+        if self.config != "moored":
+            for what, on in (("vehicle.mooring", bool(self.mooring_overrides)),
+                             ("trim.equilibrium", self.moored_start != "riding"),
+                             ("trim.heading_offset_deg", self.heading_offset != 0.0)):
+                if on:
+                    raise ParameterError(f"{what}: only for vehicle.config = 'moored' (got {self.config!r})")
         check_range(self.record_rate, "record.rate_hz", 0.0, 1e4, lo_open=True, unit="Hz")
         for s in self.inputs:
             if not isinstance(s, Signal):
@@ -411,6 +449,9 @@ class Experiment:
             "payload_on_ground": bool(c.payload_on_ground),
             "events": [e.describe() for e in self.events],
             "references": [r.describe() for r in self.references],
+            "mooring_overrides": self.mooring_overrides,
+            "moored_start": {"equilibrium": self.moored_start,
+                             "heading_offset_deg": self.heading_offset / units.DEG},
         }
 
 
@@ -492,7 +533,7 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     seed = get_int(ex, "seed", "experiment", 0, 2 ** 63 - 1, default=0)
 
     vt = _table(d, "vehicle")
-    _check_keys(vt, {"file", "config", "overrides", "ground_contact"}, "vehicle")
+    _check_keys(vt, {"file", "config", "overrides", "ground_contact", "mooring"}, "vehicle")
     ground_contact = get_bool(vt, "ground_contact", "vehicle", default=False)
     vfile = get_str(vt, "file", "vehicle", default="builtin")
     vehicle = None if vfile == "builtin" else (base_dir / vfile).resolve()
@@ -501,6 +542,13 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     if not isinstance(overrides, Mapping) or not all(isinstance(v, Mapping) for v in overrides.values()):
         raise ParameterError("vehicle.overrides: expected {table = {key = value}}")
     _check_vehicle(vehicle, overrides, "vehicle.file" if vehicle is not None else "vehicle")
+    moor = vt.get("mooring", {})
+    if not isinstance(moor, Mapping):
+        raise ParameterError("vehicle.mooring: expected {key = value} (keys of the mooring file's [mooring])")
+    if moor:
+        if config != "moored":
+            raise ParameterError(f"vehicle.mooring: only for vehicle.config = 'moored' (got {config!r})")
+        _check_mooring(vehicle, overrides, moor)
 
     tt = _table(d, "trim")
     spec = {"speed_ft_s": ("speed", units.FT, -300.0, 300.0, "ft/s"),
@@ -511,7 +559,11 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
             "phi_deg": ("phi", units.DEG, -90.0, 90.0, "deg"),
             "theta_deg": ("theta", units.DEG, -90.0, 90.0, "deg"),
             "psi_deg": ("psi", units.DEG, -360.0, 360.0, "deg")}
-    _check_keys(tt, {*spec, "payload_on_ground", "sling_slack_ft", "altitude_ft"}, "trim")
+    _check_keys(tt, {*spec, "payload_on_ground", "sling_slack_ft", "altitude_ft", "equilibrium",
+                     "heading_offset_deg"}, "trim")
+    from hla_mj.analysis.mooring import MOORED_STARTS
+    moored_start = get_str(tt, "equilibrium", "trim", MOORED_STARTS, default="riding")
+    heading_offset = get_float(tt, "heading_offset_deg", "trim", -180.0, 180.0, unit="deg", default=0.0) * units.DEG
     alt = get_float(tt, "altitude_ft", "trim", 30.0, 60000.0, unit="ft", default=None)
     on_ground = get_bool(tt, "payload_on_ground", "trim", default=False)
     if on_ground and (config != "slung" or not ground_contact):
@@ -528,7 +580,8 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     if "gains" in ct:
         raise ParameterError("controller.gains: an experiment does not set gains; they live in the "
                              "controller file (controller.file, default the vehicle's controller.toml)")
-    _check_keys(ct, {"enabled", "file", "position_hold", "load_feedforward", "references"}, "controller")
+    _check_keys(ct, {"enabled", "file", "position_hold", "load_feedforward", "references", "loops"},
+                "controller")
     get_bool(ct, "enabled", "controller", default=False)
 
     inputs = []
@@ -668,7 +721,8 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
                      record_rate=rate, plots=plots, video=video, stop_max_abs=stops["max_abs"],
                      stop_max_abs_delta=stops["max_abs_delta"], source=copy.deepcopy(dict(d)),
                      turbulence_specs=turb_specs, ground_contact=ground_contact, events=events,
-                     references=references)
+                     references=references, mooring_overrides=dict(moor), moored_start=moored_start,
+                     heading_offset=heading_offset)
     exp._video_table = video_table
     return exp
 
@@ -690,6 +744,21 @@ def _check_vehicle(vehicle: Path | None, overrides: Mapping, path: str) -> None:
         raise ParameterError(f"{path}: {e}") from None
     if overrides:
         v.with_overrides(overrides)       # the error names the vehicle file's field it sets
+
+
+def _check_mooring(vehicle: Path | None, overrides: Mapping, moor: Mapping) -> None:
+    """The mooring file with the experiment's ``vehicle.mooring`` keys, validated now (the
+    error names the key as ``vehicle.mooring.<key>``)."""
+    from hla_mj.vehicle.mooring import load_mooring
+    v = _loaded_vehicle(None if vehicle is None else str(vehicle),
+                        vehicle.stat().st_mtime_ns if vehicle is not None and vehicle.is_file() else 0)
+    if overrides:
+        v = v.with_overrides(overrides)
+    try:
+        load_mooring(v, overrides=moor)
+    except ParameterError as e:
+        msg = str(e)
+        raise ParameterError(f"vehicle.{msg}" if msg.startswith("mooring.") else f"vehicle.mooring: {msg}") from None
 
 
 def _build_turbulence(spec: Mapping, ship) -> DrydenTurbulence:

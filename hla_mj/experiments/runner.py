@@ -183,12 +183,16 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         _prepare_out(out, exp, overwrite)
     wall0 = time.perf_counter()
     veh = _vehicle_of(exp)
-    ship = Airship(veh, exp.config, ground_contact=exp.ground_contact)
+    kw = {}
+    if exp.mooring_overrides:
+        from hla_mj.vehicle.mooring import load_mooring
+        kw["mooring"] = load_mooring(veh, overrides=exp.mooring_overrides)
+    ship = Airship(veh, exp.config, ground_contact=exp.ground_contact, **kw)
     warnings: list[str] = []
     try:
         if exp.config == "moored":      # on the mast: the riding equilibrium in the trim's wind
             from hla_mj.analysis.mooring import moored_operating_point
-            point = moored_operating_point(ship, exp.trim)
+            point = moored_operating_point(ship, exp.trim, exp.moored_start)
         else:
             point = trim(ship, exp.trim)
         point.apply(ship)
@@ -246,6 +250,13 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         if ctl is not None:
             ctl.reset(ship, point)
             n_ctl = max(1, int(round(ctl.sample_time / dt)))
+        if exp.heading_offset:
+            # moored: the ship at rest turned from the equilibrium, its commands kept; the
+            # controller was reset at the equilibrium, so its references stay there
+            from hla_mj.analysis.mooring import place_on_mast
+            c = point.condition
+            place_on_mast(ship, c.psi + exp.heading_offset, c.theta, c.phi)
+            ship.forward()
         capture = FrameCapture(ship, vspec, exp.duration, title=exp.name) if vspec is not None else None
         from hla_mj.experiments.events import EventRunner
         events = EventRunner(ship, exp.events, exp.references, ctl,

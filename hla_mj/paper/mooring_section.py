@@ -1,6 +1,8 @@
 """The report's mooring section (beyond the paper, marked as such): the ship on its
-mast against wind speed (mast load, riding attitude, moored modes) and the wind-shift
-run (``examples/experiments/mooring_wind_shift.toml``).
+mast against wind speed (mast load, riding attitude, moored modes), the wind-shift
+run (``examples/experiments/mooring_wind_shift.toml``) and whether the yaw loop holds the
+ship head to wind with the LPUs holding, linear (:func:`hla_mj.analysis.mooring.yaw_loop_check`)
+and nonlinear (``examples/experiments/mooring_yaw_hold.toml``, loop closed and open).
 
 The paper names a mooring program but publishes no mooring result; nothing here is
 compared with it.
@@ -8,16 +10,18 @@ compared with it.
 from __future__ import annotations
 
 import json
+import math
 import shutil
 from pathlib import Path
 
 from hla_mj.paper.formatting import _num
 
-__all__ = ["stage_mooring", "md_mooring", "MOORING_SETTINGS"]
+__all__ = ["stage_mooring", "stage_mooring_yaw", "md_mooring", "MOORING_SETTINGS"]
 
-#: Resolution (full, quick): wind speeds of the sweep, ft/s; wind-shift run length, s.
-MOORING_SETTINGS = {False: {"mooring_speeds_ft_s": [0, 10, 20, 30, 40, 50, 60], "mooring_shift_s": 120.0},
-                    True: {"mooring_speeds_ft_s": [0, 30, 60], "mooring_shift_s": 80.0}}
+#: Resolution (full, quick): wind speeds of the sweep, ft/s; wind-shift and yaw-hold run lengths, s.
+MOORING_SETTINGS = {False: {"mooring_speeds_ft_s": [0, 10, 20, 30, 40, 50, 60], "mooring_shift_s": 120.0,
+                            "mooring_yaw_s": 120.0},
+                    True: {"mooring_speeds_ft_s": [0, 30, 60], "mooring_shift_s": 80.0, "mooring_yaw_s": 60.0}}
 
 
 def _example(name: str) -> Path | None:
@@ -84,6 +88,131 @@ def stage_mooring(out: str, vpath, st: dict) -> dict:
                          "figure": "mooring_wind_shift.png" if swing.exists() else None}
     (runs / "wind_shift" / "report_block.json").write_text(json.dumps(res["wind_shift"], indent=1, default=str))
     return res
+
+
+def _yaw_experiments(duration: float, vpath) -> list:
+    """The yaw-hold example's cases (loop closed, loop open), from its file when present
+    (else the same tables)."""
+    import tomllib
+
+    from hla_mj.experiments.batch import expand_batch
+    p = _example("mooring_yaw_hold.toml")
+    if p is not None:
+        d = tomllib.loads(p.read_text())
+    else:
+        d = {"experiment": {"name": "mooring_yaw_hold"},
+             "vehicle": {"config": "moored", "mooring": {"lpus": "hold"},
+                         "overrides": {"simulation": {"timestep_s": 0.05},
+                                       "ground": {"contact_time_constant_s": 0.1}}},
+             "trim": {"wind_ft_s": 30.0, "wind_from_deg": 0.0, "equilibrium": "head_to_wind",
+                      "heading_offset_deg": 3.0},
+             "controller": {"enabled": True, "loops": ["yaw"]},
+             "record": {"rate_hz": 5.0, "channels": ["basic", "mooring", "psi_deg", "beta_deg", "cmd_yaw_deg"]},
+             "batch": {"grid": {"controller.enabled": [True, False]}}}
+    d["experiment"]["duration_s"] = duration
+    d.pop("video", None)
+    d.pop("plots", None)
+    if vpath is not None:
+        d["vehicle"]["file"] = str(Path(vpath).resolve())
+    return [c for _, c in expand_batch(d, "mooring_yaw_hold")]
+
+
+def _heading_numbers(rec, wind_psi_deg: float) -> dict:
+    """Heading from the wind's direction over a run: start, end, first return through the
+    wind, the largest excursion after it and over the last 30 s (deg, s)."""
+    import numpy as np
+    t = np.asarray(rec["t_s"])
+    e = (np.asarray(rec["psi_deg"]) - wind_psi_deg + 180.0) % 360.0 - 180.0
+    s0 = np.sign(e[0])
+    back = np.flatnonzero(np.sign(e) == -s0) if s0 != 0 else np.zeros(0, dtype=int)
+    late = t >= t[-1] - 30.0
+    return {"start_deg": float(e[0]), "end_deg": float(e[-1]), "max_abs_deg": float(np.abs(e).max()),
+            "back_through_wind_s": float(t[back[0]]) if back.size else None,
+            "max_abs_after_return_deg": float(np.abs(e[back[0]:]).max()) if back.size else None,
+            "max_abs_last_30_s_deg": float(np.abs(e[late]).max())}
+
+
+def stage_mooring_yaw(out: str, vpath, st: dict) -> dict:
+    """Does the yaw loop hold the moored ship head to wind (LPUs holding, 30 ft/s)? The
+    linear check and the nonlinear runs (loop closed, loop open) side by side."""
+    from hla_mj.analysis.mooring import moored_trim, yaw_loop_check
+    from hla_mj.analysis.plots_mooring import plot_yaw_hold
+    from hla_mj.experiments.experiment import experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
+    from hla_mj.vehicle.definition import load_vehicle
+    outp = Path(out)
+    cases = _yaw_experiments(st["mooring_yaw_s"], vpath)
+    t0 = cases[0]["trim"]
+    tr = moored_trim(t0["wind_ft_s"], t0["wind_from_deg"], vehicle=load_vehicle(vpath),
+                     lpus=cases[0]["vehicle"]["mooring"]["lpus"])
+    chk = yaw_loop_check(tr)
+
+    def wv(roots):
+        return max((m["real_1_s"] for m in roots if m["name"].startswith("weathervane")), default=None)
+    res = {"wind_ft_s": t0["wind_ft_s"], "offset_deg": t0["heading_offset_deg"],
+           "linear": {"open_loop_stable": chk["open_loop_stable"], "closed_loop_stable": chk["stable"],
+                      "open_loop_weathervane_real_1_s": wv(tr.head_to_wind.roots),
+                      "closed_loop_weathervane_real_1_s": wv(chk["modes"]),
+                      "closed_loop_weathervane": [m for m in chk["modes"] if m["name"].startswith("weathervane")],
+                      "offset_equilibrium_sideslip_deg": (abs(math.degrees(tr.riding.beta))
+                                                          if tr.riding is not None else None),
+                      "gains": chk["gains"]},
+           "duration_s": st["mooring_yaw_s"]}
+    runs = outp / "mooring_yaw_runs"
+    if runs.exists():
+        shutil.rmtree(runs)
+    recs = {}
+    for c in cases:
+        closed = bool(c["controller"]["enabled"])
+        key = "closed" if closed else "open"
+        r = run_experiment(experiment_from_dict(c), runs / f"yaw_hold_{key}", progress=False)
+        psi_w = r.point.extras["mooring"]["heading_deg"]
+        res[key] = {"completed": r.completed, **_heading_numbers(r.recording, psi_w)}
+        recs["yaw loop closed" if closed else "every loop open"] = {
+            "t_s": r.recording["t_s"], "psi_deg": r.recording["psi_deg"] - psi_w,
+            "beta_deg": r.recording["beta_deg"]}
+    plot_yaw_hold(recs, outp / "mooring_yaw_hold.png", offset_deg=res["offset_deg"])
+    res["figure"] = "mooring_yaw_hold.png"
+    (runs / "yaw_hold_report_block.json").write_text(json.dumps(res, indent=1, default=str))
+    return res
+
+
+def _yaw_line(y: dict) -> str:
+    """The linear and the nonlinear answer, in words from their numbers."""
+    lin, c, o = y["linear"], y.get("closed", {}), y.get("open", {})
+    holds = (c.get("back_through_wind_s") is not None and c.get("max_abs_last_30_s_deg") is not None
+             and c["max_abs_last_30_s_deg"] < abs(y["offset_deg"]))
+    departs = o.get("end_deg") is not None and abs(o["end_deg"]) > 2.0 * abs(y["offset_deg"])
+    lin_holds = bool(lin["closed_loop_stable"])
+    txt = (f"Linear ({'`hla-mj moor --wind-ft-s ' + format(y['wind_ft_s'], 'g') + ' --lpus hold`'}): head to wind is "
+           f"{'stable' if lin['open_loop_stable'] else 'unstable'} open loop (largest weathervane real part "
+           f"{_num(lin['open_loop_weathervane_real_1_s'], '+.4f')} 1/s) and "
+           f"{'stable' if lin_holds else 'unstable'} with the yaw loop closed "
+           f"({_num(lin['closed_loop_weathervane_real_1_s'], '+.4f')} 1/s). "
+           f"Nonlinear (`examples/experiments/mooring_yaw_hold.toml`, started at rest "
+           f"{_num(y['offset_deg'], 'g')} deg off head to wind, {_num(y['duration_s'], 'g')} s): with the yaw loop "
+           "closed the heading ")
+    if c.get("back_through_wind_s") is not None:
+        txt += (f"comes back through the wind's direction at {_num(c['back_through_wind_s'], '.1f')} s, swings "
+                f"to {_num(c['max_abs_after_return_deg'], '.2f')} deg on the other side and is within "
+                f"{_num(c['max_abs_last_30_s_deg'], '.2f')} deg of it over the last 30 s")
+    else:
+        txt += f"does not come back through the wind's direction (ends {_num(c.get('end_deg'), '+.2f')} deg off)"
+    txt += (f"; with every loop open it departs to {_num(o.get('end_deg'), '+.2f')} deg"
+            + (f" (the offset equilibrium: {_num(lin['offset_equilibrium_sideslip_deg'], '.2f')} deg)"
+               if lin.get("offset_equilibrium_sideslip_deg") is not None else "") + ". ")
+    if holds and lin_holds:
+        txt += ("The yaw loop holds the ship head to wind, nonlinear as linear (slowly: the closed-loop "
+                "weathervane pair is lightly damped).")
+    elif holds:
+        txt += "The nonlinear run holds the ship head to wind, the linear check says it does not: they disagree."
+    elif lin_holds:
+        txt += "The yaw loop does not hold the ship head to wind in the nonlinear run, though the linear check says it does."
+    else:
+        txt += "The yaw loop does not hold the ship head to wind, nonlinear as linear."
+    if not departs:
+        txt += " (The open-loop run did not depart within the run.)"
+    return txt
 
 
 def _verdict(sweep: list) -> str:
@@ -174,4 +303,13 @@ def md_mooring(r: dict, a, md_table) -> None:
         a("")
         if w.get("figure"):
             a(f"![wind shift]({w['figure']})")
+            a("")
+    y = r.get("mooring_yaw", {})
+    if y:
+        a("### Head to wind with the yaw loop (LPUs holding)")
+        a("")
+        a(_yaw_line(y))
+        a("")
+        if y.get("figure"):
+            a(f"![yaw hold]({y['figure']})")
             a("")

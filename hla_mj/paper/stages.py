@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 
 from hla_mj.paper.formatting import _clean, _num
-from hla_mj.paper.mooring_section import stage_mooring
+from hla_mj.paper.mooring_section import stage_mooring, stage_mooring_yaw
 from hla_mj.paper.payload_ops import stage_payload_ops
 
 __all__ = ["STAGES", "FIG4_TOLERANCE_FT_S", "FIG5_TOLERANCE_FT_S", "TABLE1_TOLERANCE"]
@@ -398,6 +398,7 @@ STAGES: list[tuple[str, str, Callable]] = [
     ("fig8", "Fig. 8 gust runs + video", _stage_fig8),
     ("payload_ops", "payload release and pickup (beyond the paper)", stage_payload_ops),
     ("mooring", "mooring (beyond the paper)", stage_mooring),
+    ("mooring_yaw", "mooring: yaw loop head to wind (beyond the paper)", stage_mooring_yaw),
     ("fig7_slung", "Fig. 7c-d slung steps", _stage_fig7_slung),
     ("fig7_unloaded", "Fig. 7a-b unloaded steps", _stage_fig7_unloaded),
     ("fig4", "Fig. 4 power", _stage_fig4),

@@ -102,8 +102,10 @@ def mooring_path(vehicle) -> Path:
     return Path(vehicle.path).parent / "mooring.toml"
 
 
-def load_mooring(vehicle, path: str | Path | None = None) -> MooringDef:
-    """Read the mooring file of ``vehicle`` (default :func:`mooring_path`).
+def load_mooring(vehicle, path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+                 ) -> MooringDef:
+    """Read the mooring file of ``vehicle`` (default :func:`mooring_path`), with the keys
+    of its ``[mooring]`` table in ``overrides`` replaced (paper units, as in the file).
 
     Raises
     ------
@@ -113,6 +115,9 @@ def load_mooring(vehicle, path: str | Path | None = None) -> MooringDef:
     """
     p = Path(path) if path is not None else mooring_path(vehicle)
     raw = read_toml(p, "mooring file (the moored configuration needs a [mooring] table beside the vehicle file)")
+    if overrides:
+        raw = {**raw, "mooring": {**(raw.get("mooring") if isinstance(raw.get("mooring"), Mapping) else {}),
+                                  **overrides}}
     return mooring_from_dict(raw, vehicle, p)
 
 
