@@ -395,15 +395,16 @@ def test_sling_release_and_hookup_follow_the_reference():
     equality)."""
     nat = Airship(config="slung")
     ref = Airship(config="slung", kernel="reference")
+    n = int(round(0.2 / nat.model.opt.timestep))     # 0.2 s: the cables taut again after it
     for s in (nat, ref):
         s.set_flight_state(u=13.4)
-        s.step(20)
+        s.step(n)
         s.release_sling()
     assert np.all(np.asarray(nat.loads.cable_tension) == 0.0)
     for s in (nat, ref):
-        s.step(20)
+        s.step(n)
         s.hookup_sling()
-        s.step(20)
+        s.step(n)
     assert np.any(np.asarray(nat.loads.cable_tension) > 0.0)
     np.testing.assert_allclose(nat.data.qvel, ref.data.qvel, rtol=0,
                                atol=1e-10 * np.abs(ref.data.qvel).max())

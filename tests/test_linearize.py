@@ -105,7 +105,7 @@ def test_free_response_matches_nonlinear(unloaded44):
     op.apply(ship)
     d = {"w": 0.005, "v": 0.005, "q": 2.5e-5, "p": 2.5e-5}    # m/s, rad/s
     ship.set_flight_state(u=V44, **d)
-    n, every = 12, 50                        # 12 samples of 0.5 s
+    n, every = 12, int(round(0.5 / ship.model.opt.timestep))     # 12 samples of 0.5 s
     keys = ("u_ft_s", "v_ft_s", "w_ft_s", "p_deg_s", "q_deg_s", "r_deg_s", "phi_deg", "theta_deg", "psi_deg")
     conv = np.array([units.FT] * 3 + [units.DEG] * 6)
     nl = []

@@ -14,7 +14,7 @@ from hla_mj.vehicle.mooring import load_mooring, mooring_from_dict
 #: ground contact's (not touched in these runs) is set to 2 dt as [ground] requires.
 DT = 0.05
 #: With it the ground contact's time constant must be at least 2 dt ([ground] checks it).
-COARSE = {"simulation": {"timestep_s": DT}, "ground": {"contact_time_constant_s": 2 * DT}}
+COARSE = {"simulation": {"timestep_s": DT}, "ground": {"timestep_s": DT, "contact_time_constant_s": 2 * DT}}
 
 
 @pytest.fixture(scope="module")

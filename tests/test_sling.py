@@ -167,6 +167,10 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
         try:
             m, d = ship.model, ship.data
             m.opt.gravity[:] = 0.0
+            # 0.01 s: RK4's own angular-momentum error (~dt^4) stays below the 1e-9 checked
+            # here (at the 0.025 s free-flight step it is 1.8e-9); the cables' pairing of
+            # forces is what this test checks, not the integrator.
+            m.opt.timestep = 0.01
             ship.set_flight_state(u=13.4, v=1.0, w=-0.5, p=0.02, q=-0.03, r=0.01)
             b, a = ship.payload_dof, ship.hull_dof
             d.qvel[b:b + 3] += [0.1, -0.1, -1.0]          # away from the hull (MuJoCo z up)
@@ -184,7 +188,7 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
 
             p0, h0 = momentum()
             T = []
-            for _ in range(300):
+            for _ in range(int(round(3.0 / m.opt.timestep))):     # 3 s
                 ship.step(1)
                 T.append(ship.loads.cable_tension.copy())
             T = np.array(T)

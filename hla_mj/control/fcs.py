@@ -450,7 +450,7 @@ class FlightControlSystem:
         inp = ki * e * self._en_f
         np.copyto(hold, sat, where=sat != 0.0)
         hold[np.sign(inp) == -hold] = 0.0
-        Iv += np.where(hold == 0.0, inp, 0.0) * (self.sample_time or self._dt)
+        Iv += np.where(hold == 0.0, inp, 0.0) * max(self.sample_time, self._dt)   # a step longer than the sample
         Ic = np.minimum(np.maximum(Iv, int_lo), int_hi)
         lim = np.sign(Iv - Ic)
         I["integrator_limited"][:] = lim

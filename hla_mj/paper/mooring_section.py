@@ -41,8 +41,8 @@ def _shift_experiment(duration: float, vpath) -> dict:
         d = tomllib.loads(p.read_text())
     else:
         d = {"experiment": {"name": "mooring_wind_shift"},
-             "vehicle": {"config": "moored", "overrides": {"simulation": {"timestep_s": 0.05},
-                                                       "ground": {"contact_time_constant_s": 0.1}}},
+             "vehicle": {"config": "moored", "overrides": {"ground": {"timestep_s": 0.05,
+                                                                  "contact_time_constant_s": 0.1}}},
              "trim": {"wind_ft_s": 30.0, "wind_from_deg": 0.0},
              "gusts": [{"type": "wind_shift", "angle_deg": 90.0, "duration_s": 10.0, "start_s": 5.0}],
              "record": {"rate_hz": 5.0, "channels": ["basic", "mooring", "psi_deg", "beta_deg"]},

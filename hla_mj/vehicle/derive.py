@@ -49,8 +49,9 @@ extends) or ``derived`` (and how), for ``hla-mj vehicle show``.
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -176,16 +177,18 @@ def resolve_layers(base: Mapping[str, Any], base_status: Mapping[str, str],
     """
     raw = copy.deepcopy(dict(base))
     _merge(raw, child)
-    given = set(flatten(child))
-    prov: dict[str, str] = {k: base_status.get(k, GIVEN) for k in flatten(base)}
+    flat_base, flat_child = flatten(base), flatten(child)      # once: each is a walk of every table
+    given = set(flat_child)
+    prov: dict[str, str] = {k: base_status.get(k, GIVEN) for k in flat_base}
     prov.update({k: GIVEN for k in given})
-    changed = {k for k in given if flatten(base).get(k, object()) != flatten(child)[k]}
+    changed = {k for k in given if flat_base.get(k, object()) != flat_child[k]}
     ctx = _Ctx(raw, base, changed, given, prov)
     for fn in _DERIVATIONS:
         fn(ctx)
     for table, key in _FRACTION_KEYS:
         raw.get(table, {}).pop(key, None)
-    return raw, {k: v for k, v in prov.items() if k in flatten(raw)}
+    leaves = flatten(raw)
+    return raw, {k: v for k, v in prov.items() if k in leaves}
 
 
 class _Ctx:

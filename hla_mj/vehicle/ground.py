@@ -54,20 +54,28 @@ class GroundParams:
         MuJoCo ``solref[0]``, s: the contact's stiffness as a time constant.
     damping_ratio : float
         MuJoCo ``solref[1]``.
+    timestep : float or None
+        The physics step while ground contact is modelled, s (``timestep_s``;
+        default: the vehicle's ``[simulation]`` step). A contact is stiffer and
+        faster than any flight mode, so a vehicle may resolve it with a finer
+        step than free flight needs.
     """
     friction: float = 0.5
     time_constant: float = 0.02
     damping_ratio: float = 1.0
+    timestep: float | None = None
 
 
 def ground_params(vehicle) -> GroundParams:
     """The vehicle file's ``[ground]`` table (defaults where it has none)."""
     raw = vehicle.toml.get("ground")
     if raw is None:
-        return GroundParams()
+        return GroundParams(time_constant=max(GroundParams.time_constant, 2.0 * vehicle.timestep),
+                            timestep=vehicle.timestep)
     t = get_table(vehicle.toml, "ground", "")
-    dt = vehicle.timestep
+    dt = get_float(t, "timestep_s", "ground", lo=1e-4, hi=0.05, default=vehicle.timestep, unit="s")
     p = GroundParams(
+        timestep=dt,
         friction=get_float(t, "friction", "ground", lo=0.0, hi=2.0, default=GroundParams.friction),
         time_constant=get_float(t, "contact_time_constant_s", "ground", lo=2.0 * dt, hi=1.0,
                                 default=max(GroundParams.time_constant, 2.0 * dt)),
