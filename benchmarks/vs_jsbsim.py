@@ -4,8 +4,8 @@ JSBSim (``pip install ".[bench]"``): ``FGFDMExec(None)``, ``load_model("ZLT-NT")
 ``load_ic("reset00", True)`` (1000 ft AGL, 44 ft/s), engines running at 60 %
 throttle, stepped at its default 1/120 s. hla_mj: the unloaded, loaded and
 slung vehicles trimmed at 44 ft/s, stepped through the public
-``Airship.step`` at the vehicle file's 0.01 s RK4 step, with the compiled
-kernel. Each round steps every system for the same simulated time; the
+``Airship.step`` at the vehicle file's RK4 step (0.025 s, chosen by
+``scripts/timestep_study.py``), with the compiled kernel. Each round steps every system for the same simulated time; the
 figures are medians over the rounds, and the ratio is taken per round
 (simulated seconds per wall second of hla_mj over JSBSim's), so that the
 load of a shared machine cancels.

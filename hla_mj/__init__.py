@@ -6,7 +6,7 @@ quad-rotor built in::
 
     import hla_mj
     ship = hla_mj.Airship(config="unloaded")   # the paper's Table 1 vehicle
-    ship.step(100)                             # 1 s of flight
+    ship.step(40)                              # 1 s of flight (0.025-s steps)
 
 The package is cut by stage, each importing only the stages below it
 (checked by the import-linter contract in ``pyproject.toml``)::
@@ -17,10 +17,19 @@ The package is cut by stage, each importing only the stages below it
 The names below are the public entry points; the rest lives in the stage
 subpackages.
 """
-from hla_mj.atmosphere.wind import WindField
-from hla_mj.core import units
-from hla_mj.core.validation import ParameterError
-from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle, load_vehicle
+import os as _os
+import sys as _sys
+
+# A Linux machine without a display cannot open MuJoCo's default GL context (GLFW);
+# EGL renders offscreen there, and imports in ~30 ms against GLFW's 100-150 ms. Only
+# when the user has not chosen, and before anything here imports mujoco.
+if _sys.platform.startswith("linux") and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+
+from hla_mj.atmosphere.wind import WindField  # noqa: E402
+from hla_mj.core import units  # noqa: E402
+from hla_mj.core.validation import ParameterError  # noqa: E402
+from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle, load_vehicle  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
-from scipy.optimize import root
 
 from hla_mj.atmosphere.wind import WindField, wind_from
 from hla_mj.core import units
@@ -319,10 +318,15 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
     if not hull_free:
         ship_wind = WindField(ship.wind.steady_e - np.array([u, v, 0.0]) @ R_eb.T)
         ship.set_wind(ship_wind)
-    sol = root(resid, x0, method="hybr", options={"xtol": 1e-13, "maxfev": 400 * (len(x0) + 1)})
-    x = sol.x
-    r = resid(x)
-    nfev = int(sol.nfev)
+    x, r, nfev, message = _newton(resid, x0, tol)
+    if not _converged(r, tol):
+        # Powell's hybrid method (MINPACK hybrd), more robust far from the root; imported
+        # only here (scipy.optimize costs about 0.4 s to import).
+        from scipy.optimize import root
+        sol = root(resid, x0, method="hybr", options={"xtol": 1e-13, "maxfev": 400 * (len(x0) + 1)})
+        x, message = sol.x, sol.message
+        r = resid(x)
+        nfev += int(sol.nfev)
     if not _converged(r, tol) and np.all(np.isfinite(r)) and np.all(np.isfinite(x)):
         # Polish with Newton steps on a centred-difference Jacobian.
         for _ in range(8):
@@ -350,7 +354,7 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
                 if np.all(np.isfinite(r)) else "non-finite residual accelerations")
         if np.all(np.isfinite(r)) and not np.isfinite(point.total_power):
             what = "non-finite power at the solution"
-        raise TrimError(f"trim did not converge: {what}; {sol.message}", point=point)
+        raise TrimError(f"trim did not converge: {what}; {message}", point=point)
     if check_limits and hull_free:
         _check_limits(point, limited)
     point.limit_margin = np.minimum(point.controls - limited.lower, limited.upper - point.controls)
@@ -360,6 +364,50 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
 def _converged(r: np.ndarray, tol: float) -> bool:
     """Every residual finite and within ``tol`` (a NaN residual is a failure, not a pass)."""
     return bool(np.all(np.isfinite(r)) and np.max(np.abs(r), initial=0.0) <= tol)
+
+
+def _newton(f, x0: np.ndarray, tol: float, max_iter: int = 15) -> tuple[np.ndarray, np.ndarray, int, str]:
+    """Newton's method on a forward-difference Jacobian, with a halving line search.
+
+    Run to the rounding floor, not just to ``tol``: after the residual is within
+    ``tol`` it takes steps while they shrink it (quadratic convergence: one or two),
+    so the root is as sharp as MINPACK's with ``xtol = 1e-13``. Returns ``(x, r,
+    evaluations, message)``; the caller falls back to Powell's method when ``r`` is
+    not within ``tol`` (a start far from the root).
+    """
+    x = np.array(x0, dtype=float)
+    r = f(x)
+    nfev = 1
+    n = len(x)
+    for _ in range(max_iter):
+        if not np.all(np.isfinite(r)):
+            return x, r, nfev, "Newton: non-finite residual"
+        J = np.empty((len(r), n))
+        for i in range(n):
+            h = 1e-7 * max(1.0, abs(x[i]))
+            xi = x.copy()
+            xi[i] += h
+            J[:, i] = (f(xi) - r) / h
+        nfev += n
+        try:
+            dx = np.linalg.solve(J, r) if len(r) == n else np.linalg.lstsq(J, r, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return x, r, nfev, "Newton: singular Jacobian"
+        norm0 = np.max(np.abs(r))
+        step = 1.0
+        for _ in range(8):
+            xn = x - step * dx
+            rn = f(xn)
+            nfev += 1
+            if np.all(np.isfinite(rn)) and np.max(np.abs(rn)) < norm0:
+                break
+            step *= 0.5
+        else:
+            return x, r, nfev, "Newton: no step reduces the residual"
+        x, r = xn, rn
+        if np.max(np.abs(r)) <= tol and np.max(np.abs(step * dx)) <= 1e-12 * (1.0 + np.max(np.abs(x))):
+            break
+    return x, r, nfev, "Newton converged" if _converged(r, tol) else "Newton: iteration limit"
 
 
 def _jac(f, x, fx, eps=1e-7):

@@ -102,8 +102,7 @@ def _yaw_experiments(duration: float, vpath) -> list:
     else:
         d = {"experiment": {"name": "mooring_yaw_hold"},
              "vehicle": {"config": "moored", "mooring": {"lpus": "hold"},
-                         "overrides": {"simulation": {"timestep_s": 0.05},
-                                       "ground": {"contact_time_constant_s": 0.1}}},
+                         "overrides": {"ground": {"timestep_s": 0.05, "contact_time_constant_s": 0.1}}},
              "trim": {"wind_ft_s": 30.0, "wind_from_deg": 0.0, "equilibrium": "head_to_wind",
                       "heading_offset_deg": 3.0},
              "controller": {"enabled": True, "loops": ["yaw"]},

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numba import njit
 
 from hla_mj.core import units
 
@@ -111,8 +110,7 @@ def _layout(ship, limits: FlightLimits) -> tuple:
     return lay
 
 
-@njit(cache=True)
-def _inside_kernel(qpos, qvel, tension, dofs, qadrs, bounds, s_pitch, c_roll, t_max):   # pragma: no cover
+def _inside_py(qpos, qvel, tension, dofs, qadrs, bounds, s_pitch, c_roll, t_max):   # pragma: no cover
     """Compiled quick test: every bound holds (NaN fails every comparison)."""
     for i in range(qvel.size):
         if not np.isfinite(qvel[i]):
@@ -143,6 +141,16 @@ def _inside_kernel(qpos, qvel, tension, dofs, qadrs, bounds, s_pitch, c_roll, t_
 
 
 _NO_TENSION = np.zeros(0)
+_COMPILED: list = []
+
+
+def _inside_kernel(*args) -> bool:
+    """:func:`_inside_py` compiled by numba (cached per machine), compiled at the first
+    step: a process that never steps (``hla-mj trim``, ``info``) does not import numba."""
+    if not _COMPILED:
+        from numba import njit
+        _COMPILED.append(njit(cache=True)(_inside_py))
+    return _COMPILED[0](*args)
 
 
 def _inside(ship, limits: FlightLimits) -> bool:

@@ -482,7 +482,6 @@ def _sling_statics(hull_pts: np.ndarray, pay_pts: np.ndarray, cg: np.ndarray, pi
     -------
     rest_length (4,) m, tension (4,) N, cg (3,) m.
     """
-    from scipy.optimize import brentq
     Rp = _rot_y(pitch)
     target = np.array([0.0, 0.0, -weight, 0.0, 0.0, 0.0])
 
@@ -508,11 +507,21 @@ def _sling_statics(hull_pts: np.ndarray, pay_pts: np.ndarray, cg: np.ndarray, pi
     span = float(np.ptp(pay_pts[:, 0]) + np.ptp(hull_pts[:, 0]) + 1.0)
     dx = 0.0
     if abs(fx(0.0)) > 1e-9 * weight:
-        try:
-            dx = brentq(fx, -span, span, xtol=1e-10)
-        except ValueError:
+        # Bisection (fx is continuous across the bracket; 60 halvings of the bracket reach
+        # rounding): a vehicle load does not import scipy.optimize (0.4 s) for this one root.
+        lo, hi = -span, span
+        f_lo = fx(lo)
+        if not (f_lo * fx(hi) <= 0.0):
             raise ParameterError("payload.sling: no fore-aft position lets the cables hold the payload "
-                                 "at payload.pitch_deg; change the attach points or the pitch") from None
+                                 "at payload.pitch_deg; change the attach points or the pitch")
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            f_mid = fx(mid)
+            if (f_mid <= 0.0) == (f_lo <= 0.0):
+                lo, f_lo = mid, f_mid
+            else:
+                hi = mid
+        dx = 0.5 * (lo + hi)
     A, T, length, c = solve(dx)
     resid = A @ T - target
     if np.any(T <= 0.0) or np.linalg.norm(resid) > 1e-6 * weight:
