@@ -26,13 +26,19 @@ from hla_mj.simulation import airship as airship_mod
 from hla_mj.simulation.airship import Airship, set_default_kernel
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "experiments"
-CONFIGS = ("unloaded", "loaded", "slung", "payload-only")
+CONFIGS = ("unloaded", "loaded", "slung", "payload-only", "moored")
 #: Relative tolerance of each load vector against its norm (the issue's 1e-12).
 TOL = 1e-12
 #: States per configuration: half in calm air, half with every gust type on.
 N_STATES = 1000
 #: Norm floor, fraction of a vector's largest norm over the sampled states (see _check).
 FLOOR = 1e-2
+#: What MuJoCo's solver makes of the loads (accelerations, the mast load; keys starting
+#: with SOLVED): within TOL_SOLVED. In flight qacc agrees to 1e-14; on the mast MuJoCo's
+#: Newton system for the nearly hard coupling (solimp 0.9999) turns loads that agree to
+#: 3e-16 into constraint forces that agree to ~1e-12 (the same M + A bit for bit, the same
+#: aref; 1.5e-12 at worst here).
+SOLVED, TOL_SOLVED = "solved ", 1e-11
 #: The wind shifts of _gusty_wind: (angle rad, duration s, start s, groups). The random
 #: states' times (0..20 s) fall before, during and after each turn.
 SHIFTS = ((math.radians(70.0), 8.0, 6.0, None), (math.radians(-25.0), 5.0, 3.0, ["hull"]))
@@ -80,6 +86,13 @@ def _random_state(ship, rng, kind: int, base: np.ndarray) -> tuple[np.ndarray, n
         d = np.asarray(direction, dtype=float)
         qvel[a:a + 3] = speed * d / np.linalg.norm(d)
         qvel[a + 3:a + 6] = rng.normal(size=3) * (0.3 if kind == 5 else 0.05)
+        if ship.mooring is not None:
+            # the fitting on the masthead (the hull's origin moved), the ground's contacts
+            # acting where the attitude puts the envelope or an LPU into it
+            Rm = np.zeros(9)
+            mujoco.mju_quat2Mat(Rm, q)
+            fit = m.site_pos[m.site("mooring_fitting").id]
+            qpos[qa:qa + 3] = ship.data.site("masthead").xpos - Rm.reshape(3, 3) @ fit
     if ship.payload_free:
         pa = m.jnt_qposadr[m.body_jntadr[ship.payload_id]]
         b = ship.payload_dof
@@ -114,8 +127,12 @@ def _vectors(ship) -> dict:
         out[f"force[{i}]"] = L.force_b[i].copy()
         out[f"moment[{i}]"] = L.moment_b[i].copy()
     q = ship.data.qfrc_passive
+    a = ship.data.qacc                 # MuJoCo's, with the apparent mass in its mass matrix
     for j in range(0, ship.model.nv, 3):
         out[f"qfrc_passive[{j}:{j + 3}]"] = q[j:j + 3].copy()
+        out[f"{SOLVED}qacc[{j}:{j + 3}]"] = a[j:j + 3].copy()
+    if ship.mooring is not None:
+        out[f"{SOLVED}mast_force"] = ship.mast_force().copy()
     out["controls"] = L.controls.copy()
     if L.rotor is not None:
         # force and moment per rotor (3-vectors); each scalar output as the (4,) vector
@@ -179,6 +196,7 @@ def test_kernel_equals_reference_at_random_states(pairs, config):
     assert nat.kernel == "native" and ref.kernel == "reference"
     rng = np.random.default_rng(zlib.crc32(config.encode()))
     worst, where = 0.0, ""
+    worst_solved, where_solved = 0.0, ""
     phases = set()
     for half in (0, 1):
         for s in (nat, ref):
@@ -205,11 +223,17 @@ def test_kernel_equals_reference_at_random_states(pairs, config):
                 slack += int(np.any(ref.loads.cable_tension == 0))
         if nat.payload_free:
             assert taut > 50 and slack > 50          # both cable states were visited
-        w, k = _check(samples)
+        w, k = _check([({n: v for n, v in x.items() if not n.startswith(SOLVED)},
+                        {n: v for n, v in y.items() if not n.startswith(SOLVED)}) for x, y in samples])
         if w > worst:
             worst, where = w, k
+        w, k = _check([({n: v for n, v in x.items() if n.startswith(SOLVED)},
+                        {n: v for n, v in y.items() if n.startswith(SOLVED)}) for x, y in samples])
+        if w > worst_solved:
+            worst_solved, where_solved = w, k
     assert phases == {(k, p) for k in range(len(SHIFTS)) for p in (0, 1, 2)}  # before, mid, after
     assert worst <= TOL, f"{config}: {where} differs by {worst:.2e} of its norm"
+    assert worst_solved <= TOL_SOLVED, f"{config}: {where_solved} differs by {worst_solved:.2e} of its norm"
 
 
 def test_clipped_controls_reach_their_limits(pairs):
@@ -351,6 +375,13 @@ def run_both(d: dict, seconds: float):
                        if e.get("at_s", 0.0) <= seconds and e.get("after_s", 0.0) <= seconds]
     d.pop("video", None)
     d.pop("plots", None)
+    if d.get("vehicle", {}).get("config") == "moored" and "turbulence" in d:
+        # The turbulence's default altitude is the trimmed ship's, and the two kernels'
+        # moored trims agree to round-off only; the Dryden field's noise factor (an
+        # eigendecomposition, hla_mj.atmosphere.turbulence._psd_sqrt) turns with a 1-ulp
+        # change of it, drawing another field. Pinned near the masthead (100 ft), both
+        # kernels fly the same field.
+        d["turbulence"].setdefault("altitude_ft", 100.0)
     rec = {}
     for k in ("native", "reference"):
         set_default_kernel(k)
@@ -431,12 +462,23 @@ def test_step_batch_equals_single_steps_and_reports_the_divergence_time():
     assert e.value.time_s == t0
 
 
-def test_moored_vehicle_uses_the_reference_and_says_so():
-    """The mast's coupling (the constrained augmented solve) is the reference's alone: a
-    moored vehicle asked for the kernel warns, naming it, and runs the reference."""
-    with pytest.warns(RuntimeWarning, match="mast"):
-        ship = Airship(config="moored")
-    assert ship.kernel == "reference"
+def test_moored_vehicle_uses_the_kernel():
+    """The mast's coupling is MuJoCo's constraint (the apparent mass in MuJoCo's mass
+    matrix): a moored vehicle runs the compiled kernel, without a warning, and steps to the
+    states of the reference (reference equality; random states in
+    test_kernel_equals_reference_at_random_states, the mooring examples' trajectories in
+    test_example_experiment_trajectories_match)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        nat = Airship(config="moored")
+    ref = Airship(config="moored", kernel="reference")
+    assert nat.kernel == "native"
+    for s in (nat, ref):
+        s.set_flight_state(theta=0.03, phi=0.02, q=0.01)
+        s.step(50)
+    np.testing.assert_allclose(nat.data.qvel, ref.data.qvel, rtol=0,
+                               atol=1e-10 * np.abs(ref.data.qvel).max())
+    np.testing.assert_allclose(nat.mast_force(), ref.mast_force(), rtol=1e-10)
 
 
 #: A free-flight run with the wind turning (issue 18): trimmed at 40 ft/s in a 15 ft/s wind

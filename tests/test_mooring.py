@@ -74,55 +74,62 @@ def _measured_omega(ship, channel, t_end):
     return np.pi / np.mean(np.diff(zc))
 
 
-def test_constraint_rows_ready_in_callback(vehicle):
-    """MuJoCo pipeline order (computation chapter, steps 9 and 17 before 19): inside
-    mjcb_control the coupling's rows (efc_J) and reference acceleration (efc_aref) are
-    those of the current state: efc_J matches the fitting's Jacobian (mj_jacSite) and
-    efc_aref equals -b J qvel - k r for MuJoCo's own solref."""
-    ship = Airship(vehicle, "moored")
+def _bare_M(ship) -> np.ndarray:
+    """MuJoCo's mass matrix of the current positions without the apparent mass (a scratch
+    MjData's position stage: no callback runs there)."""
+    m = ship.model
+    d2 = mujoco.MjData(m)
+    d2.qpos[:] = ship.data.qpos
+    mujoco.mj_fwdPosition(m, d2)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d2, M)
+    return M
+
+
+@pytest.mark.parametrize("kernel", ["native", "reference"])
+def test_mujoco_solves_the_coupling_with_the_apparent_mass(vehicle, kernel):
+    """Formulation (hla_mj.simulation.apparent_mass): off the masthead and moving, MuJoCo's
+    accelerations are those of M + A with the coupling's force, (M + A) qacc = qfrc_smooth
+    + J^T f (M from a scratch position stage, A = J_h^T M_A J_h), and its smooth
+    acceleration is (M + A)^-1 qfrc_smooth, to round-off; the coupling is nearly hard:
+    J qacc = aref to 1e-4 of J qacc_smooth - aref (MuJoCo's largest impedance)."""
+    ship = Airship(vehicle, "moored", kernel=kernel)
+    assert ship.kernel == kernel
     m, d = ship.model, ship.data
-    ship.set_flight_state(theta=0.02, q=0.01, r=0.003)    # off the masthead, moving
-    seen = {}
-    cb = ship._constrained_solve
-
-    def spy(m_, d_, qf, R):
-        from hla_mj.simulation.constrained import dense_efc_rows, equality_rows
-        rows = equality_rows(d_, ship._eq_id)
-        seen["J"] = dense_efc_rows(m_, d_, rows).copy()
-        seen["aref"] = d_.efc_aref[rows].copy()
-        cb(m_, d_, qf, R)
-
-    ship._constrained_solve = spy
-    mujoco.mj_forward(m, d)
-    jacp = np.zeros((3, m.nv))
-    mujoco.mj_jacSite(m, d, jacp, None, d.site("mooring_fitting").id)
-    np.testing.assert_allclose(seen["J"], jacp, atol=1e-9)
-    r = d.site("mooring_fitting").xpos - d.site("masthead").xpos
-    assert np.linalg.norm(r) > 1e-3
-    # the rows the callback saw are those of this state: residual r, velocity J qvel
-    rows = ship._eq_rows
-    np.testing.assert_allclose(d.efc_pos[rows], r, atol=1e-12)
-    np.testing.assert_allclose(d.efc_vel[rows], jacp @ d.qvel, atol=1e-12)
-    K, B, imp = d.efc_KBIP[rows, 0], d.efc_KBIP[rows, 1], d.efc_KBIP[rows, 2]
-    np.testing.assert_allclose(seen["aref"], d.efc_aref[rows], rtol=1e-14)
-    # MuJoCo's reference: -B vel - K imp pos (to 1e-3: MuJoCo 4.0.1's value differs from
-    # this formula by ~1e-4 relative here; the solve uses MuJoCo's own efc_aref)
-    np.testing.assert_allclose(seen["aref"], -B * d.efc_vel[rows] - K * imp * d.efc_pos[rows], rtol=1e-3)
+    ship.set_flight_state(theta=0.02, phi=0.01, q=0.01, r=0.003)    # off the masthead, moving
+    assert d.nefc == 3 and d.ncon == 0
+    MA = _bare_M(ship) + ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
+    J = d.efc_J[:3 * m.nv].reshape(3, m.nv)
+    scale = np.abs(d.qfrc_constraint).max()
+    np.testing.assert_allclose(MA @ d.qacc, d.qfrc_smooth + J.T @ d.efc_force[:3], rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(MA @ d.qacc_smooth, d.qfrc_smooth, rtol=0,
+                               atol=1e-12 * np.abs(d.qfrc_smooth).max())
+    gap = np.abs(J @ d.qacc_smooth - d.efc_aref[:3]).max()
+    assert gap > 1e-3
+    assert np.abs(J @ d.qacc - d.efc_aref[:3]).max() < 1e-4 * gap
 
 
-def test_exact_augmented_solve_leaves_mujoco_no_equality_force(vehicle):
-    """The augmented solve's acceleration satisfies the constraint row J qacc = aref,
-    so MuJoCo's own equality force is zero and its qacc is the augmented-mass one:
-    (M + A) qacc = f + J^T lam holds to round-off."""
-    ship = Airship(vehicle, "moored")
-    ship.set_flight_state(theta=0.05, phi=0.03, q=0.01)
-    ship.forward()
-    d = ship.data
-    rows = ship._eq_rows
-    assert len(rows) == 3
-    assert np.abs(d.efc_force[rows]).max() < 1e-6 * np.abs(ship._mast_lam).max()
-    J = d.efc_J[:d.nefc * 6].reshape(d.nefc, 6)[rows]
-    np.testing.assert_allclose(J @ d.qacc, d.efc_aref[rows], atol=1e-8)
+@pytest.mark.parametrize("config", ["unloaded", "slung", "moored"])
+def test_apparent_mass_added_once_per_position_stage(vehicle, config):
+    """Stage skipping: after mj_forward d.M holds M + A (the bare M of a scratch position
+    stage plus A, to round-off); a re-evaluation that skips the position stage (as
+    mjd_transitionFD's velocity and control columns do) adds nothing: its accelerations are
+    the same bit for bit, in both kernels."""
+    for kernel in ("native", "reference"):
+        ship = Airship(vehicle, config, kernel=kernel)
+        m, d = ship.model, ship.data
+        ship.set_flight_state(u=8.0, w=0.5, theta=0.05, phi=0.02, q=0.01, r=0.002)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        A = ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
+        np.testing.assert_allclose(M, _bare_M(ship) + A, rtol=0, atol=1e-12 * np.abs(M).max())
+        qacc = d.qacc.copy()
+        for stage in (mujoco.mjtStage.mjSTAGE_POS, mujoco.mjtStage.mjSTAGE_VEL):
+            for _ in range(2):
+                mujoco.mj_forwardSkip(m, d, stage, 1)
+                np.testing.assert_array_equal(d.qacc, qacc)
+        mujoco.mj_forward(m, d)
+        np.testing.assert_array_equal(d.qacc, qacc)
 
 
 @pytest.mark.parametrize("axis,channel,which", [("theta", "q_deg_s", 0), ("phi", "p_deg_s", 1)])
@@ -366,22 +373,24 @@ def test_moored_experiment_summary(tmp_path):
     m = res.summary["mooring"]
     assert m["broke"] is False and "break_time_s" not in m
     eq = res.point.extras["mooring"]
-    assert res.recording["mast_load_total_lb"][0] == pytest.approx(eq["mast_load_lb"]["total"], rel=1e-6)
+    # the coupling is nearly hard (MuJoCo's largest impedance): placed exactly on the
+    # masthead it carries ~1e-4 less than the static load until the fitting settles
+    assert res.recording["mast_load_total_lb"][0] == pytest.approx(eq["mast_load_lb"]["total"], rel=2e-4)
     assert m["peak_mast_load_lb"] == pytest.approx(eq["mast_load_lb"]["total"], rel=1e-3)
     assert res.recording["mooring_coupled_nd"][-1] == 1.0
 
 
-def test_contact_apparent_mass_error(vehicle):
-    """Measurement (the one inexact place, documented in hla_mj.simulation.constrained):
-    ground contacts stay with MuJoCo's solver, which applies their force through M alone.
-    With the moored ship pitched nose up until its envelope touches the ground, the
-    acceleration the contact force produces, M^-1 J_c^T f_c, is larger than the one the
-    apparent mass allows, (M + A)^-1 J_c^T f_c: by 1.1 to 1.8 times here (the hull's
-    apparent mass is 0.17 to 0.74 of the displaced air's mass), the contact impulse's
-    effect overestimated by that factor. The contact is on (the ground plane takes
-    contacts in the moored scene) and pushes the ship up."""
+@pytest.mark.parametrize("kernel", ["native", "reference"])
+def test_contact_sees_the_apparent_mass(vehicle, kernel):
+    """Contacts too (issue 19): with the moored ship pitched nose up until its envelope
+    touches the ground, the acceleration the contact force produces is (M + A)^-1 J_c^T f_c,
+    exactly: MuJoCo's constraint response qacc - qacc_smooth is (M + A)^-1 qfrc_constraint,
+    and MuJoCo's own factorization applied to the contact's generalized force J_c^T f_c
+    gives the dense (M + A)^-1 J_c^T f_c, ratio of norms 1 to 1e-12. Without the apparent
+    mass it would be 1.1 to 1.8 times too large here (the hull's apparent mass is 0.17 to
+    0.74 of the displaced air's mass): the contact pushes the ship up."""
     from hla_mj.analysis.mooring import lowest_point, place_on_mast
-    ship = Airship(vehicle, "moored")
+    ship = Airship(vehicle, "moored", kernel=kernel)
     for deg in np.arange(12.0, 25.0, 0.05):          # just touching
         place_on_mast(ship, 0.0, np.radians(deg), 0.0)
         if lowest_point(ship)[0] < -0.01:
@@ -392,12 +401,20 @@ def test_contact_apparent_mass_error(vehicle):
     J = d.efc_J[:d.nefc * m.nv].reshape(d.nefc, m.nv)[rows]
     g = J.T @ d.efc_force[rows]
     assert g[2] > 0.0                                  # up (MuJoCo z)
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, M)
-    A = ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
-    ratio = np.linalg.norm(np.linalg.solve(M, g)) / np.linalg.norm(np.linalg.solve(M + A, g))
-    print(f"contact response without / with apparent mass: {ratio:.3f}")
-    assert 1.05 < ratio < 1.8
+    M = _bare_M(ship)
+    MA = M + ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
+    dq = d.qacc - d.qacc_smooth
+    np.testing.assert_allclose(dq, np.linalg.solve(MA, d.qfrc_constraint), rtol=0, atol=1e-10 * np.abs(dq).max())
+    x = np.zeros((1, m.nv))
+    mujoco.mj_solveM(m, d, x, g[None, :])              # MuJoCo's own factor
+    x = x[0]
+    exact = np.linalg.solve(MA, g)
+    ratio = np.linalg.norm(x) / np.linalg.norm(exact)
+    bare = np.linalg.norm(np.linalg.solve(M, g)) / np.linalg.norm(exact)
+    print(f"contact response MuJoCo / (M + A): {ratio:.15f}; bare M / (M + A): {bare:.3f}")
+    assert ratio == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(x, exact, rtol=0, atol=1e-12 * np.abs(exact).max())
+    assert 1.05 < bare < 1.8                           # the apparent mass matters here
 
 
 def test_lpus_hold_carry_heaviness_and_yaw_loop(vehicle):

@@ -12,8 +12,9 @@ LPUs holding their thrust) is zero. :func:`moored_equilibria`
    axes along and across the heading) and records the yawing moment ``N``;
 2. refines every sign change of ``N`` with a root solver on all three angles;
 3. linearizes about each equilibrium on ``mjd_transitionFD``
-   (:func:`hla_mj.analysis.linearize.continuous_jacobians`; the coupling is in
-   the callback's exact solve, so the apparent mass is in it), drops the
+   (:func:`hla_mj.analysis.linearize.continuous_jacobians`; the coupling is
+   MuJoCo's constraint, solved with the apparent mass in MuJoCo's mass matrix,
+   :mod:`hla_mj.simulation.apparent_mass`), drops the
    coupling's own fast roots (eigenvectors that move the fitting off the
    masthead: MuJoCo's constraint reference, ``solref``) and counts them, and
    names the rest by the axis they turn about: ``weathervane`` (yaw about the
@@ -22,8 +23,9 @@ LPUs holding their thrust) is zero. :func:`moored_equilibria`
 A ball coupling has no heave freedom: the ship's "bounce" on a mast is its
 pitch about the masthead (the heaviness changes its stiffness).
 
-Mast load: the force the ship puts on the masthead (the coupling's constraint
-force, :meth:`~hla_mj.simulation.airship.Airship.mast_force`) in the horizontal
+Mast load: the force the ship puts on the masthead (at an equilibrium the sum of
+every force but the coupling's, :func:`static_mast_force`; in a run the coupling's
+constraint force, :meth:`~hla_mj.simulation.airship.Airship.mast_force`) in the horizontal
 wind frame: ``downwind`` (along the wind), ``crosswind`` (horizontal, to the
 right looking downwind), ``up``; lb in the outputs.
 """
@@ -41,6 +43,7 @@ from hla_mj.core.validation import ParameterError, check_range
 from hla_mj.simulation.airship import Airship
 
 __all__ = ["MooredEquilibrium", "MooredTrim", "MooredSweep", "moored_equilibria", "place_on_mast", "mast_moment",
+           "static_mast_force",
            "moored_modes", "lowest_point", "wind_frame_load", "earth_wind", "moored_ship", "moored_trim",
            "moored_sweep", "moored_operating_point", "yaw_loop_check", "MOORED_STARTS"]
 
@@ -83,11 +86,21 @@ def mast_moment(ship: Airship) -> np.ndarray:
     (at the state of the last ``mj_forward``, the coupling active)."""
     d = ship.data
     a = ship.hull_dof
-    f = ship._f_smooth
+    f = ship.smooth_force
     R = d.xmat[ship.hull_id].reshape(3, 3)
     r = d.xpos[ship.hull_id] - d.site("masthead").xpos
     M_w = np.cross(r, f[a:a + 3]) + R @ f[a + 3:a + 6]
     return M_w * _FLIP
+
+
+def static_mast_force(ship: Airship) -> np.ndarray:
+    """The force the ship at rest puts on the masthead, N, MuJoCo world axes: the sum of
+    every force but the coupling's (at an equilibrium the coupling carries it all). Exact
+    whatever the coupling's compliance: MuJoCo's constraint force (:meth:`Airship.mast_force`)
+    of a ship placed exactly on the masthead is 1e-4 short of it (MuJoCo's largest
+    impedance, 0.9999) until the fitting has settled."""
+    a = ship.hull_dof
+    return ship.smooth_force[a:a + 3].copy()
 
 
 def lowest_point(ship: Airship) -> tuple[float, str]:
@@ -237,7 +250,7 @@ class _Problem:
         return Mh / self.scale
 
     def vertical_load(self) -> float:
-        return float(self.ship.mast_force()[2]) / self.fscale
+        return float(static_mast_force(self.ship)[2]) / self.fscale
 
 
 def _solve(fun, x0: np.ndarray, tol: float = 1e-10) -> tuple[np.ndarray, float, bool]:
@@ -382,7 +395,7 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
         full(x)                                   # leave the ship at the solution
         ok = ok and res < 1e-7
         converged &= ok
-        e = MooredEquilibrium(psi=psi, theta=theta, phi=phi, beta=beta, mast_force=ship.mast_force().copy(),
+        e = MooredEquilibrium(psi=psi, theta=theta, phi=phi, beta=beta, mast_force=static_mast_force(ship),
                               wind_from_deg=wind_from_deg, commands=cmd, residual=res * prob.scale,
                               state=ship.get_state())
         e.clearance, e.lowest_geom = lowest_point(ship)

@@ -11,16 +11,16 @@ velocity stages and before the accelerations are computed:
    field evaluated at each point, plus the gust ``ctrl`` channels);
 2. the pure force models (``hla_mj.forces``) evaluated in batches;
 3. buoyancy at the c.v.; cable tensions through the tendon Jacobian;
-4. the hull's added mass, solved exactly with MuJoCo's own mass matrix:
-   ``(M + A) qacc = f`` where ``A = J^T M_A J``; the force
-   ``-A qacc`` is written with the rest, so the accelerations MuJoCo then
-   computes are those of the augmented mass matrix in the same step (never
-   a force lagged by a step), and ``mjd_transitionFD`` sees it too.
+4. the hull's apparent mass ``A = J^T M_A J`` added into MuJoCo's own mass
+   matrix ``mjData.M`` (re-factorized) in the callback
+   (:mod:`hla_mj.simulation.apparent_mass`): MuJoCo's accelerations are those of
+   ``M + A`` in the same step (never a force lagged by a step), for its smooth
+   dynamics and its constraint solver alike, and ``mjd_transitionFD`` sees it too.
 
-On the mast (``config="moored"``) the nose coupling is an equality
-constraint; the solve then includes it, exactly, with MuJoCo's own reference
-acceleration (:mod:`hla_mj.simulation.constrained`), and the masthead load is
-that constraint force (:meth:`Airship.mast_force`).
+On the mast (``config="moored"``) the nose coupling is MuJoCo's equality
+constraint (a ``connect``, made nearly hard by its ``solimp``), solved by MuJoCo
+with ``M + A`` like the ground's contacts; the masthead load is that constraint
+force (:meth:`Airship.mast_force`).
 
 Everything goes into ``qfrc_passive`` by assignment (MuJoCo's own passive
 forces are absent from these models: no joint springs or dampers, tendon
@@ -62,7 +62,9 @@ from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.forces.tail import tail_panel_geometry
 from hla_mj.simulation import limits
+from hla_mj.simulation.apparent_mass import hull_block_index, needs_projection
 from hla_mj.simulation.ground_ops import SlingAndGround
+from hla_mj.simulation.kernel_layout import U_M_PATCHED
 from hla_mj.simulation.points import _FLIP, P_TAIL
 from hla_mj.simulation.reference import ReferenceCallback
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
@@ -132,7 +134,7 @@ def _install() -> None:
 #: Doubles of ``mjData.userdata`` the compiled kernel writes its outputs to
 #: (:data:`hla_mj.simulation.kernel_layout.USERDATA_SIZE`, repeated here so that a
 #: reference-only run never imports numba; a test checks they agree).
-USERDATA_SIZE = 301
+USERDATA_SIZE = 310
 
 
 class _Switches(dict):
@@ -218,8 +220,6 @@ class Airship(ReferenceCallback, SlingAndGround):
         compiled kernel or the numpy reference; default :func:`default_kernel`
         ("native" unless set). Same physics (tested to 1e-12 of each load); the
         reference is the one to read, and to step when changing a force model.
-        The mast's coupling (``moored``) is the reference's alone: a moored
-        vehicle uses it, with a warning.
 
     Examples
     --------
@@ -260,11 +260,6 @@ class Airship(ReferenceCallback, SlingAndGround):
         self.break_event: dict | None = None
         self._check_model()
         self._setup()
-        if kernel == "native" and self.mooring is not None:
-            warnings.warn("hla_mj: the compiled kernel cannot evaluate the mast's coupling (config "
-                          "'moored'); this vehicle uses the reference (numpy) force path",
-                          RuntimeWarning, stacklevel=2)
-            kernel = "reference"
         if kernel == "native":
             from hla_mj.simulation.kernel import kernel as _k
             from hla_mj.simulation.kernel_packing import NativeForces
@@ -410,22 +405,22 @@ class Airship(ReferenceCallback, SlingAndGround):
         self._qf = np.zeros(nv)
         self._M = np.zeros((nv, nv))
         self._A = np.zeros((nv, nv))
-        self._xfrc_tmp = np.zeros(nv)
         if self.hull_free:
             a = self.hull_dof
             # Added inertia (body axes, diagonal: the same in MuJoCo's and the paper's axes).
             self._A[a + 3:a + 6, a + 3:a + 6] = np.diag(self._am[3:])
         self._R_fixed = None
+        # The apparent mass goes into MuJoCo's mass matrix (hla_mj.simulation.apparent_mass).
+        self._M_idx = hull_block_index(m, self.hull_dof) if self.hull_free else np.zeros(0, dtype=np.int64)
+        self._M_project = needs_projection(m)
         mujoco.mj_forward(m, self.data)
         if not self.hull_free:
             self._R_fixed = self.data.xmat[self.hull_id].reshape(3, 3).copy()
         # Vehicle (hull subtree) c.g. in hull FLU axes: constant for the rigid tree.
         R = self.data.xmat[self.hull_id].reshape(3, 3)
         self.cg_flu = R.T @ (self.data.subtree_com[self.hull_id] - self.data.xpos[self.hull_id])
-        # The mast's coupling (moored): an equality constraint solved with the apparent mass.
+        # The mast's coupling (moored): MuJoCo's equality constraint, solved with M + A.
         self._eq_id = -1
-        self._eq_rows = np.zeros(0, dtype=int)
-        self._mast_lam = np.zeros(3)
         if self.mooring is not None:
             self._eq_id = int(m.equality(MOORING_EQUALITY).id)
             # Weigh-off: the static lift is set to the weight less the heaviness.
@@ -564,26 +559,42 @@ class Airship(ReferenceCallback, SlingAndGround):
         if self._eq_id < 0:
             raise ValueError("this configuration has no mast (config='moored' has)")
         self.data.eq_active[self._eq_id] = 0
-        self._mast_lam[:] = 0.0
-        self._eq_rows = np.zeros(0, dtype=int)
         mujoco.mj_forward(self.model, self.data)
 
     def mast_force(self) -> np.ndarray:
         """The force the ship puts on the masthead, N, world axes (MuJoCo: x north, y west, z up).
 
-        From the last force evaluation: the augmented solve's constraint force
-        plus any share MuJoCo's solver gave the coupling's rows (non-zero only
-        while a ground contact acts). Zero when released.
+        From the last force evaluation: the coupling's constraint force as MuJoCo's
+        solver found it with ``M + A`` (``efc_force`` of its rows: the world-frame force
+        on the hull's fitting). Zero when released.
         """
-        if not self.moored or len(self._eq_rows) == 0:
+        if not self.moored:
             return np.zeros(3)
         d = self.data
-        return -(self._mast_lam + d.efc_force[self._eq_rows])
+        n = d.nefc
+        rows = np.flatnonzero((d.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                              & (d.efc_id[:n] == self._eq_id))
+        if len(rows) == 0:
+            return np.zeros(3)
+        return -d.efc_force[rows]
+
+    @property
+    def smooth_force(self) -> np.ndarray:
+        """Every generalized force but the constraints' of the last evaluation, N / N m
+        (``qfrc_passive - qfrc_bias + qfrc_applied`` and ``xfrc_applied``: MuJoCo's
+        ``qfrc_smooth``; the apparent mass is in the mass matrix, not in it)."""
+        return self.data.qfrc_smooth
 
     @property
     def static_lift(self) -> float:
         """The buoyant force applied at the c.v., N (moored: weight less heaviness)."""
         return float(self._buoy)
+
+    def _mass_matrix_patched(self) -> bool:
+        """Whether ``d.M`` holds the apparent mass the callback last added (bit for bit)."""
+        d = self.data
+        return bool(self._M_idx.size) and np.array_equal(
+            d.M[self._M_idx], d.userdata[U_M_PATCHED:U_M_PATCHED + len(self._M_idx)])
 
     def mechanical_energy(self) -> float:
         """Kinetic energy with the apparent mass plus the potential of weight and static lift, J.
@@ -593,10 +604,11 @@ class Airship(ReferenceCallback, SlingAndGround):
         rotors are off.
         """
         m, d = self.model, self.data
-        mujoco.mj_fullM(m, d, self._M)
-        A = self._update_A(d.xmat[self.hull_id].reshape(3, 3)) if (self.enable["added_mass"] and
-                                                                    self.hull_free) else 0.0 * self._A
-        T = 0.5 * d.qvel @ (self._M + A) @ d.qvel
+        mujoco.mj_fullM(m, d, self._M)      # M + A once the callback has patched it
+        MA = self._M
+        if self.enable["added_mass"] and self.hull_free and not self._mass_matrix_patched():
+            MA = MA + self._update_A(d.xmat[self.hull_id].reshape(3, 3))
+        T = 0.5 * d.qvel @ MA @ d.qvel
         V = float(np.sum(m.body_mass * d.xipos[:, 2])) * self.vehicle.g
         if self.enable["buoyancy"]:
             V -= self._buoy * float(d.xpos[self.hull_id][2])

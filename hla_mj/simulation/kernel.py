@@ -22,9 +22,11 @@ Each evaluation, exactly as the reference:
    parasite aerodynamics, the mixer with its limits;
 3. buoyancy, cable tensions through the tendon Jacobian, the Kirchhoff
    velocity terms;
-4. the added-mass solve ``(M + A) qacc = f`` with MuJoCo's own mass matrix
-   (``mj_fullM``) and Cholesky (``mju_cholFactor``, ``mju_cholSolve``),
-   called from the kernel by symbol in MuJoCo's shared library.
+4. the hull's apparent mass added into MuJoCo's own mass matrix ``mjData.M`` and
+   re-factorized (``mj_factorM``, called from the kernel by symbol in MuJoCo's
+   shared library; :mod:`~hla_mj.simulation.apparent_mass`), so that MuJoCo's smooth
+   acceleration and its constraint solver (the mast's coupling, the ground's
+   contacts) work with ``M + A``.
 
 Where the kernel finds things
 -----------------------------
@@ -48,7 +50,7 @@ Where the kernel finds things
   payload loads) are written each evaluation to ``mjData.userdata`` (laid
   out by the ``U_*`` slots), so every ``MjData`` has its own, and
   :class:`~hla_mj.simulation.airship.Airship` exposes them as views.
-* **Scratch** (the mass matrix and the solve) comes from MuJoCo's own stack
+* **Scratch** comes from MuJoCo's own stack
   in the ``mjData`` (``mj_markStack``/``mj_stackAllocNum``/``mj_freeStack``).
 
 Compilation is cached on disk by numba (``cache=True``, in ``__pycache__``
@@ -67,7 +69,6 @@ from numba import carray, cfunc, types
 from hla_mj.simulation.kernel_layout import (
     _POINT_GROUP,
     B_AM,
-    B_AM_BLOCK,
     B_BUOY,
     B_CAB_C,
     B_CAB_K,
@@ -81,17 +82,19 @@ from hla_mj.simulation.kernel_layout import (
     B_HULL_DOF,
     B_HULL_FREE,
     B_HULL_ID,
+    B_M_IDX,
+    B_M_PROJECT,
     B_MIX,
     B_MIX_HI,
     B_MIX_LO,
     B_NBODY,
     B_NCABLE,
+    B_NM,
     B_NPTS,
     B_NTENDON,
     B_NV,
     B_OFF_CTRL,
-    B_OFF_QFRC_APPLIED,
-    B_OFF_QFRC_BIAS,
+    B_OFF_M,
     B_OFF_QFRC_PASSIVE,
     B_OFF_QVEL,
     B_OFF_TEN_J,
@@ -99,8 +102,6 @@ from hla_mj.simulation.kernel_layout import (
     B_OFF_TEN_VELOCITY,
     B_OFF_TIME,
     B_OFF_USERDATA,
-    B_OFF_XFRC_APPLIED,
-    B_OFF_XIPOS,
     B_OFF_XMAT,
     B_OFF_XPOS,
     B_PAY_AERO,
@@ -125,6 +126,7 @@ from hla_mj.simulation.kernel_layout import (
     U_CLIPPED,
     U_CONTROLS,
     U_FORCE,
+    U_M_PATCHED,
     U_MOMENT,
     U_PAY_F,
     U_PAY_M,
@@ -138,13 +140,11 @@ from hla_mj.simulation.kernel_layout import (
 from hla_mj.simulation.kernel_native import (
     _addr,
     _as_f64p,
-    _mj_applyFT,
+    _mj_factorM,
     _mj_freeStack,
-    _mj_fullM,
     _mj_markStack,
+    _mj_projectConstraint,
     _mj_stackAllocNum,
-    _mju_cholFactor,
-    _mju_cholSolve,
 )
 from hla_mj.simulation.kernel_physics import (
     _S_A,
@@ -412,86 +412,36 @@ def kernel(m, d):
             for j in range(nv):
                 qf[j] -= T * tJ[tid * nv + j]
 
-    # ---- 4. added mass: the exact solve (M + A) qacc = f with MuJoCo's mass matrix
-    if am_on and free:
-        bias = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_QFRC_BIAS]))), nv)
-        appl = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_QFRC_APPLIED]))), nv)
-        xfrc_p = _ptr_at(dp, int(B[B_OFF_XFRC_APPLIED]))
-        xfrc = carray(_as_f64p(xfrc_p), 6 * nbody)
-        pM = _mj_stackAllocNum(d, nv * nv)
-        pf = _mj_stackAllocNum(d, nv)
-        px = _mj_stackAllocNum(d, nv)
-        f = carray(pf, nv)
-        x = carray(px, nv)
-        for i in range(nv):
-            f[i] = qf[i] - bias[i] + appl[i]
-        anyx = False
-        for i in range(6 * nbody):
-            if xfrc[i] != 0.0:
-                anyx = True
-                break
-        if anyx:
-            xipos_p = _ptr_at(dp, int(B[B_OFF_XIPOS]))
-            pg = _mj_stackAllocNum(d, nv)
-            g = carray(pg, nv)
-            for i in range(nv):
-                g[i] = 0.0
-            for bb in range(nbody):
-                nz = False
-                for k in range(6):
-                    if xfrc[6 * bb + k] != 0.0:
-                        nz = True
-                if nz:
-                    _mj_applyFT(m, d, _as_f64p(xfrc_p + 8 * 6 * bb), _as_f64p(xfrc_p + 8 * (6 * bb + 3)),
-                                _as_f64p(xipos_p + 8 * 3 * bb), bb, pg)
-            for i in range(nv):
-                f[i] = f[i] + g[i]
-        _mj_fullM(m, d, pM)
-        Mf = carray(pM, nv * nv)
-        # A: R diag(m11, m22, m33) R^T on the translation, diag(i44, i55, i66) on the rotation
-        for i in range(3):
-            for j in range(3):
-                A[3 * i + j] = (R[3 * i] * am0 * R[3 * j] + R[3 * i + 1] * am1 * R[3 * j + 1]
-                                + R[3 * i + 2] * am2 * R[3 * j + 2])
-        if B[B_AM_BLOCK] != 0.0:
-            # No other dof shares the hull's tree: M (and M + A) is block diagonal, and
-            # the hull's accelerations are those of its own 6 x 6 block.
-            pH = _mj_stackAllocNum(d, 36)
-            pf6 = _mj_stackAllocNum(d, 6)
-            px6 = _mj_stackAllocNum(d, 6)
-            H = carray(pH, 36)
-            f6 = carray(pf6, 6)
-            x6 = carray(px6, 6)
-            for i in range(6):
-                f6[i] = f[a + i]
-                for j in range(6):
-                    H[6 * i + j] = Mf[(a + i) * nv + a + j]
-            for i in range(3):
-                for j in range(3):
-                    H[6 * i + j] += A[3 * i + j]
-            H[21] += am3
-            H[28] += am4
-            H[35] += am5
-            _mju_cholFactor(pH, 6, 0.0)
-            _mju_cholSolve(px6, pH, pf6, 6)
-            for i in range(6):
-                x[a + i] = x6[i]
-        else:
-            for i in range(3):
-                for j in range(3):
-                    Mf[(a + i) * nv + a + j] += A[3 * i + j]
-            Mf[(a + 3) * nv + a + 3] += am3
-            Mf[(a + 4) * nv + a + 4] += am4
-            Mf[(a + 5) * nv + a + 5] += am5
-            _mju_cholFactor(pM, nv, 0.0)
-            _mju_cholSolve(px, pM, pf, nv)
-        for i in range(3):
-            qf[a + i] -= A[3 * i] * x[a] + A[3 * i + 1] * x[a + 1] + A[3 * i + 2] * x[a + 2]
-        qf[a + 3] -= am3 * x[a + 3]
-        qf[a + 4] -= am4 * x[a + 4]
-        qf[a + 5] -= am5 * x[a + 5]
     for i in range(nv):
         qfp[i] = qf[i]
+
+    # ---- 4. the apparent mass into MuJoCo's own mass matrix, re-factorized, once per
+    #      position stage (hla_mj.simulation.apparent_mass): d.M still holding the
+    #      entries of the last patch means the position stage was skipped since
+    if am_on and free:
+        Mm = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_M]))), int(B[B_NM]))
+        same = True
+        for k in range(9):
+            if Mm[int(B[B_M_IDX + k])] != U[U_M_PATCHED + k]:
+                same = False
+                break
+        if not same:
+            # R diag(m11, m22, m33) R^T (lower triangle, apparent_mass.PATCHED order), then
+            # diag(i44, i55, i66)
+            k = 0
+            for i in range(3):
+                for j in range(i + 1):
+                    A[k] = (R[3 * i] * am0 * R[3 * j] + R[3 * i + 1] * am1 * R[3 * j + 1]
+                            + R[3 * i + 2] * am2 * R[3 * j + 2])
+                    k += 1
+            A[6], A[7], A[8] = am3, am4, am5
+            for k in range(9):
+                Mm[int(B[B_M_IDX + k])] += A[k]
+            _mj_factorM(m, d)
+            if B[B_M_PROJECT] != 0.0:
+                _mj_projectConstraint(m, d)
+            for k in range(9):
+                U[U_M_PATCHED + k] = Mm[int(B[B_M_IDX + k])]
     _mj_freeStack(d)
 
 

@@ -22,18 +22,20 @@ class _Slots:
 _b = _Slots()
 # mjData pointer-field offsets (bytes) and the double field `time`
 B_OFF_QVEL, B_OFF_XMAT, B_OFF_XPOS, B_OFF_CTRL, B_OFF_TIME = _b(), _b(), _b(), _b(), _b()
-B_OFF_QFRC_PASSIVE, B_OFF_QFRC_BIAS, B_OFF_QFRC_APPLIED = _b(), _b(), _b()
-B_OFF_XFRC_APPLIED, B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J = _b(), _b(), _b(), _b()
-B_OFF_USERDATA, B_OFF_XIPOS = _b(), _b()
+B_OFF_QFRC_PASSIVE, B_OFF_M = _b(), _b()
+B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J = _b(), _b(), _b()
+B_OFF_USERDATA = _b()
 B_NV, B_NBODY, B_NTENDON, B_NUSERDATA = _b(), _b(), _b(), _b()
+#: the mass matrix's stored entries (m.nC); d.M's indices of the hull-block entries the
+#: apparent mass fills (hla_mj.simulation.apparent_mass.PATCHED); 1 if mj_projectConstraint
+#: must run again after the patch (dual solver, diagexact)
+B_NM, B_M_IDX, B_M_PROJECT = _b(), _b(9), _b()
 B_HULL_ID, B_HULL_FREE, B_HULL_DOF = _b(), _b(), _b()
 B_PAY_ID, B_PAY_FREE, B_PAY_DOF, B_RIGID_PAY, B_NPTS = _b(), _b(), _b(), _b(), _b()
 B_NCABLE, B_CABLE_ID = _b(), _b(4)
 B_EN_AERO, B_EN_ROTORS, B_EN_BUOY, B_EN_AM, B_PAY_AERO = _b(), _b(), _b(), _b(), _b()
 #: 1 while the sling is attached (Airship.release_sling: every cable tension exactly 0)
 B_SLING = _b()
-#: 1 if only the hull's own 6 dofs share its kinematic tree (its mass-matrix block stands alone)
-B_AM_BLOCK = _b()
 B_RHO, B_BUOY, B_PAY_BUOY, B_DRAG_AREA = _b(), _b(), _b(), _b()
 B_R_FLU, B_R_VEL_FLU, B_R_FIXED, B_AM = _b(36), _b(36), _b(9), _b(6)
 B_RDIR, B_PDIR, B_RP_REL = _b(4), _b(4), _b(9)
@@ -84,6 +86,9 @@ U_STATUS = _u()
 #: per disturbance: the highest grid row a turbulence field was asked for
 U_GRID_TOP = _u(MAX_DIST)
 U_CALLS = _u()
+#: the hull's mass-matrix entries as the callback last patched them (M + A; see
+#: hla_mj.simulation.apparent_mass): equal bit for bit, d.M already holds the apparent mass
+U_M_PATCHED = _u(9)
 USERDATA_SIZE = _u.n
 del _u
 

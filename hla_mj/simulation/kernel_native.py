@@ -30,16 +30,12 @@ def _mujoco_library() -> str:
 llvm.load_library_permanently(_mujoco_library())
 
 _f64p = types.CPointer(types.float64)
-_mj_fullM = types.ExternalFunction("mj_fullM", types.void(types.voidptr, types.voidptr, _f64p))
-_mju_cholFactor = types.ExternalFunction("mju_cholFactor",
-                                         types.int32(_f64p, types.int32, types.float64))
-_mju_cholSolve = types.ExternalFunction("mju_cholSolve",
-                                        types.void(_f64p, _f64p, _f64p, types.int32))
+_mj_factorM = types.ExternalFunction("mj_factorM", types.void(types.voidptr, types.voidptr))
+_mj_projectConstraint = types.ExternalFunction("mj_projectConstraint",
+                                               types.void(types.voidptr, types.voidptr))
 _mj_markStack = types.ExternalFunction("mj_markStack", types.void(types.voidptr))
 _mj_freeStack = types.ExternalFunction("mj_freeStack", types.void(types.voidptr))
 _mj_stackAllocNum = types.ExternalFunction("mj_stackAllocNum", _f64p(types.voidptr, types.uint64))
-_mj_applyFT = types.ExternalFunction("mj_applyFT", types.void(types.voidptr, types.voidptr, _f64p,
-                                                              _f64p, _f64p, types.int32, _f64p))
 
 # ---------------------------------------------------------------------------- the routing table
 #: Vehicles the table holds at most.

@@ -16,7 +16,6 @@ import numpy as np
 from hla_mj.simulation.kernel_layout import (
     _GROUP_INDEX,
     B_AM,
-    B_AM_BLOCK,
     B_BUOY,
     B_CAB_C,
     B_CAB_K,
@@ -45,19 +44,21 @@ from hla_mj.simulation.kernel_layout import (
     B_HULL_DOF,
     B_HULL_FREE,
     B_HULL_ID,
+    B_M_IDX,
+    B_M_PROJECT,
     B_MIX,
     B_MIX_HI,
     B_MIX_LO,
     B_NBODY,
     B_NCABLE,
     B_NDIST,
+    B_NM,
     B_NPTS,
     B_NTENDON,
     B_NUSERDATA,
     B_NV,
     B_OFF_CTRL,
-    B_OFF_QFRC_APPLIED,
-    B_OFF_QFRC_BIAS,
+    B_OFF_M,
     B_OFF_QFRC_PASSIVE,
     B_OFF_QVEL,
     B_OFF_TEN_J,
@@ -65,8 +66,6 @@ from hla_mj.simulation.kernel_layout import (
     B_OFF_TEN_VELOCITY,
     B_OFF_TIME,
     B_OFF_USERDATA,
-    B_OFF_XFRC_APPLIED,
-    B_OFF_XIPOS,
     B_OFF_XMAT,
     B_OFF_XPOS,
     B_P_CD0A,
@@ -189,11 +188,9 @@ __all__ = ["data_offsets", "representable", "pack_wind", "pack_mixer", "pack_ena
 
 # ---------------------------------------------------------------------------- Python side
 _DATA_POINTER_FIELDS = {B_OFF_QVEL: "qvel", B_OFF_XMAT: "xmat", B_OFF_XPOS: "xpos",
-                        B_OFF_CTRL: "ctrl", B_OFF_QFRC_PASSIVE: "qfrc_passive",
-                        B_OFF_QFRC_BIAS: "qfrc_bias", B_OFF_QFRC_APPLIED: "qfrc_applied",
-                        B_OFF_XFRC_APPLIED: "xfrc_applied", B_OFF_TEN_LENGTH: "ten_length",
-                        B_OFF_TEN_VELOCITY: "ten_velocity", B_OFF_TEN_J: "ten_J",
-                        B_OFF_USERDATA: "userdata", B_OFF_XIPOS: "xipos"}
+                        B_OFF_CTRL: "ctrl", B_OFF_QFRC_PASSIVE: "qfrc_passive", B_OFF_M: "M",
+                        B_OFF_TEN_LENGTH: "ten_length", B_OFF_TEN_VELOCITY: "ten_velocity",
+                        B_OFF_TEN_J: "ten_J", B_OFF_USERDATA: "userdata"}
 #: Bytes of the mjData struct scanned for its pointer fields.
 _SCAN_BYTES = 1 << 20
 
@@ -224,9 +221,8 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     """
     order = _header_order()
     base = data._address
-    needed = {B_OFF_QVEL, B_OFF_XMAT, B_OFF_XPOS, B_OFF_CTRL, B_OFF_QFRC_PASSIVE,
-              B_OFF_QFRC_BIAS, B_OFF_QFRC_APPLIED, B_OFF_XFRC_APPLIED, B_OFF_USERDATA,
-              B_OFF_XIPOS}
+    needed = {B_OFF_QVEL, B_OFF_XMAT, B_OFF_XPOS, B_OFF_CTRL, B_OFF_QFRC_PASSIVE, B_OFF_M,
+              B_OFF_USERDATA}
     if model.ntendon:
         needed |= {B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J}
     targets = {slot: getattr(data, _DATA_POINTER_FIELDS[slot]).ctypes.data for slot in needed}
@@ -393,9 +389,10 @@ def pack_block(ship) -> np.ndarray:
     B[B_HULL_ID], B[B_HULL_FREE], B[B_HULL_DOF] = ship.hull_id, ship.hull_free, ship.hull_dof
     B[B_PAY_ID], B[B_PAY_FREE], B[B_PAY_DOF] = ship.payload_id, ship.payload_free, ship.payload_dof
     B[B_RIGID_PAY] = ship.rigid_payload
+    B[B_NM] = m.nC
     if ship.hull_free:
-        root = m.body_rootid[ship.hull_id]
-        B[B_AM_BLOCK] = int(np.sum(m.body_rootid[m.dof_bodyid] == root)) == 6
+        B[B_M_IDX:B_M_IDX + 9] = ship._M_idx
+    B[B_M_PROJECT] = ship._M_project
     n = len(ship.points_b)
     B[B_NPTS] = n
     B[B_R_FLU:B_R_FLU + 3 * n] = ship._r_flu.ravel()

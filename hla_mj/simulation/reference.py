@@ -1,8 +1,8 @@
 """The reference force path of :class:`~hla_mj.simulation.airship.Airship`: the
 Python control callback that feeds the numpy force models of :mod:`hla_mj.forces`
 (the readable statement of the physics the compiled kernel is tested against), the
-cables, buoyancy, and the exact added-mass solve, unconstrained or with the mast's
-coupling (:mod:`~hla_mj.simulation.constrained`)."""
+cables, buoyancy, and the hull's apparent mass put into MuJoCo's own mass matrix
+(:mod:`~hla_mj.simulation.apparent_mass`)."""
 from __future__ import annotations
 
 import mujoco
@@ -18,7 +18,8 @@ from hla_mj.forces.payload import payload_forces
 from hla_mj.forces.propeller import propeller_forces
 from hla_mj.forces.rotor import rotor_forces
 from hla_mj.forces.tail import tail_forces
-from hla_mj.simulation.constrained import augmented_constrained_solve, dense_efc_rows, equality_rows
+from hla_mj.simulation.apparent_mass import hull_block_A
+from hla_mj.simulation.kernel_layout import U_M_PATCHED
 from hla_mj.simulation.points import _FLIP, P_PAYLOAD, P_PROP, P_ROTOR, P_TAIL
 
 __all__ = ["ReferenceCallback"]
@@ -106,12 +107,11 @@ class ReferenceCallback:
         if self.payload_free:
             self._payload_and_cables(m, d, qf)
 
-        # 4. added mass: exact solve with the augmented mass matrix (with the
-        #    mast's coupling in it while it is active)
-        if self._eq_id >= 0 and d.eq_active[self._eq_id]:
-            self._constrained_solve(m, d, qf, R)
-        elif en["added_mass"] and self.hull_free:
-            self._added_mass_solve(m, d, qf, R)
+        # 4. added mass: M + A in MuJoCo's own mass matrix (its smooth acceleration and
+        #    its constraint solver, the mast's coupling and the ground's contacts, all
+        #    see it); qfrc_passive carries the true forces only
+        if en["added_mass"] and self.hull_free:
+            self._patch_mass_matrix(m, d, R)
         d.qfrc_passive[:] = qf
 
     def _payload_and_cables(self, m, d, qf: np.ndarray) -> None:
@@ -137,42 +137,25 @@ class ReferenceCallback:
         J = d.ten_J.reshape(m.ntendon, m.nv)[ids]
         qf -= T @ J
 
-    def _added_mass_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
-        A = self._update_A(R)
-        f = self._smooth_force(m, d, qf)
-        mujoco.mj_fullM(m, d, self._M)
-        qacc = np.linalg.solve(self._M + A, f)
-        qf -= A @ qacc
+    def _patch_mass_matrix(self, m, d, R: np.ndarray) -> None:
+        """Add the hull's apparent mass to ``d.M`` and re-factorize (once per position stage).
+
+        ``d.M``'s hull block equal to the last patched one (kept in ``d.userdata``) means
+        the position stage was skipped since (``mj_forwardSkip``, ``mjd_transitionFD``'s
+        velocity and control columns): it already holds ``M + A``."""
+        idx = self._M_idx
+        done = d.userdata[U_M_PATCHED:U_M_PATCHED + 9]
+        if np.array_equal(d.M[idx], done):
+            return
+        d.M[idx] += hull_block_A(R, self._am)
+        mujoco.mj_factorM(m, d)
+        if self._M_project:
+            mujoco.mj_projectConstraint(m, d)
+        done[:] = d.M[idx]
 
     def _update_A(self, R: np.ndarray) -> np.ndarray:
+        """The hull's apparent mass in generalized coordinates, (nv, nv)."""
         a = self.hull_dof
         A = self._A
         A[a:a + 3, a:a + 3] = (R * self._am[:3]) @ R.T   # R M11 R^T; the rotational block is constant
         return A
-
-    def _smooth_force(self, m, d, qf: np.ndarray) -> np.ndarray:
-        f = qf - d.qfrc_bias + d.qfrc_applied
-        if d.xfrc_applied.any():
-            f = f + self._xfrc_generalized(m, d)
-        return f
-
-    def _constrained_solve(self, m, d, qf: np.ndarray, R: np.ndarray) -> None:
-        """The augmented-mass solve with the mast's coupling (hla_mj.simulation.constrained)."""
-        rows = equality_rows(d, self._eq_id)
-        self._eq_rows = rows
-        A = self._update_A(R) if self.enable["added_mass"] else np.zeros_like(self._A)
-        f = self._smooth_force(m, d, qf)
-        mujoco.mj_fullM(m, d, self._M)
-        J = dense_efc_rows(m, d, rows)
-        qacc, lam = augmented_constrained_solve(self._M + A, f, J, d.efc_aref[rows])
-        self._mast_lam[:] = lam
-        self._f_smooth = f      # every force but the coupling's (moored statics read it)
-        qf += J.T @ lam - A @ qacc
-
-    def _xfrc_generalized(self, m, d) -> np.ndarray:
-        out = self._xfrc_tmp
-        out[:] = 0.0
-        for i in np.flatnonzero(np.any(d.xfrc_applied != 0.0, axis=1)):
-            mujoco.mj_applyFT(m, d, d.xfrc_applied[i, :3], d.xfrc_applied[i, 3:], d.xipos[i], int(i), out)
-        return out
-

@@ -15,12 +15,10 @@ ground) turn contact on with :func:`enable_ground_contact`:
 
 The container has no apparent mass in hla_mj (its added mass is negligible,
 about 1 % of its 40,000 lb), and its free joint does not share a degree of
-freedom with the hull, so MuJoCo's contact solver, which works with the mass
-matrix alone, gives the container's exact constrained motion. A hull that
-touches the ground meets a contact that does not see the hull's apparent mass
-(the added-mass solve in :mod:`hla_mj.simulation.airship` is unconstrained):
-the contact response of the hull is then too stiff in the sense of a lighter
-body; such a touch is an end state to be seen, not a load case.
+freedom with the hull, so MuJoCo's contact solver gives the container's exact
+constrained motion. A hull that touches the ground meets a contact that sees the
+hull's apparent mass too: it is in MuJoCo's own mass matrix, which the contact
+solver works with (:mod:`hla_mj.simulation.apparent_mass`).
 """
 from __future__ import annotations
 

@@ -51,9 +51,25 @@ __all__ = ["CTRL_NAMES", "GUST_NAMES", "build_spec", "build_model", "compile_spe
 #: Name of the nose coupling's equality constraint in the moored model.
 MOORING_EQUALITY = "mooring"
 #: The coupling's constraint reference (time constant s, damping ratio): MuJoCo's
-#: default; with the exact augmented solve (hla_mj.simulation.constrained) it sets
-#: only how fast a drift off the masthead is pulled back (roots near -53 1/s).
+#: default; with the coupling nearly hard (MOORING_SOLIMP) it sets only how fast a
+#: drift off the masthead is pulled back (roots near -50 1/s).
 MOORING_SOLREF = (0.02, 1.0)
+#: The coupling's impedance: MuJoCo's largest (0.9999) at every distance, so that the
+#: constraint (solved by MuJoCo with the apparent mass in its mass matrix,
+#: hla_mj.simulation.apparent_mass) is nearly hard: it gives way to ~1e-4 of the
+#: acceleration a hard one stops (a ship placed exactly on the masthead carries that
+#: much less than the static load until the fitting settles, within the time constant),
+#: and the moored roots are those of a hard coupling to < 1e-5 of their size. A constant
+#: impedance also keeps the finite-difference linearization free of the default solimp's
+#: |r|-dependence (1e-4 in the roots).
+MOORING_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+#: The constraint solver's tolerance in the moored model (MuJoCo's default 1e-8). MuJoCo
+#: scales its Newton solver's cost and gradient by the model's mean inertia, which for a
+#: 125,000 lb ship makes 1e-8 stop at the warm start on about every other step: the
+#: mast load then jitters by 6e-6 of itself (0.1 N in 15 kN, still air, 30 ft/s). 1e-12
+#: takes one Newton iteration every time (the coupling alone is a quadratic problem) and
+#: keeps the load steady to 2e-10.
+MOORING_SOLVER_TOLERANCE = 1e-12
 
 #: Gust input channels, m/s, body axes (x fwd, y right, z down) at the hull
 #: (hull, rotors and propellers) and at the tail panels.
@@ -197,6 +213,9 @@ def _set_hull(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
     hull.ipos = _flu(v.hull_cg_b)
     hull.iquat = [1.0, 0.0, 0.0, 0.0]
     hull.inertia = v.hull_inertia.tolist()
+    # never MuJoCo's simple (diagonal-block) body: the apparent mass is written into the
+    # hull's whole mass-matrix block (hla_mj.simulation.apparent_mass)
+    hull.simple = 0
     verts, faces = hull_mesh(v)
     spec.add_mesh(name="hull_envelope", uservert=verts.ravel().tolist(), userface=faces.ravel().tolist())
     env = spec.geom("envelope")                 # drawn only: the hull's forces are hla_mj's
@@ -407,6 +426,8 @@ def add_mast(spec: mujoco.MjSpec, vehicle: Vehicle, mooring) -> None:
                            objtype=mujoco.mjtObj.mjOBJ_SITE, name1="mooring_fitting", name2="masthead")
     eq.active = True
     eq.solref = list(MOORING_SOLREF)
+    eq.solimp = list(MOORING_SOLIMP)
+    spec.option.tolerance = MOORING_SOLVER_TOLERANCE
 
 
 def _add_ctrl_channels(spec: mujoco.MjSpec) -> None:
