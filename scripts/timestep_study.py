@@ -28,7 +28,6 @@ import copy
 import json
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -39,17 +38,8 @@ EXAMPLES = ROOT / "examples" / "experiments"
 
 def cases() -> list[tuple[str, dict]]:
     """Every example experiment file; a batch by its first and last run."""
-    from hla_mj.experiments.batch import expand_batch
-    out = []
-    for path in sorted(EXAMPLES.glob("*.toml")):
-        with open(path, "rb") as fh:
-            d = tomllib.load(fh)
-        if "batch" in d:
-            runs = expand_batch(d, path.stem)
-            out += [(f"{path.stem}:{n}", dd) for n, dd in (runs[0], runs[-1])]
-        else:
-            out.append((path.stem, d))
-    return out
+    from hla_mj.experiments.batch import folder_cases
+    return folder_cases(EXAMPLES)
 
 
 def has_contact(d: dict) -> bool:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 import warnings
 import zlib
 from pathlib import Path
@@ -351,17 +350,8 @@ TRAJ_RTOL = 1e-9
 
 
 def _example_cases() -> list:
-    from hla_mj.experiments.batch import expand_batch
-    cases = []
-    for path in sorted(EXAMPLES.glob("*.toml")):
-        with open(path, "rb") as fh:
-            d = tomllib.load(fh)
-        if "batch" in d:
-            runs = expand_batch(d, path.stem)
-            cases += [(f"{path.stem}:{n}", dd) for n, dd in (runs[0], runs[-1])]
-        else:
-            cases.append((path.stem, d))
-    return cases
+    from hla_mj.experiments.batch import folder_cases
+    return folder_cases(EXAMPLES)
 
 
 def run_both(d: dict, seconds: float):

@@ -17,6 +17,11 @@ SECTIONS = ("## Summary", "## Table 1", "## Fig. 2", "## Fig. 4", "## Fig. 5", "
             "## What the model does not capture", "## Run times")
 
 
+# One worker runs this file's tests (pytest-xdist --dist loadgroup): its module fixture is
+# a whole reproduce run, built once.
+pytestmark = pytest.mark.xdist_group("reproduce")
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     from hla_mj.cli import main

@@ -23,10 +23,30 @@ from hla_mj.experiments.campaign import SIM_LOCK, as_finished, dask_session, set
 from hla_mj.experiments.experiment import _check_keys, experiment_from_dict
 from hla_mj.experiments.runner import run_experiment
 
-__all__ = ["expand_batch", "run_batch"]
+__all__ = ["expand_batch", "run_batch", "folder_cases"]
 
 
 # ---------------------------------------------------------------------------- batches
+def folder_cases(folder: str | Path, batch_ends: bool = True) -> list[tuple[str, dict]]:
+    """Every experiment file of ``folder`` as ``(name, table)``, sorted by file name.
+
+    A file with a ``[batch]`` gives its cases as ``"<file stem>:<case name>"``; with
+    ``batch_ends`` only its first and last (the ends of its grid), as the checks that
+    run every example (kernel against reference, the time-step study) take them.
+    """
+    import tomllib
+    cases: list[tuple[str, dict]] = []
+    for path in sorted(Path(folder).glob("*.toml")):
+        with open(path, "rb") as fh:
+            d = tomllib.load(fh)
+        if "batch" in d:
+            runs = expand_batch(d, path.stem)
+            cases += [(f"{path.stem}:{n}", dd) for n, dd in ((runs[0], runs[-1]) if batch_ends else runs)]
+        else:
+            cases.append((path.stem, d))
+    return cases
+
+
 def _fmt_val(v) -> str:
     s = f"{v:g}" if isinstance(v, float) else str(v)
     return "".join(c if c.isalnum() or c in "-.+" else "_" for c in s)
