@@ -1,4 +1,5 @@
-"""Parasite drag of the parts that are neither hull nor tail nor rotor."""
+"""Parasite drag of the parts that are neither hull nor tail nor rotor (LPU
+nacelles, outriggers, car), each an equivalent flat-plate area ``f = D / q``."""
 from __future__ import annotations
 
 import numpy as np
@@ -23,5 +24,6 @@ def flat_plate_drag(area: float | np.ndarray, v_rel_b: np.ndarray, rho: float) -
     force_b : array (..., 3)
         N, opposite to ``v_rel_b``.
     """
-    speed = np.sqrt(np.einsum("...i,...i->...", v_rel_b, v_rel_b))
-    return (-0.5 * rho * np.asarray(area) * speed)[..., None] * v_rel_b
+    v = np.asarray(v_rel_b, dtype=float)
+    speed = np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+    return (-0.5 * rho * np.asarray(area) * speed)[..., None] * v

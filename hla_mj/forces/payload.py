@@ -37,7 +37,7 @@ loads (Sampath 1980, the paper's ref. 18), in the vehicle file.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
@@ -50,9 +50,6 @@ __all__ = ["PayloadAeroParams", "payload_forces"]
 
 # Gauss-Legendre stations for the strip integrals along the container.
 _XG, _WG = np.polynomial.legendre.leggauss(6)
-# The strips' rotational cross-flow (r x, -q x): omega components (r, q), signs (+, -).
-_RQ = np.array([2, 1])
-_RQ_SIGN = np.array([1.0, -1.0])
 
 
 @dataclass(frozen=True)
@@ -69,17 +66,6 @@ class PayloadAeroParams:
     added_mass_diag: np.ndarray  #: (6,) per unit air density, m^3 and m^5
     x_st: np.ndarray       #: (6,) strip stations, m
     w_st: np.ndarray       #: (6,) strip weights, m
-    # Derived once (per unit air density): the strips' drag factors and their first
-    # moments, (2, n) for the side (y) and bottom (z) faces; the transverse force's.
-    strip_k: np.ndarray = field(init=False, repr=False)
-    strip_kx: np.ndarray = field(init=False, repr=False)
-    transverse_k: float = field(init=False, repr=False)
-
-    def __post_init__(self):
-        k = -0.5 * np.outer([self.cd_side * self.height, self.cd_vertical * self.width], self.w_st)
-        object.__setattr__(self, "strip_k", k)
-        object.__setattr__(self, "strip_kx", k * self.x_st)
-        object.__setattr__(self, "transverse_k", 0.5 * self.width * self.height * self.transverse_slope)
 
     @classmethod
     def from_toml(cls, section: Mapping, path: str = "payload") -> "PayloadAeroParams":
@@ -125,22 +111,40 @@ def payload_forces(p: PayloadAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarra
     force_b, moment_b : arrays (..., 3)
         N and N m about the c.g., payload axes.
     """
-    u = v_rel_b[..., 0]
-    c = v_rel_b[..., 1:3]                                   # cross-flow at the c.g. (v, w)
-    # Local cross-flow (v + r x, w - q x) at each strip station, (..., 2, n); |c| c drag.
-    cs = c[..., None] + (omega_b[..., _RQ] * _RQ_SIGN)[..., None] * p.x_st
-    a = np.abs(cs) * cs
-    f_yz = rho * (a * p.strip_k).sum(-1)                    # (Y, Z)
-    m_zy = rho * (a * p.strip_kx).sum(-1)                   # (sum x f_y, sum x f_z) = (N, -M)
-    # Transverse (galloping) force: 1/2 rho S a1 V^2 s (1 - s^2/s0^2)^2, s = (v, w)/V.
-    V = np.sqrt(u * u + (c * c).sum(-1))[..., None]
-    s = c / np.maximum(V, 1e-9)
-    g = np.maximum(1.0 - (s * s) / (p.transverse_limit * p.transverse_limit), 0.0)
-    f_yz += (rho * p.transverse_k) * V * c * (g * g)
-    # End-face pressure drag, and the potential-flow terms (fresh arrays: added to in place).
-    force, moment = kirchhoff_velocity_terms(rho * p.added_mass_diag, v_rel_b, omega_b)
+    v = np.asarray(v_rel_b, dtype=float)
+    om = np.asarray(omega_b, dtype=float)
+    u, vy, w = v[..., 0], v[..., 1], v[..., 2]
+    q, r = om[..., 1], om[..., 2]
+    x = p.x_st
+    # 1. Cross-flow drag in strips: the strip at x_i sees (v + r x_i, w - q x_i) and its
+    #    side and bottom faces feel -1/2 rho C_D (face height) dx_i |c| c.
+    cy = vy[..., None] + r[..., None] * x
+    cz = w[..., None] - q[..., None] * x
+    ay = np.abs(cy) * cy
+    az = np.abs(cz) * cz
+    k_side = -0.5 * p.cd_side * p.height * p.w_st           # side faces, length x height
+    k_bottom = -0.5 * p.cd_vertical * p.width * p.w_st      # top and bottom, length x width
+    Y = rho * (ay * k_side).sum(-1)
+    Z = rho * (az * k_bottom).sum(-1)
+    N = rho * (ay * (k_side * x)).sum(-1)                   # x cross f: N = sum x f_y
+    M = rho * (az * (k_bottom * x)).sum(-1)                 #            M = -sum x f_z
+    # 2. Transverse (galloping) force on the end face S_end = width height:
+    #    1/2 rho S_end a1 V^2 s (1 - s^2/s0^2)^2 with s = (v, w) / V, zero beyond s0.
+    V = np.sqrt(u * u + (vy * vy + w * w))
+    s0sq = p.transverse_limit * p.transverse_limit
+    sy = vy / np.maximum(V, 1e-9)
+    sz = w / np.maximum(V, 1e-9)
+    gy = np.maximum(1.0 - (sy * sy) / s0sq, 0.0)
+    gz = np.maximum(1.0 - (sz * sz) / s0sq, 0.0)
+    kt = rho * (0.5 * p.width * p.height * p.transverse_slope)
+    Y = Y + kt * V * vy * (gy * gy)
+    Z = Z + kt * V * w * (gz * gz)
+    # 3. Potential flow of the equivalent spheroid (Kirchhoff terms, the Munk moment) and
+    #    the end-face pressure drag -1/2 rho C_D,axial (width height) |u| u.
+    force, moment = kirchhoff_velocity_terms(rho * p.added_mass_diag, v, om)
     force[..., 0] -= (0.5 * rho * p.cd_axial * p.width * p.height) * np.abs(u) * u
-    force[..., 1:] += f_yz
-    moment[..., 1] -= m_zy[..., 1]
-    moment[..., 2] += m_zy[..., 0]
+    force[..., 1] += Y
+    force[..., 2] += Z
+    moment[..., 1] -= M
+    moment[..., 2] += N
     return force, moment

@@ -58,30 +58,10 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.validation import get_float, get_int
-from hla_mj.forces.rotor import _TINY, NEWTON_ITERATIONS, VRS_BLEND
+from hla_mj.forces.rotor import glauert_inflow
 
 __all__ = ["PropellerParams", "PropellerLoads", "propeller_forces", "zero_thrust_collective",
            "propeller_static_power"]
-
-
-class _K:
-    __slots__ = ("inv_vt", "inv_omega", "half", "two3", "tw4", "kA", "kB", "kBh", "kappa", "vrs",
-                 "tiny", "tiny_w", "one", "three", "vt", "tw4q", "a", "sa4", "rho", "r_ct", "r_p0",
-                 "r_n", "ct_per_rho", "p0_per_rho", "n_per_rho", "cd0_over_a")
-
-    def __init__(self, **kw):
-        for k, v in kw.items():
-            setattr(self, k, v)
-        self.rho = None
-
-    def at(self, rho):
-        if rho is self.rho or (isinstance(rho, float) and rho == self.rho):
-            return self
-        self.r_ct = self.ct_per_rho * rho
-        self.r_p0 = self.p0_per_rho * rho
-        self.r_n = self.n_per_rho * rho
-        self.rho = rho if isinstance(rho, float) else None
-        return self
 
 
 @dataclass(frozen=True)
@@ -122,27 +102,13 @@ class PropellerParams:
     radius: float = field(init=False)
     omega: float = field(init=False)          #: rad/s
     disc_area: float = field(init=False)      #: m^2
-    _k: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         s = object.__setattr__
         R = 0.5 * self.diameter
         s(self, "radius", R)
         s(self, "omega", self.tip_speed / R)
-        A = math.pi * R * R
-        s(self, "disc_area", A)
-        sa = self.solidity * self.lift_slope
-        vt = self.tip_speed
-        f = lambda x: np.array(float(x))            # noqa: E731
-        s(self, "_k", _K(
-            inv_vt=f(1.0 / vt), inv_omega=f(1.0 / self.omega), half=f(0.5), two3=f(2.0 / 3.0),
-            tw4=f(self.twist / 4.0), kA=f(sa / 8.0), kB=f(self.kappa * sa / 8.0),
-            kBh=f(self.kappa * sa / 16.0), kappa=f(self.kappa), vrs=f(VRS_BLEND), tiny=f(_TINY),
-            tiny_w=f(_TINY), one=f(1.0), three=f(3.0), vt=f(vt), tw4q=f(self.twist / 4.0),
-            a=f(self.lift_slope), sa4=f(0.25 * sa), cd0_over_a=f(self.cd0 / self.lift_slope),
-            ct_per_rho=0.25 * sa * A * vt * vt,            # T = r_ct (A2 - lambda)
-            p0_per_rho=self.solidity * self.cd0 / 8.0 * A * vt ** 3,
-            n_per_rho=0.25 * sa * A * vt * vt))            # N = -r_n (cd0/a + lam (th - tw/4)) mu
+        s(self, "disc_area", math.pi * R * R)
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], path: str = "propeller") -> "PropellerParams":
@@ -214,52 +180,48 @@ def propeller_forces(params: PropellerParams, v_rel_b, omega_b, collective, dire
     -------
     PropellerLoads
     """
-    k = params._k.at(rho)
+    P_ = params
     v = np.asarray(v_rel_b, dtype=float)
     th = np.asarray(collective, dtype=float)
-    vn = v * k.inv_vt
-    wz = -vn[..., 0]                           # -lambda_c (the rotor's "descent")
-    my = vn[..., 1]
-    mz = vn[..., 2]
-    if th.shape != wz.shape:
-        shape = np.broadcast_shapes(wz.shape, th.shape)
-        v = np.broadcast_to(v, shape + (3,))
+    r_ = float(rho) if np.ndim(rho) == 0 else np.asarray(rho, dtype=float)
+    sa = P_.solidity * P_.lift_slope                # sigma a
+    # ---- kinematics over the tip speed: axial flow along +x, edgewise in y-z
+    vn = v * (1.0 / P_.tip_speed)
+    shape = vn.shape[:-1]
+    if th.shape != shape:                           # controls with a larger batch than v
+        shape = np.broadcast_shapes(shape, th.shape)
         vn = np.broadcast_to(vn, shape + (3,))
-        wz, my, mz = (np.broadcast_to(a, shape) for a in (wz, my, mz))
-    mu2 = my * my + mz * mz
-    # thrust without inflow (times 2): C_T = (sigma a / 4)(A2 - lambda)
-    A2 = th * (mu2 + k.two3) - mu2 * k.tw4
-    kB = k.kB
-    C = (A2 + wz) * k.kA
-    w = np.maximum(wz * C, k.tiny_w)
-    aC = np.abs(C)
-    sm = np.sqrt(mu2 + (w * w) * k.vrs / (aC * (aC + wz * wz) + k.tiny))
-    bp = wz * np.copysign(k.half, C) + k.kBh
-    u = C / (np.hypot(sm, np.sqrt(bp * bp + aC) - bp) + kB)
-    for _ in range(NEWTON_ITERATIONS):
-        lam = u - wz
-        s = np.hypot(sm, lam)
-        r = u * lam / s
-        u = (u * r + C) / (s + r + kB)
-    q = u * k.kappa
-    lam = q - wz
-    ct2 = A2 - lam
-    T = ct2 * k.r_ct
-    # in-plane (normal) force, against the edgewise motion
-    cn = (lam * (th - k.tw4q) + k.cd0_over_a) * k.r_n
-    F = vn * (-cn)[..., None]
+    wz = -vn[..., 0]                                # -lambda_c (the rotor's "descent")
+    mu_y, mu_z = vn[..., 1], vn[..., 2]
+    mu2 = mu_y * mu_y + mu_z * mu_z
+    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda),
+    #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4
+    A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (P_.twist / 4.0)
+    # ---- inflow (Glauert, the rotor's): lambda = lambda_c + lambda_i
+    lam_i = glauert_inflow((A2 + wz) * (sa / 8.0), wz, mu2, sa, P_.kappa)
+    lam = lam_i - wz
+    ct2 = A2 - lam                                  # 4 C_T / (sigma a)
+    T = ct2 * ((0.25 * sa * P_.disc_area * P_.tip_speed * P_.tip_speed) * r_)
+    # ---- normal force (Ribner): N = -(sigma a / 4) rho A (Omega R)^2 (cd0/a + lambda
+    #      (theta_75 - theta_tw/4)) mu, against the edgewise motion
+    cn = (lam * (th - P_.twist / 4.0) + P_.cd0 / P_.lift_slope) * ((0.25 * sa * P_.disc_area * P_.tip_speed * P_.tip_speed) * r_)
+    F = np.empty(shape + (3,))
     F[..., 0] = T
-    p_i = T * q * k.vt
-    p_0 = (mu2 * k.three + k.one) * k.r_p0
+    F[..., 1] = -mu_y * cn
+    F[..., 2] = -mu_z * cn
+    # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + 3 mu^2) rho A (Omega R)^3
+    #      + propulsive F . v_rel; torque Q = P / Omega, reacted as -direction Q about x
+    p_i = T * lam_i * P_.tip_speed
+    p_0 = (mu2 * 3.0 + 1.0) * (P_.solidity * P_.cd0 / 8.0 * P_.disc_area * P_.tip_speed ** 3 * r_)
     p_p = np.vecdot(F, v)
     P = p_i + p_0 + p_p
-    Q = P * k.inv_omega
+    Q = P * (1.0 / P_.omega)
     M = np.zeros(F.shape)
     M[..., 0] = Q * np.negative(direction)
     return PropellerLoads(force_b=F, moment_b=M, thrust=T, power=P, torque=Q, power_induced=p_i,
                           power_profile=p_0, power_parasite=p_p, inflow_ratio=lam,
-                          induced_inflow_ratio=q, advance_ratio=wz * (-math.pi),
-                          thrust_coefficient=ct2 * k.sa4)
+                          induced_inflow_ratio=lam_i, advance_ratio=wz * (-math.pi),
+                          thrust_coefficient=ct2 * (0.25 * sa))
 
 
 def zero_thrust_collective(params: PropellerParams, v_rel_b=(0.0, 0.0, 0.0)):

@@ -166,8 +166,8 @@ import numpy as np
 from hla_mj.core import units
 from hla_mj.core.validation import get_float, get_int
 
-__all__ = ["RotorParams", "RotorLoads", "rotor_forces", "hover_collective", "hover_power",
-           "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
+__all__ = ["RotorParams", "RotorLoads", "rotor_forces", "glauert_inflow", "hover_collective",
+           "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
 
 #: Newton steps of the inflow solution (from the exact axial root). Three
 #: reach 1e-11 in the normal envelope (|V_c| < 20 ft/s, airspeed < 160 ft/s)
@@ -178,38 +178,6 @@ VRS_BLEND = 0.6
 #: Reference density of the Lock number (ISA sea level), kg/m^3.
 RHO_SEA_LEVEL = 1.225
 _TINY = 1e-30
-
-
-class _K:
-    """Constants of the hot path (0-d arrays: cheaper in ufuncs than Python floats)."""
-
-    __slots__ = ("inv_vt", "inv_omega", "neg_phase", "half", "two3", "half_c", "tw4",
-                 "kA", "kC", "kB", "kBh", "kappa", "vrs", "tiny", "tiny_w", "c12", "tw32x72",
-                 "tw160x72", "two", "e83", "f43", "one", "p0k", "vt", "kd3_per_rho", "khv",
-                 "ct_per_rho", "p0_per_rho", "lock_per_rho", "nu2", "nu2m1", "sa4", "quarter",
-                 "three", "rho", "r_kd3", "r_ct", "r_p0", "r_gn", "r_eps", "r_gyro", "r_D0",
-                 "igrad")
-
-    def __init__(self, **kw):
-        for k, v in kw.items():
-            setattr(self, k, v)
-        self.rho = None
-
-    def at(self, rho):
-        """Cache the density-dependent constants (rho is normally one float)."""
-        if rho is self.rho or (isinstance(rho, float) and rho == self.rho):
-            return self
-        gam = self.lock_per_rho * rho
-        eps = 8.0 * self.nu2m1 / gam
-        self.r_kd3 = self.kd3_per_rho * (rho[..., None] if np.ndim(rho) else rho)
-        self.r_ct = 0.5 * self.ct_per_rho * rho          # T = r_ct * (2 C_T / (sigma a))
-        self.r_p0 = self.p0_per_rho * rho
-        self.r_gn = gam / (72.0 * self.nu2)
-        self.r_eps = 1.0 + 1j * eps
-        self.r_gyro = 1.0 + 16.0j / gam
-        self.r_D0 = 1.0 + eps * eps
-        self.rho = rho if isinstance(rho, float) else None
-        return self
 
 
 @dataclass(frozen=True)
@@ -272,7 +240,6 @@ class RotorParams:
     nu2: float = field(init=False)             #: flap frequency ratio squared
     hub_stiffness: float = field(init=False)   #: K_h, N m per rad of TPP tilt
     swashplate_phase: float = field(init=False)  #: atan(eps) at RHO_SEA_LEVEL, rad
-    _k: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         s = object.__setattr__
@@ -290,26 +257,6 @@ class RotorParams:
         s(self, "hub_stiffness", kh)
         eps0 = 8.0 * (nu2 - 1.0) / self.lock_number
         s(self, "swashplate_phase", math.atan(eps0))
-        sa = self.solidity * self.lift_slope
-        vt = self.tip_speed
-        A = self.disc_area
-        f = lambda x: np.array(float(x))            # noqa: E731
-        z = lambda x: np.array(complex(x))          # noqa: E731
-        kd = 0.25 * self.solidity * self.cd0 * A * vt * vt
-        s(self, "_k", _K(
-            inv_vt=f(1.0 / vt), inv_omega=f(1.0 / self.omega),
-            # (lon + i lat) -> theta_1s + i theta_1c, with the swashplate phase
-            neg_phase=z(-complex(1.0, -eps0) / math.sqrt(1.0 + eps0 * eps0)),
-            half=f(0.5), two3=f(2.0 / 3.0), quarter=f(0.25), half_c=z(0.5), three=f(3.0),
-            tw4=f(self.twist / 4.0), kA=f(sa / 8.0), kC=f(sa / 8.0), kB=f(self.kappa * sa / 8.0),
-            kBh=f(self.kappa * sa / 16.0), kappa=f(self.kappa), vrs=f(VRS_BLEND), tiny=f(_TINY),
-            tiny_w=f(_TINY), c12=f(12.0), tw32x72=f(self.twist * 72.0 / 32.0),
-            tw160x72=f(self.twist * 72.0 / 160.0), two=f(2.0), e83=f(8.0 / 3.0), f43=f(4.0 / 3.0),
-            one=f(1.0), p0k=f(self.profile_power_mu_factor), vt=f(vt),
-            igrad=z(1j * self.inflow_gradient_factor),
-            kd3_per_rho=np.array([kd, kd, 0.0]), khv=np.array([kh, -kh]),
-            ct_per_rho=0.5 * sa * A * vt * vt, p0_per_rho=self.solidity * self.cd0 / 8.0 * A * vt ** 3,
-            lock_per_rho=self.lock_number / RHO_SEA_LEVEL, nu2=nu2, nu2m1=nu2 - 1.0, sa4=f(0.25 * sa)))
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], path: str = "rotor") -> "RotorParams":
@@ -411,89 +358,107 @@ def rotor_forces(params: RotorParams, v_rel_b, omega_b, collective, lat_cyclic, 
     The batch shape is that of ``v_rel_b[..., 0] * direction`` and, if
     larger, of ``collective``; the other inputs broadcast to it.
     """
-    k = params._k.at(rho)
+    R = params
     v = np.asarray(v_rel_b, dtype=float)
-    d = direction
     th = np.asarray(collective, dtype=float)
-    # ---- kinematics, mirrored into the counter-clockwise frame ----
-    vn = v * k.inv_vt
-    mx = vn[..., 0]
-    vy = vn[..., 1]
-    wz = vn[..., 2]                            # -lambda_c (descent positive)
-    my = vy * d
-    shape = my.shape
-    if th.shape != shape:                      # controls with a larger batch than v
+    d = direction
+    r_ = float(rho) if np.ndim(rho) == 0 else np.asarray(rho, dtype=float)
+    rho3 = r_[..., None] if np.ndim(r_) else r_   # rho against (..., 3) vectors
+    sa = R.solidity * R.lift_slope                # sigma a
+    tw = R.twist
+    # ---- kinematics over the tip speed, mirrored into the counter-clockwise frame
+    vn = v * (1.0 / R.tip_speed)
+    mu_y = vn[..., 1] * d
+    shape = mu_y.shape
+    if th.shape != shape or vn.shape[:-1] != shape:   # controls or direction with a larger batch than v
         shape = np.broadcast_shapes(shape, th.shape)
-        v = np.broadcast_to(v, shape + (3,))
         vn = np.broadcast_to(vn, shape + (3,))
-        mx, vy, wz, my = (np.broadcast_to(a, shape) for a in (mx, vy, wz, my))
-    mu2 = mx * mx + my * my
-    m = np.empty(shape, complex)
-    m.real = mx
-    m.imag = my
-    om = np.asarray(omega_b, dtype=float) * k.inv_omega
-    W = np.empty(shape, complex)               # (p + i q) / Omega
-    W.real = om[..., 0] * d
-    W.imag = om[..., 1]
-    Cc = np.empty(shape, complex)              # theta_1s + i theta_1c
-    Cc.real = lon_cyclic
-    Cc.imag = lat_cyclic * d
-    Cc *= k.neg_phase
-    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda), A2 = 2 A ----
-    A2 = (th * (mu2 + k.two3) - mu2 * k.tw4
-          + (m.conj() * (Cc + W * k.half_c)).real)
-    # ---- inflow: Glauert, ideal induced inflow u, lambda_i = kappa u ----
-    #   u s = (sigma a / 8)(A2 - lambda),   s = sqrt(mu^2 + delta^2 + (lambda_c + u)^2)
-    kB = k.kB
-    C = (A2 + wz) * k.kA
-    w = np.maximum(wz * C, k.tiny_w)           # |lambda_c C| where the flow opposes the thrust
+        mu_y = np.broadcast_to(mu_y, shape)
+    mu_x = vn[..., 0]
+    wz = vn[..., 2]                               # -lambda_c (descent positive)
+    mu2 = mu_x * mu_x + mu_y * mu_y
+    m = mu_x + 1j * mu_y                          # m = mu_x + i mu_y
+    om = np.asarray(omega_b, dtype=float) * (1.0 / R.omega)
+    W = om[..., 0] * d + 1j * om[..., 1]          # W = (p + i q) / Omega
+    # C = theta_1s + i theta_1c: the body-fixed TPP command (lon + i lat) through the
+    # swashplate phase atan(eps_0), -(1 - i eps_0) / sqrt(1 + eps_0^2)
+    eps0 = 8.0 * (R.nu2 - 1.0) / R.lock_number
+    C = (lon_cyclic + 1j * (lat_cyclic * d)) * (-complex(1.0, -eps0) / math.sqrt(1.0 + eps0 * eps0))
+    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda), with
+    #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4 + Re(conj(m) (C + W / 2))
+    A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (tw / 4.0) + (np.conj(m) * (C + W * 0.5)).real
+    # ---- inflow (Glauert): lambda_i = kappa u, u s = C_T / 2, lambda = lambda_i - wz
+    lam_i = glauert_inflow((A2 + wz) * (sa / 8.0), wz, mu2, sa, R.kappa)
+    lam = lam_i - wz
+    ct2 = A2 - lam                                # 4 C_T / (sigma a)
+    T = ct2 * (0.5 * (0.5 * sa * R.disc_area * R.tip_speed * R.tip_speed) * r_)
+    # ---- flapping (Padfield 3.2.1): Lock number gamma, hinge-offset term eps
+    gam = R.lock_number / RHO_SEA_LEVEL * r_
+    eps = 8.0 * (R.nu2 - 1.0) / gam
+    # coning beta_0 = gamma/nu^2 [ct2/6 + theta_75/72 + mu^2 (theta_tw/32 - theta_75/24)
+    # + theta_tw/160] (the module's form, with the cyclic and rate terms inside ct2)
+    b0 = ((ct2 * 12.0 + th) + mu2 * (tw * 72.0 / 32.0 - th * 3.0) + tw * 72.0 / 160.0) * (gam / (72.0 * R.nu2))
+    ac = (lam * 2.0 - th * (8.0 / 3.0)) + 1j * (b0 * (4.0 / 3.0))   # 2 lambda - 8/3 theta_75 + 4/3 i beta_0
+    mh = m * m * 0.5                                                 # m^2 / 2
+    # G = m (2 lambda - 8/3 theta_75 + 4/3 i beta_0) - (1 + mu^2) C - m^2/2 conj(C) - (1 + 16 i / gamma) W
+    G = m * ac - C * (mu2 + 1.0) - mh * np.conj(C) - W * (1.0 + 16.0j / gam)
+    # longitudinal inflow gradient (wake skew): + i f lambda_i m / (|(mu, lambda)| + |lambda|)
+    with np.errstate(invalid="ignore"):           # inf / inf only in a diverging state
+        G += m * (lam_i * (1j * R.inflow_gradient_factor) / (np.sqrt(mu2 + lam * lam) + np.abs(lam) + _TINY))
+    # TPP tilt from the shaft, forward + i right: tau = -i B
+    #   = [(1 + i eps) G + m^2/2 conj(G)] / (1 + eps^2 - mu^4/4)
+    tau = (G * (1.0 + 1j * eps) + mh * np.conj(G)) / ((1.0 + eps * eps) - mu2 * mu2 * 0.25)
+    tx = tau.real
+    ty = tau.imag * d
+    # ---- on the airframe at the hub: thrust along the TPP normal (tx, ty, -1) / |.|,
+    #      the profile H-force -sigma cd0 / 4 rho A (Omega R)^2 mu (in plane, Johnson ch. 5)
+    tilt = np.empty(shape + (3,))
+    tilt[..., 0] = tx
+    tilt[..., 1] = ty
+    tilt[..., 2] = -1.0
+    kd = 0.25 * R.solidity * R.cd0 * R.disc_area * R.tip_speed * R.tip_speed
+    F = tilt * (T / np.hypot(1.0, np.abs(tau)))[..., None]
+    F -= vn * (np.array([kd, kd, 0.0]) * rho3)
+    # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + K mu^2) rho A (Omega R)^3
+    #      + parasite F . v_rel; torque Q = P / Omega
+    p_i = T * lam_i * R.tip_speed
+    p_0 = (mu2 * R.profile_power_mu_factor + 1.0) * (R.solidity * R.cd0 / 8.0 * R.disc_area * R.tip_speed ** 3 * r_)
+    p_p = np.vecdot(F, v)
+    P = p_i + p_0 + p_p
+    Q = P * (1.0 / R.omega)
+    # ---- hub moment K_h (tilt right, -tilt forward); torque reaction direction * Q about z
+    M = np.empty(shape + (3,))
+    M[..., 0] = ty * R.hub_stiffness
+    M[..., 1] = tx * -R.hub_stiffness
+    M[..., 2] = Q * d
+    return RotorLoads(force_b=F, moment_b=M, thrust=T, power=P, torque=Q, power_induced=p_i,
+                      power_profile=p_0, power_parasite=p_p, inflow_ratio=lam,
+                      induced_inflow_ratio=lam_i, advance_ratio=np.sqrt(mu2), coning=b0,
+                      flap_lon=-tx, flap_lat=ty, thrust_coefficient=ct2 * (0.25 * sa))
+
+
+def glauert_inflow(C, wz, mu2, sa, kappa):
+    """Mean induced inflow ``lambda_i = kappa u`` of Glauert's momentum theory.
+
+    ``u sqrt(mu^2 + delta^2 + (u - wz)^2) = C - kappa (sigma a / 8) u`` (``C`` the
+    thrust term ``C_T / 2`` at ``lambda = lambda_c`` times ..., ``wz = -lambda_c``), with
+    the vortex-ring blend ``delta^2 = c_vrs w^2 / (|C| (|C| + wz^2))``, ``w = wz C``
+    where the axial flow opposes the thrust: :data:`NEWTON_ITERATIONS` Newton steps from
+    the exact axial-flight root (the module notes). Shared by rotor and propeller.
+    """
+    kB = kappa * sa / 8.0                         # d(C_T/2)/du through lambda
+    w = np.maximum(wz * C, _TINY)
     aC = np.abs(C)
-    sm = np.sqrt(mu2 + (w * w) * k.vrs / (aC * (aC + wz * wz) + k.tiny))
-    # start: the axial-flight root (thrust-sign mirrored), one fixed-point step
-    bp = wz * np.copysign(k.half, C) + k.kBh
+    sm = np.sqrt(mu2 + (w * w) * VRS_BLEND / (aC * (aC + wz * wz) + _TINY))   # sqrt(mu^2 + delta^2)
+    # start: the axial-flight root (thrust-sign mirrored)
+    bp = wz * np.copysign(0.5, C) + kappa * sa / 16.0
     u = C / (np.hypot(sm, np.sqrt(bp * bp + aC) - bp) + kB)
     for _ in range(NEWTON_ITERATIONS):
         lam = u - wz
         s = np.hypot(sm, lam)
         r = u * lam / s
         u = (u * r + C) / (s + r + kB)
-    q = u * k.kappa
-    lam = q - wz
-    ct2 = A2 - lam                             # 2 C_T / (sigma a / 2) ... = 4 C_T / (sigma a)
-    T = ct2 * k.r_ct
-    # ---- flapping ----
-    b0 = ((ct2 * k.c12 + th) + mu2 * (k.tw32x72 - th * k.three) + k.tw160x72) * k.r_gn
-    ac = np.empty(shape, complex)
-    ac.real = lam * k.two - th * k.e83
-    ac.imag = b0 * k.f43
-    mh = m * m * k.half_c
-    G = m * ac - Cc * (mu2 + k.one) - mh * Cc.conj() - W * k.r_gyro
-    # longitudinal inflow gradient along the airflow (wake skew): i f lambda_i m / (|(mu, lambda)| + |lambda|)
-    with np.errstate(invalid="ignore"):        # inf / inf only in a diverging state
-        G += m * (q * k.igrad / (np.sqrt(mu2 + lam * lam) + np.abs(lam) + k.tiny))
-    # TPP tilt relative to the shaft, forward + i right (counter-clockwise frame)
-    tau = (G * k.r_eps + mh * G.conj()) / (k.r_D0 - mu2 * mu2 * k.quarter)
-    tx = tau.real
-    ty = tau.imag * d
-    # ---- forces and moments on the airframe at the hub ----
-    tv = np.empty(shape + (3,))
-    tv[..., 0] = tx
-    tv[..., 1] = ty
-    tv[..., 2] = -1.0
-    F = tv * (T / np.hypot(1.0, np.abs(tau)))[..., None]
-    F -= vn * k.r_kd3
-    p_i = T * q * k.vt
-    p_0 = (mu2 * k.p0k + k.one) * k.r_p0
-    p_p = np.vecdot(F, v)
-    P = p_i + p_0 + p_p
-    Q = P * k.inv_omega
-    M = np.empty(shape + (3,))
-    M[..., :2] = tv[..., 1::-1] * k.khv        # (K_h tilt_right, -K_h tilt_forward)
-    M[..., 2] = Q * d
-    return RotorLoads(force_b=F, moment_b=M, thrust=T, power=P, torque=Q, power_induced=p_i,
-                      power_profile=p_0, power_parasite=p_p, inflow_ratio=lam,
-                      induced_inflow_ratio=q, advance_ratio=np.sqrt(mu2), coning=b0,
-                      flap_lon=-tx, flap_lat=ty, thrust_coefficient=ct2 * k.sa4)
+    return u * kappa
 
 
 def trim_collective(params: RotorParams, thrust_N, rho, v_rel_b=(0.0, 0.0, 0.0),

@@ -54,22 +54,6 @@ __all__ = ["TailParams", "tail_forces", "tail_panel_geometry", "tail_loads_about
            "helmbold_lift_slope"]
 
 
-_RAMP_Y = np.array([0.0, 1.0])
-_FLIP = np.array([1.0, -1.0])
-
-
-@dataclass(frozen=True)
-class _TailHot:
-    """Constants of :func:`tail_forces`: per panel the chord-plane basis
-    ``(x, n)`` (2, 2, 3) and its transpose, ``-(C_D0, C_N90)`` and the
-    panel stall ramp ``(alpha_1p, alpha_2p)``."""
-
-    basis: np.ndarray
-    basis_t: np.ndarray
-    cf: np.ndarray
-    ramp_x: np.ndarray
-
-
 def helmbold_lift_slope(aspect_ratio: float) -> float:
     """Helmbold's low-aspect-ratio lift slope, per rad (DATCOM 4.1.3.2, M = 0).
 
@@ -146,9 +130,6 @@ class TailParams:
     span_direction_b: np.ndarray = field(repr=False)
     kinematics: str = "panel"
     velocity_point_b: np.ndarray = field(default=None, repr=False)
-    _mdir: np.ndarray = field(default=None, repr=False)
-    _ki: float = field(default=0.0, repr=False)
-    _k: Any = field(default=None, repr=False)
 
     @classmethod
     def build(cls, *, total_area: float, dihedral: float, aspect_ratio: float,
@@ -169,7 +150,6 @@ class TailParams:
         if kinematics not in ("panel", "station"):
             raise ParameterError(f"tail.kinematics: expected one of ['panel', 'station'], got {kinematics!r}")
         vel_pt = pos.copy() if kinematics == "panel" else np.array([[ac_x, 0.0, 0.0]] * 2)
-        basis = np.stack([np.array([[1.0, 0.0, 0.0]] * 2), normal], axis=1)   # (2, 2, 3)
         return cls(panel_area=s_p, dihedral=dihedral, aspect_ratio=aspect_ratio,
                    end_plate_factor=end_plate_factor, efficiency=efficiency,
                    span_efficiency=span_efficiency, lift_slope=a,
@@ -178,12 +158,7 @@ class TailParams:
                    alpha_1=alpha_1, alpha_2=alpha_2, alpha_1_panel=a1p, alpha_2_panel=a2p,
                    ac_x=ac_x, ac_radius=ac_radius, span=math.sqrt(aspect_ratio * s_p),
                    chord=math.sqrt(s_p / aspect_ratio), position_b=pos, normal_b=normal,
-                   span_direction_b=span_dir, kinematics=kinematics, velocity_point_b=vel_pt,
-                   _mdir=np.stack([np.zeros(2), normal[:, 2], -normal[:, 1]], axis=-1),
-                   _ki=1.0 / (math.pi * a_eff * span_efficiency),
-                   _k=_TailHot(basis=basis, basis_t=basis.transpose(0, 2, 1).copy(),
-                               cf=-np.array([profile_drag_coefficient, normal_force_coefficient_90]),
-                               ramp_x=np.array([a1p, a2p])))
+                   span_direction_b=span_dir, kinematics=kinematics, velocity_point_b=vel_pt)
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], hull_section: Mapping[str, Any] | None = None,
@@ -280,30 +255,54 @@ def tail_forces(p: TailParams, v_rel_panels_b: np.ndarray,
         Moment of each panel about its own a.c., N m, body axes (from the
         centre-of-pressure shift in stall, cross-flow and reverse flow).
     """
-    k = p._k
-    # Chord-plane components (u_p, w_p) of each panel's velocity.
-    UW = (np.asarray(v_rel_panels_b, dtype=float)[..., None, :] @ k.basis_t)[..., 0, :]
-    u = UW[..., 0]
-    wn = UW[..., 1]
-    aUW = np.abs(UW)
-    v2sq = u * u + wn * wn + 1e-24
-    V2 = np.sqrt(v2sq)
-    # Attached-flow weight W: C1 cubic of the clamped ramp in the folded incidence.
-    t = np.interp(np.arctan2(aUW[..., 1], aUW[..., 0]), k.ramp_x, _RAMP_Y)
-    sep = t * t * (3.0 - 2.0 * t)              # 1 - W, formed without cancellation
-    W = (1.0 - sep)[..., None]
-    cl = (p.lift_slope * u) * wn / v2sq
-    # Attached: V2 (C_L (w, -u) - C_D (u, w)); cross-flow: -(C_D0 |u| u, C_N90 |w| w).
-    f_cf = k.cf * aUW * UW
-    f_att = ((V2 * cl)[..., None] * UW[..., ::-1] * _FLIP
-             - (V2 * (p.profile_drag_coefficient + p._ki * cl * cl))[..., None] * UW)
+    v = np.asarray(v_rel_panels_b, dtype=float)
+    n = p.normal_b                                  # (2, 3), row 0 right panel, 1 left
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    # Independence principle: only the chord-plane velocity (u_p, w_p) = (V.x, V.n) acts.
+    u = v[..., 0]
+    w = v[..., 0] * nx + v[..., 1] * ny + v[..., 2] * nz
+    au, aw = np.abs(u), np.abs(w)
+    v2sq = u * u + w * w + 1e-24                    # |V_p|^2 (1e-24: finite at rest)
+    V = np.sqrt(v2sq)
+    # Regimes: attached weight W = 1 - t^2 (3 - 2 t), t the folded incidence
+    # atan2(|w_p|, |u_p|) ramped from 0 at alpha_1p to 1 at alpha_2p (a C1 smoothstep).
+    t = np.interp(np.arctan2(aw, au), (p.alpha_1_panel, p.alpha_2_panel), (0.0, 1.0))
+    sep = t * t * (3.0 - 2.0 * t)                   # 1 - W, formed without cancellation
+    W = 1.0 - sep
+    # Attached flow: C_L = a sin(alpha_p) cos(alpha_p) = a u_p w_p / V_p^2 (Helmbold /
+    # DATCOM 4.1.3.2 slope); C_D = C_D0 + C_L^2 / (pi A_e e), A_e = k_ep A.
+    cl = (p.lift_slope * u) * w / v2sq
+    cd = p.profile_drag_coefficient + _induced_drag_factor(p) * cl * cl
+    # Lift normal to the panel's velocity, drag against it, per unit 1/2 rho S:
+    # V_p (C_L (w_p, -u_p) - C_D (u_p, w_p)).
+    fx_att = V * cl * w - V * cd * u
+    fn_att = -V * cl * u - V * cd * w
+    # Cross-flow (Hoerner): skin friction -C_D0 |u_p| u_p along x, flat-plate normal
+    # force -C_N90 |w_p| w_p along n.
+    fx_cf = -p.profile_drag_coefficient * au * u
+    fn_cf = -p.normal_force_coefficient_90 * aw * w
     r = np.asarray(rho, dtype=float)
-    f2 = (f_cf + W * (f_att - f_cf)) * ((0.5 * p.panel_area) * (r[..., None, None] if r.ndim else r))
-    force = (f2[..., None, :] @ k.basis)[..., 0, :]
-    # C.p. aft of the a.c.: 0.25 c in cross-flow, 0.5 c in attached reverse flow,
-    # dx = c (0.25 (1 - W) + 0.5 W [u < 0]).
-    dx = p.chord * (0.25 * sep + 0.5 * W[..., 0] * (u < 0.0))
-    return force, (dx * f2[..., 1])[..., None] * p._mdir
+    qs = 0.5 * p.panel_area * (r[..., None] if r.ndim else r)
+    fx = (fx_cf + W * (fx_att - fx_cf)) * qs
+    fn = (fn_cf + W * (fn_att - fn_cf)) * qs
+    force = np.empty(fn.shape + (3,))
+    force[..., 0] = fx + fn * nx
+    force[..., 1] = fn * ny
+    force[..., 2] = fn * nz
+    # Centre of pressure aft of the a.c. by dx = c (0.25 (1 - W) + 0.5 W [u_p < 0]):
+    # mid-chord in cross-flow, three-quarter chord in attached reverse flow. The normal
+    # force there gives the moment dx (x cross n) f_n = dx f_n (0, n_z, -n_y).
+    dx = p.chord * (0.25 * sep + 0.5 * W * (u < 0.0))
+    moment = np.empty(fn.shape + (3,))
+    moment[..., 0] = 0.0
+    moment[..., 1] = dx * fn * nz
+    moment[..., 2] = -dx * fn * ny
+    return force, moment
+
+
+def _induced_drag_factor(p: TailParams) -> float:
+    """``1 / (pi A_e e)`` with the effective aspect ratio ``A_e = k_ep A``."""
+    return 1.0 / (math.pi * p.end_plate_factor * p.aspect_ratio * p.span_efficiency)
 
 
 def tail_loads_about_cv(p: TailParams, v_rel_cv_b: np.ndarray, omega_b: np.ndarray,

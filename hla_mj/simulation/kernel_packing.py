@@ -464,9 +464,10 @@ def pack_block(ship) -> np.ndarray:
     y = ship._payload_p
     B[B_Y_W], B[B_Y_H], B[B_Y_CDA] = y.width, y.height, y.cd_axial
     B[B_Y_X:B_Y_X + 6] = y.x_st
-    B[B_Y_K:B_Y_K + 12] = np.asarray(y.strip_k).ravel()
-    B[B_Y_KX:B_Y_KX + 12] = np.asarray(y.strip_kx).ravel()
-    B[B_Y_TK], B[B_Y_S0] = y.transverse_k, y.transverse_limit
+    k = -0.5 * np.outer([y.cd_side * y.height, y.cd_vertical * y.width], y.w_st)   # per strip and face
+    B[B_Y_K:B_Y_K + 12] = k.ravel()
+    B[B_Y_KX:B_Y_KX + 12] = (k * y.x_st).ravel()
+    B[B_Y_TK], B[B_Y_S0] = 0.5 * y.width * y.height * y.transverse_slope, y.transverse_limit
     B[B_Y_DIAG:B_Y_DIAG + 6] = y.added_mass_diag
     pack_mixer(B, ship.mixer)
     pack_enable(B, ship.enable, ship.payload_aero, ship._sling_attached)
