@@ -341,10 +341,11 @@ def test_rollout_threads_match_sequential_steps():
 #: 2.5 ms a step, so 60 s of 14 examples would take minutes). 6 s cover the one-minus-cosine
 #: gusts whole (from 1 s for 4 s), penetration and Dryden turbulence, the flight control
 #: system's first response and one lateral pendulum period of the slung payload (5.7 s).
-#: The full 60 s comparison is ``python benchmarks/kernel_trajectories.py``: there the
-#: slung and doublet runs differ by up to 3e-4 in side velocity, less than the reference
-#: differs from itself with a 1e-15 side-velocity error injected each step (1.9e-3): the
-#: unstable lateral modes amplify rounding, whichever code rounds.
+#: The full 60 s comparison is ``python benchmarks/kernel_trajectories.py``: every case
+#: within 1e-9 but fig7d (3.7e-9 of 1 ft/s in side velocity, rounding that MuJoCo's
+#: quaternion integration turns sideways and the unstable sway-yaw root grows; the
+#: reference differs more from itself, 8.0e-9, with its forward speed moved one ulp; see
+#: the benchmark's notes).
 TRAJ_SECONDS = 6.0
 TRAJ_RTOL = 1e-9
 

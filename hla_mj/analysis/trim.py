@@ -338,6 +338,8 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
             nfev += 2 * len(x) + 1
             if _converged(r, tol) or not np.all(np.isfinite(r)):
                 break
+    if _converged(r, tol):
+        x, r = _snap_lateral(resid, x, r, n_cmd, n_pay)
     if on_ground:
         set_state(x)
         ship.settle_payload()
@@ -359,6 +361,30 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
         _check_limits(point, limited)
     point.limit_margin = np.minimum(point.controls - limited.lower, limited.upper - point.controls)
     return point
+
+
+def _snap_lateral(resid, x: np.ndarray, r: np.ndarray, n_cmd: int, n_pay: int):
+    """The trim with its lateral unknowns exactly zero, if that is as good a solution.
+
+    A mirror-symmetric vehicle (bqr: the rotors of a side pair turn oppositely) in
+    symmetric flight trims with the sway, roll and yaw commands and the payload's side
+    offset, roll and yaw exactly zero. The solver leaves them at its own rounding (up to
+    1e-15, different for every code that rounds differently): a seed that the unstable
+    sway-yaw root grows 2e4-fold in 60 s at 44 ft/s (slung), so that two force codes
+    equal to 1e-15 drift apart sideways in a longitudinal run. Zeroed when the residual
+    is then no larger (a symmetric problem: the lateral residuals vanish exactly);
+    otherwise (sideslip, a crosswind, an asymmetric vehicle) the solution is kept.
+    """
+    lat = [i for i in (1, 3, 5) if i < n_cmd] + [n_cmd + i for i in (1, 3, 5) if i < n_pay]
+    if not np.any(x[lat]):
+        return x, r
+    xs = x.copy()
+    xs[lat] = 0.0
+    rs = resid(xs)
+    if np.all(np.isfinite(rs)) and np.max(np.abs(rs)) <= np.max(np.abs(r)):
+        return xs, rs
+    resid(x)                       # the ship back in the solver's state
+    return x, r
 
 
 def _converged(r: np.ndarray, tol: float) -> bool:

@@ -135,7 +135,12 @@ class ReferenceCallback:
             T = np.zeros_like(T)       # released: every cable carries exactly nothing
         self.loads.cable_tension = T
         J = d.ten_J.reshape(m.ntendon, m.nv)[ids]
-        qf -= T @ J
+        # Cable by cable, as the kernel sums them. Not T @ J: BLAS's summation order
+        # leaves the mirror pairs' rounding (1e-12 N of 1e5) as a side force in
+        # symmetric flight, which the unstable sway-yaw root grows (to 3e-4 of the side
+        # velocity in 60 s: benchmarks/kernel_trajectories.py).
+        for c in range(len(ids)):
+            qf -= T[c] * J[c]
 
     def _patch_mass_matrix(self, m, d, R: np.ndarray) -> None:
         """Add the hull's apparent mass to ``d.M`` and re-factorize (once per position stage).
