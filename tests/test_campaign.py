@@ -83,21 +83,21 @@ def test_resume_skips_exactly_the_finished_runs(client, tmp_path):
     """--max-runs 2 runs runs 0 and 1; the second call runs only 2..4 and leaves 0 and 1 as
     they were; a third call runs nothing; a changed campaign is refused unless restart."""
     camp = _camp(runs=5)
-    r1 = run_campaign(camp, tmp_path, client=client, max_runs=2)
+    r1 = run_campaign(camp, tmp_path, client=client, max_runs=2, summary=False)
     assert (r1["ran"], r1["skipped"], r1["remaining"]) == (2, 0, 3)
     first = _rows(tmp_path)
     assert list(first["run_id"]) == [0, 1]
-    r2 = run_campaign(camp, tmp_path, client=client)
+    r2 = run_campaign(camp, tmp_path, client=client, summary=False)
     assert (r2["ran"], r2["skipped"], r2["remaining"]) == (3, 2, 0)
     second = _rows(tmp_path)
     assert list(second["run_id"]) == [0, 1, 2, 3, 4]
     pd.testing.assert_frame_equal(second.iloc[:2], first)        # untouched, wall times included
-    r3 = run_campaign(camp, tmp_path, client=client)
+    r3 = run_campaign(camp, tmp_path, client=client, summary=False)
     assert (r3["ran"], r3["skipped"]) == (0, 5)
     changed = _camp(runs=5, seed=5)
     with pytest.raises(ParameterError, match="--restart"):
         run_campaign(changed, tmp_path, client=client)
-    r4 = run_campaign(changed, tmp_path, client=client, restart=True, max_runs=1)
+    r4 = run_campaign(changed, tmp_path, client=client, restart=True, max_runs=1, summary=False)
     assert (r4["ran"], r4["skipped"]) == (1, 0)
     assert list(_rows(tmp_path)["run_id"]) == [0]
 
@@ -179,11 +179,11 @@ def test_same_rows_with_two_worker_processes(client, tmp_path):
     the same metrics, run for run (seeded draws, deterministic simulation)."""
     from distributed import Client, LocalCluster
     camp = _camp(runs=4)
-    run_campaign(camp, tmp_path / "one", client=client)
+    run_campaign(camp, tmp_path / "one", client=client, summary=False)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as lc, \
             Client(lc) as c2:
         c2.wait_for_workers(2)             # both processes up before the runs go out (a loaded machine)
-        run_campaign(camp, tmp_path / "two", client=c2)
+        run_campaign(camp, tmp_path / "two", client=c2, summary=False)
     a, b = _rows(tmp_path / "one"), _rows(tmp_path / "two")
     cols = ["run_id", "gusts.0.peak_ft_s", "gusts.0.direction", "status", "peak_pitch_deg",
             "peak_q_deg_s", "theta_at_1_deg"]
@@ -240,7 +240,7 @@ def test_event_time_metric_reads_the_event_log(client, tmp_path):
          "sweep": {"events.0.at_s": [0.2, 0.5]},
          "outputs": {"release_s": {"kind": "event_time", "event": "release"},
                      "liftoff_s": {"kind": "event_time", "event": "liftoff"}}}
-    run_campaign(campaign_from_dict(t, base_dir=EXPERIMENTS), tmp_path, client=client)
+    run_campaign(campaign_from_dict(t, base_dir=EXPERIMENTS), tmp_path, client=client, summary=False)
     df = _rows(tmp_path)
     assert list(df["status"]) == ["ok", "ok"], list(df["reason"])
     assert df["release_s"].to_numpy() == pytest.approx([0.2, 0.5], abs=0.011)
