@@ -225,7 +225,7 @@ class Airship(ReferenceCallback, SlingAndGround):
     --------
     >>> from hla_mj import Airship
     >>> ship = Airship(config="unloaded")
-    >>> ship.step(100)
+    >>> ship.step(40)              # 1 s (0.025-s steps)
     >>> ship.flight_state()["theta_deg"]  # doctest: +SKIP
     """
 
