@@ -78,3 +78,17 @@ def test_config_narrows_compare_paper(capsys):
     assert main(["modes", "--compare-paper", "--config", "loaded"]) == 0
     lines = [ln.split()[0] for ln in capsys.readouterr().out.splitlines()[1:] if ln[:1] in "abcde"]
     assert lines and set(lines) == {"b"}
+
+
+def test_bench_json_names_each_configuration_and_kernel(capsys):
+    """hla-mj bench --json: one entry per configuration and kernel, each with a positive
+    us/step and the real-time factor that follows from it and the step (timestep / cost:
+    an identity, not a timing; speed itself is measured by benchmarks, never asserted)."""
+    assert main(["bench", "--configs", "unloaded,moored", "--kernel", "native", "--seconds", "0.1",
+                 "--rounds", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"unloaded/native", "moored/native"}
+    for label, r in out.items():
+        dt = 0.025 if label.startswith("unloaded") else 0.01       # the vehicle file's steps
+        assert r["us_per_step"] > 0.0
+        assert r["realtime_factor"] == pytest.approx(dt / (r["us_per_step"] * 1e-6), rel=1e-12)

@@ -1,7 +1,8 @@
 """``hla-mj bench``: the cost of a physics step, per configuration and force kernel.
 
 Each configuration is trimmed at 44 ft/s (``payload-only`` starts from its
-initial state: its hull is fixed) and stepped through the public
+initial state: its hull is fixed; ``moored`` rides at its equilibrium on the mast
+in a 30 ft/s wind, at the vehicle file's ground-contact step) and stepped through the public
 :meth:`~hla_mj.simulation.airship.Airship.step`, the configurations
 interleaved round by round in one process, first with the compiled kernel,
 then with the numpy reference (one kernel at a time: with a reference
@@ -19,13 +20,17 @@ from hla_mj.cli import print_result
 __all__ = ["register_cli", "measure", "prepare"]
 
 
-def prepare(config: str, kernel: str, speed_ft_s: float = 44.0):
-    """A vehicle of ``config`` on the ``kernel``, trimmed at ``speed_ft_s`` (if its hull is free)."""
+def prepare(config: str, kernel: str, speed_ft_s: float = 44.0, moored_wind_ft_s: float = 30.0):
+    """A vehicle of ``config`` on the ``kernel``, trimmed at ``speed_ft_s`` (if its hull is
+    free); ``moored``: at its riding equilibrium on the mast in a ``moored_wind_ft_s`` wind."""
     from hla_mj.analysis.trim import trim
     from hla_mj.core import units
     from hla_mj.simulation.airship import Airship
     ship = Airship(config=config, kernel=kernel)
-    if ship.hull_free:
+    if config == "moored":
+        from hla_mj.analysis.mooring import moored_equilibria
+        moored_equilibria(ship, moored_wind_ft_s * units.FT, modes=False).apply()
+    elif ship.hull_free:
         trim(ship, speed=speed_ft_s * units.FT).apply(ship)
     return ship
 
@@ -93,7 +98,7 @@ def _cmd_bench(args) -> int:
 def register_cli(sub) -> None:
     p = sub.add_parser("bench", help="us per physics step and real-time factor, per configuration "
                                      "and force kernel")
-    p.add_argument("--configs", default="unloaded,loaded,slung,payload-only",
+    p.add_argument("--configs", default="unloaded,loaded,slung,payload-only,moored",
                    help="comma-separated configurations")
     p.add_argument("--kernel", default="both", choices=("native", "reference", "both"),
                    help="force kernel(s) to time: the compiled one, the numpy reference, or both")
