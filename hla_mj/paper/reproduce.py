@@ -28,8 +28,8 @@ instead of 60 s, a tiny video) for smoke tests.
 
 Command line::
 
-    hla-mj reproduce --out report            # about 2.5 min on 2 cores
-    hla-mj reproduce --out /tmp/r --quick    # well under a minute
+    hla-mj reproduce --out report            # about 35 s on 2 cores
+    hla-mj reproduce --out /tmp/r --quick    # about 7 s
 """
 from __future__ import annotations
 
@@ -116,6 +116,39 @@ class _Bar:
         self.bar.close()
 
 
+# ============================================================================ the pool
+#: Thread pools of the libraries the stages use, sized to the pool's share of the cores.
+_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _pool_context(n_jobs: int):
+    """The stage pool's start method: a forkserver that has imported and warmed up
+    (:mod:`hla_mj.paper._preload`) once what every stage uses, so that the workers forked
+    from it start warm (spawned workers pay about 2 s of imports each, on the same cores),
+    with the BLAS and OpenMP threads limited to the worker's share of the cores (two workers
+    on two cores each running two BLAS threads lose a third of their time to each other;
+    llvmpipe, the video's software GL, keeps its threads: the video's stage ends last, alone).
+    ``spawn`` where there is no forkserver. The variables are set for the forkserver only
+    (the caller's own environment is restored) and never over the caller's own values. The
+    forkserver is Python's one per process: it stays for the caller's later runs.
+    """
+    if "forkserver" not in mp.get_all_start_methods():
+        return mp.get_context("spawn")
+    from multiprocessing import forkserver
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["hla_mj.paper._preload"])
+    share = str(max(1, (os.cpu_count() or 1) // n_jobs))
+    added = [k for k in _THREAD_VARS if k not in os.environ]
+    try:
+        for k in added:
+            os.environ[k] = share
+        forkserver.ensure_running()     # started now, with these variables (once per process)
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+    return ctx
+
+
 # ============================================================================ main entry
 def reproduce(out_dir: str | Path, quick: bool = False, show_progress: bool | None = None, *,
               vehicle_path: str | Path | None = None, jobs: int | None = None) -> Path:
@@ -162,7 +195,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, show_progress: bool | No
                 errors[k] = err
             bar.done += 1
     else:
-        with cf.ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as ex:
+        with cf.ProcessPoolExecutor(max_workers=n_jobs, mp_context=_pool_context(n_jobs)) as ex:
             futs = {ex.submit(_run_stage, (k, str(out), vpath, st)): k for k in keys}
             pending = set(futs)
             last = "started"
