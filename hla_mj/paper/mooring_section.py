@@ -49,6 +49,9 @@ def _shift_experiment(duration: float, vpath) -> dict:
              "plots": [{"name": "swing", "channels": ["psi_deg", "beta_deg", "phi_deg", "theta_deg"]}]}
     d["experiment"]["duration_s"] = duration
     d.pop("video", None)
+    # the report shows the swing plot only (mooring_wind_shift.png); the example's other
+    # plots (the mast load against time) are not drawn here
+    d["plots"] = [p for p in d.get("plots", []) if p.get("name") == "swing"]
     if vpath is not None:
         d["vehicle"]["file"] = str(Path(vpath).resolve())
     return d

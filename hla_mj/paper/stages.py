@@ -344,6 +344,9 @@ def _stage_fig8(out: str, vpath, st: dict) -> dict:
         ctl = Path(vpath).resolve().parent / "controller.toml"     # the vehicle's own, if it has one
         if ctl.exists():
             t_closed["controller"]["file"] = str(ctl)
+    # the runs' own plots (plots/fig8.png in each run folder) are not in the report: its
+    # fig8.png is the overlay of both, drawn once below
+    t_open["plots"] = t_closed["plots"] = []
     video_run = "closed_loop"
     t_closed["video"] = dict(st["video"])
     with warnings.catch_warnings(record=True) as caught:
