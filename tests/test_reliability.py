@@ -368,7 +368,9 @@ def test_sigterm_keeps_the_data(tmp_path):
     """SIGTERM left no output at all (all in memory, written at the end); now it stops the
     run like Ctrl-C: data.parquet and a summary describing it (one subprocess)."""
     f = tmp_path / "long.toml"
-    f.write_text('[experiment]\nname = "long"\nduration_s = 600.0\n[trim]\nspeed_ft_s = 44.0\n')
+    # 20000 s: still stepping when the signal comes (600 s at the 0.025 s step ran out in
+    # about 1.5 s, before it, and the run then ended by itself)
+    f.write_text('[experiment]\nname = "long"\nduration_s = 20000.0\n[trim]\nspeed_ft_s = 44.0\n')
     out = tmp_path / "run"
     env = {**os.environ, "MUJOCO_GL": "egl"}
     p = subprocess.Popen([sys.executable, "-m", "hla_mj.cli", "simulate", str(f), "--out", str(out),
