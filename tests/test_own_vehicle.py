@@ -222,3 +222,16 @@ def test_readme_vehicle_show_block_is_what_the_code_prints(tmp_path, capsys, mon
     assert len(lines) >= 5
     for ln in lines:
         assert ln in printed, ln
+
+
+def test_info_of_a_ship_that_cannot_hover_keeps_its_figures(long_vehicle):
+    """The 260-ft hull unloaded displaces more air than it weighs, by more than the rotors'
+    least collective can hold down (no hover trim): info still gives its weight and
+    buoyancy, the hover figures None and a note naming the saturating control, instead of
+    no output at all (a regression check of the failure path)."""
+    from hla_mj.analysis.info import vehicle_info
+    info = vehicle_info(long_vehicle, "unloaded")
+    assert info["buoyancy_lb"] > info["weight_lb"] > 0.0
+    assert info["hover_power_hp"] is None and info["control_effectiveness"] is None
+    assert "rotor_collective" in info["performance_note"]
+    json.dumps(info, allow_nan=False)

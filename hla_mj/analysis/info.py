@@ -31,7 +31,8 @@ def vehicle_info(vehicle: Vehicle | None = None, config: str = "unloaded", *,
         payload ``payload_aero`` (container size and coefficients); with
         ``performance`` (free hull only) ``hover_power_hp`` (total and per
         LPU, from a hover trim) and ``control_effectiveness`` (six commands x
-        six body accelerations at hover and at 44 ft/s); moored: ``mooring`` (the
+        six body accelerations at hover and at 44 ft/s), both None with a
+        ``performance_note`` saying why when a trim is beyond the control limits; moored: ``mooring`` (the
         mast and coupling, instead of the performance figures).
     """
     v = vehicle if vehicle is not None else load_vehicle()
@@ -47,7 +48,15 @@ def vehicle_info(vehicle: Vehicle | None = None, config: str = "unloaded", *,
                               "static_lift_lb": ship.static_lift / units.LBF,
                               "file": str(mo.path) if mo.path else None}
         elif performance and ship.hull_free:
-            out.update(_performance_info(ship))
+            from hla_mj.analysis.trim import TrimError
+            try:
+                out.update(_performance_info(ship))
+            except TrimError as e:
+                # The vehicle's own figures stand; a ship that cannot hover within its
+                # control limits (a light hull lifting more than it weighs) says why.
+                out["hover_power_hp"] = None
+                out["control_effectiveness"] = None
+                out["performance_note"] = f"no trim for the hover and 44 ft/s figures: {e}"
         return out
     finally:
         ship.close()
