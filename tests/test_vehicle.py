@@ -159,3 +159,20 @@ def test_sling_rest_lengths_hold_payload(vehicle):
     e /= np.linalg.norm(e, axis=1)[:, None]
     assert -(sl.static_tension @ e)[2] == pytest.approx(W, rel=1e-9)
     assert (sl.static_tension @ e)[0] == pytest.approx(0.0, abs=1e-6 * W)
+
+
+def test_ground_contact_runs_take_the_ground_step(vehicle):
+    """The vehicle file's two steps (issue 18's study): free flight at [simulation]
+    timestep_s, a run with ground contact (and a moored one) at [ground] timestep_s; a
+    contact time constant under two of those steps is refused naming both fields."""
+    from hla_mj import Airship
+    assert vehicle.timestep == 0.025 and vehicle.toml["ground"]["timestep_s"] == 0.01
+    for kw, dt in (({"config": "slung"}, 0.025), ({"config": "slung", "ground_contact": True}, 0.01),
+                   ({"config": "moored"}, 0.01)):
+        ship = Airship(vehicle, **kw)
+        try:
+            assert ship.model.opt.timestep == dt, kw
+        finally:
+            ship.close()
+    with pytest.raises(ParameterError, match=r"contact_time_constant_s.*ground\.timestep_s = 0\.02 s"):
+        Airship(vehicle.with_overrides({"ground": {"timestep_s": 0.02}}), "slung", ground_contact=True)

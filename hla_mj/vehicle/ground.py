@@ -72,11 +72,16 @@ def ground_params(vehicle) -> GroundParams:
                             timestep=vehicle.timestep)
     t = get_table(vehicle.toml, "ground", "")
     dt = get_float(t, "timestep_s", "ground", lo=1e-4, hi=0.05, default=vehicle.timestep, unit="s")
+    try:
+        tc = get_float(t, "contact_time_constant_s", "ground", lo=2.0 * dt, hi=1.0, unit="s",
+                       default=max(GroundParams.time_constant, 2.0 * dt))
+    except ParameterError as e:
+        raise ParameterError(f"{e} (at least two steps of ground.timestep_s = {dt:g} s: MuJoCo "
+                             f"would otherwise raise it to two steps itself)") from None
     p = GroundParams(
         timestep=dt,
         friction=get_float(t, "friction", "ground", lo=0.0, hi=2.0, default=GroundParams.friction),
-        time_constant=get_float(t, "contact_time_constant_s", "ground", lo=2.0 * dt, hi=1.0,
-                                default=max(GroundParams.time_constant, 2.0 * dt)),
+        time_constant=tc,
         damping_ratio=get_float(t, "contact_damping_ratio", "ground", lo=0.1, hi=10.0,
                                 default=GroundParams.damping_ratio))
     return p
