@@ -107,7 +107,8 @@ Time stepping: the ``ctrl`` inputs are held over each physics step (as
 MuJoCo does) at their value at mid-step; the disturbances are part of the
 wind field and are evaluated at every force evaluation (each RK4 stage). A controller (by default the
 flight control system, :class:`hla_mj.control.fcs.FlightControlSystem`) plugs in through
-:class:`Controller`.
+:class:`Controller`. The input signals are :mod:`hla_mj.experiments.signals`, the
+controller hook :mod:`hla_mj.experiments.controller_hook`; both are re-exported here.
 """
 from __future__ import annotations
 
@@ -116,7 +117,7 @@ import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Protocol, runtime_checkable
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
@@ -129,7 +130,6 @@ from hla_mj.core.validation import (
     ParameterError,
     check_keys,
     check_range,
-    did_you_mean,
     get_bool,
     get_float,
     get_int,
@@ -137,183 +137,15 @@ from hla_mj.core.validation import (
     get_vec,
     read_toml,
 )
-from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
+from hla_mj.experiments.controller_hook import Controller, _controller_from_table
+from hla_mj.experiments.signals import SIGNAL_TYPES, Signal, _is_gust_channel, resolve_channel
 from hla_mj.vehicle.definition import CONFIGURATIONS
-from hla_mj.vehicle.mjcf import CTRL_NAMES
 
 __all__ = ["Experiment", "Signal", "Controller", "load_experiment", "experiment_from_dict", "resolve_channel", "SIGNAL_TYPES"]
 
-SIGNAL_TYPES = ("step", "pulse", "ramp", "doublet", "sine", "one_minus_cosine")
 #: ``[[gusts]]`` types: a one-minus-cosine gust, or a wind shift (the steady wind's
 #: direction turned by ``angle_deg`` over ``duration_s``: hla_mj.atmosphere.wind_shift).
 GUST_TYPES = ("one_minus_cosine", "wind_shift")
-
-
-# ---------------------------------------------------------------------------- controller hook
-@runtime_checkable
-class Controller(Protocol):
-    """What a flight control system provides to be run by :func:`run_experiment`.
-
-    Attributes
-    ----------
-    sample_time : float
-        Its update interval, s (a multiple of the physics step is best;
-        it is called on the first step at or after each sample instant).
-
-    Methods
-    -------
-    reset(ship, point)
-        Called once at the trim (``point``: the :class:`~hla_mj.analysis.trim.OperatingPoint`);
-        initialise integrators from the trim commands.
-    step(ship, t, pilot)
-        Called at each sample instant ``t`` (s) with ``pilot`` (6,), the
-        scheduled command inputs of the experiment (rad, surge sway heave
-        roll pitch yaw, deltas from trim: references or feed-forward); must
-        write the six commands with ``ship.set_commands``, held until the
-        next sample.
-    channels() (optional)
-        ``{name_with_unit: callable() -> float}``: internals to record.
-    """
-    sample_time: float
-
-    def reset(self, ship, point) -> None: ...
-
-    def step(self, ship, t: float, pilot: np.ndarray) -> None: ...
-
-
-def _controller_from_table(table: Mapping, provided=None, path: str = "controller",
-                           base_dir: Path | None = None):
-    """The controller an experiment file asks for (``None`` when off).
-
-    ``provided`` is a :class:`Controller` given from Python, used when the
-    file enables the controller. Otherwise the flight control system of
-    issue 7 (:class:`hla_mj.control.fcs.FlightControlSystem`) with the controller
-    file ``file`` (relative to ``base_dir``) or, without one, the built-in
-    vehicle's; with ``loops`` only those loops closed.
-    """
-    if not get_bool(table, "enabled", path, default=False):
-        return None
-    loops = table.get("loops")
-    if loops is not None:
-        if not isinstance(loops, list) or not loops or not all(isinstance(x, str) for x in loops):
-            raise ParameterError(f"{path}.loops: expected a list of loop names (of {list(COMMANDS)})")
-        for x in loops:
-            if x not in COMMANDS:
-                raise ParameterError(f"{path}.loops: {x!r} is not a loop{did_you_mean(x, list(COMMANDS))} "
-                                     f"(one of {list(COMMANDS)})")
-    if provided is not None:
-        return provided                 # a Python controller is used as given (loops too)
-    from hla_mj.control.fcs import FlightControlSystem
-    hold = get_bool(table, "position_hold", path, default=None) if "position_hold" in table else None
-    ff = get_bool(table, "load_feedforward", path, default=False)
-    f = get_str(table, "file", path, default="")
-    p = None
-    if f:
-        p = Path(base_dir or ".") / f
-        if not p.is_file():
-            raise ParameterError(f"{path}.file: controller file {p} not found")
-    if loops is None:
-        return FlightControlSystem(p, position_hold=hold, load_feedforward=ff)
-    from hla_mj.control.controller_file import load_controller
-    params = load_controller(p)
-    # the loops named closed (those of them the controller file enables); the others held
-    # at their trim command, as the flight control system holds a disabled loop
-    enabled = np.asarray(params.enabled, dtype=bool) & np.array([c in loops for c in COMMANDS])
-    return FlightControlSystem(params.with_changes(enabled=enabled), position_hold=hold, load_feedforward=ff)
-
-
-# ---------------------------------------------------------------------------- input signals
-def resolve_channel(name: str, path: str = "channel") -> int:
-    """Index in ``data.ctrl`` of a channel name.
-
-    Accepts the full names of :data:`hla_mj.vehicle.mjcf.CTRL_NAMES`, a command
-    (``"surge"`` = ``"cmd_surge"``) or a control (``"lpu1_rotor_collective"``
-    = ``"ctl_lpu1_rotor_collective"``).
-    """
-    if not isinstance(name, str):
-        raise ParameterError(f"{path}: expected a channel name, got {name!r}")
-    for cand in (name, f"cmd_{name}", f"ctl_{name}"):
-        if cand in CTRL_NAMES:
-            return CTRL_NAMES.index(cand)
-    raise ParameterError(f"{path}: {name!r} is not a ctrl channel; one of {list(COMMANDS)}, "
-                         f"{list(CONTROL_NAMES)} or {[c for c in CTRL_NAMES if c.startswith('gust')]}")
-
-
-def _is_gust_channel(i: int) -> bool:
-    return CTRL_NAMES[i].startswith("gust_")
-
-
-@dataclass
-class Signal:
-    """A time signal added to one ``ctrl`` channel's trim value (SI).
-
-    Parameters
-    ----------
-    type : {"step", "pulse", "ramp", "doublet", "sine", "one_minus_cosine"}
-        ``step``: ``amplitude`` from ``start`` on. ``pulse``: ``amplitude``
-        for ``duration``. ``ramp``: linear from 0 to ``amplitude`` over
-        ``duration``, then held. ``doublet``: ``+amplitude`` for ``width``,
-        ``-amplitude`` for ``width``. ``sine``: ``amplitude sin(2 pi
-        frequency (t - start))`` for ``duration``. ``one_minus_cosine``:
-        ``amplitude/2 (1 - cos(2 pi (t - start)/duration))`` for ``duration``.
-    channel : str
-        See :func:`resolve_channel`.
-    amplitude : float
-        rad for commands and controls, m/s for the gust channels.
-    start, duration, width : float
-        s.
-    frequency : float
-        Hz (sine).
-    """
-    type: str
-    channel: str
-    amplitude: float
-    start: float = 0.0
-    duration: float = math.inf
-    width: float = 1.0
-    frequency: float = 0.1
-
-    def __post_init__(self):
-        if self.type not in SIGNAL_TYPES:
-            raise ParameterError(f"type: {self.type!r} is not one of {list(SIGNAL_TYPES)}")
-        self.index = resolve_channel(self.channel)
-        if self.type in ("pulse", "ramp", "one_minus_cosine") and not math.isfinite(self.duration):
-            raise ParameterError(f"duration: a {self.type} needs a finite duration")
-        if self.type in ("pulse", "ramp", "one_minus_cosine", "sine") and not self.duration > 0:
-            raise ParameterError(f"duration: must be > 0 s, got {self.duration!r}")
-        if self.type == "doublet" and not self.width > 0:
-            raise ParameterError(f"width: must be > 0 s, got {self.width!r}")
-
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (array, s)."""
-        t = np.asarray(t, dtype=float)
-        s = t - self.start
-        A = self.amplitude
-        on = s >= 0.0
-        if self.type == "step":
-            return np.where(on, A, 0.0)
-        if self.type == "pulse":
-            return np.where(on & (s < self.duration), A, 0.0)
-        if self.type == "ramp":
-            return A * np.clip(s / self.duration, 0.0, 1.0)
-        if self.type == "doublet":
-            return np.where(on & (s < self.width), A, np.where((s >= self.width) & (s < 2 * self.width), -A, 0.0))
-        if self.type == "sine":
-            return np.where(on & (s < self.duration), A * np.sin(2 * np.pi * self.frequency * s), 0.0)
-        x = s / self.duration
-        return np.where((x >= 0) & (x <= 1), 0.5 * A * (1 - np.cos(2 * np.pi * x)), 0.0)
-
-    def describe(self) -> dict:
-        gust = _is_gust_channel(self.index)
-        d = {"type": self.type, "channel": CTRL_NAMES[self.index], "start_s": self.start}
-        d["amplitude_ft_s" if gust else "amplitude_deg"] = self.amplitude / (units.FT if gust else units.DEG)
-        if math.isfinite(self.duration):
-            d["duration_s"] = self.duration
-        if self.type == "doublet":
-            d["width_s"] = self.width
-        if self.type == "sine":
-            d["frequency_hz"] = self.frequency
-        return d
 
 
 # ---------------------------------------------------------------------------- the experiment
