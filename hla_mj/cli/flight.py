@@ -144,7 +144,7 @@ def _cmd_trim(args) -> int:
               climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
               wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
               phi=math.radians(args.roll_deg))
-    print_result({**op.summary(), "payload_aero": ship.payload_aero}, args.json)
+    print_result({**op.summary(), "payload_aero": ship.payload_aero, "kernel": ship.kernel}, args.json)
     return 0
 
 
