@@ -11,7 +11,17 @@ ground) turn contact on with :func:`enable_ground_contact`:
 * the container does not collide with the vehicle (the sling keeps them
   apart; a contact between them is not a load path the model represents);
 * contact parameters (friction, MuJoCo's ``solref`` time constant and damping
-  ratio) come from the vehicle file's ``[ground]`` table, each with its source.
+  ratio, and the depth over which the contact's impedance builds up, MuJoCo's
+  ``solimp``) come from the vehicle file's ``[ground]`` table, each with its source.
+
+The transition depth (``contact_transition_ft``) makes the contact force a
+smooth function of the penetration: MuJoCo's impedance rises from zero at first
+touch to its full 0.95 over that depth (``solimp = (0, 0.95, depth, 0.5, 2)``;
+MuJoCo's documentation, *Modeling, Impedance*: completely smooth dynamics need
+``solimp[0] = 0``). MuJoCo's
+default (0.9 at first touch, over 1 mm) switches nearly the whole force on as a
+corner touches, inside an RK4 step: a rocking container's corner contacts then
+do not converge with the step. Without the field, MuJoCo's default is kept.
 
 The container has no apparent mass in hla_mj (its added mass is negligible,
 about 1 % of its 40,000 lb), and its free joint does not share a degree of
@@ -26,6 +36,7 @@ from dataclasses import dataclass
 
 import mujoco
 
+from hla_mj.core import units
 from hla_mj.core.validation import ParameterError, get_float, get_table
 
 __all__ = ["GroundParams", "ground_params", "enable_ground_contact", "GROUND_GEOM", "VEHICLE_CONTACT_GEOMS"]
@@ -57,11 +68,23 @@ class GroundParams:
         default: the vehicle's ``[simulation]`` step). A contact is stiffer and
         faster than any flight mode, so a vehicle may resolve it with a finer
         step than free flight needs.
+    transition : float or None
+        m (``contact_transition_ft``): the depth over which the contact's
+        impedance rises from zero at first touch to 0.95 (:attr:`solimp`);
+        None keeps MuJoCo's default solimp.
     """
     friction: float = 0.5
     time_constant: float = 0.02
     damping_ratio: float = 1.0
     timestep: float | None = None
+    transition: float | None = None
+
+    @property
+    def solimp(self) -> list[float] | None:
+        """MuJoCo ``solimp`` of the contact (None: MuJoCo's default)."""
+        if self.transition is None:
+            return None
+        return [0.0, 0.95, self.transition, 0.5, 2.0]
 
 
 def ground_params(vehicle) -> GroundParams:
@@ -83,7 +106,9 @@ def ground_params(vehicle) -> GroundParams:
         friction=get_float(t, "friction", "ground", lo=0.0, hi=2.0, default=GroundParams.friction),
         time_constant=tc,
         damping_ratio=get_float(t, "contact_damping_ratio", "ground", lo=0.1, hi=10.0,
-                                default=GroundParams.damping_ratio))
+                                default=GroundParams.damping_ratio),
+        transition=(None if t.get("contact_transition_ft") is None else
+                    get_float(t, "contact_transition_ft", "ground", lo=0.001, hi=1.0, unit="ft") * units.FT))
     return p
 
 
@@ -107,19 +132,26 @@ def enable_ground_contact(spec: mujoco.MjSpec, vehicle) -> None:
                              "in scene.xml)")
     spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     solref = [p.time_constant, p.damping_ratio]
+    solimp = p.solimp
     ground.contype = 0
     ground.conaffinity = _VEHICLE_BIT | _CONTAINER_BIT
     ground.friction = [p.friction, 0.005, 0.0001]
     ground.solref = solref
+    if solimp is not None:
+        ground.solimp = solimp
     for name in VEHICLE_CONTACT_GEOMS:
         g = spec.geom(name)
         if g is not None:
             g.contype, g.conaffinity = _VEHICLE_BIT, 0
             g.solref = solref
+            if solimp is not None:
+                g.solimp = solimp
     box = spec.geom("container")
     if box is not None:
         box.contype, box.conaffinity = _CONTAINER_BIT, 0
         box.friction = [p.friction, 0.005, 0.0001]
         box.solref = solref
-        # Contact pairs combine by the larger solref/min friction rules of MuJoCo (geom
+        if solimp is not None:
+            box.solimp = solimp
+        # Contact pairs combine solref, solimp and friction by MuJoCo's mixing rules (geom
         # priorities equal): both geoms carry the same values, so the pair uses them.
