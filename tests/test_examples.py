@@ -16,6 +16,9 @@ import pytest
 import hla_mj
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+# One worker runs this file (pytest-xdist --dist loadgroup): its module fixture starts every
+# example script as a subprocess, once.
+pytestmark = pytest.mark.xdist_group("examples")
 RUNS = {
     "fig2_aerodynamics.py": (["out.png"], ["out.png"]),
     "rotor_vs_airspeed.py": (["rotor.png"], ["rotor.png"]),
