@@ -141,16 +141,16 @@ def _inside_py(qpos, qvel, tension, dofs, qadrs, bounds, s_pitch, c_roll, t_max)
 
 
 _NO_TENSION = np.zeros(0)
-_COMPILED: list = []
 
 
 def _inside_kernel(*args) -> bool:
-    """:func:`_inside_py` compiled by numba (cached per machine), compiled at the first
-    step: a process that never steps (``hla-mj trim``, ``info``) does not import numba."""
-    if not _COMPILED:
-        from numba import njit
-        _COMPILED.append(njit(cache=True)(_inside_py))
-    return _COMPILED[0](*args)
+    """:func:`_inside_py` compiled by numba (cached per machine) at the first step, which
+    then takes this name's place: a process that never steps (``hla-mj trim``, ``info``)
+    does not import numba, and a stepping one calls the compiled test directly."""
+    global _inside_kernel
+    from numba import njit
+    _inside_kernel = njit(cache=True)(_inside_py)
+    return _inside_kernel(*args)
 
 
 def _inside(ship, limits: FlightLimits) -> bool:
