@@ -89,11 +89,7 @@ class GroundParams:
 
 def ground_params(vehicle) -> GroundParams:
     """The vehicle file's ``[ground]`` table (defaults where it has none)."""
-    raw = vehicle.toml.get("ground")
-    if raw is None:
-        return GroundParams(time_constant=max(GroundParams.time_constant, 2.0 * vehicle.timestep),
-                            timestep=vehicle.timestep)
-    t = get_table(vehicle.toml, "ground", "")
+    t = get_table(vehicle.toml, "ground", "") if "ground" in vehicle.toml else {}
     dt = get_float(t, "timestep_s", "ground", lo=1e-4, hi=0.05, default=vehicle.timestep, unit="s")
     try:
         tc = get_float(t, "contact_time_constant_s", "ground", lo=2.0 * dt, hi=1.0, unit="s",
@@ -113,7 +109,8 @@ def ground_params(vehicle) -> GroundParams:
 
 
 def enable_ground_contact(spec: mujoco.MjSpec, vehicle) -> None:
-    """Turn on contact between the ground plane and the container and vehicle.
+    """Turn on contact between the ground plane and the container and vehicle, at the
+    ground-contact step (``[ground] timestep_s``).
 
     Parameters
     ----------
@@ -131,6 +128,7 @@ def enable_ground_contact(spec: mujoco.MjSpec, vehicle) -> None:
         raise ParameterError(f"ground contact needs the scene's ground plane (a geom named {GROUND_GEOM!r} "
                              "in scene.xml)")
     spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    spec.option.timestep = p.timestep       # [ground] timestep_s: the step while contact is on
     solref = [p.time_constant, p.damping_ratio]
     solimp = p.solimp
     ground.contype = 0

@@ -179,9 +179,8 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     if ground_contact:
         if not scene:
             raise ParameterError("ground_contact needs the scene (its ground plane)")
-        from hla_mj.vehicle.ground import enable_ground_contact, ground_params
-        enable_ground_contact(spec, vehicle)
-        opt.timestep = ground_params(vehicle).timestep     # [ground] timestep_s: contact's own step
+        from hla_mj.vehicle.ground import enable_ground_contact
+        enable_ground_contact(spec, vehicle)      # with its own step, [ground] timestep_s
     _add_ctrl_channels(spec)
     return spec
 
