@@ -91,7 +91,7 @@ from typing import Mapping
 import mujoco
 import numpy as np
 
-from hla_mj.control.controller_file import CHANNELS, MEASUREMENTS, REFERENCES, FCSParams, _interp_rows, load_controller
+from hla_mj.control.controller_file import CHANNELS, MEASUREMENTS, REFERENCES, FCSParams, load_controller
 from hla_mj.core import units
 from hla_mj.core.validation import ParameterError
 
@@ -99,30 +99,7 @@ __all__ = ["FlightControlSystem", "controller_matrices"]
 
 
 _FLIP = np.array([1.0, -1.0, -1.0])
-_SS = np.outer(_FLIP, _FLIP)            # S R S elementwise
 _VEL_SIGN = np.array([1.0, 1.0, -1.0])  # heave: positive command = upward (-w)
-_ATT = slice(3, 6)
-_VEL = slice(0, 3)
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 
 
 # ----------------------------------------------------------------------------- sensors
@@ -142,28 +119,203 @@ class _Geometry:
         pv = s["velocity"].position_b
         self.r_vel = (ship.cg_flu * _FLIP) if pv is None else np.asarray(pv, dtype=float)  # FRD
         self.R_buf = np.zeros(9)
+        #: everything above as one array (the compiled sensors read it; slots _G_*)
+        self.packed = np.concatenate([[self.qa, self.a], np.asarray(self.R_att, float).ravel(),
+                                      np.asarray(self.R_rate_T, float).ravel(),
+                                      np.asarray(self.R_vel_T, float).ravel(), self.r_vel])
 
 
 def _measure(g: _Geometry, qpos: np.ndarray, qvel: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Sensor values (12,) in :data:`MEASUREMENTS` order, SI."""
-    qa, a = g.qa, g.a
-    mujoco.mju_quat2Mat(g.R_buf, qpos[qa + 3:qa + 7])
-    R = g.R_buf.reshape(3, 3) * _SS                 # body FRD -> NED
-    w = qvel[a + 3:a + 6] * _FLIP                   # body rates FRD
-    vo = (qvel[a:a + 3] * _FLIP) @ R                # origin velocity, body FRD
-    r = g.r_vel
-    vp = vo + np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
-    Rs = R @ g.R_att                                # attitude-sensor axes -> NED
+    """Sensor values (12,) in :data:`MEASUREMENTS` order, SI (the compiled :func:`_measure_py`)."""
+    _compiled()[0](g.packed, qpos, qvel, out, g.R_buf)
+    return out
+
+
+#: Slots of a :class:`_Geometry`'s packed array (the compiled update reads it).
+_G_QA, _G_A, _G_R_ATT, _G_R_RATE_T, _G_R_VEL_T, _G_R_VEL, _G_SIZE = 0, 1, 2, 11, 20, 29, 32
+#: Slots of the internals' flat array (the views of ``FlightControlSystem.internals``).
+_I = {"error": (0, 6), "proportional": (6, 6), "integrator": (12, 6), "output": (18, 6),
+      "command": (24, 6), "hold": (30, 6), "output_saturated": (36, 6), "integrator_limited": (42, 6),
+      "velocity_command": (48, 3), "measurement": (51, 12), "airspeed": (63, 1), "time": (64, 1),
+      "load_feedforward": (65, 1)}
+_I_SIZE = 66
+#: Slots of the settings array: position hold (0/1), integration interval (s), number of
+#: reference steps applied so far.
+_C_HOLD, _C_DT, _C_STEP = 0, 1, 2
+
+
+def _quat2mat_py(q, R):        # pragma: no cover (compiled)
+    """MuJoCo's ``mju_quat2Mat`` (row-major), term by term."""
+    q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
+    if q0 == 1.0 and q1 == 0.0 and q2 == 0.0 and q3 == 0.0:
+        for k in range(9):
+            R[k] = 0.0
+        R[0] = R[4] = R[8] = 1.0
+        return
+    q00, q01, q02, q03 = q0 * q0, q0 * q1, q0 * q2, q0 * q3
+    q11, q12, q13 = q1 * q1, q1 * q2, q1 * q3
+    q22, q23, q33 = q2 * q2, q2 * q3, q3 * q3
+    R[0] = q00 + q11 - q22 - q33
+    R[4] = q00 - q11 + q22 - q33
+    R[8] = q00 - q11 - q22 + q33
+    R[1] = 2.0 * (q12 - q03)
+    R[2] = 2.0 * (q13 + q02)
+    R[3] = 2.0 * (q12 + q03)
+    R[5] = 2.0 * (q23 - q01)
+    R[6] = 2.0 * (q13 - q02)
+    R[7] = 2.0 * (q23 + q01)
+
+
+def _measure_py(G, qpos, qvel, out, Rb):        # pragma: no cover (compiled)
+    """The three sensors of one state (see the module notes) into ``out`` (12,)."""
+    qa, a = int(G[_G_QA]), int(G[_G_A])
+    _quat2mat_c(qpos[qa + 3:qa + 7], Rb)
+    # R: body FRD -> NED (S R_mj S elementwise)
+    R = np.empty((3, 3))
+    for i in range(3):
+        fi = 1.0 if i == 0 else -1.0
+        for j in range(3):
+            fj = 1.0 if j == 0 else -1.0
+            R[i, j] = Rb[3 * i + j] * fi * fj
+    w0, w1, w2 = qvel[a + 3], -qvel[a + 4], -qvel[a + 5]
+    u0, u1, u2 = qvel[a], -qvel[a + 1], -qvel[a + 2]
+    vo = np.empty(3)
+    for j in range(3):
+        vo[j] = u0 * R[0, j] + u1 * R[1, j] + u2 * R[2, j]
+    r0, r1, r2 = G[_G_R_VEL], G[_G_R_VEL + 1], G[_G_R_VEL + 2]
+    vp = np.empty(3)
+    vp[0] = vo[0] + (w1 * r2 - w2 * r1)
+    vp[1] = vo[1] + (w2 * r0 - w0 * r2)
+    vp[2] = vo[2] + (w0 * r1 - w1 * r0)
+    Rs = np.empty((3, 3))                           # attitude-sensor axes -> NED
+    for i in range(3):
+        for j in range(3):
+            Rs[i, j] = R[i, 0] * G[_G_R_ATT + j] + R[i, 1] * G[_G_R_ATT + 3 + j] + R[i, 2] * G[_G_R_ATT + 6 + j]
     out[0] = math.atan2(Rs[2, 1], Rs[2, 2])
     out[1] = -math.asin(max(-1.0, min(1.0, Rs[2, 0])))
     out[2] = math.atan2(Rs[1, 0], Rs[0, 0])
-    out[3:6] = g.R_rate_T @ w
-    out[6:9] = g.R_vel_T @ vp
-    x = qpos[qa:qa + 3] * _FLIP + R @ r             # NED position of the sensor point
-    out[9] = x[0]
-    out[10] = x[1]
-    out[11] = -x[2]
+    w = (w0, w1, w2)
+    for i in range(3):
+        out[3 + i] = (G[_G_R_RATE_T + 3 * i] * w[0] + G[_G_R_RATE_T + 3 * i + 1] * w[1]
+                      + G[_G_R_RATE_T + 3 * i + 2] * w[2])
+        out[6 + i] = (G[_G_R_VEL_T + 3 * i] * vp[0] + G[_G_R_VEL_T + 3 * i + 1] * vp[1]
+                      + G[_G_R_VEL_T + 3 * i + 2] * vp[2])
+    x0 = qpos[qa] + (R[0, 0] * r0 + R[0, 1] * r1 + R[0, 2] * r2)     # NED position of the sensor point
+    x1 = -qpos[qa + 1] + (R[1, 0] * r0 + R[1, 1] * r1 + R[1, 2] * r2)
+    x2 = -qpos[qa + 2] + (R[2, 0] * r0 + R[2, 1] * r1 + R[2, 2] * r2)
+    out[9] = x0
+    out[10] = x1
+    out[11] = -x2
     return out
+
+
+def _sign(x):        # pragma: no cover (compiled)
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+def _update_py(t, qpos, qvel, va, G, bp, table, en, C, ref, ref0, st_t, st_idx, st_val, st_rel,
+               I, y0, pilot, Rb):        # pragma: no cover (compiled)
+    """One update of the six loops at time ``t`` (s), airspeed ``va`` (m/s): the paper's
+    Fig. 3 pattern (see the module notes), into the internals ``I``.
+
+    ``G`` the sensor geometry, ``bp``/``table`` the schedule (airspeeds, packed rows),
+    ``en`` the loops closed (1/0), ``C`` the settings (:data:`_C_HOLD` ...), ``ref``/``ref0``
+    the references now and at trim, ``st_*`` the scheduled reference steps (time order),
+    ``y0`` the trim commands, ``pilot`` the feed-forward, ``Rb`` scratch (9).
+    """
+    i = int(C[_C_STEP])
+    while i < st_t.size and st_t[i] <= t + 1e-9:
+        j = st_idx[i]
+        ref[j] = st_val[i] + (ref0[j] if st_rel[i] != 0.0 else 0.0)
+        i += 1
+    C[_C_STEP] = i
+    m = I[51:63]
+    _measure_c(G, qpos, qvel, m, Rb)
+    I[63] = va
+    # the schedule row at the airspeed (controller_file._interp_rows)
+    n = bp.size
+    nc = table.shape[1]
+    row = np.empty(nc)
+    if n == 1 or va <= bp[0]:
+        row[:] = table[0]
+    elif va >= bp[n - 1]:
+        row[:] = table[n - 1]
+    else:
+        k = np.searchsorted(bp, va) - 1
+        f = (va - bp[k]) / (bp[k + 1] - bp[k])
+        for c in range(nc):
+            row[c] = table[k, c] * (1.0 - f) + table[k + 1, c] * f
+    vc = I[48:51]
+    for c in range(3):
+        vc[c] = ref[c]
+    if C[_C_HOLD] != 0.0:
+        dn, de, dh = ref[6] - m[9], ref[7] - m[10], ref[8] - m[11]
+        co, si = math.cos(m[2]), math.sin(m[2])
+        pe = (co * dn + si * de, co * de - si * dn, -dh)
+        for c in range(3):
+            vlim = row[48 + c]
+            vc[c] += min(max(row[18 + c] * pe[c], -vlim), vlim)
+    e = I[0:6]
+    e[0] = vc[0] - m[6]
+    e[1] = vc[1] - m[7]
+    e[2] = -(vc[2] - m[8])          # heave: positive command = upward (-w)
+    for c in range(3):
+        e[3 + c] = ref[3 + c] - m[c]
+    e[5] = (e[5] + math.pi) % (2.0 * math.pi) - math.pi
+    dt_i = C[_C_DT]
+    for c in range(6):
+        P = row[c] * e[c]
+        if c >= 3:
+            P -= row[6 + c] * m[c]
+        I[6 + c] = P
+        Iv = I[12 + c]
+        raw = P + Iv
+        y = min(max(raw, row[24 + c]), row[30 + c])
+        sat = _sign_c(raw - y)
+        I[36 + c] = sat
+        # the paper's rule: on a limit the integrator input is removed until it changes sign
+        inp = row[12 + c] * e[c] * en[c]
+        hold = sat if sat != 0.0 else I[30 + c]
+        if _sign_c(inp) == -hold:
+            hold = 0.0
+        if hold == 0.0:
+            Iv += inp * dt_i
+        Ic = min(max(Iv, row[36 + c]), row[42 + c])
+        lim = _sign_c(Iv - Ic)
+        I[42 + c] = lim
+        if lim != 0.0:
+            hold = lim
+        I[30 + c] = hold
+        I[12 + c] = Ic
+        I[18 + c] = y if en[c] != 0.0 else y0[c]
+    for c in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += row[54 + 6 * c + j] * (I[18 + j] - y0[j])
+        I[24 + c] = I[18 + c] + acc + pilot[c]
+    I[64] = t
+
+
+_COMPILED: list = []
+#: The compiled functions the compiled code calls by these names (bound by :func:`_compiled`).
+_quat2mat_c = _sign_c = _measure_c = None
+
+
+def _compiled():
+    """(measure, update) compiled by numba (cached per machine) at the first use: the one
+    implementation of the sensors and the loops, called from Python by
+    :class:`FlightControlSystem` and from the compiled run loop
+    (:mod:`hla_mj.experiments.run_loop`) alike. A process that never flies the FCS does
+    not import numba."""
+    if not _COMPILED:
+        from numba import njit
+        g = globals()
+        jit = njit(cache=True, error_model="numpy")
+        g["_quat2mat_c"] = jit(_quat2mat_py)
+        g["_sign_c"] = jit(_sign)
+        g["_measure_c"] = jit(_measure_py)
+        _COMPILED[:] = [g["_measure_c"], jit(_update_py)]
+    return _COMPILED
 
 
 # ----------------------------------------------------------------------------- the controller
@@ -239,13 +391,13 @@ class FlightControlSystem:
         self.reference = np.zeros(9)
         self._ref0 = np.zeros(9)
         self._steps: list[tuple[float, np.ndarray, np.ndarray, bool]] = []
-        self._i_step = 0
-        z6 = lambda: np.zeros(6)  # noqa: E731
-        self.internals: dict[str, np.ndarray] = {
-            "error": z6(), "proportional": z6(), "integrator": z6(), "output": z6(),
-            "command": z6(), "hold": z6(), "output_saturated": z6(), "integrator_limited": z6(),
-            "velocity_command": np.zeros(3), "measurement": np.zeros(12), "reference": self.reference,
-            "airspeed": np.zeros(1), "time": np.zeros(1)}
+        #: the internals as one array (the compiled update writes it); ``internals`` are views
+        self._state = np.zeros(_I_SIZE)
+        self.internals: dict[str, np.ndarray] = {k: self._state[a:a + n] for k, (a, n) in _I.items()}
+        self.internals["reference"] = self.reference
+        #: position hold, integration interval, reference steps applied (slots _C_*)
+        self._settings = np.zeros(3)
+        self._steps_packed = (np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
         self._y0 = np.zeros(6)
         self._t_next = -math.inf
         self._dt = 0.0
@@ -254,7 +406,6 @@ class FlightControlSystem:
         self.load_feedforward = bool(load_feedforward)
         self._hook0 = 0.0
         self._dF_dheave = 0.0
-        self.internals["load_feedforward"] = np.zeros(1)
         if ship is not None:
             self.bind(ship)
 
@@ -264,6 +415,8 @@ class FlightControlSystem:
         self.ship = ship
         self._geo = _Geometry(ship, self.params)
         self._dt = float(ship.model.opt.timestep)
+        self._settings[_C_HOLD] = float(bool(self.params.position_hold))
+        self._settings[_C_DT] = max(self.sample_time, self._dt)   # a step longer than the sample
 
     def measure(self, ship=None, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None
                 ) -> np.ndarray:
@@ -314,7 +467,7 @@ class FlightControlSystem:
         m = I["measurement"]
         self._ref0[:] = np.concatenate([m[6:9], m[0:3], m[9:12]])
         self.reference[:] = self._ref0
-        self._i_step = 0
+        self._settings[_C_STEP] = 0.0
         I["airspeed"][0] = self._airspeed()
         I["load_feedforward"][0] = 0.0
         if self.load_feedforward:
@@ -365,11 +518,20 @@ class FlightControlSystem:
         idx, val = self._ref_index(values)
         self._steps.append((float(t), idx, val, bool(relative)))
         self._steps.sort(key=lambda s: s[0])
+        self._pack_steps()
 
     def clear_reference_steps(self) -> None:
         """Forget the scheduled reference steps."""
         self._steps.clear()
-        self._i_step = 0
+        self._settings[_C_STEP] = 0.0
+        self._pack_steps()
+
+    def _pack_steps(self) -> None:
+        """The scheduled steps as arrays, one entry a variable (time order kept)."""
+        ent = [(t, int(i), float(v), float(rel)) for t, idx, val, rel in self._steps for i, v in zip(idx, val)]
+        self._steps_packed = (np.array([e[0] for e in ent], dtype=float),
+                              np.array([e[1] for e in ent], dtype=np.int64),
+                              np.array([e[2] for e in ent], dtype=float), np.array([e[3] for e in ent], dtype=float))
 
     # ------------------------------------------------------------------ the loop
     def step(self, ship=None, t: float | None = None, pilot: np.ndarray | None = None) -> None:
@@ -411,59 +573,27 @@ class FlightControlSystem:
         d.ctrl[0:6] = self.internals["command"]
 
     def _update(self, t: float) -> None:
+        """The compiled update (:func:`_update_py`), then the hook-load feed-forward."""
         I = self.internals
         d = self.ship.data
-        while self._i_step < len(self._steps) and self._steps[self._i_step][0] <= t + 1e-9:
-            _, idx, val, rel = self._steps[self._i_step]
-            self.reference[idx] = val + (self._ref0[idx] if rel else 0.0)
-            self._i_step += 1
-        m = _measure(self._geo, d.qpos, d.qvel, I["measurement"])
-        va = self._airspeed()
-        I["airspeed"][0] = va
-        row = _interp_rows(self._bp, self._table, va)
-        kp, kd, ki, kx = row[0:6], row[6:12], row[12:18], row[18:24]
-        out_lo, out_hi, int_lo, int_hi = row[24:30], row[30:36], row[36:42], row[42:48]
-        vlim = row[48:51]
-        X = row[54:].reshape(6, 6)
-        ref = self.reference
-        vc = I["velocity_command"]
-        vc[:] = ref[0:3]
-        if self.params.position_hold:
-            dn, de, dh = ref[6] - m[9], ref[7] - m[10], ref[8] - m[11]
-            c, s = math.cos(m[2]), math.sin(m[2])
-            vc += np.minimum(np.maximum(kx[0:3] * np.array([c * dn + s * de, c * de - s * dn, -dh]), -vlim),
-                             vlim)
-        e = I["error"]
-        e[_VEL] = _VEL_SIGN * (vc - m[6:9])
-        e[_ATT] = ref[3:6] - m[0:3]
-        e[5] = (e[5] + math.pi) % (2.0 * math.pi) - math.pi
-        P = I["proportional"]
-        P[:] = kp * e
-        P[_ATT] -= kd[_ATT] * m[3:6]
-        Iv = I["integrator"]
-        raw = P + Iv
-        y = np.minimum(np.maximum(raw, out_lo), out_hi)
-        sat = np.sign(raw - y)
-        I["output_saturated"][:] = sat
-        hold = I["hold"]
-        # the paper's rule: on a limit the integrator input is removed until it changes sign
-        inp = ki * e * self._en_f
-        np.copyto(hold, sat, where=sat != 0.0)
-        hold[np.sign(inp) == -hold] = 0.0
-        Iv += np.where(hold == 0.0, inp, 0.0) * max(self.sample_time, self._dt)   # a step longer than the sample
-        Ic = np.minimum(np.maximum(Iv, int_lo), int_hi)
-        lim = np.sign(Iv - Ic)
-        I["integrator_limited"][:] = lim
-        np.copyto(hold, lim, where=lim != 0.0)
-        Iv[:] = Ic
-        y = np.where(self._en, y, self._y0)
-        I["output"][:] = y
-        I["command"][:] = y + X @ (y - self._y0) + self._pilot
+        st_t, st_i, st_v, st_r = self._steps_packed
+        _compiled()[1](t, d.qpos, d.qvel, self._airspeed(), self._geo.packed, self._bp, self._table,
+                       self._en_f, self._settings, self.reference, self._ref0, st_t, st_i, st_v, st_r,
+                       self._state, self._y0, self._pilot, self._geo.R_buf)
         if self.load_feedforward and self._dF_dheave > 0.0:
             ff = (self.ship.hook_load() - self._hook0) / self._dF_dheave
             I["load_feedforward"][0] = ff
             I["command"][2] += ff
-        I["time"][0] = t
+
+    def compiled_args(self) -> tuple:
+        """What the compiled run loop (:mod:`hla_mj.experiments.run_loop`) passes to the
+        compiled update after ``t, qpos, qvel, airspeed`` (the controller's own arrays,
+        updated in place). None when the update needs Python (the hook-load feed-forward)."""
+        if self.load_feedforward and self._dF_dheave > 0.0:
+            return None
+        st_t, st_i, st_v, st_r = self._steps_packed
+        return (self._geo.packed, self._bp, self._table, self._en_f, self._settings, self.reference,
+                self._ref0, st_t, st_i, st_v, st_r, self._state, self._y0, self._pilot, self._geo.R_buf)
 
     def _heave_force_derivative(self, heave_cmd: float, eps: float = 0.5 * units.DEG) -> float:
         """Upward rotor and propeller force per heave command at the ship's state, N/rad.
@@ -492,29 +622,38 @@ class FlightControlSystem:
         return (fz[0] - fz[1]) / (2.0 * eps)
 
     # ------------------------------------------------------------------ recording
-    def channels(self) -> dict:
-        """Internals as recorder channels ``{name_with_unit: callable() -> float}`` (paper units)."""
-        I = self.internals
+    def channel_slots(self) -> list[tuple[str, int, float]]:
+        """The internals as channels: ``(name_with_unit, slot, scale)``, the slot in the
+        internals' flat array followed by the references (``_I_SIZE + i``), the scale from SI
+        to the paper unit of the name. :meth:`channels` and the compiled recorder read them."""
         deg, fts = 1.0 / units.DEG, 1.0 / units.FT
-        out = {}
+        out = []
         for j, ch in enumerate(CHANNELS):
             eu, es = ("ft_s", fts) if j < 3 else ("deg", deg)
-            out[f"fcs_{ch}_error_{eu}"] = (lambda j=j, es=es: float(I["error"][j] * es))
+            out.append((f"fcs_{ch}_error_{eu}", _I["error"][0] + j, es))
             for k in ("proportional", "integrator", "output", "command"):
-                out[f"fcs_{ch}_{k}_deg"] = (lambda j=j, k=k: float(I[k][j] * deg))
+                out.append((f"fcs_{ch}_{k}_deg", _I[k][0] + j, deg))
             for k in ("hold", "output_saturated", "integrator_limited"):
-                out[f"fcs_{ch}_{k}_nd"] = (lambda j=j, k=k: float(I[k][j]))
+                out.append((f"fcs_{ch}_{k}_nd", _I[k][0] + j, 1.0))
         for i, r in enumerate(REFERENCES):
             u, sc = (("ft_s", fts) if i < 3 else ("deg", deg) if i < 6 else ("ft", fts))
-            out[f"fcs_ref_{r}_{u}"] = (lambda i=i, sc=sc: float(self.reference[i] * sc))
+            out.append((f"fcs_ref_{r}_{u}", _I_SIZE + i, sc))
         for i, r in enumerate(MEASUREMENTS):
             u, sc = (("deg", deg) if i < 3 else ("deg_s", deg) if i < 6 else ("ft_s", fts) if i < 9
                      else ("ft", fts))
-            out[f"fcs_meas_{r}_{u}"] = (lambda i=i, sc=sc: float(I["measurement"][i] * sc))
-        out["fcs_airspeed_ft_s"] = lambda: float(I["airspeed"][0] * fts)
+            out.append((f"fcs_meas_{r}_{u}", _I["measurement"][0] + i, sc))
+        out.append(("fcs_airspeed_ft_s", _I["airspeed"][0], fts))
         if self.load_feedforward:
-            out["fcs_heave_load_feedforward_deg"] = lambda: float(I["load_feedforward"][0] * deg)
+            out.append(("fcs_heave_load_feedforward_deg", _I["load_feedforward"][0], deg))
         return out
+
+    def channels(self) -> dict:
+        """Internals as recorder channels ``{name_with_unit: callable() -> float}`` (paper units)."""
+        def reader(slot: int, sc: float):
+            if slot >= _I_SIZE:
+                return lambda: float(self.reference[slot - _I_SIZE] * sc)
+            return lambda: float(self._state[slot] * sc)
+        return {n: reader(slot, sc) for n, slot, sc in self.channel_slots()}
 
     # ------------------------------------------------------------------ linear controller
     def linear_controller(self, ship, operating_point=None):
@@ -601,29 +740,5 @@ def controller_matrices(s: Mapping[str, np.ndarray], enabled: np.ndarray | None 
     C = M
     D = np.hstack([M @ (-(kp[:, None] * Em) - Rf), M @ (kp[:, None] * Er), np.eye(6)])
     return A, B, C, D
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 
 

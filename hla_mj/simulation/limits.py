@@ -23,7 +23,8 @@ import numpy as np
 
 from hla_mj.core import units
 
-__all__ = ["FlightLimits", "DEFAULT_LIMITS", "out_of_range", "describe", "new_mujoco_warnings"]
+__all__ = ["FlightLimits", "DEFAULT_LIMITS", "out_of_range", "describe", "new_mujoco_warnings", "compiled_inside",
+           "layout"]
 
 
 @dataclass(frozen=True)
@@ -143,14 +144,24 @@ def _inside_py(qpos, qvel, tension, dofs, qadrs, bounds, s_pitch, c_roll, t_max)
 _NO_TENSION = np.zeros(0)
 
 
-def _inside_kernel(*args) -> bool:
-    """:func:`_inside_py` compiled by numba (cached per machine) at the first step, which
-    then takes this name's place: a process that never steps (``hla-mj trim``, ``info``)
-    does not import numba, and a stepping one calls the compiled test directly."""
-    global _inside_kernel
-    from numba import njit
-    _inside_kernel = njit(cache=True)(_inside_py)
-    return _inside_kernel(*args)
+_COMPILED: list = []
+
+
+def compiled_inside():
+    """:func:`_inside_py` compiled by numba (cached per machine) at the first use: a process
+    that never steps (``hla-mj trim``, ``info``) does not import numba. The one range test,
+    called per step by :meth:`Airship.step` and by the compiled run loop
+    (:mod:`hla_mj.experiments.run_loop`)."""
+    if not _COMPILED:
+        from numba import njit
+        _COMPILED.append(njit(cache=True)(_inside_py))
+    return _COMPILED[0]
+
+
+def layout(ship, limits: FlightLimits = DEFAULT_LIMITS) -> tuple:
+    """The arguments of the compiled range test after ``qpos, qvel, tension`` (indices and
+    SI bounds for ``ship`` and ``limits``)."""
+    return _layout(ship, limits)
 
 
 def _inside(ship, limits: FlightLimits) -> bool:
@@ -158,7 +169,7 @@ def _inside(ship, limits: FlightLimits) -> bool:
     dofs, qadrs, bounds, s_pitch, c_roll, t_max = _layout(ship, limits)
     T = ship.loads.cable_tension if (ship.payload_free and ship.loads is not None) else None
     T = _NO_TENSION if T is None else np.asarray(T, dtype=float)
-    return bool(_inside_kernel(ship.data.qpos, ship.data.qvel, T, dofs, qadrs, bounds, s_pitch, c_roll, t_max))
+    return bool(compiled_inside()(ship.data.qpos, ship.data.qvel, T, dofs, qadrs, bounds, s_pitch, c_roll, t_max))
 
 
 def out_of_range(ship, limits: FlightLimits = DEFAULT_LIMITS) -> dict[str, tuple[float, float]]:

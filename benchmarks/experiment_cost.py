@@ -1,0 +1,152 @@
+"""Benchmark: an experiment's speed beside its own physics, interleaved in one process.
+
+For each example experiment (``examples/experiments/*.toml``, the file's own channels
+at 20 Hz, no video) this runs :func:`hla_mj.experiments.runner.run_experiment` and, in
+turn, the same vehicle (same configuration, trim, wind, gusts and turbulence) through
+:meth:`hla_mj.simulation.airship.Airship.step` for the same number of steps, and prints
+both as simulated seconds per wall second and their ratio (the issue-25 goal: 0.8 or
+more). ``--all-channels`` adds, for the slung Fig. 7d run, every channel at 20 Hz
+(goal 0.5 or more).
+
+Two ratios are printed: ``loop`` (the experiment's stepping and recording, from the
+trimmed start to the last sample: ``summary["cost_s"]["loop"]`` where the runner reports
+it, else the run's wall time less build and trim measured here) and ``whole`` (the whole
+``run_experiment`` call, model build and trim included, against build + trim +
+stepping of the peer).
+
+    python benchmarks/experiment_cost.py [--rounds 3] [--only fig8_open_loop,...] [--all-channels]
+
+This is a benchmark, not a test: it prints figures and asserts nothing. The machine's
+other load moves absolute figures by up to 2x; the ratios come from runs interleaved in
+one process (the median over ``--rounds``).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+#: The issue's examples: open and closed loop, slung, turbulence, mooring, payload operations.
+DEFAULT = ("fig8_open_loop", "fig8_closed_loop", "fig7d_slung_surge_10", "turbulence_moderate",
+           "gust_penetration", "mooring_wind_shift", "mooring_breakaway", "payload_pickup",
+           "payload_release")
+
+
+def _experiment(name: str, channels=None):
+    from hla_mj.experiments.experiment import load_experiment
+    exp = load_experiment(ROOT / "examples" / "experiments" / f"{name}.toml")
+    exp.record_rate = 20.0
+    exp.video = None
+    if channels is not None:
+        exp.record_channels = list(channels)
+    return exp
+
+
+def _peer(exp):
+    """The experiment's vehicle, trimmed and with its wind, stepped by Airship.step alone:
+    (build + trim s, stepping s, steps, dt s)."""
+    import numpy as np
+
+    from hla_mj.analysis.trim import trim
+    from hla_mj.atmosphere.wind import WindField
+    from hla_mj.experiments.experiment import _build_turbulence
+    from hla_mj.experiments.runner import _vehicle_of
+    from hla_mj.simulation.airship import Airship
+    t0 = time.perf_counter()
+    veh = _vehicle_of(exp)
+    kw = {}
+    if exp.mooring_overrides:
+        from hla_mj.vehicle.mooring import load_mooring
+        kw["mooring"] = load_mooring(veh, overrides=exp.mooring_overrides)
+    ship = Airship(veh, exp.config, ground_contact=exp.ground_contact, **kw)
+    try:
+        if exp.config == "moored":
+            from hla_mj.analysis.mooring import moored_operating_point
+            point = moored_operating_point(ship, exp.trim, exp.moored_start)
+        else:
+            point = trim(ship, exp.trim)
+        point.apply(ship)
+        dists = [copy.copy(d) for d in exp.disturbances]
+        turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
+        steady = point.condition.wind().steady_e if point.wind_e is None else point.wind_e
+        wf = WindField(steady, dists + turb)
+        ship.set_wind(wf)
+        for d in dists + turb:
+            if hasattr(d, "attach"):
+                d.attach(ship)
+        ship.set_wind(wf)
+        ship.forward()
+        t1 = time.perf_counter()
+        n = int(round(exp.duration / ship.model.opt.timestep))
+        try:
+            ship.step(n)
+        except Exception:           # a diverging peer (never expected): time what ran
+            pass
+        t2 = time.perf_counter()
+        assert np.isfinite(ship.data.qpos).all()
+        return t1 - t0, t2 - t1, n, float(ship.model.opt.timestep)
+    finally:
+        ship.close()
+
+
+def _run(exp):
+    from hla_mj.experiments.runner import run_experiment
+    t0 = time.perf_counter()
+    res = run_experiment(exp, progress=False)
+    whole = time.perf_counter() - t0
+    cost = res.summary.get("cost_s") or {}
+    return whole, cost.get("loop"), res.summary["steps"], res.summary["t_end_s"], len(res.recording.names)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--only", default="")
+    ap.add_argument("--all-channels", action="store_true", help="also every channel, slung, 20 Hz")
+    ap.add_argument("--no-examples", action="store_true", help="only the all-channel case")
+    a = ap.parse_args(argv)
+    names = [n for n in a.only.split(",") if n] or list(DEFAULT)
+    cases = [] if a.no_examples else [(n, n, None) for n in names]
+    if a.all_channels or a.no_examples:
+        cases.append(("all channels (fig7d slung)", "fig7d_slung_surge_10", ["all"]))
+    import subprocess
+    rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                         text=True).stdout.strip()
+    print(f"experiment cost vs Airship.step, {a.rounds} interleaved rounds (median), commit {rev}; "
+          f"cores {os.cpu_count()}; load average {os.getloadavg()[0]:.2f} at start")
+    for _, n, ch in cases:             # warm-up: compile caches, imports, file caches
+        exp = _experiment(n, ch)
+        exp.duration = min(exp.duration, 2.0)
+        _run(exp)
+        _peer(exp)
+    print(f"{'experiment':>28} {'steps':>6} {'chan':>5} {'exp sim-s/s':>12} {'step sim-s/s':>13} "
+          f"{'loop ratio':>10} {'whole ratio':>11}")
+    for label, n, ch in cases:
+        loop_r, whole_r, es, ps = [], [], [], []
+        for _ in range(a.rounds):
+            exp = _experiment(n, ch)
+            whole, loop, steps, t_end, nch = _run(exp)
+            setup, stepping, n_peer, dt = _peer(_experiment(n, ch))
+            if loop is None:
+                loop = whole - setup
+            peer_rate = n_peer * dt / stepping
+            rate = t_end / loop
+            es.append(rate)
+            ps.append(peer_rate)
+            loop_r.append(rate / peer_rate)
+            whole_r.append((setup + stepping) / whole * steps / n_peer)
+        print(f"{label:>28} {steps:6d} {nch:5d} {statistics.median(es):12.0f} {statistics.median(ps):13.0f} "
+              f"{statistics.median(loop_r):10.2f} {statistics.median(whole_r):11.2f}", flush=True)
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,66 @@
+"""MuJoCo's step called from compiled code: the pieces of a run loop in numba.
+
+:mod:`hla_mj.experiments.run_loop` steps a vehicle many physics steps in one
+compiled call (no Python between the steps). It calls MuJoCo's C functions
+``mj_step``, ``mj_forward`` and ``mju_quat2Mat`` by symbol in MuJoCo's shared
+library (loaded for numba's linker by :mod:`hla_mj.simulation.kernel_native`, as the
+force kernel calls ``mj_factorM``), on the ``mjModel*`` / ``mjData*`` addresses of
+the Python objects (``MjModel._address``, ``MjData._address``). The forces are the
+compiled kernel's, installed as MuJoCo's control callback (no Python inside
+``mj_step``): this route is for kernel-mode vehicles only (:func:`compiled_ready`).
+
+:func:`time_view` gives ``mjData.time`` as a one-element array (the bindings give a
+float), found in the struct by a probe value as the kernel's packing finds it.
+"""
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+import hla_mj.simulation.kernel_native  # noqa: F401  (loads MuJoCo's library for the linker)
+
+__all__ = ["mj_step_c", "mj_forward_c", "quat2mat_c", "as_voidptr", "time_view", "compiled_ready"]
+
+mj_step_c = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
+mj_forward_c = types.ExternalFunction("mj_forward", types.void(types.voidptr, types.voidptr))
+quat2mat_c = types.ExternalFunction("mju_quat2Mat", types.void(types.voidptr, types.voidptr))
+
+
+@intrinsic
+def as_voidptr(typingctx, a):
+    """An address (int64) as ``void*`` for a C call."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.IntType(8).as_pointer())
+    return types.voidptr(a), codegen
+
+
+def time_view(data) -> np.ndarray:
+    """``mjData.time`` as a float64 array of one element sharing the struct's memory."""
+    base = data._address
+    saved = data.time
+    probe = 9876.54321012345
+    data.time = probe
+    try:
+        pw = np.frombuffer(np.float64(probe).tobytes(), dtype=np.int64)[0]
+        words = np.frombuffer((ctypes.c_int64 * 4096).from_address(base), dtype=np.int64)
+        hits = np.flatnonzero(words == pw)
+    finally:
+        data.time = saved
+    if hits.size != 1:
+        raise RuntimeError(f"mjData.time: found {hits.size} times in the struct")
+    return np.frombuffer((ctypes.c_double * 1).from_address(base + 8 * int(hits[0])), dtype=np.float64)
+
+
+def compiled_ready(ship) -> bool:
+    """Whether ``ship`` can be stepped from compiled code: its forces are the kernel's
+    and the kernel itself is MuJoCo's callback (no Python dispatcher installed)."""
+    from hla_mj.simulation import airship
+    if ship._native is None:
+        return False
+    if airship._INSTALLED[0] != "native":
+        airship._install()
+    return airship._INSTALLED[0] == "native"
