@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -57,7 +58,9 @@ class Result:
 
 
 class _StopCondition(Exception):
-    pass
+    def __init__(self, message: str, step: int = 0):
+        super().__init__(message)
+        self.step = step
 
 
 class _Progress:
@@ -122,7 +125,8 @@ def _file_hash(path) -> str | None:
 
 def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Path | None = None, *,
                    video: bool | None = None, progress: bool | None = None,
-                   controller: Controller | None = None, overwrite: bool = False) -> Result:
+                   controller: Controller | None = None, overwrite: bool = False,
+                   loop: str | None = None) -> Result:
     """Run an experiment: trim, simulate with its inputs, record, and write its products.
 
     Parameters
@@ -140,6 +144,12 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     overwrite : bool
         Replace an earlier run in ``out`` (its products are removed before this one
         starts); without it a folder holding a run is refused.
+    loop : {"compiled", "python"}, optional
+        The run loop: the compiled one (:mod:`hla_mj.experiments.run_loop`: the steps
+        between the Python calls that need Python run as native code) or the
+        step-at-a-time Python loop. Default: the compiled one where the run allows it
+        (see :func:`~hla_mj.experiments.run_loop.eligible`; ``summary["run_loop"]`` says
+        which ran); "compiled" refuses a run it cannot take. Same channels either way.
 
     Crash safety: ``out`` is checked writable (and free of an earlier run) before the
     trim; the recorded rows go to disk in parts during the run (``data.parts/``,
@@ -178,6 +188,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     elif video is False:
         vspec = None
 
+    if loop not in (None, "compiled", "python"):
+        raise ParameterError(f"loop: {loop!r} is not one of ['compiled', 'python']")
     out = Path(out) if out is not None else None
     if out is not None:
         _prepare_out(out, exp, overwrite)
@@ -188,6 +200,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         from hla_mj.vehicle.mooring import load_mooring
         kw["mooring"] = load_mooring(veh, overrides=exp.mooring_overrides)
     ship = Airship(veh, exp.config, ground_contact=exp.ground_contact, **kw)
+    t_built = time.perf_counter()
     warnings: list[str] = []
     try:
         if exp.config == "moored":      # on the mast: the riding equilibrium in the trim's wind
@@ -196,6 +209,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         else:
             point = trim(ship, exp.trim)
         point.apply(ship)
+        t_trimmed = time.perf_counter()
         for i, dm in enumerate(np.flatnonzero(point.limit_margin < 1.0 * units.DEG)):
             warnings.append(f"trim: {CONTROL_NAMES[dm]} is {point.limit_margin[dm] / units.DEG:.2f} deg "
                             f"from its limit")
@@ -302,59 +316,53 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         k = 0
         t_good = float(d.time)          # time of the last good state
         moor = _MooringWatch(ship)
+        if ctl is None:
+            n_ctl = 1
+        fast = None
+        if loop != "python":
+            from hla_mj.experiments.run_loop import eligible
+            why = eligible(ship, ctl, capture, events)
+            if why is None:
+                from hla_mj.experiments.run_loop import CompiledLoop
+                fast = CompiledLoop(ship, recorder, sched, pilot, ctl, n_ctl, dec,
+                                    events, [(j, lim, 0) for j, _, lim in stop_abs]
+                                    + [(j, lim, 1) for j, _, lim in stop_del])
+            elif loop == "compiled":
+                raise ParameterError(f"loop: the compiled run loop cannot run this experiment ({why})")
+        meta["run_loop"] = "compiled" if fast is not None else "python"
+        t_loop0 = time.perf_counter()
         try:
-            for k in range(n_steps):
-                t_good = float(d.time)
-                events.before_step(t_good)
-                if ctl is not None:
-                    d.ctrl[6:] = sched[k, 6:]
-                    if k % n_ctl == 0:
-                        ctl.step(ship, float(d.time), pilot[k])
-                else:
-                    d.ctrl[:] = sched[k]
-                ship.step(1)
-                events.after_step(float(d.time))
-                if moor.on:
-                    moor.update()
-                cl = ship.loads.clipped != 0       # of the step's last (4th RK4) evaluation
-                if cl.any():
-                    clip_steps += cl
-                    new = cl & np.isnan(clip_first)
-                    clip_first[new] = d.time
-                if (k + 1) % dec == 0:
-                    if recording.n >= chunk or (writer is not None and time.perf_counter() - flushed[1] > 5.0):
-                        flush()
-                    row = recorder.sample(ship)
-                    events.after_sample(float(d.time), row, idx)
-                    for j, c, lim in stop_abs:
-                        if abs(row[j]) > lim:
-                            raise _StopCondition(f"stop condition: |{c}| = {abs(row[j]):.4g} > {lim:g} "
-                                                 f"at t = {d.time:.2f} s")
-                    for j, c, lim in stop_del:
-                        if abs(row[j] - row0[j]) > lim:
-                            raise _StopCondition(f"stop condition: |delta {c}| = {abs(row[j] - row0[j]):.4g}"
-                                                 f" > {lim:g} at t = {d.time:.2f} s")
-                if capture is not None:
-                    capture.maybe(ship)
-                bar.update(d.time)
+            if fast is not None:
+                k, t_good = _run_compiled(fast, n_steps, recording, recorder, chunk, writer, flushed, flush,
+                                          events, idx, stop_abs, stop_del, row0, bar, ship)
+            else:
+                k, t_good = _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl,
+                                        moor, clip_steps, clip_first, dec, recording, recorder, chunk, writer,
+                                        flushed, flush, idx, stop_abs, stop_del, row0, capture, bar)
             t_good = float(d.time)
             completed = True
             stop_reason = f"completed: reached t = {d.time:.3f} s"
         except SimulationDiverged as e:
+            k, t_good = e.step, e.time_s
             stop_reason = (f"diverged in the step from t = {t_good:.3f} s ({e}; the data end at the last "
                            f"recorded sample inside the range)")
             divergence = {"t_s": t_good, "message": str(e),
                           "out_of_range": {n: {"value": v, "limit": b} for n, (v, b) in e.out_of_range.items()}}
         except _StopCondition as e:
+            k = e.step
             t_good = float(d.time)
             stop_reason = str(e)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
+            k, t_good = getattr(e, "hla_mj_at", (0, t_good))
             stop_reason = f"interrupted at t = {t_good:.3f} s"
         finally:
             bar.update(t_good, force=True)
             bar.close()
             restore_term()
+        t_loop = time.perf_counter() - t_loop0
         flush(final=True)
+        if fast is not None:
+            clip_steps, clip_first = fast.clip[0], fast.clip[1]
         for i in np.flatnonzero(clip_steps):
             warnings.append(f"control {CONTROL_NAMES[i]} at its limit for {clip_steps[i] * dt:.2f} s "
                             f"(first at t = {clip_first[i]:.2f} s)")
@@ -372,6 +380,12 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         summary = _summary(exp, recording, stats, point, final, warnings, stop_reason, completed,
                            t_good, wall, k + 1 if completed else k, meta)
         summary["events"] = sorted(events.log, key=lambda e: e["t_s"])
+        summary["run_loop"] = meta["run_loop"]
+        #: where the run's time went, s: model build, trim, the set-up between them and the
+        #: loop (wind, schedules, recorder, controller), the loop (stepping, control and
+        #: recording), the products (written below, in "write")
+        summary["cost_s"] = {"build": t_built - wall0, "trim": t_trimmed - t_built,
+                             "setup": t_loop0 - t_trimmed, "loop": t_loop}
         if ship.mooring is not None:
             summary["mooring"] = moor.summary()
         if divergence is not None:
@@ -381,11 +395,138 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                                        f"would not fit in memory); Result.recording holds the last part")
         res = Result(recording, summary, point, completed, stop_reason)
         if out is not None:
+            t_w = time.perf_counter()
             with _signals_deferred():
                 _write_products(res, exp, out, capture, ship, warnings, progress, writer, keep_all)
+            summary["cost_s"]["write"] = time.perf_counter() - t_w
         return res
     finally:
         ship.close()
+
+
+def _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl, moor, clip_steps, clip_first, dec, recording,
+                recorder, chunk, writer, flushed, flush, idx, stop_abs, stop_del, row0, capture, bar):
+    """The step-at-a-time loop (runs that need Python between the steps: see
+    :func:`hla_mj.experiments.run_loop.eligible`). Returns (steps, time of the last good
+    state); a stop carries them in the exception (``step``, ``time_s``)."""
+    from hla_mj.simulation.airship import SimulationDiverged
+    d = ship.data
+    k = 0
+    t_good = float(d.time)
+    try:
+        for k in range(n_steps):
+            t_good = float(d.time)
+            events.before_step(t_good)
+            if ctl is not None:
+                d.ctrl[6:] = sched[k, 6:]
+                if k % n_ctl == 0:
+                    ctl.step(ship, float(d.time), pilot[k])
+            else:
+                d.ctrl[:] = sched[k]
+            ship.step(1)
+            events.after_step(float(d.time))
+            if moor.on:
+                moor.update()
+            cl = ship.loads.clipped != 0       # of the step's last (4th RK4) evaluation
+            if cl.any():
+                clip_steps += cl
+                new = cl & np.isnan(clip_first)
+                clip_first[new] = d.time
+            if (k + 1) % dec == 0:
+                if recording.n >= chunk or (writer is not None and time.perf_counter() - flushed[1] > 5.0):
+                    flush()
+                row = recorder.sample(ship)
+                events.after_sample(float(d.time), row, idx)
+                _check_stops(row, row0, stop_abs, stop_del, float(d.time), k)
+            if capture is not None:
+                capture.maybe(ship)
+            bar.update(d.time)
+    except SimulationDiverged as e:
+        e.step = k
+        raise
+    except KeyboardInterrupt as e:
+        e.hla_mj_at = (k, t_good)
+        raise
+    return n_steps - 1, t_good
+
+
+def _check_stops(row, row0, stop_abs, stop_del, t: float, k: int) -> None:
+    for j, c, lim in stop_abs:
+        if abs(row[j]) > lim:
+            raise _StopCondition(f"stop condition: |{c}| = {abs(row[j]):.4g} > {lim:g} at t = {t:.2f} s", k)
+    for j, c, lim in stop_del:
+        if abs(row[j] - row0[j]) > lim:
+            raise _StopCondition(f"stop condition: |delta {c}| = {abs(row[j] - row0[j]):.4g} > {lim:g} "
+                                 f"at t = {t:.2f} s", k)
+
+
+def _run_compiled(fast, n_steps, recording, recorder, chunk, writer, flushed, flush, events, idx, stop_abs,
+                  stop_del, row0, bar, ship):
+    """The compiled loop (:mod:`hla_mj.experiments.run_loop`), Python only between its blocks:
+    commanded events, Python channels and conditions, stops reported as the Python loop
+    reports them, streaming, progress."""
+    from hla_mj.experiments import run_loop as rl
+    from hla_mj.simulation import limits
+    from hla_mj.simulation.airship import SimulationDiverged
+    d = ship.data
+    nrow = np.zeros(1, dtype=np.int64)
+    py_stops = [(j, c, lim, 0) for j, c, lim in stop_abs if fast.py_col[j]] + \
+               [(j, c, lim, 1) for j, c, lim in stop_del if fast.py_col[j]]
+    try:
+        while True:
+            if recording.n >= chunk or (writer is not None and time.perf_counter() - flushed[1] > 5.0):
+                flush()
+            if recording.n >= recording.data.shape[0]:
+                recording.data = np.vstack([recording.data, np.full_like(recording.data, np.nan)])
+            lim = min(recording.data.shape[0], recording.n + fast.BLOCK_ROWS)
+            nrow[0] = recording.n
+            pend = [e.at for e in events.pending if e.at is not None]
+            code = fast.run(n_steps, recording.data[:lim], nrow, row0, min(pend) if pend else math.inf)
+            recording.n = int(nrow[0])
+            bar.update(d.time)
+            if code == rl.DONE:
+                return n_steps - 1, float(d.time)
+            if code == rl.EVENT_TIME:
+                events.before_step(float(d.time))
+            elif code == rl.SAMPLE:
+                row = recording.data[recording.n - 1]
+                fast.fill_python(row)
+                events.after_sample(float(d.time), row, idx)
+                _check_stops(row, row0, [(j, c, lim) for j, c, lim, kd in py_stops if kd == 0],
+                             [(j, c, lim) for j, c, lim, kd in py_stops if kd == 1], float(d.time), fast.step - 1)
+            elif code == rl.STOPPED:
+                if fast.per_sample:         # the sample's Python part, as after any sample
+                    row = recording.data[recording.n - 1]
+                    fast.fill_python(row)
+                    events.after_sample(float(d.time), row, idx)
+                i = int(fast.K[7])
+                allst = [(j, c, lim) for j, c, lim in stop_abs] + [(j, c, lim) for j, c, lim in stop_del]
+                j, c, lim = allst[i]
+                row = recording.data[recording.n - 1]
+                t = float(d.time)
+                if i < len(stop_abs):
+                    raise _StopCondition(f"stop condition: |{c}| = {abs(row[j]):.4g} > {lim:g} at t = {t:.2f} s",
+                                         fast.step - 1)
+                raise _StopCondition(f"stop condition: |delta {c}| = {abs(row[j] - row0[j]):.4g} > {lim:g} "
+                                     f"at t = {t:.2f} s", fast.step - 1)
+            elif code == rl.DIVERGED:
+                t = fast.t_before_failure
+                warned = limits.new_mujoco_warnings(d, fast.warn_before) or ["state reset"]
+                e = SimulationDiverged(f"simulation diverged in the step from t = {t:.3f} s (MuJoCo warning "
+                                       f"{', '.join(warned)}; the state may have been reset)", t,
+                                       ship.flight_state(), {w: (1.0, 0.0) for w in warned})
+                e.step = fast.step - 1
+                raise e
+            elif code == rl.OUT_OF_RANGE:
+                t = fast.t_before_failure
+                off = limits.out_of_range(ship)
+                e = SimulationDiverged(f"simulation left its physical range in the step from t = {t:.3f} s: "
+                                       f"{limits.describe(off)}", t, ship.flight_state(), off)
+                e.step = fast.step - 1
+                raise e
+    except KeyboardInterrupt as e:
+        e.hla_mj_at = (max(fast.step - 1, 0), float(d.time))
+        raise
 
 
 class _MooringWatch:

@@ -2,7 +2,7 @@
 
 :mod:`hla_mj.experiments.run_loop` steps a vehicle many physics steps in one
 compiled call (no Python between the steps). It calls MuJoCo's C functions
-``mj_step``, ``mj_forward`` and ``mju_quat2Mat`` by symbol in MuJoCo's shared
+``mj_step``, ``mj_forward`` and ``mj_kinematics`` by symbol in MuJoCo's shared
 library (loaded for numba's linker by :mod:`hla_mj.simulation.kernel_native`, as the
 force kernel calls ``mj_factorM``), on the ``mjModel*`` / ``mjData*`` addresses of
 the Python objects (``MjModel._address``, ``MjData._address``). The forces are the
@@ -23,11 +23,11 @@ from numba.extending import intrinsic
 
 import hla_mj.simulation.kernel_native  # noqa: F401  (loads MuJoCo's library for the linker)
 
-__all__ = ["mj_step_c", "mj_forward_c", "quat2mat_c", "as_voidptr", "time_view", "compiled_ready"]
+__all__ = ["mj_step_c", "mj_forward_c", "mj_kinematics_c", "as_voidptr", "time_view", "compiled_ready"]
 
 mj_step_c = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
 mj_forward_c = types.ExternalFunction("mj_forward", types.void(types.voidptr, types.voidptr))
-quat2mat_c = types.ExternalFunction("mju_quat2Mat", types.void(types.voidptr, types.voidptr))
+mj_kinematics_c = types.ExternalFunction("mj_kinematics", types.void(types.voidptr, types.voidptr))
 
 
 @intrinsic
@@ -39,15 +39,29 @@ def as_voidptr(typingctx, a):
 
 
 def time_view(data) -> np.ndarray:
-    """``mjData.time`` as a float64 array of one element sharing the struct's memory."""
+    """``mjData.time`` as a float64 array of one element sharing the struct's memory.
+
+    The field precedes the struct's pointer fields (``mjdata.h``): the struct is read up
+    to the word holding ``qvel``'s address (never past it) and ``time`` found there by a
+    probe value written and restored."""
     base = data._address
+    target = data.qvel.ctypes.data
+    n = 0
+    while True:
+        n += 256
+        if n > (1 << 17):
+            raise RuntimeError("mjData: qvel's pointer not found in the struct")
+        words = np.frombuffer((ctypes.c_int64 * n).from_address(base), dtype=np.int64)
+        hit = np.flatnonzero(words == target)
+        if hit.size:
+            n = int(hit[0])
+            break
     saved = data.time
     probe = 9876.54321012345
     data.time = probe
     try:
         pw = np.frombuffer(np.float64(probe).tobytes(), dtype=np.int64)[0]
-        words = np.frombuffer((ctypes.c_int64 * 4096).from_address(base), dtype=np.int64)
-        hits = np.flatnonzero(words == pw)
+        hits = np.flatnonzero(np.frombuffer((ctypes.c_int64 * n).from_address(base), dtype=np.int64) == pw)
     finally:
         data.time = saved
     if hits.size != 1:

@@ -1,0 +1,696 @@
+"""The experiment's run loop at compiled speed: many physics steps per Python call.
+
+:func:`hla_mj.experiments.runner.run_experiment` hands the stepping of a run to
+:class:`CompiledLoop` when the vehicle's forces are the compiled kernel's (MuJoCo's
+control callback in native code). One call of :func:`_run_block` (numba) then runs,
+without Python between the steps:
+
+* the experiment's inputs (the ``ctrl`` schedule, one row a step), the flight control
+  system (:func:`hla_mj.control.fcs._update_py`, the FCS itself, compiled) at its
+  sample instants with its reference schedules, and ``mj_step`` itself (MuJoCo's C
+  function by symbol, :mod:`hla_mj.simulation.stepping`);
+* after each step: MuJoCo's warnings and the time going back (divergence), the
+  physical range (:func:`hla_mj.simulation.limits._inside_py`, the one range test), the
+  control limits' counters, the sling going taut or slack, the turbulence field's
+  rows generated ahead;
+* at each recorded sample: ``mj_forward`` (the loads of the sampled state, as the
+  recorder has always taken them), every recorded channel computed from that
+  evaluation's outputs (the kernel's ``mjData.userdata``, the state, the wind by the
+  kernel's own :func:`~hla_mj.simulation.kernel_physics.wind_at`) by
+  :func:`_sources`, and the stop conditions.
+
+It returns to Python only for what needs Python: a commanded event's time, a
+channel only Python computes (the ground contact force, the mast load, a user's
+controller's own channels: then after each sample), a condition event, a divergence
+or stop (reported by Python in the words of the Python loop), the turbulence field to
+be extended, and a full buffer of rows (every 256 samples: progress and streaming).
+
+Runs that need Python between the steps (a video, the mast's weak link, the
+payload's ground contact, a Python controller, the reference force path) keep the
+step-at-a-time loop of the runner; both give the same channels (tested to 1e-9).
+
+Numba keys the cache of :func:`_run_block` on this file alone, not on the compiled
+functions it calls from :mod:`hla_mj.control.fcs`, :mod:`hla_mj.simulation.limits` and
+:mod:`hla_mj.simulation.kernel_physics`: a change there must come with a change here
+(:data:`_CALLEES_VERSION`).
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from numba import njit
+
+from hla_mj.control.fcs import _compiled as _fcs_compiled
+from hla_mj.core import units
+from hla_mj.simulation.kernel_layout import (
+    _POINT_GROUP,
+    B_WIND_ON,
+    MAX_DIST,
+    PROP_FIELDS,
+    ROTOR_FIELDS,
+    U_BUOY,
+    U_CABLE_T,
+    U_CLIPPED,
+    U_CONTROLS,
+    U_FORCE,
+    U_GRID_TOP,
+    U_MOMENT,
+    U_PAY_F,
+    U_PAY_M,
+    U_PROP_S,
+    U_ROT_S,
+    U_STATUS,
+    U_VREL,
+)
+from hla_mj.simulation.kernel_physics import wind_at
+from hla_mj.simulation.limits import compiled_inside, layout
+from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c, mj_step_c, time_view
+
+__all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
+
+#: Bumped with a change of a compiled callee (see the module notes).
+_CALLEES_VERSION = 1
+
+_fcs_measure, _fcs_update = _fcs_compiled()
+_inside = compiled_inside()
+
+#: Catalogue sources computed by :func:`_sources` (the others are Python's).
+COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point_air", "point_force",
+                    "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
+                    "payload_loads", "payload_state", "mj", "controller")
+# ids of the computed blocks in the offsets array
+(S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
+ S_N) = range(12)
+
+# slots of the per-ship constants P
+P_HULL_ID, P_HULL_FREE, P_HULL_DOF, P_PAY_ID, P_PAY_DOF, P_PAY_FREE, P_NPTS, P_NCAB = range(8)
+P_CG, P_R_FIXED, P_R_FLU, P_PTS_B, P_CAB_ID, P_CAB_REST, P_PAY_HALF, P_HOOK = 8, 11, 20, 56, 92, 96, 100, 103
+P_ROTORS, P_NQ, P_NV, P_SIZE = 106, 107, 108, 109
+
+# exit codes of _run_block
+DONE, SAMPLE, DIVERGED, OUT_OF_RANGE, STOPPED, GRID, STATUS, EVENT_TIME, FULL = range(9)
+
+_FT = 1.0 / units.FT
+_DEG = 1.0 / units.DEG
+
+
+@njit(cache=True, error_model="numpy")
+def _hull_frame(P, xmat, qvel, R):
+    """The hull's rotation (row-major, FLU -> world) into R; returns (v_o, w) (world, body FLU)."""
+    if P[P_HULL_FREE] != 0.0:
+        h = int(P[P_HULL_ID])
+        a = int(P[P_HULL_DOF])
+        for k in range(9):
+            R[k] = xmat[9 * h + k]
+        return qvel[a], qvel[a + 1], qvel[a + 2], qvel[a + 3], qvel[a + 4], qvel[a + 5]
+    for k in range(9):
+        R[k] = P[P_R_FIXED + k]
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _wind_ned(B, U, t, pts, groups, g0, n, xpos, h, R, out, tmp, Rn):
+    """The kernel's wind field at ``n`` points (NED, m) -> out (NED, m/s)."""
+    hx, hy, hz = xpos[3 * h], xpos[3 * h + 1], xpos[3 * h + 2]
+    for i in range(3):
+        fi = 1.0 if i == 0 else -1.0
+        for j in range(3):
+            fj = 1.0 if j == 0 else -1.0
+            Rn[3 * i + j] = R[3 * j + i] * fj * fi
+    wind_at(B, U, t, pts, groups, g0, n, hx, -hy, -hz, Rn, out, tmp)
+
+
+@njit(cache=True, error_model="numpy")
+def _sources(src, off, gdst, gsrc, P, B, U, t, qpos, qvel, qacc, xpos, xmat, ctrl, ten_len, ctl_vec,
+             ctl_ref, W):
+    """Every compiled source of one sample into ``src`` (SI, or the flight state's paper
+    units as :meth:`Airship.flight_state` gives them), from the last evaluation's outputs
+    ``U`` and the state. ``off[id]`` is where block ``id`` starts (-1: not wanted);
+    ``gdst/gsrc`` gather single values (``gsrc`` >= 0: ``U[gsrc]``; <= -2: slot ``-2 - gsrc`` of
+    the controller's internals ``ctl_vec`` followed by its references ``ctl_ref``; -1: zero).
+    ``W`` is scratch (>= 200)."""
+    ni = ctl_vec.size
+    for i in range(gdst.size):
+        g = gsrc[i]
+        if g >= 0:
+            src[gdst[i]] = U[g]
+        elif g == -1:
+            src[gdst[i]] = 0.0
+        else:
+            j = -2 - g
+            src[gdst[i]] = ctl_vec[j] if j < ni else ctl_ref[j - ni]
+    R = W[0:9]
+    vo0, vo1, vo2, w0, w1, w2 = _hull_frame(P, xmat, qvel, R)
+    h = int(P[P_HULL_ID])
+    cg0, cg1, cg2 = P[P_CG], P[P_CG + 1], P[P_CG + 2]
+    wind_on = B[B_WIND_ON] != 0.0
+    tmp = W[9:24]
+    Rn = W[24:33]
+    pts = W[33:69]
+    wnd = W[69:105]
+    o = off[S_FLIGHT]
+    if o >= 0:
+        # Airship.flight_state, term by term
+        c0 = w1 * cg2 - w2 * cg1
+        c1 = w2 * cg0 - w0 * cg2
+        c2 = w0 * cg1 - w1 * cg0
+        v0 = (vo0 * R[0] + vo1 * R[3] + vo2 * R[6]) + c0
+        v1 = -((vo0 * R[1] + vo1 * R[4] + vo2 * R[7]) + c1)
+        v2 = -((vo0 * R[2] + vo1 * R[5] + vo2 * R[8]) + c2)
+        x0 = xpos[3 * h] + (R[0] * cg0 + R[1] * cg1 + R[2] * cg2)
+        x1 = xpos[3 * h + 1] + (R[3] * cg0 + R[4] * cg1 + R[5] * cg2)
+        x2 = xpos[3 * h + 2] + (R[6] * cg0 + R[7] * cg1 + R[8] * cg2)
+        a0 = v0
+        a1 = v1
+        a2 = v2
+        if wind_on:
+            pts[0], pts[1], pts[2] = x0, -x1, -x2
+            _wind_ned(B, U, t, pts, _POINT_GROUP, 0, 1, xpos, h, R, wnd, tmp, Rn)
+            e0, e1, e2 = wnd[0], -wnd[1], -wnd[2]
+            a0 -= e0 * R[0] + e1 * R[3] + e2 * R[6]
+            a1 -= -(e0 * R[1] + e1 * R[4] + e2 * R[7])
+            a2 -= -(e0 * R[2] + e1 * R[5] + e2 * R[8])
+        f0, f1, f2 = v0, -v1, -v2
+        vn2 = -(R[6] * f0 + R[7] * f1 + R[8] * f2)
+        src[o] = t
+        src[o + 1] = v0 * _FT
+        src[o + 2] = v1 * _FT
+        src[o + 3] = v2 * _FT
+        src[o + 4] = w0 * _DEG
+        src[o + 5] = -w1 * _DEG
+        src[o + 6] = -w2 * _DEG
+        # euler_from_R(S R S)
+        s20 = -R[6]
+        src[o + 7] = np.arctan2(R[7], R[8]) * _DEG
+        src[o + 8] = -np.arcsin(min(max(s20, -1.0), 1.0)) * _DEG
+        src[o + 9] = np.arctan2(-R[3], R[0]) * _DEG
+        src[o + 10] = x2 * _FT
+        src[o + 11] = -vn2 * _FT
+        src[o + 12] = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * _FT
+        src[o + 13] = math.degrees(math.atan2(a2, a0)) if (a0 != 0.0 or a2 != 0.0) else 0.0
+        src[o + 14] = math.degrees(math.atan2(a1, a0)) if (a0 != 0.0 or a1 != 0.0) else 0.0
+    o = off[S_NAV]
+    if o >= 0:
+        c0 = w1 * cg2 - w2 * cg1
+        c1 = w2 * cg0 - w0 * cg2
+        c2 = w0 * cg1 - w1 * cg0
+        src[o] = xpos[3 * h] + (R[0] * cg0 + R[1] * cg1 + R[2] * cg2)
+        src[o + 1] = -(xpos[3 * h + 1] + (R[3] * cg0 + R[4] * cg1 + R[5] * cg2))
+        src[o + 2] = -(xpos[3 * h + 2] + (R[6] * cg0 + R[7] * cg1 + R[8] * cg2))
+        src[o + 3] = vo0 + (R[0] * c0 + R[1] * c1 + R[2] * c2)
+        src[o + 4] = -(vo1 + (R[3] * c0 + R[4] * c1 + R[5] * c2))
+        src[o + 5] = -(vo2 + (R[6] * c0 + R[7] * c1 + R[8] * c2))
+        src[o + 6] = math.hypot(src[o + 3], src[o + 4])
+    o = off[S_CTRL]
+    if o >= 0:
+        for i in range(28):
+            src[o + i] = ctrl[i]
+    npt = int(P[P_NPTS])
+    o = off[S_AIR]
+    if o >= 0:
+        for i in range(npt):
+            x, y, z = U[U_VREL + 3 * i], U[U_VREL + 3 * i + 1], U[U_VREL + 3 * i + 2]
+            src[o + 3 * i] = x
+            src[o + 3 * i + 1] = y
+            src[o + 3 * i + 2] = z
+            src[o + 3 * npt + i] = math.sqrt(x * x + y * y + z * z)
+            src[o + 4 * npt + i] = np.arctan2(z, x)
+            src[o + 5 * npt + i] = np.arctan2(y, x)
+    o = off[S_WIND]
+    if o >= 0:
+        if not wind_on:
+            for i in range(3 * npt):
+                src[o + i] = 0.0
+        else:
+            for i in range(npt):
+                rx, ry, rz = P[P_R_FLU + 3 * i], P[P_R_FLU + 3 * i + 1], P[P_R_FLU + 3 * i + 2]
+                pts[3 * i] = xpos[3 * h] + (rx * R[0] + ry * R[1] + rz * R[2])
+                pts[3 * i + 1] = -(xpos[3 * h + 1] + (rx * R[3] + ry * R[4] + rz * R[5]))
+                pts[3 * i + 2] = -(xpos[3 * h + 2] + (rx * R[6] + ry * R[7] + rz * R[8]))
+            _wind_ned(B, U, t, pts, _POINT_GROUP, 0, npt, xpos, h, R, wnd, tmp, Rn)
+            for i in range(3 * npt):
+                src[o + i] = wnd[i]
+    o = off[S_POWER]
+    if o >= 0:
+        tot = 0.0
+        for i in range(4):
+            pw = (U[U_ROT_S + 4 + i] + U[U_PROP_S + 4 + i]) if P[P_ROTORS] != 0.0 else 0.0
+            src[o + i] = pw
+            tot += pw
+        src[o + 4] = tot
+    o = off[S_TOTALS]
+    if o >= 0:
+        F0 = F1 = F2 = M0 = M1 = M2 = 0.0
+        for i in range(npt):
+            fx, fy, fz = U[U_FORCE + 3 * i], U[U_FORCE + 3 * i + 1], U[U_FORCE + 3 * i + 2]
+            px, py, pz = P[P_PTS_B + 3 * i], P[P_PTS_B + 3 * i + 1], P[P_PTS_B + 3 * i + 2]
+            F0 += fx
+            F1 += fy
+            F2 += fz
+            M0 += (py * fz - pz * fy) + U[U_MOMENT + 3 * i]
+            M1 += (pz * fx - px * fz) + U[U_MOMENT + 3 * i + 1]
+            M2 += (px * fy - py * fx) + U[U_MOMENT + 3 * i + 2]
+        src[o], src[o + 1], src[o + 2] = F0, F1, F2
+        src[o + 3], src[o + 4], src[o + 5] = M0, M1, M2
+        src[o + 6] = U[U_BUOY]
+    o = off[S_ACCEL]
+    if o >= 0:
+        a = int(P[P_HULL_DOF])
+        q0, q1, q2 = qacc[a], qacc[a + 1], qacc[a + 2]
+        src[o] = q0 * R[0] + q1 * R[3] + q2 * R[6]
+        src[o + 1] = -(q0 * R[1] + q1 * R[4] + q2 * R[7])
+        src[o + 2] = -(q0 * R[2] + q1 * R[5] + q2 * R[8])
+        src[o + 3] = qacc[a + 3]
+        src[o + 4] = -qacc[a + 4]
+        src[o + 5] = -qacc[a + 5]
+    nc = int(P[P_NCAB])
+    o = off[S_CABLE_LEN]
+    if o >= 0:
+        for i in range(nc):
+            L = ten_len[int(P[P_CAB_ID + i])]
+            src[o + i] = L
+            src[o + nc + i] = L - P[P_CAB_REST + i]
+    o = off[S_PAYLOAD]
+    if o >= 0:
+        p = int(P[P_PAY_ID])
+        b = int(P[P_PAY_DOF])
+        Rp = W[105:114]
+        for k in range(9):
+            Rp[k] = xmat[9 * p + k]
+        vx, vy, vz = qvel[b], qvel[b + 1], qvel[b + 2]
+        src[o] = vx * Rp[0] + vy * Rp[3] + vz * Rp[6]
+        src[o + 1] = -(vx * Rp[1] + vy * Rp[4] + vz * Rp[7])
+        src[o + 2] = -(vx * Rp[2] + vy * Rp[5] + vz * Rp[8])
+        src[o + 3] = qvel[b + 3]
+        src[o + 4] = -qvel[b + 4]
+        src[o + 5] = -qvel[b + 5]
+        src[o + 6] = np.arctan2(Rp[7], Rp[8])
+        src[o + 7] = -np.arcsin(min(max(-Rp[6], -1.0), 1.0))
+        src[o + 8] = np.arctan2(-Rp[3], Rp[0])
+        dx = xpos[3 * p] - xpos[3 * h]
+        dy = xpos[3 * p + 1] - xpos[3 * h + 1]
+        dz = xpos[3 * p + 2] - xpos[3 * h + 2]
+        src[o + 9] = dx * R[0] + dy * R[3] + dz * R[6]
+        src[o + 10] = -(dx * R[1] + dy * R[4] + dz * R[7])
+        src[o + 11] = -(dx * R[2] + dy * R[5] + dz * R[8])
+        zc = xpos[3 * p + 2]
+        src[o + 12] = zc
+        lo = math.inf
+        for sx in (-1.0, 1.0):
+            for sy in (-1.0, 1.0):
+                for sz in (-1.0, 1.0):
+                    z = zc + (sx * P[P_PAY_HALF] * Rp[6] + sy * P[P_PAY_HALF + 1] * Rp[7]
+                              + sz * P[P_PAY_HALF + 2] * Rp[8])
+                    lo = min(lo, z)
+        src[o + 13] = lo
+        hk0 = xpos[3 * h] + (R[0] * P[P_HOOK] + R[1] * P[P_HOOK + 1] + R[2] * P[P_HOOK + 2])
+        hk1 = xpos[3 * h + 1] + (R[3] * P[P_HOOK] + R[4] * P[P_HOOK + 1] + R[5] * P[P_HOOK + 2])
+        src[o + 14] = math.hypot(hk0 - xpos[3 * p], hk1 - xpos[3 * p + 1])
+    o = off[S_MJ]
+    if o >= 0:
+        nq, nv = int(P[P_NQ]), int(P[P_NV])
+        for i in range(nq):
+            src[o + i] = qpos[i]
+        for i in range(nv):
+            src[o + nq + i] = qvel[i]
+            src[o + nq + nv + i] = qacc[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _ref_schedules(t, rs, rcols, ref, ref0):
+    """The reference schedules at time t (EventRunner.before_step): per variable the sum
+    of its steps and ramps, added to the trim reference. ``rs`` rows: column, type
+    (0 step, 1 ramp), start, change, duration."""
+    for c in range(rcols.size):
+        col = rcols[c]
+        acc = 0.0
+        for i in range(rs.shape[0]):
+            if int(rs[i, 0]) != col:
+                continue
+            s = t - rs[i, 2]
+            if s < 0.0:
+                v = 0.0
+            elif rs[i, 1] == 0.0 or rs[i, 4] <= 0.0:
+                v = rs[i, 3]
+            else:
+                v = rs[i, 3] * min(s / rs[i, 4], 1.0)
+            acc += v
+        ref[col] = acc + ref0[col]
+
+
+@njit(cache=True, error_model="numpy")
+def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpos, qvel, qacc, xpos,
+               xmat, ctrl, ten_len, U, warn, lay, clip, rows, nrow, cidx, cscale, stops, row0,
+               off, gdst, gsrc, P, B, src, W, ev, grid):
+    """Step from ``K[0]`` up to ``k_end``; returns an exit code (``DONE`` ...).
+
+    ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
+    sample, [4] return after each sample (1/0), [5] the sling attached, [6] the sling taut
+    now, [7] the stop condition hit, [8] the turbulence index to extend, [9] a sample needs
+    ``mj_forward`` (else ``mj_kinematics``, as the recorder). ``W[199]`` receives the time
+    before the last step. ``fc``: [0] the FCS's
+    next sample time, [1] its sample time, [2] the next commanded event's time.
+    ``rows[nrow[0]:]`` receive samples up to ``rows.shape[0]``.
+    """
+    dofs, qadrs, bounds, s_pitch, c_roll, t_max = lay
+    nw = warn.size
+    wbefore = np.empty(nw, dtype=np.int64)
+    nc = int(P[P_NCAB])
+    T = U[U_CABLE_T:U_CABLE_T + nc]
+    dec = K[1]
+    ctl_on = K[2] != 0
+    n_ctl = K[3]
+    ntb = grid.shape[0]
+    mp_ = as_voidptr(mp)
+    dp_ = as_voidptr(dp)
+    while K[0] < k_end:
+        k = K[0]
+        t = tv[0]
+        if t + 1e-9 >= fc[2]:
+            return EVENT_TIME
+        W[199] = t
+        if ctl_on:
+            if rcols.size:
+                _ref_schedules(t, rs, rcols, fargs[5], fargs[6])
+            for i in range(6, 28):
+                ctrl[i] = sched[k, i]
+            if k % n_ctl == 0:
+                if t + 1e-9 >= fc[0]:
+                    pil = fargs[13]
+                    for i in range(6):
+                        pil[i] = pilot_tab[k, i]
+                    v = U[U_VREL:U_VREL + 3]
+                    va = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+                    _fcs_update(t, qpos, qvel, va, fargs[0], fargs[1], fargs[2], fargs[3], fargs[4],
+                                fargs[5], fargs[6], fargs[7], fargs[8], fargs[9], fargs[10], fargs[11],
+                                fargs[12], fargs[13], fargs[14])
+                    st = fc[1]
+                    if st > 0.0:
+                        fc[0] = max(fc[0] + st, t + 0.5 * st) if math.isfinite(fc[0]) else t + st
+                    else:
+                        fc[0] = t
+                for i in range(6):
+                    ctrl[i] = fargs[11][24 + i]
+        else:
+            for i in range(28):
+                ctrl[i] = sched[k, i]
+        for i in range(nw):
+            wbefore[i] = warn[i]
+        mj_step_c(mp_, dp_)
+        K[0] = k + 1
+        if U[U_STATUS] != 0.0:
+            return STATUS
+        for i in range(nw):
+            if warn[i] != wbefore[i]:
+                return DIVERGED
+        if tv[0] < t:
+            return DIVERGED
+        need_grid = -1
+        for g in range(ntb):
+            kk = int(grid[g, 0])
+            if U[U_GRID_TOP + kk] + grid[g, 2] > grid[g, 1]:
+                need_grid = kk
+        if not _inside(qpos, qvel, T, dofs, qadrs, bounds, s_pitch, c_roll, t_max):
+            return OUT_OF_RANGE
+        if nc > 0:
+            taut = 0
+            if K[5] != 0:
+                for i in range(nc):
+                    if T[i] > 0.0:
+                        taut = 1
+            if taut != K[6]:
+                K[6] = taut
+                n = int(ev[0, 0])
+                if n + 1 < ev.shape[0]:
+                    ev[n + 1, 0] = tv[0]
+                    ev[n + 1, 1] = taut
+                    ev[0, 0] = n + 1
+        for i in range(16):
+            if U[U_CLIPPED + i] != 0.0:
+                clip[0, i] += 1.0
+                if math.isnan(clip[1, i]):
+                    clip[1, i] = tv[0]
+        if (k + 1) % dec == 0:
+            if K[9] != 0:
+                mj_forward_c(mp_, dp_)
+            else:
+                mj_kinematics_c(mp_, dp_)
+            r = nrow[0]
+            _sources(src, off, gdst, gsrc, P, B, U, tv[0], qpos, qvel, qacc, xpos, xmat, ctrl, ten_len,
+                     fargs[11], fargs[5], W)
+            row = rows[r]
+            for j in range(cidx.size):
+                row[j] = src[cidx[j]] * cscale[j]
+            nrow[0] = r + 1
+            for i in range(stops.shape[0]):
+                j = int(stops[i, 0])
+                x = abs(row[j]) if stops[i, 2] == 0.0 else abs(row[j] - row0[j])
+                if x > stops[i, 1]:
+                    K[7] = i
+                    return STOPPED
+            if K[4] != 0:
+                return SAMPLE
+            if nrow[0] >= rows.shape[0]:
+                return FULL
+        if need_grid >= 0:
+            K[8] = need_grid
+            return GRID
+    return DONE
+
+
+def eligible(ship, ctl, capture, events) -> str | None:
+    """None if the run can use the compiled loop; else why not (the runner's own loop then)."""
+    from hla_mj.control.fcs import FlightControlSystem
+    from hla_mj.simulation.stepping import compiled_ready
+    if not compiled_ready(ship):
+        return "the reference force path"
+    if capture is not None:
+        return "a video"
+    if ship.mooring is not None:
+        return "the mast"
+    if getattr(events, "_watch_ground", False):
+        return "the payload's ground contact"
+    if ctl is not None and (type(ctl) is not FlightControlSystem or ctl.compiled_args() is None):
+        return "a Python controller"
+    return None
+
+
+class CompiledLoop:
+    """The compiled loop of one run (see the module notes): its arrays, bound to a ship,
+    the recorder's channels, the controller and the events.
+
+    Parameters
+    ----------
+    ship : Airship
+    recorder : hla_mj.experiments.recorder.Recorder
+    sched : ndarray (n_steps, 28)
+        ``ctrl`` a step.
+    pilot : ndarray (n_steps, 6)
+        The FCS's feed-forward a step.
+    ctl : FlightControlSystem or None
+    n_ctl : int
+        Physics steps per FCS sample.
+    dec : int
+        Physics steps per recorded sample.
+    events : hla_mj.experiments.events.EventRunner
+    stops : list of (column, limit, kind)
+        kind 0: |x| > limit; 1: |x - trim row| > limit.
+    """
+
+    BLOCK_ROWS = 256
+
+    def __init__(self, ship, recorder, sched, pilot, ctl, n_ctl, dec, events, stops):
+        m, d = ship.model, ship.data
+        self.ship, self.recorder, self.events = ship, recorder, events
+        cat = recorder.catalogue
+        self.sched = np.ascontiguousarray(sched)
+        self.pilot = np.ascontiguousarray(pilot)
+        self.ctl = ctl
+        self.tv = time_view(d)
+        self.lay = layout(ship)
+        self.warn = d.warning.number
+        self.clip = np.zeros((2, 16))
+        self.clip[1] = np.nan
+        # the compiled sources and where each recorded channel's value is
+        names = recorder.names
+        chans = [cat.channels[n] for n in names]
+        fcs_slots = {}
+        if ctl is not None:
+            fcs_slots = {n: (slot, sc) for n, slot, sc in ctl.channel_slots()}
+        sizes: dict[str, int] = {}
+        for c in cat.channels.values():
+            sizes[c.source] = max(sizes.get(c.source, 0), c.index + 1)
+        wanted = [s for s in dict.fromkeys(c.source for c in chans)]
+        self.python_sources = [s for s in wanted if s not in COMPILED_SOURCES
+                               or (s == "controller" and ctl is None)]
+        base, at = {}, 0
+        for s in wanted:
+            if s in self.python_sources:
+                continue
+            base[s] = at
+            at += sizes[s]
+        self.src = np.zeros(max(at, 1))
+        off = np.full(S_N, -1, dtype=np.int64)
+        for s, i in (("flight_state", S_FLIGHT), ("nav", S_NAV), ("ctrl", S_CTRL), ("point_air", S_AIR),
+                     ("point_wind", S_WIND), ("power", S_POWER), ("totals", S_TOTALS), ("accel", S_ACCEL),
+                     ("payload_state", S_PAYLOAD), ("mj", S_MJ)):
+            if s in base:
+                off[i] = base[s]
+        if "cables" in base:
+            off[S_CABLE_LEN] = base["cables"] + len(ship.cable_ids)
+        self.off = off
+        gd, gs = [], []
+        npt = len(ship.points_b)
+        rot_on = ship.enable["rotors"]
+        pay_on = ship.payload_free and ship.enable["aero"] and ship.payload_aero
+
+        def gather(source, uidx):
+            if source in base:
+                for i, u in enumerate(uidx):
+                    gd.append(base[source] + i)
+                    gs.append(int(u))
+        gather("controls", [U_CONTROLS + i for i in range(16)])
+        gather("clipped", [U_CLIPPED + i for i in range(16)])
+        gather("point_force", [U_FORCE + i for i in range(3 * npt)])
+        gather("point_moment", [U_MOMENT + i for i in range(3 * npt)])
+        from hla_mj.experiments.recorder import _ROTOR_FIELDS
+        from hla_mj.forces.propeller import PropellerLoads
+        from hla_mj.forces.rotor import RotorLoads
+        for src_name, cls, fields, u0 in (("rotor", RotorLoads, ROTOR_FIELDS, U_ROT_S),
+                                         ("prop", PropellerLoads, PROP_FIELDS, U_PROP_S)):
+            fl = [f for f in cls._fields if f in _ROTOR_FIELDS]
+            gather(src_name, [(u0 + 4 * fields.index(f) + i) if rot_on else -1 for f in fl for i in range(4)])
+        gather("cables", [U_CABLE_T + i for i in range(len(ship.cable_ids))])
+        gather("payload_loads", [(U_PAY_F + i if pay_on else -1) for i in range(3)]
+               + [(U_PAY_M + i if pay_on else -1) for i in range(3)])
+        if "controller" in base:
+            for i, n in enumerate([c.name for c in cat.channels.values() if c.source == "controller"]):
+                slot, _ = fcs_slots[n]
+                gd.append(base["controller"] + i)
+                gs.append(-2 - slot)
+        self.gdst = np.array(gd, dtype=np.int64)
+        self.gsrc = np.array(gs, dtype=np.int64)
+        # per recorded column: where in src (or -1: Python's) and the scale
+        cidx, csc = [], []
+        for c in chans:
+            if c.source in base:
+                cidx.append(base[c.source] + c.index)
+                sc = c.scale
+                if c.source == "controller":
+                    sc = fcs_slots[c.name][1]
+                csc.append(sc)
+            else:
+                cidx.append(0)
+                csc.append(0.0)
+        self.cidx = np.array(cidx, dtype=np.int64)
+        #: the recorded columns only Python computes
+        self.py_col = np.array([c.source not in base for c in chans], dtype=bool)
+        self.cscale = np.array(csc, dtype=float)
+        self.py_cols = [(cat.sources[s].fn, np.array([j for j, c in enumerate(chans) if c.source == s]),
+                         np.array([c.index for c in chans if c.source == s]),
+                         np.array([c.scale for c in chans if c.source == s])) for s in self.python_sources]
+        self.per_sample = bool(self.py_cols) or any(e.at is None for e in events.pending)
+        # constants
+        P = np.zeros(P_SIZE)
+        P[P_HULL_ID], P[P_HULL_FREE], P[P_HULL_DOF] = ship.hull_id, ship.hull_free, ship.hull_dof
+        P[P_PAY_ID], P[P_PAY_DOF], P[P_PAY_FREE] = ship.payload_id, ship.payload_dof, ship.payload_free
+        P[P_NPTS] = npt
+        P[P_NCAB] = len(ship.cable_ids) if ship.payload_free else 0
+        P[P_CG:P_CG + 3] = ship.cg_flu
+        if ship._R_fixed is not None:
+            P[P_R_FIXED:P_R_FIXED + 9] = ship._R_fixed.ravel()
+        P[P_R_FLU:P_R_FLU + 3 * npt] = ship._r_flu.ravel()
+        P[P_PTS_B:P_PTS_B + 3 * npt] = ship.points_b.ravel()
+        if len(ship.cable_ids):
+            nc = len(ship.cable_ids)
+            P[P_CAB_ID:P_CAB_ID + nc] = ship.cable_ids
+            P[P_CAB_REST:P_CAB_REST + nc] = np.broadcast_to(ship.vehicle.payload.sling.rest_length, nc)
+        if ship.has_payload_body:
+            P[P_PAY_HALF:P_PAY_HALF + 3] = ship.vehicle.payload.size * 0.5
+            P[P_HOOK:P_HOOK + 3] = np.mean(ship.vehicle.payload.sling.hull_points_b, axis=0) * np.array(
+                [1.0, -1.0, -1.0])
+        P[P_ROTORS] = rot_on
+        P[P_NQ], P[P_NV] = m.nq, m.nv
+        self.P = P
+        self.W = np.zeros(200)
+        self.K = np.zeros(10, dtype=np.int64)
+        self.K[1] = dec
+        self.K[2] = ctl is not None
+        self.K[3] = n_ctl
+        self.K[4] = self.per_sample
+        self.K[9] = recorder.needs_forward
+        self.fc = np.array([-math.inf, 0.0, math.inf])
+        if ctl is not None:
+            self.fargs = ctl.compiled_args()
+            self.fc[1] = ctl.sample_time
+        else:
+            z = np.zeros(1)
+            zi = np.zeros(0, dtype=np.int64)
+            self.fargs = (z, z, np.zeros((1, 1)), z, z, z, z, z, zi, z, z, np.zeros(66), z, np.zeros(6), z)
+        refs = events.references
+        self.rs = np.array([[["u", "v", "w", "phi", "theta", "psi", "north", "east", "h"].index(r.variable),
+                             0.0 if r.type == "step" else 1.0, r.start, r.change, r.duration] for r in refs],
+                           dtype=float).reshape(-1, 5)
+        self.rcols = np.array(list(dict.fromkeys(int(c) for c in self.rs[:, 0])), dtype=np.int64)
+        # a stop on a Python column is Python's (the runner checks it after the sample)
+        self.stops = np.array([[j, math.inf if self.py_col[j] else lim, kind] for j, lim, kind in stops],
+                              dtype=float).reshape(-1, 3)
+        self.ev = np.zeros((64, 2))
+        self._turb_grid()
+
+    def _turb_grid(self) -> None:
+        """Per turbulence field: its index, rows generated and the margin kept ahead."""
+        nat = self.ship._native
+        from hla_mj.simulation.kernel_layout import B_DIST, D_ROWS, D_SIZE
+        rows = [[k, nat.block[B_DIST + k * D_SIZE + D_ROWS], nat.GRID_MARGIN] for k, _ in nat._turb]
+        assert all(k < MAX_DIST for k, _, _ in rows)
+        self.grid = np.array(rows, dtype=float).reshape(-1, 3)
+
+    def taut_state(self, attached: bool, taut: bool) -> None:
+        self.K[5] = attached
+        self.K[6] = taut
+
+    def run(self, k_end: int, rows: np.ndarray, nrow: np.ndarray, row0: np.ndarray, t_event: float) -> int:
+        """One call of the compiled loop (see :func:`_run_block`); returns its exit code."""
+        s, d = self.ship, self.ship.data
+        self.fc[2] = t_event
+        if self.ctl is not None:
+            self.fc[0] = self.ctl._t_next
+        self.K[5] = s.sling_attached if s.payload_free else 0
+        self.K[6] = bool(self.events._taut)
+        self.warn_before = d.warning.number.copy()
+        code = _run_block(s.model._address, d._address, self.K, k_end, self.sched, self.pilot, self.fc,
+                          self.fargs, self.rs, self.rcols, self.tv, d.qpos, d.qvel, d.qacc,
+                          d.xpos.reshape(-1), d.xmat.reshape(-1), d.ctrl, d.ten_length, d.userdata,
+                          self.warn, self.lay, self.clip, rows, nrow, self.cidx, self.cscale, self.stops,
+                          row0, self.off, self.gdst, self.gsrc, self.P, s._native.block, self.src, self.W,
+                          self.ev, self.grid)
+        if self.ctl is not None:
+            self.ctl._t_next = float(self.fc[0])
+        n = int(self.ev[0, 0])
+        for i in range(1, n + 1):
+            self.events._record(self.ev[i, 0], "sling_taut" if self.ev[i, 1] else "sling_slack")
+            self.events._taut = bool(self.ev[i, 1])
+        self.ev[0, 0] = 0
+        if code == GRID:
+            s._native.after_step()
+            self._turb_grid()
+        elif code == STATUS:
+            s._native.after_step()          # raises the kernel's turbulence error
+        mujoco.mj_kinematics(s.model, d)
+        return code
+
+    def fill_python(self, row: np.ndarray) -> None:
+        """The Python sources' columns of the sample just taken."""
+        for fn, dst, idx, sc in self.py_cols:
+            row[dst] = np.asarray(fn(self.ship), dtype=float)[idx] * sc
+
+    @property
+    def t_before_failure(self) -> float:
+        return float(self.W[199])
+
+    @property
+    def step(self) -> int:
+        return int(self.K[0])
