@@ -50,8 +50,15 @@ def test_every_channel_open_loop_unloaded():
     """Unloaded, open loop, a penetrating tail gust and a pitch doublet: every channel of the
     catalogue (flight state, navigation, inputs, controls and limit flags, every point's
     air data, loads and wind, rotors, propellers, power, totals, accelerations, raw
-    MuJoCo state) from the compiled loop equals the Python catalogue's."""
+    MuJoCo state) from the compiled loop equals the Python catalogue's; also while a
+    reference-mode vehicle lives (MuJoCo's callback then the Python dispatcher)."""
+    from hla_mj.simulation.airship import Airship
     _same(*_pair(_base()))
+    other = Airship(config="unloaded", kernel="reference")
+    try:
+        _same(*_pair(_base()))
+    finally:
+        other.close()
 
 
 def test_every_channel_slung_with_fcs_and_reference_ramp():

@@ -70,11 +70,15 @@ def time_view(data) -> np.ndarray:
 
 
 def compiled_ready(ship) -> bool:
-    """Whether ``ship`` can be stepped from compiled code: its forces are the kernel's
-    and the kernel itself is MuJoCo's callback (no Python dispatcher installed)."""
+    """Whether ``ship`` can be stepped from compiled code: its forces are the kernel's.
+
+    MuJoCo's callback is then the kernel itself, or, while a reference-mode vehicle lives
+    in the process, the Python dispatcher, which calls the kernel for this vehicle (MuJoCo
+    takes the GIL for it, which the compiled caller holds: slower by the trampoline, the
+    same forces)."""
     from hla_mj.simulation import airship
     if ship._native is None:
         return False
     if airship._INSTALLED[0] != "native":
-        airship._install()
-    return airship._INSTALLED[0] == "native"
+        airship._install()              # reference vehicles may have gone since
+    return True
