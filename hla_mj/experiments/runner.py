@@ -271,7 +271,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             c = point.condition
             place_on_mast(ship, c.psi + exp.heading_offset, c.theta, c.phi)
             ship.forward()
-        capture = FrameCapture(ship, vspec, exp.duration, title=exp.name) if vspec is not None else None
+        capture = (FrameCapture(ship, vspec, exp.duration, title=exp.name, experiment=exp)
+                   if vspec is not None else None)
         from hla_mj.experiments.events import EventRunner
         events = EventRunner(ship, exp.events, exp.references, ctl,
                              break_load=veh.payload.sling.break_load if ship.payload_free else None)
