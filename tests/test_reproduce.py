@@ -13,6 +13,7 @@ import pytest
 SECTIONS = ("## Summary", "## Table 1", "## Fig. 2", "## Fig. 4", "## Fig. 5", "## Table 2",
             "### Modal ratios", "## Fig. 6", "## Fig. 7", "## Fig. 8", "### Video", "## Beyond the paper: the ship on its mast",
             "### Wind shift on the mast", "### Head to wind with the yaw loop (LPUs holding)",
+            "## Beyond the paper: interference and control mixing selection",
             "## Calibrated parameters",
             "## What the model does not capture", "## Run times")
 

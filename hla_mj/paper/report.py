@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hla_mj.paper.formatting import _mark, _num
+from hla_mj.paper.interference_mixing import markdown_interference_mixing
 from hla_mj.paper.mooring_section import md_mooring
 from hla_mj.paper.payload_ops import markdown_payload_ops
 from hla_mj.paper.stages import _F4_LABEL, STAGES
@@ -18,7 +19,9 @@ NOT_MODELLED = [
     ("Aerodynamic interference (rotor wash on hull and tail, hull on tail, hull on payload)",
      "The paper's results use its \"basic (noninterference) aerodynamic models\"; interference "
      "models (its ref. 13) are named for future turbulence studies.",
-     "Not modelled: every component sees the free stream plus the gust field at its own point."),
+     "Not in the simulation's step: every component sees the free stream plus the gust field at "
+     "its own point. The rotor-wake and hull-flow models exist (issue 27) and are evaluated at the "
+     "trims in the section beyond the paper (download, hull flow at the hubs and the tail, power)."),
     ("Unsteady aerodynamics",
      "Its payload model \"neglects ... unsteady aerodynamics known to be significant for detailed "
      "assessment of stability boundaries\"; hull and tail are quasi-steady too.",
@@ -40,7 +43,9 @@ NOT_MODELLED = [
      "Neglected by the paper as well.", "Massless elastic cables, no air loads."),
     ("Fin deflections, rotor and propeller rpm as controls",
      "27 control points, 16 active; fins fixed at zero, rpms fixed.",
-     "The same 16 active controls; fins and rpm are not controls."),
+     "The same 16 active controls; fins and rpm are not controls of the simulation. The flap "
+     "effectiveness, the fin mixer and the rpm dynamics (governor, engine limit) exist as models "
+     "(issue 27); the mixing study gives the fins' moment authority at speed."),
     ("Structural flexibility, ballonets and gas dynamics",
      "Not discussed (rigid hull; payload high-frequency modes noted for structural excitation).",
      "Rigid hull, fixed gas mass at 100 % fill; no superheat or ballonet air."),
@@ -116,6 +121,7 @@ def _markdown(r: dict) -> str:
     _md_fig8(r, a)
     markdown_payload_ops(r, a)
     md_mooring(r, a, _md_table)
+    markdown_interference_mixing(r, a, _md_table)
     _md_calibrated(r, a)
     a("## What the model does not capture")
     a("")

@@ -14,6 +14,7 @@ from typing import Callable
 import numpy as np
 
 from hla_mj.paper.formatting import _clean, _num
+from hla_mj.paper.interference_mixing import stage_interference_mixing
 from hla_mj.paper.mooring_section import stage_mooring, stage_mooring_yaw
 from hla_mj.paper.payload_ops import stage_payload_ops
 
@@ -410,4 +411,6 @@ STAGES: list[tuple[str, str, Callable]] = [
     ("table2", "Table 2", _stage_table2),
     ("fig5", "Fig. 5 crosswind", _stage_fig5),
     ("fig2", "Fig. 2 aerodynamics", _stage_fig2),
+    ("interference_mixing", "interference and control mixing (beyond the paper)",
+     stage_interference_mixing),
 ]

@@ -1,0 +1,108 @@
+"""Report part beyond the paper (issue 27): rotor-wake and hull-flow interference at the
+trims, and the control-mixing selection study (margins of the 16-control mixer over the
+speed range, with the fins' moment authority at speed).
+
+The paper's own tables and figures keep its noninterference models: nothing here
+changes the simulation; the interference figures are the models of
+:mod:`hla_mj.forces.rotor_wake` and :mod:`hla_mj.forces.hull_flow` evaluated at the
+noninterference trims (:mod:`hla_mj.analysis.interference`).
+"""
+from __future__ import annotations
+
+import math
+
+__all__ = ["stage_interference_mixing", "markdown_interference_mixing"]
+
+_SPEEDS = (0.0, 20.0, 44.0, 80.0, 110.0, 140.0)
+_QUICK_SPEEDS = (0.0, 44.0)
+
+
+def stage_interference_mixing(out: str, vpath, st: dict) -> dict:
+    """Trim unloaded and slung at each speed; the interference survey and the mixing margins."""
+    from hla_mj.analysis.interference import hull_flow_of, survey, survey_table
+    from hla_mj.analysis.mixing import FIN_DEFAULTS, mixing_point, mixing_table
+    from hla_mj.analysis.trim import TrimError, trimmed
+    from hla_mj.vehicle.definition import load_vehicle
+    v = load_vehicle(vpath)
+    flow = hull_flow_of(v)
+    speeds = _QUICK_SPEEDS if st.get("quick") else _SPEEDS
+    res = {"speeds_ft_s": list(speeds), "interference": {}, "mixing": {}, "failed": {},
+           "hull_flow_residual": flow.residual, "fins": dict(FIN_DEFAULTS)}
+    for cfg in ("unloaded", "slung"):
+        ip, mp_ = [], []
+        for s in speeds:
+            try:
+                with trimmed(cfg, s, vehicle=v) as (_ship, op):
+                    ip.append(survey(v, op, flow))
+                    mp_.append(mixing_point(v, op))
+            except TrimError as e:
+                res["failed"][f"{cfg} {s:g} ft/s"] = str(e)
+        res["interference"][cfg] = survey_table(ip)
+        res["mixing"][cfg] = mixing_table(mp_)
+    return res
+
+
+def _f(x, fmt=".3g"):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return format(x, fmt)
+
+
+def markdown_interference_mixing(r: dict, a, table) -> None:
+    """The report's section (beyond the paper)."""
+    p = r.get("interference_mixing")
+    if not p:
+        return
+    a("## Beyond the paper: interference and control mixing selection")
+    a("")
+    a("The paper's results use its noninterference models, and so do this report's tables and "
+      "figures above. Here the interference models (issue 27: `hla_mj/forces/rotor_wake.py`, a "
+      "momentum-theory wake with Glauert/Heyson-Katzoff skew; `hla_mj/forces/hull_flow.py`, the "
+      "hull's potential flow from source and doublet lines of its own profile) are evaluated at "
+      "the noninterference trims. Download: the hull's and the container's up-facing surfaces "
+      "in each wake. Power: each rotor re-solved for its trim thrust with the hull's flow and "
+      "the other rotors' wakes at its hub (a first-order estimate, not a re-trim).")
+    a("")
+    for cfg, rows in p["interference"].items():
+        if not rows:
+            continue
+        a(f"**Interference, {cfg}**")
+        a("")
+        a(table(["speed, ft/s", "rotor thrust, lb", "v_i, ft/s", "download hull + container, lb (% T)",
+                 "wake at tail, ft/s", "front wake below the tail a.c., ft", "hull flow at front hub (u, v, w), ft/s",
+                 "hull flow at tail panel, ft/s", "rotor power, hp", "with interference, hp"],
+                [[_f(x["speed_ft_s"], ".0f"), _f(x["rotor_thrust_lb"], ".0f"),
+                  _f(x["induced_velocity_ft_s"], ".3g"),
+                  f"{_f(x['hull_download_lb'] + x['container_download_lb'], '.0f')} "
+                  f"({_f(x['download_pct_thrust'], '.2f')} %)",
+                  _f(x["tail_wake_velocity_max_ft_s"], ".2g"),
+                  _f(x["wake_below_tail_ft"][0], ".0f"),
+                  ", ".join(f"{c:.2f}" for c in x["hull_flow_at_front_hubs_ft_s"]),
+                  ", ".join(f"{c:.2f}" for c in x["hull_flow_at_tail_ft_s"]),
+                  _f(x["rotor_power_hp"], ".0f"), _f(x["rotor_power_interference_hp"], ".0f")]
+                 for x in rows]))
+        a("")
+    a("**Control mixing selection** (the 16-control mixer of the vehicle file): each command's "
+      "margin each way from its trim value (deg of command) and the control that saturates "
+      "first; the fins' moment at their limit (30 % chord ruddervators, 25 deg: "
+      "`hla_mj.analysis.mixing.FIN_DEFAULTS`) against the rotors' remaining pitch and yaw "
+      "command margin.")
+    a("")
+    for cfg, rows in p["mixing"].items():
+        if not rows:
+            continue
+        a(table(["config", "speed, ft/s", "tightest control (margin, deg)",
+                 "heave + / -", "pitch + / -", "yaw + / -", "surge + / -",
+                 "pitch moment rotors / fins, ft lb", "yaw moment rotors / fins, ft lb"],
+                [[cfg, _f(x["speed_ft_s"], ".0f"),
+                  f"{x['tightest_control']} ({_f(x['tightest_margin_deg'], '.2f')})"]
+                 + [f"{_f(x[c + '+_margin_deg'], '.1f')} ({x[c + '+_saturates']}) / "
+                    f"{_f(x[c + '-_margin_deg'], '.1f')} ({x[c + '-_saturates']})"
+                    for c in ("heave", "pitch", "yaw", "surge")]
+                 + [f"{x['pitch_moment_rotors_ft_lb']:,} / {x['pitch_moment_fins_ft_lb']:,}",
+                    f"{x['yaw_moment_rotors_ft_lb']:,} / {x['yaw_moment_fins_ft_lb']:,}"]
+                 for x in rows]))
+        a("")
+    if p.get("failed"):
+        a("Trims that failed: " + "; ".join(f"{k}: {v.splitlines()[0]}" for k, v in p["failed"].items()))
+        a("")
