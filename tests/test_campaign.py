@@ -339,3 +339,26 @@ def test_top_level_names():
     """hla_mj.run_campaign and hla_mj.load_campaign are the campaign engine's."""
     import hla_mj
     assert hla_mj.run_campaign is run_campaign and hla_mj.load_campaign is load_campaign
+
+
+def test_rms_metric_and_mean_interval():
+    """Closed forms: the RMS of A sin(w t) about its trim over whole periods is A / sqrt(2)
+    (from time_s on); the mean's 95 % interval is mean -+ t_{0.975, n-1} s / sqrt(n) with
+    t_{0.975, 9} = 2.262157 (tables)."""
+    from types import SimpleNamespace
+    from hla_mj.experiments.campaign import metric_value
+    from hla_mj.experiments.campaign.metrics import metric_from_table
+    from hla_mj.experiments.campaign.statistics import mean_interval
+    t = np.linspace(0.0, 20.0, 20001)
+    x = 3.0 + 2.0 * np.sin(2 * np.pi * t)
+    x[t < 10.0] += 50.0                                   # a start-up transient the average skips
+    res = SimpleNamespace(recording={"t_s": t, "theta_deg": x},
+                          summary={"channels": {"theta_deg": {"trim": 3.0}}})
+    m = metric_from_table("rms_theta_deg", {"kind": "rms", "channel": "theta_deg", "time_s": 10.0})
+    assert m.delta
+    assert metric_value(m, res) == pytest.approx(2.0 / math.sqrt(2.0), rel=1e-4)
+    v = np.arange(10.0)
+    lo, hi = mean_interval(v)
+    h = 2.262157 * np.std(v, ddof=1) / math.sqrt(10)
+    assert (lo, hi) == pytest.approx((4.5 - h, 4.5 + h), rel=1e-6)
+    assert all(math.isnan(c) for c in mean_interval([1.0]))

@@ -50,7 +50,7 @@ Campaign file
     "turbulence.seed" = { dist = "seed" }
 
     [outputs.peak_pitch_deg]       # a metric: its name is its column
-    kind = "peak"                  # peak | max | min | value_at | event_time | summary | mode
+    kind = "peak"                  # peak | max | min | rms | value_at | event_time | summary | mode
     channel = "theta_deg"          # peak: largest |change from trim| (delta = false: |value|)
     limit = 2.0                    # exceedance: P(metric > limit) (limit_side = "below": <)
 
@@ -64,7 +64,10 @@ file. The distribution parameters carry the path's unit in their keys
 Metric kinds: ``peak`` (``channel``, or ``channels``: each a channel or a
 list of channels taken as one vector, the norm of their changes; the
 largest over the list), ``max`` / ``min`` (signed extremes; ``delta`` for
-the change from trim), ``value_at`` (``time_s``), ``event_time`` (first
+the change from trim), ``rms`` (root mean square about the trim value, or of the
+value itself with ``delta = false``, from ``time_s`` on, default the whole run; the
+statistics give its mean's 95 % Student-t interval over the seeds), ``value_at``
+(``time_s``), ``event_time`` (first
 time ``|change|`` exceeds ``threshold``, or with ``event = "liftoff"`` the
 first time the run logged that event, :mod:`hla_mj.experiments.events`; NaN
 if never), ``summary`` (a

@@ -12,7 +12,7 @@ from hla_mj.core.validation import ParameterError, check_keys, did_you_mean, get
 
 __all__ = ["Metric", "metric_from_table", "metric_value", "METRIC_KINDS", "MODE_QUANTITIES", "META_COLUMNS"]
 
-METRIC_KINDS = ("peak", "max", "min", "value_at", "event_time", "summary", "mode")
+METRIC_KINDS = ("peak", "max", "min", "rms", "value_at", "event_time", "summary", "mode")
 MODE_QUANTITIES = ("zeta", "omega_rad_s", "inv_T_1_s", "real_1_s", "period_s")
 #: Columns every row has besides the inputs and the metrics.
 META_COLUMNS = ("run_id", "point", "sample", "status", "reason", "notes", "wall_s", "sim_s", "cpu_s",
@@ -36,7 +36,8 @@ class Metric:
         Change from the trim value (default: true for ``peak`` and
         ``event_time``, false otherwise).
     time_s, threshold : float
-        ``value_at``'s time (s), ``event_time``'s threshold (channel units).
+        ``value_at``'s time (s), ``event_time``'s threshold (channel units); for
+        ``rms``, ``time_s`` is where the average starts (s; default 0: the whole run).
     field : str
         ``summary``: dotted path into the run summary.
     event : str
@@ -93,7 +94,7 @@ def metric_from_table(name: str, t: Any) -> Metric:
     kind = get_str(t, "kind", where, METRIC_KINDS)
     common = ["kind", "limit", "limit_side", "description"]
     extra = {"peak": ["channel", "channels", "delta"], "max": ["channel", "delta"],
-             "min": ["channel", "delta"], "value_at": ["channel", "time_s", "delta"],
+             "min": ["channel", "delta"], "rms": ["channel", "time_s", "delta"], "value_at": ["channel", "time_s", "delta"],
              "event_time": ["channel", "threshold", "delta", "event"], "summary": ["field"],
              "mode": ["mode", "quantity"]}[kind]
     check_keys(t, common + extra, where)
@@ -120,6 +121,8 @@ def metric_from_table(name: str, t: Any) -> Metric:
             chans = (get_str(t, "channel", where),)
     if kind == "value_at":
         kw["time_s"] = get_float(t, "time_s", where, 0.0, 1e5, unit="s")
+    if kind == "rms":
+        kw["time_s"] = get_float(t, "time_s", where, 0.0, 1e5, unit="s", default=0.0)
     if kind == "event_time" and "event" not in kw:
         kw["threshold"] = get_float(t, "threshold", where, 0.0, math.inf)
     if kind == "summary":
@@ -127,7 +130,8 @@ def metric_from_table(name: str, t: Any) -> Metric:
     if kind == "mode":
         kw["mode"] = get_str(t, "mode", where)
         kw["quantity"] = get_str(t, "quantity", where, MODE_QUANTITIES, default="zeta")
-    delta = get_bool(t, "delta", where, default=kind in ("peak", "event_time")) if "delta" in extra else False
+    delta = get_bool(t, "delta", where, default=kind in ("peak", "event_time", "rms")) \
+        if "delta" in extra else False
     limit = get_float(t, "limit", where, default=None)
     side = get_str(t, "limit_side", where, ("above", "below"), default="above")
     return Metric(name=name, kind=kind, channels=chans, delta=delta, limit=limit, limit_side=side,
@@ -206,6 +210,10 @@ def metric_value(m: Metric, res, modes=None) -> float:
         return float(np.nanmax(x))
     if m.kind == "min":
         return float(np.nanmin(x))
+    if m.kind == "rms":       # root mean square from time_s on (about the trim with delta)
+        x = x[t >= m.time_s]
+        x = x[np.isfinite(x)]
+        return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
     if m.kind == "value_at":
         if not len(t) or m.time_s < t[0] or m.time_s > t[-1]:
             return math.nan

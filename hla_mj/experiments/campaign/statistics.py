@@ -9,7 +9,7 @@ import numpy as np
 if TYPE_CHECKING:
     from hla_mj.experiments.campaign.metrics import Metric
 
-__all__ = ["describe", "wilson_interval", "exceedance", "Z95"]
+__all__ = ["describe", "mean_interval", "wilson_interval", "exceedance", "Z95"]
 
 Z95 = 1.959963984540054      #: standard normal quantile of the 95 % two-sided interval
 
@@ -26,6 +26,25 @@ def describe(values: Sequence[float]) -> dict:
     return {"n": n, "mean": float(x.mean()), "std": float(x.std(ddof=1)) if n > 1 else math.nan,
             "min": float(x.min()), "p5": float(p5), "p50": float(p50), "p95": float(p95),
             "max": float(x.max())}
+
+
+def mean_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean of the finite values (95 % by default):
+    ``mean -+ t_{(1+level)/2, n-1} s / sqrt(n)``; nan for fewer than two values.
+
+    The interval of a Monte Carlo campaign's mean response (an RMS over seeds):
+    exact for normally distributed values and, by the central limit theorem,
+    close for the few tens of seeds such studies run.
+    """
+    from scipy.stats import t as student_t
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    if n < 2:
+        return (math.nan, math.nan)
+    h = float(student_t.ppf(0.5 * (1.0 + level), n - 1)) * float(x.std(ddof=1)) / math.sqrt(n)
+    m = float(x.mean())
+    return (m - h, m + h)
 
 
 def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:

@@ -9,7 +9,7 @@ import numpy as np
 
 from hla_mj.experiments.campaign.metrics import Metric
 from hla_mj.experiments.campaign.spec import Campaign, _thaw
-from hla_mj.experiments.campaign.statistics import describe, exceedance
+from hla_mj.experiments.campaign.statistics import describe, exceedance, mean_interval
 from hla_mj.experiments.campaign.worker import STATUSES
 
 __all__ = ["write_summary"]
@@ -67,14 +67,19 @@ def write_summary(out: str | Path, camp: Campaign) -> Path:
     groups = _groups(camp, df)
     if camp.samples > 1 or not camp.sweep:
         L += ["## Statistics", "",
-              "Over the ok runs of each sweep point; std with n - 1; percentiles by linear interpolation.", ""]
-        L += ["| point | metric | n | mean | std | min | p5 | p50 | p95 | max |", "|---|---|---|---|---|---|---|---|---|---|"]
+              "Over the ok runs of each sweep point; std with n - 1; percentiles by linear interpolation; "
+              "the mean's 95 % interval from Student's t.", ""]
+        L += ["| point | metric | n | mean | std | min | p5 | p50 | p95 | max | 95 % interval of the mean |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
         for label, g in groups:
             gok = g[g["status"] == "ok"]
             for m in camp.metrics:
-                s = describe(gok[m.name].to_numpy(dtype=float))
+                x = gok[m.name].to_numpy(dtype=float)
+                s = describe(x)
+                lo, hi = mean_interval(x)
                 L.append(f"| {label} | {m.name} | {s['n']} | " + " | ".join(
-                    _fmt(s[k]) for k in ("mean", "std", "min", "p5", "p50", "p95", "max")) + " |")
+                    _fmt(s[k]) for k in ("mean", "std", "min", "p5", "p50", "p95", "max"))
+                    + f" | [{_fmt(lo)}, {_fmt(hi)}] |")
         L.append("")
     lim = [m for m in camp.metrics if m.limit is not None]
     if lim:
@@ -121,6 +126,8 @@ def _metric_text(m: Metric) -> str:
         return f"largest |{ch}|{d}"
     if m.kind in ("max", "min"):
         return f"{'maximum' if m.kind == 'max' else 'minimum'} of {ch}{d}"
+    if m.kind == "rms":
+        return f"root mean square of {ch}{d}" + (f" from t = {m.time_s:g} s" if m.time_s else "")
     if m.kind == "value_at":
         return f"{ch}{d} at t = {m.time_s:g} s"
     if m.kind == "event_time" and m.event is not None:
