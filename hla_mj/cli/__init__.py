@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -96,6 +97,7 @@ SUBCOMMAND_MODULES = (
     "hla_mj.cli.vehicle",
     "hla_mj.cli.bench",
     "hla_mj.cli.mooring",
+    "hla_mj.cli.examples",
 )
 
 #: One example a subcommand (shown at the end of its --help).
@@ -108,11 +110,13 @@ EXAMPLES = {
     "modes": "hla-mj modes --config unloaded --speed 44 --compare-paper\n"
              "hla-mj modes --config moored --wind-ft-s 30 --head-to-wind\n"
              "hla-mj modes --sweep 0:140:10 --plot fig6.png\nhla-mj modes --closed-loop --config slung",
-    "simulate": "hla-mj simulate examples/experiments/fig8_open_loop.toml --out runs/fig8 --video",
+    "simulate": "hla-mj simulate fig8_open_loop --out runs/fig8 --video\n"
+                "hla-mj simulate my_examples/experiments/fig8_open_loop.toml --out runs/fig8",
     "channels": "hla-mj channels --config slung 'payload_*'",
     "reproduce": "hla-mj reproduce --out report\nhla-mj reproduce --out report_quick --quick",
-    "campaign": "hla-mj campaign examples/campaigns/tail_trade.toml --out runs/tail --workers 2",
-    "vehicle": "hla-mj vehicle show examples/vehicles/bqr_260ft.toml --only derived",
+    "campaign": "hla-mj campaign tail_trade --out runs/tail --workers 2",
+    "vehicle": "hla-mj vehicle show bqr_260ft --only derived",
+    "examples": "hla-mj examples\nhla-mj examples copy my_examples",
     "bench": "hla-mj bench --configs slung --kernel native\nhla-mj bench --json",
     "moor": "hla-mj moor --wind-ft-s 30 --json\nhla-mj moor --sweep 0:60:10 --plot mast_load.png",
 }
@@ -155,6 +159,16 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _resolve_vehicle_name(args) -> None:
+    """``--vehicle NAME``: an installed example vehicle (hla-mj examples) when no such file exists."""
+    v = getattr(args, "vehicle", None)
+    if isinstance(v, str) and v and not Path(v).exists():
+        from hla_mj.experiments.examples import EXAMPLE_KINDS, examples_dir
+        if (examples_dir() / EXAMPLE_KINDS["vehicle"] / (v if v.endswith(".toml") else f"{v}.toml")).is_file():
+            from hla_mj.experiments.examples import resolve_input
+            args.vehicle = str(resolve_input(v, "vehicle"))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; an expected error (bad input, no trim) is one line on stderr
     and exit code 2, a bug keeps its traceback; ``--debug`` shows every traceback."""
@@ -162,6 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     from hla_mj.analysis.trim import TrimError
     from hla_mj.core.validation import ParameterError
     try:
+        _resolve_vehicle_name(args)
         return int(args.func(args) or 0)
     except (ParameterError, TrimError) as e:
         if args.debug:

@@ -11,8 +11,10 @@ __all__ = ["register_cli"]
 # ---------------------------------------------------------------------------- command line
 def _cmd_campaign(args) -> int:
     from hla_mj.experiments.campaign import run_campaign
+    from hla_mj.experiments.examples import resolve_input
+    campaign = resolve_input(args.campaign, "campaign")
     try:
-        rep = run_campaign(args.campaign, args.out, workers=args.workers, scheduler=args.scheduler,
+        rep = run_campaign(campaign, args.out, workers=args.workers, scheduler=args.scheduler,
                            max_runs=args.max_runs, restart=args.restart, retry_failed=args.retry_failed,
                            histories=True if args.histories else None,
                            progress=False if args.no_progress else None)
@@ -32,7 +34,7 @@ def register_cli(sub) -> None:
     """Add ``campaign`` to the ``hla-mj`` command line."""
     p = sub.add_parser("campaign", help="run a campaign file (sweep, Monte Carlo) on Dask: runs.parquet, "
                        "summary.md; resumable")
-    p.add_argument("campaign", help="campaign TOML file")
+    p.add_argument("campaign", help="campaign TOML file or installed example name (hla-mj examples)")
     p.add_argument("--out", required=True, help="output folder (the same folder resumes)")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the embedded Dask cluster (default: cores)")

@@ -14,9 +14,10 @@ __all__ = ["register_cli"]
 def _cmd_simulate(args) -> int:
     from hla_mj.cli import print_result
     from hla_mj.experiments.batch import expand_batch, run_batch
+    from hla_mj.experiments.examples import resolve_input
     from hla_mj.experiments.experiment import _read_toml, experiment_from_dict
     from hla_mj.experiments.runner import run_experiment
-    files = [Path(f) for f in args.experiments]
+    files = [resolve_input(f, "experiment") for f in args.experiments]
     cases = []
     for f in files:
         tbl = _read_toml(f)
@@ -83,8 +84,8 @@ def register_cli(sub) -> None:
     """Add ``simulate`` and ``channels`` to the ``hla-mj`` command line."""
     from hla_mj.cli import add_common
     p = sub.add_parser("simulate", help="run experiment file(s): trim, inputs, gusts, record, plots, video")
-    p.add_argument("experiments", nargs="+", help="experiment TOML file(s); several, or a [batch] grid, "
-                   "run in parallel, one folder each under --out")
+    p.add_argument("experiments", nargs="+", help="experiment TOML file(s) or installed example "
+                   "name(s) (hla-mj examples); several, or a [batch] grid, run in parallel, one folder each under --out")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--video", nargs="?", const="quick", default=None, choices=("quick", "hd"),
                    help="also write video.mp4: 'quick' (640x360, 15 frame/s: 60 s of flight in under "

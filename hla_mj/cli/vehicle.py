@@ -19,9 +19,10 @@ changes; see the README's "Your own airship".
 def _cmd_show(args) -> int:
     import json
 
+    from hla_mj.experiments.examples import resolve_input
     from hla_mj.vehicle.definition import load_vehicle
     from hla_mj.vehicle.derive import flatten
-    v = load_vehicle(args.file)
+    v = load_vehicle(resolve_input(args.file, "vehicle"))
     values = flatten(v.toml)
     rows = {k: {"value": val, "status": v.provenance.get(k, "given")} for k, val in values.items()}
     if args.only:
@@ -63,7 +64,8 @@ def register_cli(sub) -> None:
     vs = p.add_subparsers(dest="vehicle_command", required=True)
     s = vs.add_parser("show", help="print the resolved vehicle", description=__doc__.strip(),
                       epilog=_EPILOG, formatter_class=HelpFormatter)
-    s.add_argument("file", help="vehicle TOML file (may extend another)")
+    s.add_argument("file", help="vehicle TOML file (may extend another) or installed example name "
+                   "(hla-mj examples)")
     s.add_argument("--only", choices=("given", "inherited", "derived"), default=None,
                    help="show only the values of this status")
     s.add_argument("--json", action="store_true", help="print JSON")

@@ -25,12 +25,10 @@ MOORING_SETTINGS = {False: {"mooring_speeds_ft_s": [0, 10, 20, 30, 40, 50, 60], 
 
 
 def _example(name: str) -> Path | None:
-    here = Path(__file__).resolve()
-    for base in (here.parents[2], Path.cwd()):
-        p = base / "examples" / "experiments" / name
-        if p.exists():
-            return p
-    return None
+    """The shipped example experiment ``name`` (installed with the package), None if absent."""
+    from hla_mj.experiments.examples import examples_dir
+    p = examples_dir() / "experiments" / name
+    return p if p.exists() else None
 
 
 def _shift_experiment(duration: float, vpath) -> dict:

@@ -26,12 +26,9 @@ _CABLES = ("fore_left", "fore_right", "aft_left", "aft_right")
 
 
 def _example(name: str) -> Path:
-    here = Path(__file__).resolve()
-    for root in (here.parents[2], Path.cwd()):
-        p = root / "examples" / "experiments" / f"{name}.toml"
-        if p.exists():
-            return p
-    raise FileNotFoundError(f"example experiment {name}.toml not found")
+    """The shipped example experiment ``name`` (installed with the package)."""
+    from hla_mj.experiments.examples import example_path
+    return example_path(name, "experiment")
 
 
 def _table(name: str, duration: float, vpath) -> dict:
