@@ -133,10 +133,45 @@ def _finish_help(sub) -> None:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (exit 2) instead of the usage block."""
+    """argparse with a one-line error (exit 2) instead of the usage block, and a "did you
+    mean" for a mistyped subcommand, choice or option."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        hint = self._did_you_mean(message)
+        self.exit(2, f"{self.prog}: error: {message}{hint} (see {self.prog} --help)\n")
+
+    def _did_you_mean(self, message: str) -> str:
+        import difflib
+        import re
+        m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if m:
+            choices = re.findall(r"'([^']*)'", m.group(2)) or [c.strip() for c in m.group(2).split(",")]
+            near = difflib.get_close_matches(m.group(1), choices, n=3, cutoff=0.5)
+            return f"; did you mean {' or '.join(repr(c) for c in near)}?" if near else ""
+        m = re.match(r"unrecognized arguments: (.*)", message)
+        if not m:
+            return ""
+        options = self._options_of_command()
+        hints = []
+        for tok in m.group(1).split():
+            if tok.startswith("--"):
+                near = difflib.get_close_matches(tok.split("=")[0], options, n=2, cutoff=0.6)
+                if near:
+                    hints.append(f"{' or '.join(near)} (for {tok.split('=')[0]})")
+        return f"; did you mean {', '.join(hints)}?" if hints else ""
+
+    def _options_of_command(self) -> list[str]:
+        """The long options of the (sub)command the arguments name (this parser's own when none)."""
+        p = self
+        for tok in getattr(self, "_argv", []):
+            sub = next((a for a in p._actions if isinstance(a, argparse._SubParsersAction)), None)
+            if sub is not None and tok in sub.choices:
+                p = sub.choices[tok]
+        return [o for a in p._actions for o in a.option_strings if o.startswith("--")]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -171,7 +206,21 @@ def _resolve_vehicle_name(args) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; an expected error (bad input, no trim) is one line on stderr
-    and exit code 2, a bug keeps its traceback; ``--debug`` shows every traceback."""
+    and exit code 2, a bug keeps its traceback; ``--debug`` shows every traceback. Output
+    into a closed pipe (``hla-mj modes | head``) ends the command quietly, exit code 0."""
+    import os
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        # The reader has gone: stop writing; point stdout at /dev/null so that the
+        # interpreter's own flush at exit does not raise a second time.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     from hla_mj.analysis.trim import TrimError
     from hla_mj.core.validation import ParameterError

@@ -13,6 +13,8 @@ def _cmd_campaign(args) -> int:
     from hla_mj.experiments.campaign import run_campaign
     from hla_mj.experiments.examples import resolve_input
     campaign = resolve_input(args.campaign, "campaign")
+    from hla_mj.core.outputs import check_folder_kind
+    check_folder_kind(args.out, "campaign")
     try:
         rep = run_campaign(campaign, args.out, workers=args.workers, scheduler=args.scheduler,
                            max_runs=args.max_runs, restart=args.restart, retry_failed=args.retry_failed,

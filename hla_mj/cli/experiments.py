@@ -26,6 +26,8 @@ def _cmd_simulate(args) -> int:
                 t = {**t, "video": {**t.get("video", {}), "preset": "hd"}}
             cases.append((name, t, f.resolve().parent))
     out = Path(args.out)
+    from hla_mj.core.outputs import check_folder_kind
+    check_folder_kind(out, "simulate" if len(cases) == 1 else "batch")
     video = True if args.video else None
     if args.jobs is not None and args.jobs < 1:
         from hla_mj.core.validation import ParameterError
@@ -34,7 +36,7 @@ def _cmd_simulate(args) -> int:
         name, t, base = cases[0]
         exp = experiment_from_dict(t, base_dir=base, name_default=name)
         res = run_experiment(exp, out, video=video, progress=None if not args.no_progress else False,
-                             overwrite=args.overwrite)
+                             overwrite=args.overwrite, on_event=_print_event)
         s = res.summary
         brief = {"experiment": s["experiment"], "stop_reason": s["stop_reason"], "out": str(out),
                  "wall_time_s": round(s["wall_time_s"], 2), "warnings": s["warnings"],
@@ -45,7 +47,10 @@ def _cmd_simulate(args) -> int:
             v = s.get("video", {})
             brief["video"] = res.files["video"]
             brief["video_render_time_s"] = round(v.get("render_time_s", float("nan")), 1)
+        brief["events"] = s.get("events", [])
         print_result(brief, args.json)
+        if not args.json:
+            print(_summary_line(s, out))
         return 0 if res.completed else 3
     for name, t, base in cases:   # validate every case before starting any
         experiment_from_dict(t, base_dir=base, name_default=name)
@@ -58,6 +63,30 @@ def _cmd_simulate(args) -> int:
     print_result({"cases": len(status), "completed": sum(s["completed"] for s in status),
                   "out": str(out), "status": {s["name"]: s["stop_reason"] for s in status}}, args.json)
     return 0 if all(s["completed"] for s in status) else 3
+
+
+def _event_text(e: dict) -> str:
+    extra = ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in e.items()
+                      if k not in ("t_s", "event"))
+    return f"t = {e['t_s']:8.2f} s  {e['event']}" + (f" ({extra})" if extra else "")
+
+
+def _print_event(e: dict) -> None:
+    """One event (lift-off, touchdown, release, ...) on stderr as it happens, above the
+    progress bar when one is shown."""
+    from tqdm import tqdm
+    tqdm.write(_event_text(e), file=sys.stderr)
+
+
+def _summary_line(s: dict, out) -> str:
+    """The run in one line: how it ended, the simulated and wall time, the events, the folder."""
+    ev = s.get("events", [])
+    names = ", ".join(f"{e['event']} {e['t_s']:.1f} s" for e in ev)
+    t_end = s.get("t_end_s", s.get("duration_s"))
+    t_txt = f" at t = {t_end:g} s" if isinstance(t_end, (int, float)) and "t =" not in s["stop_reason"] else ""
+    return (f"{s['experiment']}: {s['stop_reason']}{t_txt}, wall {s['wall_time_s']:.1f} s; "
+            f"{len(ev)} event{'s' if len(ev) != 1 else ''}{': ' + names if ev else ''}; "
+            f"written to {out}")
 
 
 def _cmd_channels(args) -> int:

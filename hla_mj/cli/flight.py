@@ -23,7 +23,7 @@ def register_cli(sub) -> None:
     p.add_argument("--climb-ft-s", type=float, default=0.0, help="rate of climb, ft/s")
     p.add_argument("--wind-ft-s", type=float, default=0.0, help="steady wind speed, ft/s")
     p.add_argument("--wind-from-deg", type=float, default=0.0,
-                   help="where the wind blows from, relative to the nose: 0 headwind, 90 from the right")
+                   help="where the wind blows from, deg relative to the nose: 0 headwind, 90 from the right")
     p.add_argument("--pitch-deg", type=float, default=0.0, help="fixed pitch attitude, deg")
     p.add_argument("--roll-deg", type=float, default=0.0, help="fixed roll attitude, deg")
     p.add_argument("--paper-convention", action="store_true",
@@ -45,7 +45,8 @@ def register_cli(sub) -> None:
 
     p = sub.add_parser("crossfeed", help="power against the longitudinal crossfeed ratio at a few speeds")
     add_common(p)
-    p.add_argument("--ratios", default="0:0.6:0.15", help="crossfeed ratios START:STOP:STEP")
+    p.add_argument("--ratios", default="0:0.6:0.15", help="crossfeed ratios START:STOP:STEP, deg of cyclic per deg of "
+                   "propeller collective")
     p.add_argument("--speeds", default="44,100,140", help="comma-separated speeds, ft/s")
     p.set_defaults(func=_cmd_crossfeed)
 

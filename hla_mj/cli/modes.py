@@ -80,11 +80,20 @@ def _cmd_modes(args) -> int:
             from hla_mj.cli.text import closed_loop_text
             print(closed_loop_text(cl.as_dict()))
         return 0
-    an = analyze(args.config, args.speed, vehicle=vehicle, dt=args.dt, check_limits=False)
+    from hla_mj.analysis.trim import TrimError
+    try:
+        an = analyze(args.config, args.speed, vehicle=vehicle, dt=args.dt, check_limits=not args.beyond_limits)
+    except TrimError as e:
+        raise ParameterError(f"--speed {args.speed:g}: {e}; the modes of a trim the controls cannot hold are "
+                             f"not the vehicle's (--beyond-limits linearizes it anyway, flagged)") from None
+    flag = _limits_flag(an.operating_point)
     if args.json:
-        print_result(an.as_dict(), True)
+        print_result({**an.as_dict(), **flag}, True)
     else:
         print(f"config: {an.config}  speed_ft_s: {an.speed_ft_s:g}  timestep_s: {an.timestep_s:g}")
+        if flag["beyond_control_limits"]:
+            print("  BEYOND THE CONTROL LIMITS (--beyond-limits): " + ", ".join(
+                f"{k} {-v:.2f} deg past its limit" for k, v in flag["controls_beyond_limits_deg"].items()))
         for m in an.modes:
             extra = ""
             if m.damping_share:
@@ -93,6 +102,20 @@ def _cmd_modes(args) -> int:
             ratios = ", ".join(f"{k} {_fmt(v)}" for k, v in m.modal_ratios.items())
             print(f"  {m.name:24} {m.notation():>18}  {ratios}{extra}")
     return 0
+
+
+def _limits_flag(op) -> dict:
+    """Whether the trim linearized needs a control beyond its limit, and which, by how much
+    (deg, negative: past the limit), as ``modes --sweep`` flags its points."""
+    import numpy as np
+
+    from hla_mj.core import units
+    from hla_mj.forces.mixer import CONTROL_NAMES
+    margin = getattr(op, "limit_margin", None)
+    if margin is None:
+        return {"beyond_control_limits": False, "controls_beyond_limits_deg": {}}
+    over = {CONTROL_NAMES[i]: float(margin[i] / units.DEG) for i in np.flatnonzero(np.asarray(margin) < -1e-9)}
+    return {"beyond_control_limits": bool(over), "controls_beyond_limits_deg": over}
 
 
 def _moored_modes(args, vehicle) -> int:
@@ -139,6 +162,9 @@ def register_cli(sub) -> None:
             a.help += " (default: unloaded; with --compare-paper, given: only its Table 2 lines)"
     p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s")
     p.add_argument("--dt", type=float, default=None, help="physics timestep, s (roots do not depend on it)")
+    p.add_argument("--beyond-limits", action="store_true",
+                   help="linearize a trim that needs a control beyond its limit anyway, flagged in the text "
+                        "and JSON (beyond_control_limits); default: refused, as trim refuses it")
     p.add_argument("--compare-paper", action="store_true", help="side-by-side Table 2, cells marked")
     p.add_argument("--lines", default="abcde", help="Table 2 lines for --compare-paper (a unloaded, b loaded, c/e slung, d payload-only; "
                         "--config narrows them)")

@@ -14,7 +14,11 @@ def sweep_command(args, plot, **kw) -> int:
     res = sw.as_dict()
     if args.plot:
         res["plot"] = str(plot(sw, args.plot))
-    print_result(res, args.json)
+    if args.json:
+        print_result(res, True)
+    else:
+        from hla_mj.cli.text import moored_sweep_table
+        print(moored_sweep_table(res))
     return 0
 
 

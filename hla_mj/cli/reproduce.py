@@ -11,13 +11,14 @@ __all__ = ["register_cli"]
 
 # ============================================================================ CLI
 def _cmd_reproduce(args) -> int:
-    from hla_mj.core.outputs import check_writable_dir
+    from hla_mj.core.outputs import check_folder_kind, check_writable_dir
     from hla_mj.core.validation import ParameterError
     from hla_mj.paper.reproduce import reproduce
     from hla_mj.vehicle.definition import load_vehicle
     if args.jobs is not None and args.jobs < 1:
         raise ParameterError(f"--jobs: expected an integer >= 1, got {args.jobs}")
     load_vehicle(args.vehicle)                   # a bad vehicle file fails now, not in every stage
+    check_folder_kind(args.out, "reproduce")     # not into a campaign's or a run's folder
     check_writable_dir(args.out, "--out")        # before minutes of work
     t0 = time.perf_counter()
     path = reproduce(args.out, quick=args.quick, show_progress=False if args.no_progress else None,

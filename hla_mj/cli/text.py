@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-__all__ = ["fmt_num", "render", "table", "sweep_table", "closed_loop_text"]
+__all__ = ["fmt_num", "render", "table", "sweep_table", "moored_sweep_table", "closed_loop_text"]
 
 #: Lists longer than this are summarized in text (all of it in --json).
 LONG = 8
@@ -171,22 +171,69 @@ def sweep_table(res: Mapping) -> str:
     """``modes --sweep``: one row a mode, one column a speed, each cell the root in the
     paper's notation ((1/T) real, [zeta, omega] pair); the rest summarized."""
     speeds = res["speeds_ft_s"]
-    names: list[str] = []
-    cells: dict[str, dict[int, str]] = {}
-    for j, modes in enumerate(res["modes"]):
-        for m in modes or []:
-            n = m.get("name", "?")
-            if n not in cells:
-                names.append(n)
-                cells[n] = {}
-            cells[n][j] = m.get("notation", "")
-    rows = [[n, *(cells[n].get(j, "") for j in range(len(speeds)))] for n in names]
+    rows = _modes_by_column(res["modes"])
     out = [f"config: {res.get('config')}   modes against speed ((1/T) 1/s, [zeta, omega rad/s])",
            table(rows, ["mode \\ speed_ft_s", *(fmt_num(s) for s in speeds)])]
     for k, v in res.items():
         if k not in ("config", "speeds_ft_s", "modes"):
             out.extend(_render(k, v, ""))
     out.append("(--json for eigenvalues, modal ratios and damping shares)")
+    return "\n".join(out)
+
+
+def _mode_notation(m: Mapping) -> str:
+    """A root in the paper's notation from its fields: [zeta, omega] a pair, (1/T) a real root."""
+    if m.get("notation"):
+        return m["notation"]
+    if m.get("omega_rad_s") is not None and m.get("zeta") is not None and m.get("imag_rad_s", 1.0) != 0.0:
+        return f"[{fmt_num(m['zeta'], 3)}, {fmt_num(m['omega_rad_s'], 3)}]"
+    if m.get("inv_T_1_s") is not None:
+        return f"({fmt_num(m['inv_T_1_s'], 3)})"
+    if m.get("real_1_s") is not None:
+        return f"({fmt_num(-m['real_1_s'], 3)})"
+    return ""
+
+
+def _modes_by_column(columns: Sequence[Sequence[Mapping]]) -> list[list[str]]:
+    """Rows ``[name, cell per column]`` of modes listed column by column (a sweep point each)."""
+    names: list[str] = []
+    cells: dict[str, dict[int, str]] = {}
+    for j, modes in enumerate(columns):
+        for m in modes or []:
+            n = m.get("name", "?")
+            if n not in cells:
+                names.append(n)
+                cells[n] = {}
+            cells[n][j] = _mode_notation(m)
+    return [[n, *(cells[n].get(j, "") for j in range(len(columns)))] for n in names]
+
+
+def moored_sweep_table(res: Mapping) -> str:
+    """``moor --sweep`` (and ``modes --config moored --sweep``): one row a wind speed with the
+    riding equilibrium and its mast load, then the riding and head-to-wind modes against wind
+    speed in the paper's notation."""
+    rows = res["sweep"]
+    head = ["wind_ft_s", "converged", "heading_deg", "sideslip_deg", "theta_deg", "phi_deg",
+            "mast_load_total_lb", "mast_load_downwind_lb", "mast_load_crosswind_lb", "head_to_wind_stable",
+            "n_equilibria"]
+    body = []
+    for r in rows:
+        ml = r.get("mast_load_lb") or {}
+        body.append([r["wind_ft_s"], "yes" if r.get("converged") else "no", r.get("heading_deg"),
+                     r.get("sideslip_deg"), r.get("theta_deg"), r.get("phi_deg"), ml.get("total"),
+                     ml.get("downwind"), ml.get("crosswind"),
+                     {True: "yes", False: "no", None: "-"}[r.get("head_to_wind_stable")], r.get("n_equilibria")])
+    winds = [fmt_num(r["wind_ft_s"]) for r in rows]
+    out = ["riding equilibrium against wind speed:", table(body, head, "  ")]
+    for key, what in (("riding_modes", "riding"), ("head_to_wind_modes", "head-to-wind")):
+        mrows = _modes_by_column([r.get(key) or [] for r in rows])
+        if mrows:
+            out += [f"{what} modes against wind speed ((1/T) 1/s, [zeta, omega rad/s]):",
+                    table(mrows, ["mode \\ wind_ft_s", *winds], "  ")]
+    for k, v in res.items():
+        if k != "sweep":
+            out.extend(_render(k, v, ""))
+    out.append("(--json for every root and the full mast load)")
     return "\n".join(out)
 
 

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from hla_mj.core.validation import ParameterError
 
-__all__ = ["check_writable_dir", "check_writable_file", "safe_child", "atomic_write_text"]
+__all__ = ["check_writable_dir", "check_writable_file", "safe_child", "atomic_write_text", "RUN_KINDS",
+           "folder_kind", "check_folder_kind"]
 
 
 def check_writable_dir(path: str | Path, what: str = "--out") -> Path:
@@ -87,3 +88,41 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
             pass
         raise
     return p
+
+
+#: What each command leaves at the top of its output folder (the files that say which made it).
+RUN_KINDS = {
+    "reproduce": ("a reproduce report", ("report.json", "report.md")),
+    "campaign": ("a campaign", ("campaign.json", "runs.parquet")),
+    "batch": ("a simulate batch", ("batch.json",)),
+    "simulate": ("a simulate run", ("summary.json", "experiment.json", "data.parquet", "data.parts")),
+}
+
+
+def folder_kind(path: str | Path) -> tuple[str, list[str]] | None:
+    """Which command's output ``path`` holds (a key of :data:`RUN_KINDS`) and the files that
+    say so; None for a missing, empty or unrelated folder."""
+    p = Path(path)
+    if not p.is_dir():
+        return None
+    for kind, (_, marks) in RUN_KINDS.items():
+        found = [m for m in marks if (p / m).exists()]
+        if found:
+            return kind, found
+    return None
+
+
+def check_folder_kind(path: str | Path, kind: str, what: str = "--out") -> None:
+    """Refuse an output folder that holds another command's output (a campaign's into a
+    simulate run's, a report into a campaign's, ...), naming what it holds.
+
+    Raises
+    ------
+    ParameterError
+        When ``path`` holds the output of a kind other than ``kind``.
+    """
+    held = folder_kind(path)
+    if held is not None and held[0] != kind:
+        label = RUN_KINDS[held[0]][0]
+        raise ParameterError(f"{what}: {path} holds {label} ({', '.join(held[1])}), not {RUN_KINDS[kind][0]}; "
+                             f"give another folder (or remove that one)")

@@ -201,11 +201,15 @@ class EventRunner:
         s: the container counts as lifted off once it has been off the
         ground this long (its bounces after a drop are not lift-offs); the
         lift-off is logged at the instant it left.
+    on_event : callable, optional
+        Called with each log entry (``{"t_s", "event", ...}``) as it happens (``hla-mj
+        simulate`` prints them).
     """
 
     def __init__(self, ship, events, references=(), controller=None, break_load: float | None = None,
-                 debounce: float = 1.0):
+                 debounce: float = 1.0, on_event=None):
         self.ship = ship
+        self.on_event = on_event
         self.pending = list(events)
         self.references = list(references)
         self.controller = controller
@@ -232,7 +236,10 @@ class EventRunner:
         return bool(T is not None and self.ship.sling_attached and np.any(np.asarray(T) > 0.0))
 
     def _record(self, t: float, event: str, **extra) -> None:
-        self.log.append({"t_s": round(float(t), 6), "event": event, **extra})
+        entry = {"t_s": round(float(t), 6), "event": event, **extra}
+        self.log.append(entry)
+        if self.on_event is not None:
+            self.on_event(entry)
 
     def before_step(self, t: float) -> None:
         """Reference schedules at time t (before the controller's update)."""

@@ -126,7 +126,7 @@ def _file_hash(path) -> str | None:
 def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Path | None = None, *,
                    video: bool | None = None, progress: bool | None = None,
                    controller: Controller | None = None, overwrite: bool = False,
-                   loop: str | None = None) -> Result:
+                   loop: str | None = None, on_event=None) -> Result:
     """Run an experiment: trim, simulate with its inputs, record, and write its products.
 
     Parameters
@@ -150,6 +150,9 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         step-at-a-time Python loop. Default: the compiled one where the run allows it
         (see :func:`~hla_mj.experiments.run_loop.eligible`; ``summary["run_loop"]`` says
         which ran); "compiled" refuses a run it cannot take. Same channels either way.
+    on_event : callable, optional
+        Called with each event (lift-off, touchdown, release, ...; the entries of the
+        summary's ``events``) as it happens.
 
     Crash safety: ``out`` is checked writable (and free of an earlier run) before the
     trim; the recorded rows go to disk in parts during the run (``data.parts/``,
@@ -275,7 +278,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                    if vspec is not None else None)
         from hla_mj.experiments.events import EventRunner
         events = EventRunner(ship, exp.events, exp.references, ctl,
-                             break_load=veh.payload.sling.break_load if ship.payload_free else None)
+                             break_load=veh.payload.sling.break_load if ship.payload_free else None,
+                             on_event=on_event)
 
         meta = {"experiment": exp.describe(), "vehicle": {"name": veh.name, "path": str(veh.path),
                 "sha256_16": _file_hash(veh.path), "config": exp.config},
