@@ -29,7 +29,7 @@ RUNS = {
 
 def test_every_example_is_covered():
     """The table above lists every script in examples/."""
-    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(RUNS)
+    assert sorted(p.name for p in EXAMPLES.glob("*.py") if p.name != "__init__.py") == sorted(RUNS)
 
 
 @pytest.fixture(scope="module")

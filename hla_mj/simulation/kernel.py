@@ -174,6 +174,10 @@ from hla_mj.simulation.kernel_physics import (
 
 __all__ = ["kernel"]
 
+# The compile below is numba's, once per copy of the package (cached after): say so when it runs.
+from hla_mj.simulation.kernel_cache import compile_notice  # noqa: E402
+
+_notice = compile_notice(__file__)
 
 
 @cfunc(types.void(types.voidptr, types.voidptr), cache=True, nopython=True, error_model="numpy")
@@ -445,3 +449,4 @@ def kernel(m, d):
     _mj_freeStack(d)
 
 
+_notice.done()
