@@ -178,3 +178,28 @@ def test_influence_matrices_are_linear_in_the_onset(spheroid_flow):
     out = np.empty((2, 3))
     hf.perturbed_velocity(G, -W, np.zeros((2, 3)), out)
     assert np.allclose(out, -np.einsum("ijk,k->ij", G, W))
+
+
+def test_hover_download_on_the_lpu_against_the_wake_area_fraction():
+    """Wake-area-fraction estimate (within 3 %): in hover each rotor's wake loads its own
+    nacelle and outrigger (the assumed plan of LPU_PLAN) with D/T = C_d (A_b / A_w) g / 4, A_b
+    the nacelle plus the strut's length inside the wake circle at the LPU's depth."""
+    from hla_mj.analysis.interference import LPU_PLAN, lpu_plan_elements
+    from hla_mj.core import units
+    v = load_vehicle()
+    T = 12500 * units.LBF
+    vi = rw.hover_induced_velocity(T, v.rho, R)
+    hub, cg = v.lpu.rotor_hub_b[0], v.lpu.cg_b[0]
+    X, Y, Z, A = lpu_plan_elements(v, 0)
+    D = rw.download_on_elements(X, Y, Z, A, LPU_PLAN["cd"], v.rho, *hub, 0.0, 0.0, 0.0, vi, R,
+                                np.empty_like(X))
+    g, r = rw.wake_development(cg[2] - hub[2], R)
+    rw_ = r * R
+    ft = units.FT
+    nac = LPU_PLAN["nacelle_length_ft"] * LPU_PLAN["nacelle_width_ft"] * ft * ft
+    y_out = cg[1] - 0.5 * LPU_PLAN["nacelle_width_ft"] * ft
+    strut = (y_out - (cg[1] - rw_)) * LPU_PLAN["strut_width_ft"] * ft
+    f = (nac + strut) / (math.pi * rw_ * rw_)
+    est = rw.download_fraction_estimate(LPU_PLAN["cd"], f, g)
+    assert 0.02 < D / T < 0.05
+    assert D / T == pytest.approx(est, rel=0.03)

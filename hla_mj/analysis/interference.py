@@ -28,7 +28,16 @@ from hla_mj.forces import rotor_wake as rw
 from hla_mj.forces.hull_flow import influence_matrices, solve_hull_flow
 from hla_mj.forces.rotor import rotor_forces, trim_collective
 
-__all__ = ["InterferencePoint", "hull_flow_of", "survey", "survey_table", "tail_passage"]
+__all__ = ["InterferencePoint", "hull_flow_of", "survey", "survey_table", "tail_passage", "LPU_PLAN",
+           "lpu_plan_elements"]
+
+#: Plan view of each LPU's own structure under its rotor (the vehicle file has no such
+#: geometry; assumed, heavy-lift helicopter practice): a nacelle 20 x 6 ft centred under
+#: the hub at the LPU c.g. height (engine, gearbox, propeller shaft: the 9,000 lb unit),
+#: and an outrigger strut 3 ft wide from the hull's side to the nacelle at the same height.
+#: Drag coefficient normal to the wake 1.0 (Hoerner, Fluid-Dynamic Drag ch. 3: rounded
+#: boxes 0.8 to 1.2), as the helicopter fuselage-download estimates use.
+LPU_PLAN = {"nacelle_length_ft": 20.0, "nacelle_width_ft": 6.0, "strut_width_ft": 3.0, "cd": 1.0}
 
 
 def hull_flow_of(vehicle):
@@ -45,6 +54,7 @@ class InterferencePoint:
     induced_velocity: np.ndarray
     hull_download: np.ndarray          #: N, each rotor's wake on the hull top
     container_download: np.ndarray     #: N, on the container's top (0 unloaded)
+    lpu_download: np.ndarray           #: N, each rotor's wake on its own nacelle and outrigger
     tail_wake_velocity: np.ndarray     #: (4, 2) m/s at each tail panel a.c.
     hub_wake_velocity: np.ndarray      #: (4,) m/s at each hub from the other rotors
     hull_flow_at_hubs: np.ndarray      #: (4, 3) m/s, the hull's perturbation at the rotor hubs
@@ -69,6 +79,28 @@ def tail_passage(hub, v_rel, v_i, radius, x_tail, max_depth=400.0):
         else:
             lo = mid
     return 0.5 * (lo + hi)
+
+
+def lpu_plan_elements(vehicle, i, n=24):
+    """Plan elements ``(x, y, z, area)`` (m, m^2; body axes from the c.v.) of LPU ``i``'s nacelle
+    and outrigger strut (:data:`LPU_PLAN`), ``n`` along each."""
+    ft = units.FT
+    c = vehicle.lpu.cg_b[i]
+    Ln, Wn, Ws = (LPU_PLAN[k] * ft for k in ("nacelle_length_ft", "nacelle_width_ft", "strut_width_ft"))
+    u = (np.arange(n) + 0.5) / n - 0.5
+    xs, ys = c[0] + u * Ln, np.full(n, c[1])
+    an = np.full(n, Ln * Wn / n)
+    # the strut: from the hull's side at the LPU's height to the nacelle's inner side
+    L, D, e = vehicle.hull_length, vehicle.hull_diameter, vehicle.hull_profile_exponent
+    r = float(hull_radius(0.5 * L - c[0], L, D, e))
+    y_in = math.sqrt(max(r * r - c[2] * c[2], 0.0)) * math.copysign(1.0, c[1])
+    y_out = c[1] - math.copysign(0.5 * Wn, c[1])
+    yt = y_in + (np.arange(n) + 0.5) / n * (y_out - y_in)
+    at = np.full(n, abs(y_out - y_in) * Ws / n)
+    X = np.concatenate([xs, np.full(n, c[0])])
+    Y = np.concatenate([ys, yt])
+    Z = np.full(2 * n, c[2])
+    return X, Y, Z, np.concatenate([an, at])
 
 
 def survey(vehicle, op, flow=None, download_cd=None) -> InterferencePoint:
@@ -119,6 +151,11 @@ def survey(vehicle, op, flow=None, download_cd=None) -> InterferencePoint:
                          for i in range(4)])
     else:
         cont = np.zeros(4)
+    lpu_dl = np.zeros(4)
+    for i in range(4):
+        X, Y, Z, A = lpu_plan_elements(vehicle, i)
+        lpu_dl[i] = rw.download_on_elements(X, Y, Z, A, LPU_PLAN["cd"], rho, *hubs[i], *v_rel, v_i[i], R,
+                                            np.empty_like(X))
     tail_w = np.array([[rw.wake_velocity_at(*tail.position_b[k], *hubs[i], *v_rel, v_i[i], R)
                         for k in range(2)] for i in range(4)])
     hub_w = np.array([sum(rw.wake_velocity_at(*hubs[i], *hubs[j], *v_rel, v_i[j], R)
@@ -135,7 +172,7 @@ def survey(vehicle, op, flow=None, download_cd=None) -> InterferencePoint:
     v_int[:, 2] -= hub_w
     _, l_int = trim_collective(rp, T, rho, v_int, np.zeros(3), ctrl[:, 1], ctrl[:, 2], d)
     return InterferencePoint(speed=V, rotor_thrust=T, induced_velocity=v_i, hull_download=hull_dl,
-                             container_download=cont, tail_wake_velocity=tail_w,
+                             container_download=cont, lpu_download=lpu_dl, tail_wake_velocity=tail_w,
                              hub_wake_velocity=hub_w, hull_flow_at_hubs=u_h, hull_flow_at_tail=u_t,
                              tail_passage_depth=tail_depth, rotor_power=loads.power,
                              rotor_power_interference=l_int.power)
@@ -154,6 +191,8 @@ def survey_table(points) -> list[dict]:
             "induced_velocity_ft_s": float(p.induced_velocity.mean()) / ft,
             "hull_download_lb": float(p.hull_download.sum()) / lb,
             "container_download_lb": float(p.container_download.sum()) / lb,
+            "lpu_download_lb": float(p.lpu_download.sum()) / lb,
+            "lpu_download_pct_thrust": 100.0 * float(p.lpu_download.sum()) / T if T > 0 else math.nan,
             "download_pct_thrust": 100.0 * dl / T if T > 0 else math.nan,
             "tail_wake_velocity_max_ft_s": float(p.tail_wake_velocity.max()) / ft,
             "hub_wake_velocity_ft_s": (p.hub_wake_velocity / ft).round(2).tolist(),

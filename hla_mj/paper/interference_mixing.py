@@ -60,7 +60,8 @@ def markdown_interference_mixing(r: dict, a, table) -> None:
       "momentum-theory wake with Glauert/Heyson-Katzoff skew; `hla_mj/forces/hull_flow.py`, the "
       "hull's potential flow from source and doublet lines of its own profile) are evaluated at "
       "the noninterference trims. Download: the hull's and the container's up-facing surfaces "
-      "in each wake. Power: each rotor re-solved for its trim thrust with the hull's flow and "
+      "in each wake, and each LPU's own nacelle and outrigger under its rotor (assumed plan: "
+      "`hla_mj.analysis.interference.LPU_PLAN`). Power: each rotor re-solved for its trim thrust with the hull's flow and "
       "the other rotors' wakes at its hub (a first-order estimate, not a re-trim).")
     a("")
     for cfg, rows in p["interference"].items():
@@ -69,12 +70,14 @@ def markdown_interference_mixing(r: dict, a, table) -> None:
         a(f"**Interference, {cfg}**")
         a("")
         a(table(["speed, ft/s", "rotor thrust, lb", "v_i, ft/s", "download hull + container, lb (% T)",
+                 "download LPU nacelles + outriggers, lb (% T)",
                  "wake at tail, ft/s", "front wake below the tail a.c., ft", "hull flow at front hub (u, v, w), ft/s",
                  "hull flow at tail panel, ft/s", "rotor power, hp", "with interference, hp"],
                 [[_f(x["speed_ft_s"], ".0f"), _f(x["rotor_thrust_lb"], ".0f"),
                   _f(x["induced_velocity_ft_s"], ".3g"),
                   f"{_f(x['hull_download_lb'] + x['container_download_lb'], '.0f')} "
                   f"({_f(x['download_pct_thrust'], '.2f')} %)",
+                  f"{_f(x['lpu_download_lb'], '.0f')} ({_f(x['lpu_download_pct_thrust'], '.2f')} %)",
                   _f(x["tail_wake_velocity_max_ft_s"], ".2g"),
                   _f(x["wake_below_tail_ft"][0], ".0f"),
                   ", ".join(f"{c:.2f}" for c in x["hull_flow_at_front_hubs_ft_s"]),
