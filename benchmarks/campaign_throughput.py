@@ -9,11 +9,14 @@ The campaign: the Fig. 8 open-loop experiment, ``--duration-s`` of flight at
 embedded LocalCluster (processes, one thread each) runs it into a new folder;
 the cluster's start is timed apart. Per run:
 
-* ``sim``: the time stepping alone (``sim_s`` of the row less the model
-  build and the trim, both timed here in this process);
-* ``build`` and ``trim``: an Airship built from the vehicle file, its trim;
-* ``in-worker rest``: the row's ``wall_s`` less ``sim_s`` (parsing the
-  experiment, metrics, the lock);
+* the stepping limit, ``workers x 3600 / (steps of a run x the Airship.step time of one
+  step)``, the step time measured in this process (the same vehicle, trim and gust)
+  before and after each campaign, and the campaign's ratio to it (issue 25's goal 0.6);
+* per run, from the rows' ``cost_*_s``: ``build`` (a worker reuses its model: near zero
+  after its first run), ``trim`` (reused likewise), ``setup`` (wind, schedules,
+  recorder) and ``loop`` (stepping, control and recording);
+* ``in-worker rest``: the row's ``wall_s`` less those (parsing the experiment, metrics,
+  the lock);
 * ``CPU a run got``: the rows' process CPU time over their wall time (on a
   machine shared with other work, below 1: then the speed-up measures the
   machine, not the engine);
@@ -64,10 +67,50 @@ def _build_and_trim(n: int = 5) -> tuple[float, float]:
     return statistics.median(tb), statistics.median(tt)
 
 
+def _step_time(duration: float, rounds: int = 3) -> tuple[float, int]:
+    """The Airship.step time of one step of the campaign's run (the Fig. 8 vehicle, trimmed,
+    with its gust), median of ``rounds``: (s a step, steps of a run)."""
+    import copy
+
+    from hla_mj.analysis.trim import trim
+    from hla_mj.atmosphere.wind import WindField
+    from hla_mj.experiments.experiment import load_experiment
+    from hla_mj.simulation.airship import Airship
+    exp = load_experiment(ROOT / "examples" / "experiments" / "fig8_open_loop.toml")
+    ship = Airship(config=exp.config)
+    try:
+        point = trim(ship, exp.trim)
+        n = int(round(duration / ship.model.opt.timestep))
+        out = []
+        for _ in range(rounds):
+            point.apply(ship)
+            dists = [copy.copy(d) for d in exp.disturbances]
+            wf = WindField(point.condition.wind().steady_e, dists)
+            ship.set_wind(wf)
+            for d in dists:
+                if hasattr(d, "attach"):
+                    d.attach(ship)
+            ship.set_wind(wf)
+            ship.forward()
+            t0 = time.perf_counter()
+            ship.step(n)
+            out.append((time.perf_counter() - t0) / n)
+        return statistics.median(out), n
+    finally:
+        ship.close()
+
+
 def _warm() -> None:
+    """A worker's one-time start: the imports and the compiled code's caches (a 0.5-s slung
+    run; the campaign's own unloaded model is still built by its first run)."""
     import hla_mj.experiments.campaign  # noqa: F401
     import hla_mj.experiments.runner  # noqa: F401
     import hla_mj.simulation.airship  # noqa: F401
+    from hla_mj.experiments.experiment import experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
+    run_experiment(experiment_from_dict({"experiment": {"name": "warm", "duration_s": 0.5},
+                                         "vehicle": {"config": "slung"}, "trim": {"speed_ft_s": 44.0}}),
+                   progress=False)
 
 
 def main(argv=None) -> int:
@@ -86,9 +129,11 @@ def main(argv=None) -> int:
     build, trim_s = _build_and_trim()
     print(f"campaign: {a.runs} runs of the Fig. 8 open loop, {a.duration_s:g} s at 20 Hz; "
           f"cores {os.cpu_count()}; load average {os.getloadavg()[0]:.2f} at start")
-    print(f"model build {1e3 * build:.0f} ms, trim {1e3 * trim_s:.0f} ms (median of 5, this process)")
+    print(f"a fresh model build {1e3 * build:.0f} ms, trim {1e3 * trim_s:.0f} ms (median of 5, this process; "
+          f"a worker reuses its model and trim)")
     rate, share = {}, {}
     for w in [int(x) for x in a.workers.split(",")]:
+        step0, n_steps = _step_time(a.duration_s)
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
             with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0",
@@ -99,20 +144,23 @@ def main(argv=None) -> int:
                 rep = run_campaign(camp, d, client=c, progress=False, summary=False)
                 wall = time.perf_counter() - t1
             df = pd.read_parquet(Path(d) / "runs.parquet")
+        step1, _ = _step_time(a.duration_s)
+        step = statistics.median([step0, step1])
+        limit = w * 3600.0 / (n_steps * step)
         assert rep["ran"] == a.runs and (df["status"] == "ok").all(), rep
-        sim = df["sim_s"].mean()
-        rest = (df["wall_s"] - df["sim_s"]).mean()
+        costs = {k: df[f"cost_{k}_s"].mean() for k in ("build", "trim", "setup", "loop")}
+        rest = (df["wall_s"] - sum(df[f"cost_{k}_s"] for k in costs)).mean()
         slot = wall * w / a.runs - df["wall_s"].mean()
         rate[w] = a.runs / wall * 3600
         share[w] = df["cpu_s"].sum() / df["wall_s"].sum()
         print(f"\n{w} worker(s): cluster start {t_start:.1f} s; campaign {wall:.1f} s -> "
-              f"{rate[w]:.0f} runs/hour")
-        print(f"  per run: sim {sim - build - trim_s:.2f} s, build {build:.2f} s, trim {trim_s:.2f} s, "
-              f"in-worker rest {rest:.3f} s, scheduling + writing {slot:.3f} s")
-        print(f"  CPU a run got: {df['cpu_s'].sum() / df['wall_s'].sum():.2f} of a core (below 1: the "
-              f"machine's cores were shared with other work)")
-        print(f"  overhead beyond the time stepping: {build + trim_s + rest + slot:.2f} s a run "
-              f"({100 * (build + trim_s + rest + slot) / (sim - build - trim_s):.1f} % of it)")
+              f"{rate[w]:.0f} runs/hour; stepping limit {limit:.0f} runs/hour "
+              f"({w} x 3600 / ({n_steps} steps x {1e6 * step:.1f} us, Airship.step here, before and after)); "
+              f"ratio {rate[w] / limit:.2f} (goal >= 0.6)")
+        print("  per run: " + ", ".join(f"{k} {1e3 * v:.1f} ms" for k, v in costs.items())
+              + f", in-worker rest {1e3 * rest:.1f} ms, scheduling + writing {1e3 * slot:.1f} ms")
+        print(f"  CPU a run got: {share[w]:.2f} of a core (below 1: the machine's cores were shared with "
+              f"other work)")
     if 1 in rate and 2 in rate:
         ideal = 2 * share[2] / share[1]
         print(f"\nspeed-up 2 workers / 1: {rate[2] / rate[1]:.2f} (goal >= 1.7); load average now "

@@ -109,3 +109,27 @@ def test_ineligible_runs_keep_the_python_loop():
     assert run_experiment(exp, progress=False).summary["run_loop"] == "python"
     with pytest.raises(ParameterError, match="ground contact"):
         run_experiment(experiment_from_dict(t), progress=False, loop="compiled")
+
+
+def test_reused_model_is_bit_identical():
+    """A campaign worker's reused model (run_experiment(reuse_model=True): built once, reset
+    to its initial state, trim reused) gives bit-identical data to a fresh build, also
+    after a run that released the sling (regression against the fresh run)."""
+    from hla_mj.experiments import runner
+    t = _base("slung", events=[{"action": "release", "at_s": 1.0}])
+    t["experiment"]["duration_s"] = 1.5
+    t["record"]["channels"] = ["basic", "payload", "cable_*", "rotor*"]
+    fresh = run_experiment(experiment_from_dict(t), progress=False)
+    runner._MODELS.clear()
+    try:
+        first = run_experiment(experiment_from_dict(t), progress=False, reuse_model=True)
+        again = run_experiment(experiment_from_dict(t), progress=False, reuse_model=True)
+        assert len(runner._MODELS) == 1
+        assert again.summary["cost_s"]["trim"] < first.summary["cost_s"]["trim"]
+        for r in (first, again):
+            assert np.array_equal(fresh.recording.values, r.recording.values, equal_nan=True)
+            assert r.summary["events"] == fresh.summary["events"]
+    finally:
+        for _, ship, _ in runner._MODELS.values():
+            ship.close()
+        runner._MODELS.clear()

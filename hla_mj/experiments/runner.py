@@ -115,6 +115,71 @@ def _vehicle_of(exp: Experiment):
     return v
 
 
+#: Models kept for reuse by :func:`run_experiment` with ``reuse_model=True`` (a campaign
+#: worker): key -> [vehicle, Airship, {trim key: operating point}], the newest last.
+_MODELS: dict = {}
+_MODELS_MAX = 4
+
+
+def _model_key(exp: Experiment) -> str | None:
+    """The key of an experiment's model: a hash of the vehicle file's resolved content (the
+    files it extends merged in), the vehicle folder's files, the overrides, configuration,
+    ground contact, mooring overrides and kernel; None for a vehicle given as an object."""
+    import hashlib
+
+    from hla_mj.simulation.airship import default_kernel
+    from hla_mj.vehicle.definition import default_vehicle_path, models_dir
+    from hla_mj.vehicle.derive import resolve_vehicle_file
+    if exp.vehicle is not None and not isinstance(exp.vehicle, (str, Path)):
+        return None
+    p = Path(exp.vehicle) if exp.vehicle is not None else default_vehicle_path()
+    raw, _ = resolve_vehicle_file(p, models_dir())
+    h = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode())
+    for f in sorted(p.parent.glob("*")):
+        if f.suffix in (".toml", ".xml", ".stl", ".obj") and f.is_file():
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    h.update(json.dumps([exp.vehicle_overrides, exp.config, bool(exp.ground_contact), exp.mooring_overrides,
+                         default_kernel()], sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+def _build(exp: Experiment, reuse: bool):
+    """(vehicle, ship, trims cache or None, key): built, or taken from :data:`_MODELS` and reset
+    to the state it was built in (time 0, sling attached, mast coupled, calm air, MuJoCo's
+    warnings cleared)."""
+    from hla_mj.atmosphere.wind import WindField
+    from hla_mj.simulation.airship import Airship
+    key = _model_key(exp) if reuse else None
+    if key is not None and key in _MODELS:
+        veh, ship, trims = _MODELS.pop(key)
+        _MODELS[key] = [veh, ship, trims]
+        mujoco_reset(ship)
+        ship.set_wind(WindField())
+        ship.reset()
+        return veh, ship, trims, key
+    veh = _vehicle_of(exp)
+    kw = {}
+    if exp.mooring_overrides:
+        from hla_mj.vehicle.mooring import load_mooring
+        kw["mooring"] = load_mooring(veh, overrides=exp.mooring_overrides)
+    ship = Airship(veh, exp.config, ground_contact=exp.ground_contact, **kw)
+    if key is None:
+        return veh, ship, None, None
+    while len(_MODELS) >= _MODELS_MAX:
+        _MODELS.pop(next(iter(_MODELS)))[1].close()
+    trims: dict = {}
+    _MODELS[key] = [veh, ship, trims]
+    return veh, ship, trims, key
+
+
+def mujoco_reset(ship) -> None:
+    """MuJoCo's ``mj_resetData`` of a ship (the model's defaults: equality constraints on,
+    warnings cleared, userdata zero)."""
+    import mujoco
+    mujoco.mj_resetData(ship.model, ship.data)
+
+
 def _file_hash(path) -> str | None:
     import hashlib
     try:
@@ -126,7 +191,7 @@ def _file_hash(path) -> str | None:
 def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Path | None = None, *,
                    video: bool | None = None, progress: bool | None = None,
                    controller: Controller | None = None, overwrite: bool = False,
-                   loop: str | None = None, on_event=None) -> Result:
+                   loop: str | None = None, on_event=None, reuse_model: bool = False) -> Result:
     """Run an experiment: trim, simulate with its inputs, record, and write its products.
 
     Parameters
@@ -153,6 +218,11 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     on_event : callable, optional
         Called with each event (lift-off, touchdown, release, ...; the entries of the
         summary's ``events``) as it happens.
+    reuse_model : bool
+        Keep the vehicle model built for this run and reuse it for the next run of the
+        same vehicle file (by its content hash), overrides and configuration, reset to
+        its initial state, with its trims (a campaign worker's runs; the results are
+        bit-identical to a fresh build).
 
     Crash safety: ``out`` is checked writable (and free of an earlier run) before the
     trim; the recorded rows go to disk in parts during the run (``data.parts/``,
@@ -174,7 +244,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     from hla_mj.atmosphere.wind import WindField
     from hla_mj.experiments.recorder import Catalogue, PartWriter, Recorder, RunningStats, memory_budget
     from hla_mj.experiments.render import FrameCapture, VideoSpec
-    from hla_mj.simulation.airship import Airship, SimulationDiverged
+    from hla_mj.simulation.airship import SimulationDiverged
 
     if isinstance(experiment, (str, Path)):
         exp = load_experiment(experiment, controller=controller)
@@ -197,20 +267,24 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     if out is not None:
         _prepare_out(out, exp, overwrite)
     wall0 = time.perf_counter()
-    veh = _vehicle_of(exp)
-    kw = {}
-    if exp.mooring_overrides:
-        from hla_mj.vehicle.mooring import load_mooring
-        kw["mooring"] = load_mooring(veh, overrides=exp.mooring_overrides)
-    ship = Airship(veh, exp.config, ground_contact=exp.ground_contact, **kw)
+    veh, ship, trims, model_key = _build(exp, reuse_model)
     t_built = time.perf_counter()
     warnings: list[str] = []
+    ok = False
     try:
-        if exp.config == "moored":      # on the mast: the riding equilibrium in the trim's wind
+        # a reused model reuses its trims too, where the state the trim leaves behind does not
+        # matter (no contacts, no mast: OperatingPoint.apply sets the whole state)
+        tkey = repr((exp.trim, exp.moored_start)) if trims is not None and exp.config != "moored" \
+            and not ship.ground_contact else None
+        if tkey is not None and tkey in trims:
+            point = trims[tkey]
+        elif exp.config == "moored":      # on the mast: the riding equilibrium in the trim's wind
             from hla_mj.analysis.mooring import moored_operating_point
             point = moored_operating_point(ship, exp.trim, exp.moored_start)
         else:
             point = trim(ship, exp.trim)
+        if tkey is not None:
+            trims[tkey] = point
         point.apply(ship)
         t_trimmed = time.perf_counter()
         for i, dm in enumerate(np.flatnonzero(point.limit_margin < 1.0 * units.DEG)):
@@ -404,9 +478,13 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             with _signals_deferred():
                 _write_products(res, exp, out, capture, ship, warnings, progress, writer, keep_all)
             summary["cost_s"]["write"] = time.perf_counter() - t_w
+        ok = True
         return res
     finally:
-        ship.close()
+        if model_key is None:
+            ship.close()
+        elif (not ok or ship.kernel != "native") and model_key in _MODELS:
+            _MODELS.pop(model_key)[1].close()      # a run that failed, or left the kernel: not reused
 
 
 def _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl, moor, clip_steps, clip_first, dec, recording,

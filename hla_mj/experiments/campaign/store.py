@@ -76,6 +76,8 @@ class RunStore:
         fields += [pa.field("wall_s", pa.float64()), pa.field("sim_s", pa.float64()),
                    pa.field("cpu_s", pa.float64()),
                    pa.field("worker", pa.string())]
+        from hla_mj.experiments.campaign.worker import COSTS
+        fields += [pa.field(f"cost_{k}_s", pa.float64()) for k in COSTS]
         return pa.schema(fields, metadata={"hla_mj_campaign": json.dumps(
             {"name": self.camp.name, "hash": self.hash,
              "metrics": {m.name: m.description or m.kind for m in self.camp.metrics}})})

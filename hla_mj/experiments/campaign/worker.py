@@ -1,5 +1,10 @@
 """One campaign run in a Dask worker: build, trim, simulate, evaluate the metrics.
 
+A worker builds each vehicle model once and reuses it for its later runs of the same
+vehicle file, overrides and configuration (``run_experiment(..., reuse_model=True)``:
+cached by the file's content hash, reset to its initial state, trims reused), so a
+run's cost is its stepping; the row reports the build, trim, set-up and loop costs.
+
 MuJoCo's force callback is process-global: :data:`SIM_LOCK` lets one
 simulation run at a time in a process, whatever the worker's thread count.
 """
@@ -13,11 +18,15 @@ import time
 from pathlib import Path
 from typing import Mapping
 
-from hla_mj.experiments.campaign.metrics import Metric, metric_value
+from hla_mj.experiments.campaign.metrics import META_COLUMNS, Metric, metric_value
 
 __all__ = ["execute_run", "SIM_LOCK", "STATUSES"]
 
 STATUSES = ("ok", "diverged", "failed")
+#: Per-run costs in a run's row (``cost_<name>_s``, from the run's ``summary["cost_s"]``): the
+#: model build (near zero when the worker reuses its model), the trim (zero when reused),
+#: the set-up of wind, schedules and recorder, and the loop (stepping, control, recording).
+COSTS = tuple(c[5:-2] for c in META_COLUMNS if c.startswith("cost_"))
 SIM_LOCK = threading.Lock()  #: one MuJoCo simulation at a time per process
 
 
@@ -58,15 +67,19 @@ def execute_run(task: Mapping) -> dict:
     metrics: list[Metric] = list(task["metrics"])
     row = {"run_id": task["run_id"], "point": task["point"], "sample": task["sample"],
            "status": "failed", "reason": "", "notes": "", "sim_s": math.nan,
-           "worker": f"{socket.gethostname()}:{os.getpid()}", **{m.name: math.nan for m in metrics}}
+           "worker": f"{socket.gethostname()}:{os.getpid()}", **{m.name: math.nan for m in metrics},
+           **{f"cost_{k}_s": math.nan for k in COSTS}}
     history = None
     with SIM_LOCK:
         try:
             exp = experiment_from_dict(task["case"], base_dir=Path(task["base_dir"]))
             res, status, reason = None, "ok", ""
             if task["simulate"]:
-                res = run_experiment(exp, video=False, progress=False)
+                res = run_experiment(exp, video=False, progress=False, reuse_model=True)
                 row["sim_s"] = float(res.summary["wall_time_s"])
+                cost = res.summary.get("cost_s", {})
+                for k in COSTS:
+                    row[f"cost_{k}_s"] = float(cost.get(k, math.nan))
                 if not res.completed:
                     reason = res.stop_reason
                     status = ("diverged" if reason.startswith(("diverged", "stop condition")) else "failed")
