@@ -44,27 +44,9 @@ from numba import njit
 
 from hla_mj.control.fcs import _compiled as _fcs_compiled
 from hla_mj.core import units
-from hla_mj.simulation.kernel_layout import (
-    _POINT_GROUP,
-    B_WIND_ON,
-    MAX_DIST,
-    PROP_FIELDS,
-    ROTOR_FIELDS,
-    U_BUOY,
-    U_CABLE_T,
-    U_CLIPPED,
-    U_CONTROLS,
-    U_FORCE,
-    U_GRID_TOP,
-    U_MOMENT,
-    U_PAY_F,
-    U_PAY_M,
-    U_PROP_S,
-    U_ROT_S,
-    U_STATUS,
-    U_VREL,
-)
-from hla_mj.simulation.kernel_physics import wind_at
+from hla_mj.simulation import kernel_layout as _kl
+from hla_mj.simulation.kernel_layout import _POINT_GROUP
+from hla_mj.simulation.kernel_physics import wind_at  # the kernel's wind (see _wind_ned)
 from hla_mj.simulation.limits import compiled_inside, layout
 from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c, mj_step_c, time_view
 
@@ -87,7 +69,37 @@ COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point
 # slots of the per-ship constants P
 P_HULL_ID, P_HULL_FREE, P_HULL_DOF, P_PAY_ID, P_PAY_DOF, P_PAY_FREE, P_NPTS, P_NCAB = range(8)
 P_CG, P_R_FIXED, P_R_FLU, P_PTS_B, P_CAB_ID, P_CAB_REST, P_PAY_HALF, P_HOOK = 8, 11, 20, 56, 92, 96, 100, 103
-P_ROTORS, P_NQ, P_NV, P_SIZE = 106, 107, 108, 109
+P_ROTORS, P_NQ, P_NV, P_WIND_ON, P_SIZE = 106, 107, 108, 109, 110
+
+# slots of UI, the kernel outputs' positions in mjData.userdata (doubles): of each
+# component point's air velocity, force and moment, the limit flags, the cable tensions, the
+# buoyancy, the wind status and the turbulence rows asked for; then rotor 1..4's and
+# propeller 1..4's power
+UI_VREL, UI_FORCE, UI_MOMENT, UI_CLIPPED, UI_CABLE, UI_BUOY, UI_STATUS, UI_GRID, UI_POWER = range(9)
+UI_SIZE = UI_POWER + 8
+
+
+# ---------------------------------------------------------------------------- the kernel's layout
+# The one place that knows where the kernel writes its outputs and keeps its wind.
+def _output_index() -> dict:
+    """First double of each kernel output in ``mjData.userdata``."""
+    return {"vrel": _kl.U_VREL, "force": _kl.U_FORCE, "moment": _kl.U_MOMENT, "controls": _kl.U_CONTROLS,
+            "clipped": _kl.U_CLIPPED, "cable": _kl.U_CABLE_T, "payload_force": _kl.U_PAY_F,
+            "payload_moment": _kl.U_PAY_M, "buoyancy": _kl.U_BUOY, "status": _kl.U_STATUS,
+            "grid": _kl.U_GRID_TOP}
+
+
+def _unit_index(kind: str, field: str, i: int) -> int:
+    """The double of rotor/propeller ``i``'s output ``field`` (a RotorLoads / PropellerLoads name)."""
+    if kind == "rotor":
+        return _kl.U_ROT_S + 4 * _kl.ROTOR_FIELDS.index(field) + i
+    return _kl.U_PROP_S + 4 * _kl.PROP_FIELDS.index(field) + i
+
+
+def _grid_rows(nat, k: int) -> float:
+    """Rows of disturbance ``k``'s turbulence field the kernel has now."""
+    return float(nat.block[_kl.B_DIST + k * _kl.D_SIZE + _kl.D_ROWS])
+
 
 # exit codes of _run_block
 DONE, SAMPLE, DIVERGED, OUT_OF_RANGE, STOPPED, GRID, STATUS, EVENT_TIME, FULL = range(9)
@@ -123,7 +135,7 @@ def _wind_ned(B, U, t, pts, groups, g0, n, xpos, h, R, out, tmp, Rn):
 
 
 @njit(cache=True, error_model="numpy")
-def _sources(src, off, gdst, gsrc, P, B, U, t, qpos, qvel, qacc, xpos, xmat, ctrl, ten_len, ctl_vec,
+def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat, ctrl, ten_len, ctl_vec,
              ctl_ref, W):
     """Every compiled source of one sample into ``src`` (SI, or the flight state's paper
     units as :meth:`Airship.flight_state` gives them), from the last evaluation's outputs
@@ -145,7 +157,7 @@ def _sources(src, off, gdst, gsrc, P, B, U, t, qpos, qvel, qacc, xpos, xmat, ctr
     vo0, vo1, vo2, w0, w1, w2 = _hull_frame(P, xmat, qvel, R)
     h = int(P[P_HULL_ID])
     cg0, cg1, cg2 = P[P_CG], P[P_CG + 1], P[P_CG + 2]
-    wind_on = B[B_WIND_ON] != 0.0
+    wind_on = P[P_WIND_ON] != 0.0
     tmp = W[9:24]
     Rn = W[24:33]
     pts = W[33:69]
@@ -211,7 +223,7 @@ def _sources(src, off, gdst, gsrc, P, B, U, t, qpos, qvel, qacc, xpos, xmat, ctr
     o = off[S_AIR]
     if o >= 0:
         for i in range(npt):
-            x, y, z = U[U_VREL + 3 * i], U[U_VREL + 3 * i + 1], U[U_VREL + 3 * i + 2]
+            x, y, z = U[UI[UI_VREL] + 3 * i], U[UI[UI_VREL] + 3 * i + 1], U[UI[UI_VREL] + 3 * i + 2]
             src[o + 3 * i] = x
             src[o + 3 * i + 1] = y
             src[o + 3 * i + 2] = z
@@ -236,7 +248,7 @@ def _sources(src, off, gdst, gsrc, P, B, U, t, qpos, qvel, qacc, xpos, xmat, ctr
     if o >= 0:
         tot = 0.0
         for i in range(4):
-            pw = (U[U_ROT_S + 4 + i] + U[U_PROP_S + 4 + i]) if P[P_ROTORS] != 0.0 else 0.0
+            pw = (U[UI[UI_POWER + i]] + U[UI[UI_POWER + 4 + i]]) if P[P_ROTORS] != 0.0 else 0.0
             src[o + i] = pw
             tot += pw
         src[o + 4] = tot
@@ -244,17 +256,19 @@ def _sources(src, off, gdst, gsrc, P, B, U, t, qpos, qvel, qacc, xpos, xmat, ctr
     if o >= 0:
         F0 = F1 = F2 = M0 = M1 = M2 = 0.0
         for i in range(npt):
-            fx, fy, fz = U[U_FORCE + 3 * i], U[U_FORCE + 3 * i + 1], U[U_FORCE + 3 * i + 2]
+            f0 = UI[UI_FORCE] + 3 * i
+            m0 = UI[UI_MOMENT] + 3 * i
+            fx, fy, fz = U[f0], U[f0 + 1], U[f0 + 2]
             px, py, pz = P[P_PTS_B + 3 * i], P[P_PTS_B + 3 * i + 1], P[P_PTS_B + 3 * i + 2]
             F0 += fx
             F1 += fy
             F2 += fz
-            M0 += (py * fz - pz * fy) + U[U_MOMENT + 3 * i]
-            M1 += (pz * fx - px * fz) + U[U_MOMENT + 3 * i + 1]
-            M2 += (px * fy - py * fx) + U[U_MOMENT + 3 * i + 2]
+            M0 += (py * fz - pz * fy) + U[m0]
+            M1 += (pz * fx - px * fz) + U[m0 + 1]
+            M2 += (px * fy - py * fx) + U[m0 + 2]
         src[o], src[o + 1], src[o + 2] = F0, F1, F2
         src[o + 3], src[o + 4], src[o + 5] = M0, M1, M2
-        src[o + 6] = U[U_BUOY]
+        src[o + 6] = U[UI[UI_BUOY]]
     o = off[S_ACCEL]
     if o >= 0:
         a = int(P[P_HULL_DOF])
@@ -343,7 +357,7 @@ def _ref_schedules(t, rs, rcols, ref, ref0):
 @njit(cache=True, error_model="numpy")
 def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpos, qvel, qacc, xpos,
                xmat, ctrl, ten_len, U, warn, lay, clip, rows, nrow, cidx, cscale, stops, row0,
-               off, gdst, gsrc, P, B, src, W, ev, grid):
+               off, gdst, gsrc, P, UI, B, src, W, ev, grid):
     """Step from ``K[0]`` up to ``k_end``; returns an exit code (``DONE`` ...).
 
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
@@ -358,7 +372,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     nw = warn.size
     wbefore = np.empty(nw, dtype=np.int64)
     nc = int(P[P_NCAB])
-    T = U[U_CABLE_T:U_CABLE_T + nc]
+    T = U[UI[UI_CABLE]:UI[UI_CABLE] + nc]
     dec = K[1]
     ctl_on = K[2] != 0
     n_ctl = K[3]
@@ -381,7 +395,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                     pil = fargs[13]
                     for i in range(6):
                         pil[i] = pilot_tab[k, i]
-                    v = U[U_VREL:U_VREL + 3]
+                    v = U[UI[UI_VREL]:UI[UI_VREL] + 3]
                     va = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
                     _fcs_update(t, qpos, qvel, va, fargs[0], fargs[1], fargs[2], fargs[3], fargs[4],
                                 fargs[5], fargs[6], fargs[7], fargs[8], fargs[9], fargs[10], fargs[11],
@@ -400,7 +414,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
             wbefore[i] = warn[i]
         mj_step_c(mp_, dp_)
         K[0] = k + 1
-        if U[U_STATUS] != 0.0:
+        if U[UI[UI_STATUS]] != 0.0:
             return STATUS
         for i in range(nw):
             if warn[i] != wbefore[i]:
@@ -410,7 +424,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
         need_grid = -1
         for g in range(ntb):
             kk = int(grid[g, 0])
-            if U[U_GRID_TOP + kk] + grid[g, 2] > grid[g, 1]:
+            if U[UI[UI_GRID] + kk] + grid[g, 2] > grid[g, 1]:
                 need_grid = kk
         if not _inside(qpos, qvel, T, dofs, qadrs, bounds, s_pitch, c_roll, t_max):
             return OUT_OF_RANGE
@@ -428,7 +442,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                     ev[n + 1, 1] = taut
                     ev[0, 0] = n + 1
         for i in range(16):
-            if U[U_CLIPPED + i] != 0.0:
+            if U[UI[UI_CLIPPED] + i] != 0.0:
                 clip[0, i] += 1.0
                 if math.isnan(clip[1, i]):
                     clip[1, i] = tv[0]
@@ -438,7 +452,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
             else:
                 mj_kinematics_c(mp_, dp_)
             r = nrow[0]
-            _sources(src, off, gdst, gsrc, P, B, U, tv[0], qpos, qvel, qacc, xpos, xmat, ctrl, ten_len,
+            _sources(src, off, gdst, gsrc, P, UI, B, U, tv[0], qpos, qvel, qacc, xpos, xmat, ctrl, ten_len,
                      fargs[11], fargs[5], W)
             row = rows[r]
             for j in range(cidx.size):
@@ -551,20 +565,27 @@ class CompiledLoop:
                 for i, u in enumerate(uidx):
                     gd.append(base[source] + i)
                     gs.append(int(u))
-        gather("controls", [U_CONTROLS + i for i in range(16)])
-        gather("clipped", [U_CLIPPED + i for i in range(16)])
-        gather("point_force", [U_FORCE + i for i in range(3 * npt)])
-        gather("point_moment", [U_MOMENT + i for i in range(3 * npt)])
+        ui = _output_index()
+        gather("controls", [ui["controls"] + i for i in range(16)])
+        gather("clipped", [ui["clipped"] + i for i in range(16)])
+        gather("point_force", [ui["force"] + i for i in range(3 * npt)])
+        gather("point_moment", [ui["moment"] + i for i in range(3 * npt)])
         from hla_mj.experiments.recorder import _ROTOR_FIELDS
         from hla_mj.forces.propeller import PropellerLoads
         from hla_mj.forces.rotor import RotorLoads
-        for src_name, cls, fields, u0 in (("rotor", RotorLoads, ROTOR_FIELDS, U_ROT_S),
-                                         ("prop", PropellerLoads, PROP_FIELDS, U_PROP_S)):
+        for src_name, kind, cls in (("rotor", "rotor", RotorLoads), ("prop", "propeller", PropellerLoads)):
             fl = [f for f in cls._fields if f in _ROTOR_FIELDS]
-            gather(src_name, [(u0 + 4 * fields.index(f) + i) if rot_on else -1 for f in fl for i in range(4)])
-        gather("cables", [U_CABLE_T + i for i in range(len(ship.cable_ids))])
-        gather("payload_loads", [(U_PAY_F + i if pay_on else -1) for i in range(3)]
-               + [(U_PAY_M + i if pay_on else -1) for i in range(3)])
+            gather(src_name, [_unit_index(kind, f, i) if rot_on else -1 for f in fl for i in range(4)])
+        gather("cables", [ui["cable"] + i for i in range(len(ship.cable_ids))])
+        gather("payload_loads", [(ui["payload_force"] + i if pay_on else -1) for i in range(3)]
+               + [(ui["payload_moment"] + i if pay_on else -1) for i in range(3)])
+        self.UI = np.zeros(UI_SIZE, dtype=np.int64)
+        for k, j in (("vrel", UI_VREL), ("force", UI_FORCE), ("moment", UI_MOMENT), ("clipped", UI_CLIPPED),
+                     ("cable", UI_CABLE), ("buoyancy", UI_BUOY), ("status", UI_STATUS), ("grid", UI_GRID)):
+            self.UI[j] = ui[k]
+        for i in range(4):
+            self.UI[UI_POWER + i] = _unit_index("rotor", "power", i)
+            self.UI[UI_POWER + 4 + i] = _unit_index("propeller", "power", i)
         if "controller" in base:
             for i, n in enumerate([c.name for c in cat.channels.values() if c.source == "controller"]):
                 slot, _ = fcs_slots[n]
@@ -643,9 +664,7 @@ class CompiledLoop:
     def _turb_grid(self) -> None:
         """Per turbulence field: its index, rows generated and the margin kept ahead."""
         nat = self.ship._native
-        from hla_mj.simulation.kernel_layout import B_DIST, D_ROWS, D_SIZE
-        rows = [[k, nat.block[B_DIST + k * D_SIZE + D_ROWS], nat.GRID_MARGIN] for k, _ in nat._turb]
-        assert all(k < MAX_DIST for k, _, _ in rows)
+        rows = [[k, _grid_rows(nat, k), nat.GRID_MARGIN] for k, _ in nat._turb]
         self.grid = np.array(rows, dtype=float).reshape(-1, 3)
 
     def taut_state(self, attached: bool, taut: bool) -> None:
@@ -659,13 +678,14 @@ class CompiledLoop:
         if self.ctl is not None:
             self.fc[0] = self.ctl._t_next
         self.K[5] = s.sling_attached if s.payload_free else 0
+        self.P[P_WIND_ON] = not s.wind.is_calm
         self.K[6] = bool(self.events._taut)
         self.warn_before = d.warning.number.copy()
         code = _run_block(s.model._address, d._address, self.K, k_end, self.sched, self.pilot, self.fc,
                           self.fargs, self.rs, self.rcols, self.tv, d.qpos, d.qvel, d.qacc,
                           d.xpos.reshape(-1), d.xmat.reshape(-1), d.ctrl, d.ten_length, d.userdata,
                           self.warn, self.lay, self.clip, rows, nrow, self.cidx, self.cscale, self.stops,
-                          row0, self.off, self.gdst, self.gsrc, self.P, s._native.block, self.src, self.W,
+                          row0, self.off, self.gdst, self.gsrc, self.P, self.UI, s._native.block, self.src, self.W,
                           self.ev, self.grid)
         if self.ctl is not None:
             self.ctl._t_next = float(self.fc[0])
