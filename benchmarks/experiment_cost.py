@@ -111,7 +111,14 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="")
     ap.add_argument("--all-channels", action="store_true", help="also every channel, slung, 20 Hz")
     ap.add_argument("--no-examples", action="store_true", help="only the all-channel case")
+    ap.add_argument("--one-hour", action="store_true",
+                    help="the peak resident memory of a one-hour all-channel slung run streamed to disk")
+    ap.add_argument("--_hour-child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a._hour_child:
+        return _hour_child()
+    if a.one_hour:
+        return _one_hour()
     names = [n for n in a.only.split(",") if n] or list(DEFAULT)
     cases = [] if a.no_examples else [(n, n, None) for n in names]
     if a.all_channels or a.no_examples:
@@ -146,6 +153,44 @@ def main(argv=None) -> int:
               f"{statistics.median(loop_r):10.2f} {statistics.median(whole_r):11.2f}", flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     return 0
+
+
+def _hour_child() -> int:
+    import resource
+    import tempfile
+
+    from hla_mj.experiments.experiment import experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
+
+    def rss_mb() -> float:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    t = {"experiment": {"name": "one_hour", "duration_s": 3600.0}, "vehicle": {"config": "slung"},
+         "trim": {"speed_ft_s": 44.0},
+         "turbulence": {"model": "dryden", "severity": "light", "spatial": "four_point"},
+         "record": {"rate_hz": 20.0, "channels": ["all"]}}
+    with tempfile.TemporaryDirectory() as d:      # warm-up: imports, caches, Parquet writing
+        run_experiment(experiment_from_dict({**t, "experiment": {"name": "w", "duration_s": 0.5}}), d,
+                       progress=False)
+    base = rss_mb()
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        r = run_experiment(experiment_from_dict(t), d, progress=False)
+        wall = time.perf_counter() - t0
+        size = os.path.getsize(os.path.join(d, "data.parquet")) / 2**20
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"one hour, slung, light four-point turbulence, every channel ({len(r.recording.names)}) at 20 Hz "
+          f"({r.summary['samples']} samples, data.parquet {size:.0f} MiB) streamed to disk: "
+          f"{r.stop_reason}; wall {wall:.0f} s ({3600.0 / wall:.0f} sim-s/s)")
+    print(f"resident memory: {base:.0f} MB after a warm-up run (the process: Python, numpy, numba, MuJoCo, "
+          f"pyarrow), peak {peak:.0f} MB: the run added {peak - base:.0f} MB")
+    return 0
+
+
+def _one_hour() -> int:
+    """In a fresh process, so that its peak resident set is this run's."""
+    import subprocess
+    return subprocess.call([sys.executable, __file__, "--_hour-child"])
 
 
 if __name__ == "__main__":

@@ -61,15 +61,15 @@ _inside = compiled_inside()
 #: Catalogue sources computed by :func:`_sources` (the others are Python's).
 COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point_air", "point_force",
                     "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
-                    "payload_loads", "payload_state", "mj", "controller")
+                    "payload_loads", "payload_state", "sling_state", "mj", "controller")
 # ids of the computed blocks in the offsets array
 (S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
- S_N) = range(12)
+ S_SLING, S_N) = range(13)
 
 # slots of the per-ship constants P
 P_HULL_ID, P_HULL_FREE, P_HULL_DOF, P_PAY_ID, P_PAY_DOF, P_PAY_FREE, P_NPTS, P_NCAB = range(8)
 P_CG, P_R_FIXED, P_R_FLU, P_PTS_B, P_CAB_ID, P_CAB_REST, P_PAY_HALF, P_HOOK = 8, 11, 20, 56, 92, 96, 100, 103
-P_ROTORS, P_NQ, P_NV, P_WIND_ON, P_SIZE = 106, 107, 108, 109, 110
+P_ROTORS, P_NQ, P_NV, P_WIND_ON, P_SLING, P_SIZE = 106, 107, 108, 109, 110, 111
 
 # slots of UI, the kernel outputs' positions in mjData.userdata (doubles): of each
 # component point's air velocity, force and moment, the limit flags, the cable tensions, the
@@ -322,6 +322,18 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
         hk0 = xpos[3 * h] + (R[0] * P[P_HOOK] + R[1] * P[P_HOOK + 1] + R[2] * P[P_HOOK + 2])
         hk1 = xpos[3 * h + 1] + (R[3] * P[P_HOOK] + R[4] * P[P_HOOK + 1] + R[5] * P[P_HOOK + 2])
         src[o + 14] = math.hypot(hk0 - xpos[3 * p], hk1 - xpos[3 * p + 1])
+    o = off[S_SLING]
+    if o >= 0:
+        # attached, taut (a cable carries load), the ground's force on the container (no
+        # ground contact in a compiled run: zero)
+        att = P[P_SLING]
+        taut = 0.0
+        for i in range(nc):
+            if U[UI[UI_CABLE] + i] > 0.0:
+                taut = 1.0
+        src[o] = att
+        src[o + 1] = taut * att
+        src[o + 2] = 0.0
     o = off[S_MJ]
     if o >= 0:
         nq, nv = int(P[P_NQ]), int(P[P_NV])
@@ -549,7 +561,7 @@ class CompiledLoop:
         off = np.full(S_N, -1, dtype=np.int64)
         for s, i in (("flight_state", S_FLIGHT), ("nav", S_NAV), ("ctrl", S_CTRL), ("point_air", S_AIR),
                      ("point_wind", S_WIND), ("power", S_POWER), ("totals", S_TOTALS), ("accel", S_ACCEL),
-                     ("payload_state", S_PAYLOAD), ("mj", S_MJ)):
+                     ("payload_state", S_PAYLOAD), ("mj", S_MJ), ("sling_state", S_SLING)):
             if s in base:
                 off[i] = base[s]
         if "cables" in base:
@@ -679,6 +691,7 @@ class CompiledLoop:
             self.fc[0] = self.ctl._t_next
         self.K[5] = s.sling_attached if s.payload_free else 0
         self.P[P_WIND_ON] = not s.wind.is_calm
+        self.P[P_SLING] = bool(s.sling_attached) if s.payload_free else 0.0
         self.K[6] = bool(self.events._taut)
         self.warn_before = d.warning.number.copy()
         code = _run_block(s.model._address, d._address, self.K, k_end, self.sched, self.pilot, self.fc,

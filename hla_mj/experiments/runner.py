@@ -115,6 +115,11 @@ def _vehicle_of(exp: Experiment):
     return v
 
 
+#: Bytes of recorded rows above which a run with an output folder streams them to disk in
+#: parts (``data.parts/``, <= 8 MiB each) instead of holding them (``Result.recording`` then
+#: holds the last part; ``data.parquet`` every row).
+STREAM_ABOVE = 32 << 20
+
 #: Models kept for reuse by :func:`run_experiment` with ``reuse_model=True`` (a campaign
 #: worker): key -> [vehicle, Airship, {trim key: operating point}], the newest last.
 _MODELS: dict = {}
@@ -229,8 +234,9 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     joined into ``data.parquet`` at the end); ``summary.json`` is written last, whole
     (temporary file and rename), and names the data's rows and run id; SIGTERM stops
     the run as Ctrl-C does, and a signal while the products are written waits until
-    they are (then is raised). A recording larger than :func:`~hla_mj.experiments.recorder.memory_budget`
-    is not kept in memory: ``Result.recording`` then holds the last part and the
+    they are (then is raised). A recording larger than :data:`STREAM_ABOVE` (32 MiB) with
+    ``out``, or than :func:`~hla_mj.experiments.recorder.memory_budget`, is not kept in
+    memory: ``Result.recording`` then holds the last part and the
     summary still covers every sample.
 
     Returns
@@ -325,7 +331,9 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         n_rows = n_steps // dec + 2
         n_ch = len(cat.select(rec_names))
         need, budget = n_rows * n_ch * 8, memory_budget()
-        keep_all = need <= budget
+        # with an output folder, a recording above STREAM_ABOVE streams (a long all-channel run
+        # keeps a few MiB in memory); without one, it must fit the memory budget
+        keep_all = need <= (min(budget, STREAM_ABOVE) if out is not None else budget)
         if not keep_all and out is None:
             raise ParameterError(f"record: {n_rows} samples of {n_ch} channels need {need / 2**30:.2g} GiB, more "
                                  f"than the {budget / 2**30:.2g} GiB a run may hold in memory; give an "
