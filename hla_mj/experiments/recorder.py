@@ -91,7 +91,8 @@ _ROTOR_FIELDS = {
 }
 _UNIT_TEXT = {"s": "s", "ft_s": "ft/s", "deg_s": "deg/s", "deg": "deg", "ft": "ft", "lb": "lb",
               "ft_lb": "ft lb", "hp": "hp", "nd": "-", "si": "SI", "ft_s2": "ft/s^2",
-              "deg_s2": "deg/s^2"}
+              "deg_s2": "deg/s^2", "lb_ft2": "lb/ft^2"}
+_PSF = units.FT ** 2 / units.LBF        # Pa -> lb/ft^2
 
 
 @dataclass(frozen=True)
@@ -227,6 +228,58 @@ class Catalogue:
                   [f"{p}_moment_{a}_ft_lb" for p in pts for a in "lmn"],
                   [f"moment at {p} about it, body {a}" for p in pts for a in "lmn"], _FTLB)
 
+        # each point's local dynamic pressure and its force in the local wind axes: x_w along
+        # the air-relative velocity, z_w the stability axis (-sin a, 0, cos a) (a = atan(w/u),
+        # in the body x-z plane, normal to x_w), y_w = z_w x x_w; drag -F.x_w, side force
+        # F.y_w, lift -F.z_w (the loads of the same evaluation: lift and drag of a tail panel,
+        # a propeller or the hull as the local air sees them)
+        rho = ship.vehicle.rho
+
+        def point_aero(s):
+            v = s.loads.v_rel_b
+            F = s.loads.force_b
+            V = np.sqrt((v * v).sum(1))
+            out = np.zeros(4 * npt)
+            for i in range(npt):
+                out[i] = 0.5 * rho * V[i] * V[i]
+                if V[i] <= 0.0:
+                    out[3 * npt + i] = -F[i, 2]
+                    continue
+                xw = v[i] / V[i]
+                a = math.atan2(v[i, 2], v[i, 0])
+                zw = np.array([-math.sin(a), 0.0, math.cos(a)])
+                yw = np.cross(zw, xw)
+                out[npt + i] = -(F[i] @ xw)
+                out[2 * npt + i] = F[i] @ yw
+                out[3 * npt + i] = -(F[i] @ zw)
+            return out
+        self._add("point_aero", point_aero, True,
+                  [f"{p}_qbar_lb_ft2" for p in pts] + [f"{p}_drag_lb" for p in pts]
+                  + [f"{p}_side_force_lb" for p in pts] + [f"{p}_lift_lb" for p in pts],
+                  [f"{p} local dynamic pressure 0.5 rho V^2" for p in pts]
+                  + [f"{p} drag: force along the local relative wind (wind axes)" for p in pts]
+                  + [f"{p} side force (local wind axes, right +)" for p in pts]
+                  + [f"{p} lift: force normal to the local relative wind in the body x-z plane, up +"
+                     for p in pts], [_PSF] * npt + [_LB] * (3 * npt))
+
+        # the power of each component's loads on the vehicle, F.v + M.omega (v the point's
+        # inertial velocity, body axes): what each component does to the vehicle's energy
+        def load_power(s):
+            d = s.data
+            if s.hull_free:
+                R = d.xmat[s.hull_id].reshape(3, 3)
+                a = s.hull_dof
+                v_o, w = d.qvel[a:a + 3], d.qvel[a + 3:a + 6]
+            else:
+                R, v_o, w = s._R_fixed, np.zeros(3), np.zeros(3)
+            vb = (v_o @ R + np.cross(w, s._r_flu)) * _FLIP
+            P = (s.loads.force_b * vb).sum(1) + s.loads.moment_b @ (w * _FLIP)
+            return np.concatenate([P, [P.sum()]])
+        self._add("load_power", load_power, True,
+                  [f"{p}_load_power_hp" for p in pts] + ["total_load_power_hp"],
+                  [f"power of the loads at {p} on the vehicle, F.v + M.omega" for p in pts]
+                  + ["power of every component load on the vehicle"], _HP)
+
         bound = {}      # the wind field's evaluator for the points, rebound if the field changes
 
         def point_wind(s):
@@ -258,6 +311,21 @@ class Catalogue:
                       [f"{kind}{i + 1}_{f}_{_ROTOR_FIELDS[f][0]}" for f in fields for i in range(4)],
                       [f"{'rotor' if kind == 'rotor' else 'propeller'} {i + 1} {f.replace('_', ' ')}"
                        for f in fields for i in range(4)], scales)
+
+        # each unit's force and moment on the airframe at its hub (body axes): a rotor's H and Y
+        # forces are the x and y parts (shaft along body z), a propeller's normal forces y and z
+        for kind, attr, word in (("rotor", "rotor", "rotor"), ("prop", "propeller", "propeller")):
+            def hub(s, attr=attr):
+                L = getattr(s.loads, attr)
+                if L is None:
+                    return np.zeros(24)
+                return np.concatenate([np.asarray(L.force_b).ravel(), np.asarray(L.moment_b).ravel()])
+            self._add(f"{kind}_hub", hub, True,
+                      [f"{kind}{i + 1}_hub_force_{a}_lb" for i in range(4) for a in "xyz"]
+                      + [f"{kind}{i + 1}_hub_moment_{a}_ft_lb" for i in range(4) for a in "lmn"],
+                      [f"{word} {i + 1} force on the airframe at its hub, body {a}" for i in range(4) for a in "xyz"]
+                      + [f"{word} {i + 1} moment on the airframe about its hub, body {a}"
+                         for i in range(4) for a in "lmn"], [_LB] * 12 + [_FTLB] * 12)
 
         def power(s):
             r, p = s.loads.rotor, s.loads.propeller
@@ -308,6 +376,22 @@ class Catalogue:
                       [f"cable {c} tension" for c in cab] + [f"cable {c} length" for c in cab]
                       + [f"cable {c} stretch beyond its rest length" for c in cab],
                       [_LB] * len(cab) + [_FT] * (2 * len(cab)))
+
+            hs = np.array([m.site(f"hull_{c}").id for c in cab])
+            ps = np.array([m.site(f"payload_{c}").id for c in cab])
+
+            def cable_geometry(s):
+                d = s.data
+                dv = (d.site_xpos[ps] - d.site_xpos[hs]) * _FLIP
+                n = np.sqrt((dv * dv).sum(1))
+                return np.concatenate([d.ten_velocity[ids], (dv / n[:, None]).ravel()])
+            self._add("cable_geometry", cable_geometry, True,
+                      [f"cable_{c}_stretch_rate_ft_s" for c in cab]
+                      + [f"cable_{c}_dir_{a}_nd" for c in cab for a in "ned"],
+                      [f"cable {c} rate of stretch" for c in cab]
+                      + [f"cable {c} direction from the hull's attachment to the payload's, earth {a}"
+                         for c in cab for a in ("north", "east", "down")],
+                      [_FT] * len(cab) + [1.0] * (3 * len(cab)))
 
             def payload_loads(s):
                 f = s.loads.payload_force_b
@@ -456,9 +540,11 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "basic": list(BASIC), "state": src("flight_state", "nav", "payload_state"),
         "longitudinal": lon, "lateral": lat,
         "inputs": src("ctrl"), "controls": src("controls", "clipped"),
-        "rotors": src("rotor"), "propellers": src("prop"), "power": src("power"),
-        "points": src("point_air", "point_force", "point_moment"), "wind": src("point_wind"),
-        "payload": src("cables", "payload_loads", "payload_state", "sling_state"), "mujoco": src("mj"),
+        "rotors": src("rotor", "rotor_hub"), "propellers": src("prop", "prop_hub"), "power": src("power"),
+        "points": src("point_air", "point_force", "point_moment", "point_aero"), "wind": src("point_wind"),
+        "energy": src("load_power"),
+        "payload": src("cables", "cable_geometry", "payload_loads", "payload_state", "sling_state"),
+        "mujoco": src("mj"),
         "mooring": src("mooring"),
         "all": names,
     }

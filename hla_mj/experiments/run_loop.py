@@ -61,15 +61,16 @@ _inside = compiled_inside()
 #: Catalogue sources computed by :func:`_sources` (the others are Python's).
 COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point_air", "point_force",
                     "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
-                    "payload_loads", "payload_state", "sling_state", "mj", "controller")
+                    "payload_loads", "payload_state", "sling_state", "mj", "controller", "point_aero",
+                    "load_power", "cable_geometry", "rotor_hub", "prop_hub")
 # ids of the computed blocks in the offsets array
 (S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
- S_SLING, S_N) = range(13)
+ S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_N) = range(16)
 
 # slots of the per-ship constants P
 P_HULL_ID, P_HULL_FREE, P_HULL_DOF, P_PAY_ID, P_PAY_DOF, P_PAY_FREE, P_NPTS, P_NCAB = range(8)
 P_CG, P_R_FIXED, P_R_FLU, P_PTS_B, P_CAB_ID, P_CAB_REST, P_PAY_HALF, P_HOOK = 8, 11, 20, 56, 92, 96, 100, 103
-P_ROTORS, P_NQ, P_NV, P_WIND_ON, P_SLING, P_SIZE = 106, 107, 108, 109, 110, 111
+P_ROTORS, P_NQ, P_NV, P_WIND_ON, P_SLING, P_RHO, P_HSITE, P_PSITE, P_SIZE = 106, 107, 108, 109, 110, 111, 112, 116, 120
 
 # slots of UI, the kernel outputs' positions in mjData.userdata (doubles): of each
 # component point's air velocity, force and moment, the limit flags, the cable tensions, the
@@ -86,7 +87,8 @@ def _output_index() -> dict:
     return {"vrel": _kl.U_VREL, "force": _kl.U_FORCE, "moment": _kl.U_MOMENT, "controls": _kl.U_CONTROLS,
             "clipped": _kl.U_CLIPPED, "cable": _kl.U_CABLE_T, "payload_force": _kl.U_PAY_F,
             "payload_moment": _kl.U_PAY_M, "buoyancy": _kl.U_BUOY, "status": _kl.U_STATUS,
-            "grid": _kl.U_GRID_TOP}
+            "grid": _kl.U_GRID_TOP, "rotor_force": _kl.U_ROT_F, "rotor_moment": _kl.U_ROT_M,
+            "prop_force": _kl.U_PROP_F, "prop_moment": _kl.U_PROP_M}
 
 
 def _unit_index(kind: str, field: str, i: int) -> int:
@@ -136,7 +138,7 @@ def _wind_ned(B, U, t, pts, groups, g0, n, xpos, h, R, out, tmp, Rn):
 
 @njit(cache=True, error_model="numpy")
 def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat, ctrl, ten_len, ctl_vec,
-             ctl_ref, W):
+             ctl_ref, W, ten_vel, site_xpos):
     """Every compiled source of one sample into ``src`` (SI, or the flight state's paper
     units as :meth:`Airship.flight_state` gives them), from the last evaluation's outputs
     ``U`` and the state. ``off[id]`` is where block ``id`` starts (-1: not wanted);
@@ -322,6 +324,57 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
         hk0 = xpos[3 * h] + (R[0] * P[P_HOOK] + R[1] * P[P_HOOK + 1] + R[2] * P[P_HOOK + 2])
         hk1 = xpos[3 * h + 1] + (R[3] * P[P_HOOK] + R[4] * P[P_HOOK + 1] + R[5] * P[P_HOOK + 2])
         src[o + 14] = math.hypot(hk0 - xpos[3 * p], hk1 - xpos[3 * p + 1])
+    o = off[S_AERO]
+    if o >= 0:
+        rho = P[P_RHO]
+        for i in range(npt):
+            vx, vy, vz = U[UI[UI_VREL] + 3 * i], U[UI[UI_VREL] + 3 * i + 1], U[UI[UI_VREL] + 3 * i + 2]
+            f0 = UI[UI_FORCE] + 3 * i
+            fx, fy, fz = U[f0], U[f0 + 1], U[f0 + 2]
+            V = math.sqrt(vx * vx + vy * vy + vz * vz)
+            src[o + i] = 0.5 * rho * V * V
+            if V <= 0.0:
+                src[o + npt + i] = 0.0
+                src[o + 2 * npt + i] = 0.0
+                src[o + 3 * npt + i] = -fz
+                continue
+            x0, x1, x2 = vx / V, vy / V, vz / V
+            a = math.atan2(vz, vx)
+            z0, z2 = -math.sin(a), math.cos(a)
+            y0, y1, y2 = -z2 * x1, z2 * x0 - z0 * x2, z0 * x1       # z_w x x_w (z_w[1] = 0)
+            src[o + npt + i] = -(fx * x0 + fy * x1 + fz * x2)
+            src[o + 2 * npt + i] = fx * y0 + fy * y1 + fz * y2
+            src[o + 3 * npt + i] = -(fx * z0 + fz * z2)
+    o = off[S_LPOWER]
+    if o >= 0:
+        bv0 = vo0 * R[0] + vo1 * R[3] + vo2 * R[6]
+        bv1 = vo0 * R[1] + vo1 * R[4] + vo2 * R[7]
+        bv2 = vo0 * R[2] + vo1 * R[5] + vo2 * R[8]
+        tot = 0.0
+        for i in range(npt):
+            rx, ry, rz = P[P_R_FLU + 3 * i], P[P_R_FLU + 3 * i + 1], P[P_R_FLU + 3 * i + 2]
+            u0 = bv0 + (w1 * rz - w2 * ry)
+            u1 = -(bv1 + (w2 * rx - w0 * rz))
+            u2 = -(bv2 + (w0 * ry - w1 * rx))
+            f0 = UI[UI_FORCE] + 3 * i
+            m0 = UI[UI_MOMENT] + 3 * i
+            pw = (U[f0] * u0 + U[f0 + 1] * u1 + U[f0 + 2] * u2) + (U[m0] * w0 - U[m0 + 1] * w1
+                                                                  - U[m0 + 2] * w2)
+            src[o + i] = pw
+            tot += pw
+        src[o + npt] = tot
+    o = off[S_CABGEO]
+    if o >= 0:
+        for i in range(nc):
+            src[o + i] = ten_vel[int(P[P_CAB_ID + i])]
+            hs, ps = int(P[P_HSITE + i]), int(P[P_PSITE + i])
+            d0 = site_xpos[3 * ps] - site_xpos[3 * hs]
+            d1 = -(site_xpos[3 * ps + 1] - site_xpos[3 * hs + 1])
+            d2 = -(site_xpos[3 * ps + 2] - site_xpos[3 * hs + 2])
+            n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            src[o + nc + 3 * i] = d0 / n
+            src[o + nc + 3 * i + 1] = d1 / n
+            src[o + nc + 3 * i + 2] = d2 / n
     o = off[S_SLING]
     if o >= 0:
         # attached, taut (a cable carries load), the ground's force on the container (no
@@ -369,7 +422,7 @@ def _ref_schedules(t, rs, rcols, ref, ref0):
 @njit(cache=True, error_model="numpy")
 def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpos, qvel, qacc, xpos,
                xmat, ctrl, ten_len, U, warn, lay, clip, rows, nrow, cidx, cscale, stops, row0,
-               off, gdst, gsrc, P, UI, B, src, W, ev, grid):
+               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos):
     """Step from ``K[0]`` up to ``k_end``; returns an exit code (``DONE`` ...).
 
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
@@ -465,7 +518,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 mj_kinematics_c(mp_, dp_)
             r = nrow[0]
             _sources(src, off, gdst, gsrc, P, UI, B, U, tv[0], qpos, qvel, qacc, xpos, xmat, ctrl, ten_len,
-                     fargs[11], fargs[5], W)
+                     fargs[11], fargs[5], W, ten_vel, site_xpos)
             row = rows[r]
             for j in range(cidx.size):
                 row[j] = src[cidx[j]] * cscale[j]
@@ -561,7 +614,8 @@ class CompiledLoop:
         off = np.full(S_N, -1, dtype=np.int64)
         for s, i in (("flight_state", S_FLIGHT), ("nav", S_NAV), ("ctrl", S_CTRL), ("point_air", S_AIR),
                      ("point_wind", S_WIND), ("power", S_POWER), ("totals", S_TOTALS), ("accel", S_ACCEL),
-                     ("payload_state", S_PAYLOAD), ("mj", S_MJ), ("sling_state", S_SLING)):
+                     ("payload_state", S_PAYLOAD), ("mj", S_MJ), ("sling_state", S_SLING),
+                     ("point_aero", S_AERO), ("load_power", S_LPOWER), ("cable_geometry", S_CABGEO)):
             if s in base:
                 off[i] = base[s]
         if "cables" in base:
@@ -588,6 +642,9 @@ class CompiledLoop:
         for src_name, kind, cls in (("rotor", "rotor", RotorLoads), ("prop", "propeller", PropellerLoads)):
             fl = [f for f in cls._fields if f in _ROTOR_FIELDS]
             gather(src_name, [_unit_index(kind, f, i) if rot_on else -1 for f in fl for i in range(4)])
+        for kind in ("rotor", "prop"):
+            gather(f"{kind}_hub", [(ui[f"{kind}_force"] + i if rot_on else -1) for i in range(12)]
+                   + [(ui[f"{kind}_moment"] + i if rot_on else -1) for i in range(12)])
         gather("cables", [ui["cable"] + i for i in range(len(ship.cable_ids))])
         gather("payload_loads", [(ui["payload_force"] + i if pay_on else -1) for i in range(3)]
                + [(ui["payload_moment"] + i if pay_on else -1) for i in range(3)])
@@ -645,6 +702,11 @@ class CompiledLoop:
             P[P_HOOK:P_HOOK + 3] = np.mean(ship.vehicle.payload.sling.hull_points_b, axis=0) * np.array(
                 [1.0, -1.0, -1.0])
         P[P_ROTORS] = rot_on
+        P[P_RHO] = ship.vehicle.rho
+        if ship.payload_free:
+            for i, c in enumerate(ship.vehicle.payload.sling.names):
+                P[P_HSITE + i] = m.site(f"hull_{c}").id
+                P[P_PSITE + i] = m.site(f"payload_{c}").id
         P[P_NQ], P[P_NV] = m.nq, m.nv
         self.P = P
         self.W = np.zeros(200)
@@ -699,7 +761,7 @@ class CompiledLoop:
                           d.xpos.reshape(-1), d.xmat.reshape(-1), d.ctrl, d.ten_length, d.userdata,
                           self.warn, self.lay, self.clip, rows, nrow, self.cidx, self.cscale, self.stops,
                           row0, self.off, self.gdst, self.gsrc, self.P, self.UI, s._native.block, self.src, self.W,
-                          self.ev, self.grid)
+                          self.ev, self.grid, d.ten_velocity, d.site_xpos.reshape(-1))
         if self.ctl is not None:
             self.ctl._t_next = float(self.fc[0])
         n = int(self.ev[0, 0])
