@@ -23,7 +23,6 @@ one process (the median over ``--rounds``).
 from __future__ import annotations
 
 import argparse
-import copy
 import os
 import statistics
 import sys
@@ -55,9 +54,7 @@ def _peer(exp):
     import numpy as np
 
     from hla_mj.analysis.trim import trim
-    from hla_mj.atmosphere.wind import WindField
-    from hla_mj.experiments.experiment import _build_turbulence
-    from hla_mj.experiments.runner import _vehicle_of
+    from hla_mj.experiments.runner import _vehicle_of, set_experiment_wind
     from hla_mj.simulation.airship import Airship
     t0 = time.perf_counter()
     veh = _vehicle_of(exp)
@@ -73,16 +70,7 @@ def _peer(exp):
         else:
             point = trim(ship, exp.trim)
         point.apply(ship)
-        dists = [copy.copy(d) for d in exp.disturbances]
-        turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
-        steady = point.condition.wind().steady_e if point.wind_e is None else point.wind_e
-        wf = WindField(steady, dists + turb)
-        ship.set_wind(wf)
-        for d in dists + turb:
-            if hasattr(d, "attach"):
-                d.attach(ship)
-        ship.set_wind(wf)
-        ship.forward()
+        set_experiment_wind(exp, ship, point)
         t1 = time.perf_counter()
         n = int(round(exp.duration / ship.model.opt.timestep))
         try:

@@ -128,6 +128,15 @@ class _Source:
     needs_forward: bool
 
 
+def _hull_motion(s):
+    """The hull's rotation (FLU -> world), origin velocity (world) and body rates (FLU)."""
+    if s.hull_free:
+        d = s.data
+        a = s.hull_dof
+        return d.xmat[s.hull_id].reshape(3, 3), d.qvel[a:a + 3], d.qvel[a + 3:a + 6]
+    return s._R_fixed, np.zeros(3), np.zeros(3)
+
+
 def _unit_of(name: str) -> str:
     for suf in sorted(_UNIT_TEXT, key=len, reverse=True):
         if name.endswith("_" + suf):
@@ -178,12 +187,7 @@ class Catalogue:
         # position and ground velocity of the c.g., NED
         def nav(s):
             d = s.data
-            if s.hull_free:
-                R = d.xmat[s.hull_id].reshape(3, 3)
-                a = s.hull_dof
-                v_o, w = d.qvel[a:a + 3], d.qvel[a + 3:a + 6]
-            else:
-                R, v_o, w = s._R_fixed, np.zeros(3), np.zeros(3)
+            R, v_o, w = _hull_motion(s)
             x = (d.xpos[s.hull_id] + R @ s.cg_flu) * _FLIP
             v = (v_o + R @ np.cross(w, s.cg_flu)) * _FLIP
             return np.concatenate([x, v, [math.hypot(v[0], v[1])]])
@@ -265,13 +269,7 @@ class Catalogue:
         # the power of each component's loads on the vehicle, F.v + M.omega (v the point's
         # inertial velocity, body axes): what each component does to the vehicle's energy
         def load_power(s):
-            d = s.data
-            if s.hull_free:
-                R = d.xmat[s.hull_id].reshape(3, 3)
-                a = s.hull_dof
-                v_o, w = d.qvel[a:a + 3], d.qvel[a + 3:a + 6]
-            else:
-                R, v_o, w = s._R_fixed, np.zeros(3), np.zeros(3)
+            R, v_o, w = _hull_motion(s)
             vb = (v_o @ R + np.cross(w, s._r_flu)) * _FLIP
             P = (s.loads.force_b * vb).sum(1) + s.loads.moment_b @ (w * _FLIP)
             return np.concatenate([P, [P.sum()]])

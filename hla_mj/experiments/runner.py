@@ -247,7 +247,6 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         ``stop_reason`` says why. Trim failure raises :class:`hla_mj.analysis.trim.TrimError`.
     """
     from hla_mj.analysis.trim import trim
-    from hla_mj.atmosphere.wind import WindField
     from hla_mj.experiments.recorder import Catalogue, PartWriter, Recorder, RunningStats, memory_budget
     from hla_mj.experiments.render import FrameCapture, VideoSpec
     from hla_mj.simulation.airship import SimulationDiverged
@@ -296,17 +295,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         for i, dm in enumerate(np.flatnonzero(point.limit_margin < 1.0 * units.DEG)):
             warnings.append(f"trim: {CONTROL_NAMES[dm]} is {point.limit_margin[dm] / units.DEG:.2f} deg "
                             f"from its limit")
-        # disturbances: the trim's steady wind plus the experiment's, anchored now (t = 0)
-        dists = [copy.copy(dd) for dd in exp.disturbances]
-        turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
-        steady = point.condition.wind().steady_e if point.wind_e is None else point.wind_e
-        wf = WindField(steady, dists + turb)
-        ship.set_wind(wf)
-        for dd in dists + turb:
-            if hasattr(dd, "attach"):
-                dd.attach(ship)
-        ship.set_wind(wf)
-        ship.forward()
+        set_experiment_wind(exp, ship, point)
 
         dt = ship.model.opt.timestep
         n_steps = int(round(exp.duration / dt))
@@ -493,6 +482,22 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             ship.close()
         elif (not ok or ship.kernel != "native") and model_key in _MODELS:
             _MODELS.pop(model_key)[1].close()      # a run that failed, or left the kernel: not reused
+
+
+def set_experiment_wind(exp: Experiment, ship, point) -> None:
+    """The run's wind: the trim's steady wind plus the experiment's gusts and turbulence,
+    anchored now (t = 0), and the forces evaluated with it."""
+    from hla_mj.atmosphere.wind import WindField
+    dists = [copy.copy(dd) for dd in exp.disturbances]
+    turb = [_build_turbulence(s, ship) for s in exp.turbulence_specs]
+    steady = point.condition.wind().steady_e if point.wind_e is None else point.wind_e
+    wf = WindField(steady, dists + turb)
+    ship.set_wind(wf)
+    for dd in dists + turb:
+        if hasattr(dd, "attach"):
+            dd.attach(ship)
+    ship.set_wind(wf)
+    ship.forward()
 
 
 def _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl, moor, clip_steps, clip_first, dec, recording,
