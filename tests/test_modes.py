@@ -106,8 +106,25 @@ def test_payload_mode_names(analyses):
     assert set(VEHICLE_MODE_NAMES) | set(PAYLOAD_MODE_NAMES) <= set(sl.names())
     hv = sl["heave vibration"].modal_ratios
     assert 0.0 < hv["w_h_to_w_p"] < 0.5
-    assert 90.0 < hv["w_h_leads_w_p_deg"] < 270.0
+    assert abs(hv["w_h_leads_w_p_deg"]) > 90.0                 # out of phase
     assert len(sl["pitch"].modal_ratios["alpha_h_theta_h_theta_p"]) == 3
+
+
+def test_phases_wrapped(analyses):
+    """Every modal phase ("x leads y") is in (-180, 180] deg: a lag prints as a negative
+    lead (the unloaded pitch mode's theta-w phase printed as 331 deg, which is -29);
+    the wrap itself against closed forms."""
+    from hla_mj.analysis.modes import wrap_phase_deg
+    assert [wrap_phase_deg(x) for x in (331.0, 180.0, -180.0, 540.0, -29.0, 0.0)] == \
+        [-29.0, 180.0, 180.0, 180.0, -29.0, 0.0]
+    n = 0
+    for an in analyses.values():
+        for m in an.modes:
+            for k, v in m.modal_ratios.items():
+                if "leads" in k and v is not None:
+                    assert -180.0 < v <= 180.0, (m.name, k, v)
+                    n += 1
+    assert n >= 3
 
 
 def test_table2_rule_and_rows(analyses):
@@ -150,6 +167,20 @@ def test_speed_sweep_and_plot(tmp_path):
     assert set(fig6_trends(sw)) >= {"surge_inv_T_grows", "pitch_unstable_from_ft_s"}
     out = plot_fig6(sw, tmp_path / "fig6.png")
     assert out.stat().st_size > 10_000
+
+
+def test_fig6_root_colours_distinct():
+    """Fig. 6 draws each root in its own colour: every pair of the eight differs by at
+    least 0.3 in RGB (Euclidean, 0-1 scale); pitch, pitch 1 and pitch 2 were three
+    near-identical reds (tab:red twice and darkred)."""
+    from matplotlib.colors import to_rgb
+
+    from hla_mj.analysis.plots_modes import _COLOURS
+    rgb = {k: np.array(to_rgb(c)) for k, c in _COLOURS.items()}
+    names = list(rgb)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert np.linalg.norm(rgb[a] - rgb[b]) > 0.3, (a, b)
 
 
 def test_cli_modes_json(capsys, analyses):

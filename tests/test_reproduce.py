@@ -26,8 +26,11 @@ pytestmark = pytest.mark.xdist_group("reproduce")
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     from hla_mj.cli import main
+    from hla_mj.core.plotting import FIGURE_CHECK_ENV
     out = tmp_path_factory.mktemp("reproduce")
-    assert main(["reproduce", "--out", str(out), "--quick", "--no-progress"]) == 0
+    with pytest.MonkeyPatch.context() as mp:       # every figure's text checked as it is saved
+        mp.setenv(FIGURE_CHECK_ENV, str(out / "figure_check.jsonl"))
+        assert main(["reproduce", "--out", str(out), "--quick", "--no-progress"]) == 0
 
     def no_nan(tok):
         raise AssertionError(f"report.json holds {tok}")
@@ -51,6 +54,41 @@ def test_sections_and_referenced_files_exist(report):
     for x in links:
         assert (out / x).is_file() and (out / x).stat().st_size > 0, x
     assert not data["meta"]["errors"]
+
+
+def test_figures_have_no_raw_mathtext_or_overlapping_labels(report):
+    """Every figure the report links (and every other one reproduce saves) was checked
+    after its draw (hla_mj.core.plotting.figure_text_problems): no line of any label holds
+    unpaired ``$`` (mathtext split over lines, printed raw, as fig8.png's rate-of-climb
+    label was) or a formula mathtext cannot parse, no legend entry without points (the
+    mooring modes' had two), and no two annotations of one axes overlap (Fig. 4's two
+    "V max" labels did, and Fig. 6's speeds near the origin)."""
+    out, md, _ = report
+    recs = [json.loads(x) for x in (out / "figure_check.jsonl").read_text().splitlines()]
+    names = {Path(r["path"]).name for r in recs}
+    for name in ("fig2.png", "fig4.png", "fig5.png", "fig6.png", "fig7_unloaded.png", "fig7_slung.png",
+                 "fig8.png", "payload_ops.png", "mooring_load.png", "mooring_modes.png", "mooring_yaw_hold.png"):
+        assert name in names, name
+    bad = {r["path"]: r["problems"] for r in recs if r["problems"]}
+    assert not bad, bad
+
+
+def test_report_text_mended(report):
+    """The report's text: the not-modelled table no longer says the mast is missing beside
+    its own mooring section; phases print in (-180, 180] (theta leads w was 331 deg); the
+    Fig. 7 lateral table is not a table of zeros (the symmetric vehicle's lateral response
+    to a surge step is exactly zero: said in words)."""
+    _, md, data = report
+    assert "No mooring mast" not in md
+    for x in data["table2"]["modal_ratios"]:
+        if "leads" in x["quantity"]:
+            for v in (x["paper"], x["model"]):
+                assert v is None or -180.0 < v <= 180.0, x
+    sec = md[md.find("## Fig. 7"):md.find("## Fig. 8")]
+    assert "| v, ft/s | 0 | 0 |" not in sec
+    lat = data["fig7_slung"]["steps"]["10"]["lateral_peak_nonlinear"]
+    if max(abs(v) for v in lat.values()) == 0.0:
+        assert "mirror-symmetric" in sec
 
 
 def test_table2_lines_marked_and_numbers_present(report):

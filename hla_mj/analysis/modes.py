@@ -486,11 +486,16 @@ def _ratio(a: complex, b: complex) -> float | None:
     return float(abs(a) / abs(b)) if abs(b) > 0 else None
 
 
+def wrap_phase_deg(x: float) -> float:
+    """A phase in (-180, 180] deg (331 is -29: a lag of 29 deg, not a lead of 331)."""
+    return 180.0 - (180.0 - float(x)) % 360.0
+
+
 def _lead_deg(a: complex, b: complex) -> float | None:
-    """Phase by which a leads b, deg in [0, 360)."""
+    """Phase by which a leads b, deg in (-180, 180] (negative: a lags b)."""
     if abs(a) == 0 or abs(b) == 0:
         return None
-    return float(np.degrees(np.angle(a / b)) % 360.0)
+    return wrap_phase_deg(np.degrees(np.angle(a / b)))
 
 
 def _modal_ratios(m: Mode, lin: LinearModel, ms: ModeSet) -> dict:

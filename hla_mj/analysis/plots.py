@@ -6,19 +6,21 @@ from typing import Sequence
 import numpy as np
 
 from hla_mj.core import units
-from hla_mj.core.plotting import pyplot, save_figure
+from hla_mj.core.plotting import annotate_apart, pyplot, save_figure
 
 __all__ = ["plot_power", "plot_crosswind"]
 
 
 
-def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: str) -> None:
-    """Labels, grid and legend in the paper's style; write the PNG and close the figure."""
+def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: str, labels=()) -> None:
+    """Labels, grid and legend in the paper's style, the point labels placed apart
+    (``(text, (x, y), colour)``); write the PNG and close the figure."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    annotate_apart(ax, labels)
     save_figure(plt, fig, path)
 
 
@@ -30,6 +32,7 @@ def plot_power(curves: Sequence, path: str, title: str = "Power required for tri
     next point has no trim, so the curve itself stops short of it)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
+    labels = []
     for pc in curves:
         v = pc.speeds / units.FT
         p = pc.power / units.HP
@@ -40,20 +43,18 @@ def plot_power(curves: Sequence, path: str, title: str = "Power required for tri
             if np.isfinite(spd) and ok.any():
                 y = np.interp(spd, pc.speeds[ok], pc.power[ok]) / units.HP
                 ax.plot([spd / units.FT], [y], mark, color=line.get_color(), ms=8)
-                ax.annotate(f"{name} {spd / units.FT:.0f}", (spd / units.FT, y),
-                            textcoords="offset points", xytext=(4, -12), fontsize=7, color=line.get_color())
+                labels.append((f"{name} {spd / units.FT:.0f}", (spd / units.FT, y), line.get_color()))
         vmax = pc.max_speed
         if np.isfinite(vmax):
             y = (pc.power_available if pc.max_speed_limited_by == "power" else pc.control_limit_power) / units.HP
             ax.axvline(vmax / units.FT, color=line.get_color(), ls=":", lw=1)
             ax.plot([vmax / units.FT], [y], "s", color=line.get_color(), ms=8)
             by = "power" if pc.max_speed_limited_by == "power" else "control limit"
-            ax.annotate(f"V max {vmax / units.FT:.0f} ft/s\n({by})", (vmax / units.FT, y),
-                        textcoords="offset points", xytext=(-80, -28), fontsize=7, color=line.get_color())
+            labels.append((f"V max {vmax / units.FT:.0f} ft/s ({by})", (vmax / units.FT, y), line.get_color()))
     if curves:
         ax.axhline(curves[0].power_available / units.HP, color="k", ls="--", lw=1,
                    label=f"power available {curves[0].power_available / units.HP:.0f} hp")
-    _finish(plt, fig, ax, "axial speed, ft/s", "total power required, hp", title, path)
+    _finish(plt, fig, ax, "axial speed, ft/s", "total power required, hp", title, path, labels)
 
 
 def plot_crosswind(curves: Sequence, path: str,
@@ -61,13 +62,13 @@ def plot_crosswind(curves: Sequence, path: str,
     """Fig. 5: uniform lateral cyclic for zero-roll trim against crosswind speed."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.8))
+    labels = []
     for cc in curves:
         line, = ax.plot(cc.winds / units.FT, cc.lateral_cyclic / units.DEG, "-o", ms=3, label=cc.config)
         mc = cc.max_crosswind
         if np.isfinite(mc):
             ax.plot([mc / units.FT], [cc.limit / units.DEG], "s", color=line.get_color(), ms=8)
-            ax.annotate(f"{mc / units.FT:.1f} ft/s", (mc / units.FT, cc.limit / units.DEG),
-                        textcoords="offset points", xytext=(8, -14), fontsize=8, color=line.get_color())
+            labels.append((f"{mc / units.FT:.1f} ft/s", (mc / units.FT, cc.limit / units.DEG), line.get_color()))
     if curves:
         lim = curves[0].limit / units.DEG
         ax.axhline(lim, color="k", ls="--", lw=1, label=f"lateral cyclic limit {lim:g} deg")
@@ -77,4 +78,4 @@ def plot_crosswind(curves: Sequence, path: str,
         data = data[np.isfinite(data)]
         lo = max(min(0.0, float(data.min())) if data.size else 0.0, -2.0 * lim)
         ax.set_ylim(lo - 0.05 * lim, 2.0 * lim)
-    _finish(plt, fig, ax, "crosswind, ft/s", "uniform rotor lateral cyclic, deg", title, path)
+    _finish(plt, fig, ax, "crosswind, ft/s", "uniform rotor lateral cyclic, deg", title, path, labels)

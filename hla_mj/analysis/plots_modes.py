@@ -11,13 +11,16 @@ from pathlib import Path
 
 import numpy as np
 
-from hla_mj.core.plotting import pyplot, save_figure
+from hla_mj.core.plotting import annotate_apart, pyplot, save_figure
 
 __all__ = ["plot_fig6", "make_fig6"]
 
 _VEHICLE = ("surge", "heave", "pitch", "pitch 1", "pitch 2", "sway-yaw 1", "sway-yaw 2", "roll")
-_COLOURS = {"surge": "tab:blue", "heave": "tab:orange", "pitch": "tab:red", "pitch 1": "tab:red",
-            "pitch 2": "darkred", "sway-yaw 1": "tab:green", "sway-yaw 2": "tab:olive", "roll": "tab:purple"}
+# one colour per root, distinct from every other (pitch 1 and 2 are the real pair the
+# pitch oscillation splits into at speed: pink and brown, beside its red)
+_COLOURS = {"surge": "tab:blue", "heave": "tab:orange", "pitch": "tab:red", "pitch 1": "tab:pink",
+            "pitch 2": "tab:brown", "sway-yaw 1": "tab:green", "sway-yaw 2": "tab:olive", "roll": "tab:purple"}
+_MARKERS = {"pitch 1": "^-", "pitch 2": "v-"}
 
 
 
@@ -33,41 +36,35 @@ def plot_fig6(sweep, path: str | Path) -> Path:
     plt = pyplot()
     V = sweep.speeds_ft_s
     fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 5))
-    n_real = 0
+    labels = []
     for name in _VEHICLE:
         re, im = sweep.series(name, "re"), sweep.series(name, "im")
         ok = np.isfinite(re)
         if not ok.any():
             continue
         c = _COLOURS[name]
-        ax.plot(re[ok], im[ok], "o-", ms=3, color=c, label=name)
+        ax.plot(re[ok], im[ok], _MARKERS.get(name, "o-"), ms=3, color=c, label=name)
         idx = np.flatnonzero(ok)
         if name in ("pitch", "roll"):
             ax.plot(re[ok], -im[ok], "o-", ms=3, color=c)
-            # the ends and 60 ft/s, each label on its own side so neighbours do not overlap
-            marks = [int(idx[0]), *(int(i) for i in idx if V[i] == 60.0), int(idx[-1])]
-            offsets = [(4, 4), (6, -11), (-26, 6)]
-            for i, off in zip(dict.fromkeys(marks), offsets):
-                ax.annotate(f"{V[i]:g}", (re[i], im[i]), fontsize=7, color=c, xytext=off,
-                            textcoords="offset points")
+            # the ends and 60 ft/s
+            for i in dict.fromkeys([int(idx[0]), *(int(i) for i in idx if V[i] == 60.0), int(idx[-1])]):
+                labels.append((f"{V[i]:g}", (re[i], im[i]), c))
         else:
-            # real roots all start near the origin at hover: label only the top speed, on
-            # its own lane above the axis with a leader line
+            # real roots all start near the origin at hover: the top speed only
             i = int(idx[-1])
-            ax.annotate(f"{V[i]:g}", (re[i], 0.0), fontsize=7, color=c, xytext=(0, 10 + 11 * n_real),
-                        textcoords="offset points", ha="center",
-                        arrowprops={"arrowstyle": "-", "color": c, "lw": 0.6})
-            n_real += 1
+            labels.append((f"{V[i]:g}", (re[i], 0.0), c))
     ax.axvline(0.0, color="k", lw=0.6)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("real part, 1/s")
     ax.set_ylabel("imaginary part, rad/s")
     ax.set_title("roots, speed in ft/s")
     ax.legend(fontsize=7)
+    ax.margins(x=0.08, y=0.15)                 # room for the labels of the outermost roots
     for name in ("surge", "heave", "sway-yaw 1", "sway-yaw 2", "pitch 1", "pitch 2"):
         y = sweep.series(name, "inv_T_1_s")
         if np.isfinite(y).any():
-            bx.plot(V, y, "o-", ms=3, color=_COLOURS[name], label=f"1/T {name}")
+            bx.plot(V, y, _MARKERS.get(name, "o-"), ms=3, color=_COLOURS[name], label=f"1/T {name}")
     bx.axhline(0.0, color="k", lw=0.6)
     bx.set_xlabel("speed, ft/s")
     bx.set_ylabel("1/T, 1/s (negative: divergent)")
@@ -87,6 +84,8 @@ def plot_fig6(sweep, path: str | Path) -> Path:
     h1, l1 = cx.get_legend_handles_labels()
     h2, l2 = wx.get_legend_handles_labels()
     cx.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower left")
+    fig.suptitle(f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
+    annotate_apart(ax, labels)                 # after the layout: the boxes of the saved figure
     return save_figure(plt, fig, path, dpi=120,
                        suptitle=f"Fig. 6: migration of the {sweep.config} HLA's modes with speed (model)")
 

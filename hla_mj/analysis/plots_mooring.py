@@ -43,7 +43,12 @@ def plot_moored_modes(sweep, path: str | Path) -> Path:
     for which, ls in (("riding", "o-"), ("head", "s--")):
         for i, n in enumerate(sweep.mode_names(which)):
             re, im = sweep.mode_series(n, "re", which), sweep.mode_series(n, "im", which)
-            lab = f"{n} ({'riding' if which == 'riding' else 'head to wind'})"
+            n_pts = int(np.isfinite(np.asarray(re, dtype=float)).sum())
+            if n_pts == 0:
+                continue
+            # a root named at one wind speed only (still air's two neutral weathervane roots,
+            # under every other curve's first point) is drawn but kept out of the legend
+            lab = f"{n} ({'riding' if which == 'riding' else 'head to wind'})" if n_pts > 1 else "_nolegend_"
             ax.plot(V, re, ls, color=cols[i % len(cols)], label=lab, alpha=1.0 if which == "riding" else 0.6)
             bx.plot(V, np.abs(im), ls, color=cols[i % len(cols)], label=lab,
                     alpha=1.0 if which == "riding" else 0.6)

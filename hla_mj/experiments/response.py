@@ -25,7 +25,7 @@ __all__ = ["plot_channels", "fig7_plot", "oscillation_metrics", "FIG8_CHANNELS"]
 #: Fig. 8's panels: pitch attitude, pitch rate, airspeed, rate of climb.
 FIG8_CHANNELS = ("theta_deg", "q_deg_s", "airspeed_ft_s", "hdot_ft_s")
 _LABELS = {"theta_deg": r"pitch attitude $\theta_h$, deg", "q_deg_s": r"pitch rate $q_h$, deg/s",
-           "airspeed_ft_s": r"airspeed $V$, ft/s", "hdot_ft_s": r"rate of climb $\dot h_{c.g.}$, ft/s"}
+           "airspeed_ft_s": r"airspeed $V$, ft/s", "hdot_ft_s": r"rate of climb $\dot{h}_\mathrm{c.g.}$, ft/s"}
 
 
 
@@ -73,9 +73,9 @@ def plot_channels(runs: Sequence[tuple[str, object]], channels: Sequence[str], p
 
 
 def _wrap(text: str, width: int = 28) -> str:
-    """A long axis label over lines (the panels are short)."""
-    import textwrap
-    return "\n".join(textwrap.wrap(text, width)) or text
+    """A long axis label over lines (the panels are short), formulas kept whole."""
+    from hla_mj.core.plotting import math_safe_wrap
+    return math_safe_wrap(text, width)
 
 
 def fig7_plot(runs: Sequence[tuple[str, object]], path: str | Path, channel: str = "theta_deg") -> Path:

@@ -36,9 +36,12 @@ NOT_MODELLED = [
      "Quasi-static flapping (first harmonic, no flap or lag states), momentum inflow with the "
      "skewed wake's linear fore-aft gradient (Pitt-Peters), no rpm dynamics, no tip loss (in "
      "kappa), no stall or compressibility."),
-    ("The mooring program",
-     "One of the four NASA/STI programs (vehicle, payload, vehicle/payload, mooring).",
-     "No mooring mast or mooring lines."),
+    ("The mooring program's lines and ground handling",
+     "One of the four NASA/STI programs (vehicle, payload, vehicle/payload, mooring); it "
+     "publishes no mooring result.",
+     "The mast is modelled (the ship on a ball at the nose: equilibria, modes, mast loads, wind "
+     "shift and the yaw loop in the mooring section above); no mooring lines, mast flexibility "
+     "or ground crew."),
     ("Sling mass and sling aerodynamics",
      "Neglected by the paper as well.", "Massless elastic cables, no air loads."),
     ("Fin deflections, rotor and propeller rpm as controls",
@@ -255,7 +258,8 @@ def _md_table2(r, a):
     a("")
     a("Reported beside the paper's, unmarked (no tolerance was set for them). Damping shares: the exact "
       "split of the mode's decay rate by component (`damping share`) and the component's share of the "
-      "classical damping derivative (`share of M_q`, `share of X_u`).")
+      "classical damping derivative (`share of M_q`, `share of X_u`). Phases in (-180, 180] deg, "
+      "negative a lag (the paper's 273.3 deg for theta leads u is -86.7).")
     a("")
     a(_md_table(["line", "mode", "quantity", "paper", "model"],
                 [[x["line"], x["mode"], x["quantity"], _num(x["paper"], ".3g"), _num(x["model"], ".3g")]
@@ -306,7 +310,16 @@ def _md_fig7(r, a):
         a("")
     f = r.get("fig7_slung", {})
     big = list(f.get("steps", {}).values())[-1] if f.get("steps") else {}
-    if big.get("lateral_peak_nonlinear"):
+    lat = big.get("lateral_peak_nonlinear") or {}
+    if lat and max(abs(v) for v in list(lat.values()) + list(big["lateral_peak_linear_full"].values())) == 0.0:
+        a(f"Lateral states after the {list(f['steps'])[-1]} deg slung step: none, nonlinear and full linear "
+          f"(every one of {', '.join(k.rsplit('_', 1)[0] for k in lat)} stays exactly 0). The vehicle is mirror-"
+          "symmetric about its plane of symmetry, its rotors and propellers turning in mirrored senses "
+          "(`lpu.rotor_direction`, `propeller_direction` = [1, -1, 1, -1]), so a surge step, itself "
+          "symmetric, excites no lateral state. The paper's \"longitudinal/lateral coupling\" needs an "
+          "asymmetry this vehicle does not have (all rotors turning one way, for one).")
+        a("")
+    elif lat:
         a(f"Lateral states after the {list(f['steps'])[-1]} deg slung step (largest excursion; the decoupled "
           "model has none):")
         a("")

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hla_mj.analysis.modes import TABLE2_LINES, ModeSet, analyze
+from hla_mj.analysis.modes import TABLE2_LINES, ModeSet, analyze, wrap_phase_deg
 
 __all__ = ["TOL_OMEGA", "TOL_ZETA_ABS", "TOL_ZETA_REL", "Table2Comparison", "compare_table2"]
 
@@ -170,8 +170,11 @@ def _ratio_rows(L: str, ms: ModeSet, pub: dict) -> list:
         items = [("heave", "|u:v:w|", pub["heave_u_v_w_unloaded"], mr("heave", "u_v_w")),
                  ("heave", "|theta:alpha|", pub["heave_theta_to_alpha_unloaded"], mr("heave", "theta_to_alpha")),
                  ("pitch", "|alpha:theta|", pub["pitch_alpha_to_theta_unloaded"], mr("pitch", "alpha_to_theta")),
-                 ("pitch", "theta leads w, deg", pub["pitch_theta_leads_w_deg"], mr("pitch", "theta_leads_w_deg")),
-                 ("pitch", "theta leads u, deg", pub["pitch_theta_leads_u_deg"], mr("pitch", "theta_leads_u_deg")),
+                 # phases in (-180, 180] deg, the paper's too (it prints 273.3 for -86.7)
+                 ("pitch", "theta leads w, deg", wrap_phase_deg(pub["pitch_theta_leads_w_deg"]),
+                  mr("pitch", "theta_leads_w_deg")),
+                 ("pitch", "theta leads u, deg", wrap_phase_deg(pub["pitch_theta_leads_u_deg"]),
+                  mr("pitch", "theta_leads_u_deg")),
                  ("pitch", "rotors' damping share", pub["pitch_damping_share_of_rotors"],
                   share("pitch", ("rotors",))),
                  ("pitch", "rotors' share of M_q", pub["pitch_damping_share_of_rotors"],
