@@ -13,11 +13,25 @@ import numpy as np
 
 from hla_mj.control.controller_file import CHANNELS, CTRL_INDEX, MEASUREMENTS, REFERENCES, FCSParams
 from hla_mj.control.fcs import FlightControlSystem, _Geometry, _measure, controller_matrices
+from hla_mj.core.units import FT as _FT
 
-__all__ = ["sensor_jacobian", "LinearPlant", "linear_plant", "closed_loop_matrix", "ClosedLoop", "root_table", "pendulum_fraction", "match_payload_modes", "closed_loop_system", "closed_loop_modes", "ClosedLoopAnalysis", "closed_loop_analysis"]
+__all__ = ["schedule_note", "sensor_jacobian", "LinearPlant", "linear_plant", "closed_loop_matrix", "ClosedLoop", "root_table", "pendulum_fraction", "match_payload_modes", "closed_loop_system", "closed_loop_modes", "ClosedLoopAnalysis", "closed_loop_analysis"]
 
 
 # ----------------------------------------------------------------------------- closed loop
+def schedule_note(params: FCSParams, airspeed: float) -> str | None:
+    """A sentence when ``airspeed`` (m/s) lies beyond the schedule's ends (gains held), else None."""
+    bp = np.asarray(params.airspeed, dtype=float)
+    if airspeed > bp[-1] + 1e-9:
+        return (f"airspeed {airspeed / _FT:.1f} ft/s is beyond the schedule's last breakpoint "
+                f"{bp[-1] / _FT:g} ft/s: the gains are held at their {bp[-1] / _FT:g} ft/s values")
+    if airspeed < bp[0] - 1e-9:
+        return (f"airspeed {airspeed / _FT:.1f} ft/s is below the schedule's first breakpoint "
+                f"{bp[0] / _FT:g} ft/s: the gains are held at their {bp[0] / _FT:g} ft/s values")
+    return None
+
+
+
 def sensor_jacobian(fcs: FlightControlSystem, ship, eps: float = 1e-6) -> np.ndarray:
     """``dm/d(dq, qvel)`` (12 x 2nv) of the sensors at the ship's state, centred differences.
 
@@ -489,12 +503,15 @@ class ClosedLoopAnalysis:
     controller_file: str
     position_hold: bool
     timestep_s: float
+    #: Set when the airspeed is beyond the schedule's ends (the gains held there).
+    schedule_note: str | None = None
 
     def as_dict(self) -> dict:
         """The JSON of ``hla-mj modes`` (open loop) with the closed-loop fields added."""
         op = self.operating_point
         return {"config": self.config, "speed_ft_s": self.speed_ft_s, "timestep_s": self.timestep_s,
                 "closed_loop": True, "controller_file": self.controller_file,
+                **({"schedule_note": self.schedule_note} if self.schedule_note else {}),
                 "position_hold": self.position_hold, "stable": self.closed_loop.stable,
                 "states": list(self.closed_loop.states),
                 "trim_max_residual_accel": float(op.max_residual) if op is not None else None,
@@ -534,4 +551,4 @@ def closed_loop_analysis(config: str = "unloaded", speed_ft_s: float = 44.0, *, 
         ms = closed_loop_modes(cl, fcs)
         return ClosedLoopAnalysis(config, float(speed_ft_s), op, cl, ms,
                                   str(fcs.params.source.get("file", "")), fcs.params.position_hold,
-                                  float(ship.model.opt.timestep))
+                                  float(ship.model.opt.timestep), schedule_note(fcs.params, cl.plant.airspeed))

@@ -98,6 +98,7 @@ SUBCOMMAND_MODULES = (
     "hla_mj.cli.bench",
     "hla_mj.cli.mooring",
     "hla_mj.cli.examples",
+    "hla_mj.cli.linear",
 )
 
 #: One example a subcommand (shown at the end of its --help).
@@ -118,6 +119,11 @@ EXAMPLES = {
     "vehicle": "hla-mj vehicle show bqr_260ft --only derived",
     "examples": "hla-mj examples\nhla-mj examples copy my_examples",
     "bench": "hla-mj bench --configs slung --kernel native\nhla-mj bench --json",
+    "linearize": "hla-mj linearize --config slung --speed 44 --out slung44.mat\n"
+                 "hla-mj linearize --config loaded --speed 44 --closed-loop --out loaded44_cl.npz",
+    "response": "hla-mj response --config unloaded --input cmd_pitch --output theta --bode bode.png --step step.png\n"
+                "hla-mj response --closed-loop --input ref_theta --output theta --step step.png --nonlinear",
+    "margins": "hla-mj margins --config loaded --speed 44\nhla-mj margins --config slung --speed 100 --json",
     "moor": "hla-mj moor --wind-ft-s 30 --json\nhla-mj moor --sweep 0:60:10 --plot mast_load.png",
 }
 

@@ -48,6 +48,25 @@ def _cmd_modes(args) -> int:
                                  f"{args.lines!r} in it (lines: {_TABLE2_LINES})")
         args.lines = lines
     args.config = args.config or "unloaded"
+    if args.closed_loop:
+        from hla_mj.cli.linear import check_closed_loop_config
+        check_closed_loop_config(args.config)
+        if args.compare_paper:
+            raise ParameterError("--closed-loop with --compare-paper: Table 2 holds open-loop roots only")
+        if args.plot:
+            raise ParameterError("--closed-loop with --plot: the Fig. 6 plot is of open-loop roots "
+                                 "(the closed-loop sweep prints, or --json)")
+    if args.controller is not None and not args.closed_loop:
+        raise ParameterError("--controller: only with --closed-loop")
+    if args.closed_loop and args.sweep:
+        from hla_mj.analysis.loops import closed_loop_sweep
+        from hla_mj.cli.linear import closed_loop_sweep_text
+        sw = closed_loop_sweep(speeds, args.config, vehicle=vehicle, controller=args.controller)
+        if args.json:
+            print_result(sw.as_dict(), True)
+        else:
+            print(closed_loop_sweep_text(sw.as_dict()))
+        return 0
     if args.config == "moored":
         return _moored_modes(args, vehicle)
     if args.sweep:
@@ -74,11 +93,13 @@ def _cmd_modes(args) -> int:
         from hla_mj.analysis.closed_loop import closed_loop_analysis
         cl = closed_loop_analysis(args.config, args.speed, vehicle=vehicle, dt=args.dt,
                                   controller=args.controller)
+        res = cl.as_dict()
+        note = cl.schedule_note
         if args.json:
-            print_result(cl.as_dict(), True)
+            print_result(res, True)
         else:
             from hla_mj.cli.text import closed_loop_text
-            print(closed_loop_text(cl.as_dict()))
+            print(closed_loop_text(res) + (f"\nnote: {note}" if note else ""))
         return 0
     from hla_mj.analysis.trim import TrimError
     try:
