@@ -9,13 +9,17 @@ the vehicle file (calibration) re-designs them::
     python scripts/design_gains.py             # design, check, write models/bqr/controller.toml
     python scripts/design_gains.py --check     # only check the existing file against the targets
     python scripts/design_gains.py --out FILE  # write elsewhere
+    python scripts/design_gains.py --extend 120,140   # add breakpoints, keep the existing ones' gains
 
 Method (pole placement on each axis, then refinement on the coupled closed loops)
 --------------------------------------------------------------------------------
 1. Trim and linearize (:func:`hla_mj.analysis.linearize.linearize` through
    :func:`hla_mj.control.fcs.linear_plant`: mixer commands in, the controller's own
    sensors out) the unloaded, loaded and slung vehicles at each schedule
-   airspeed (``SPEEDS_FT_S``: 0, 22, 44, 72, 100 ft/s).
+   airspeed (``SPEEDS_FT_S``: 0, 22, 44, 72, 100 ft/s; ``--extend`` adds 120 and
+   140 ft/s, the envelope's end, to a written file, designing only the new
+   breakpoints by the same steps and keeping every existing breakpoint's gains
+   and limits, so that what flew before flies the same).
 2. Seed (root locus of each axis alone): take each loop's single-axis model
    from the full matrices, attitude ``x'' = a_r x' + a_x x + b u`` (``a_r``,
    ``a_x``: the rate and attitude derivatives of the axis' body rate, ``b``:
@@ -342,7 +346,8 @@ class _Condition:
         return float(J)
 
 
-def refine(P: dict, speeds, base: dict, maxfev: int = 6000, verbose: bool = True) -> tuple[dict, dict]:
+def refine(P: dict, speeds, base: dict, maxfev: int = 6000, verbose: bool = True,
+           x_start: np.ndarray | None = None) -> tuple[dict, dict]:
     """Step 4: refine the gains on the coupled closed loops of all loadings at each airspeed.
 
     Minimises, over one log-multiplier per gain, the violation of the design
@@ -355,7 +360,7 @@ def refine(P: dict, speeds, base: dict, maxfev: int = 6000, verbose: bool = True
     from scipy.optimize import minimize
     gains = dict(base)
     info = {}
-    x_prev = np.zeros(len(FREE))
+    x_prev = np.zeros(len(FREE)) if x_start is None else np.asarray(x_start, dtype=float)
     for V in sorted(speeds):
         conds = [_Condition(P[(cfg, V)][2], False) for cfg in CONFIGS if (cfg, V) in P]
         free = list(FREE)
@@ -492,18 +497,34 @@ def print_rows(rows) -> None:
 
 
 # ----------------------------------------------------------------------------- file
+def _sample_time_lines(T: float) -> list[str]:
+    if T <= 0.0:
+        return ["sample_time_s = 0.0            # 0: every physics step"]
+    return [f"# A {1.0 / T:g} Hz digital controller: the paper's laws are continuous, and a controller",
+            "# sampled every physics step would change with the step (Fig. 8 closed loop moved",
+            "# by 1.45 % of its response between a 0.025 and a 0.00625 s step; 0.58 % between",
+            "# 0.01 and 0.0025 s: scripts/timestep_study.py). Sampled at its own rate it is",
+            "# the same controller at every step (5e-10 at 0.025 against 0.00625 s). 0.05 s is",
+            "# a whole number of every step in use (0.01, 0.025, 0.05 s); its hold delay, 25 ms",
+            "# on average, is 0.7 deg of phase at 0.5 rad/s, the fastest of the design poles",
+            "# below (the loop bandwidths, [design] targets, are 0.05 to 0.37 rad/s), and small",
+            "# against every loop's delay margin (hla-mj margins: 0.4 s and more).",
+            f"sample_time_s = {T:g}"]
+
+
 def _vec(x, fmt="{:.7g}"):
     return "[" + ", ".join(fmt.format(float(v)) for v in x) + "]"
 
 
 def write_toml(path: Path, params: FCSParams, rec: dict, info: dict, rows, vehicle_path: Path,
-               speeds) -> None:
+               speeds, source: str | None = None) -> None:
     """Write the controller file (paper units, unit in every key)."""
     sha = hashlib.sha256(Path(vehicle_path).read_bytes()).hexdigest()[:16]
     stamp = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
     src = (f"scripts/design_gains.py: pole placement on single-axis models of the unloaded, loaded "
            f"and slung linearizations at {', '.join(f'{v:g}' for v in speeds)} ft/s, refined on the "
-           f"coupled closed loops (vehicle.toml sha256 {sha}, {stamp})")
+           f"coupled closed loops (vehicle.toml sha256 {sha}, {stamp})") if source is None else \
+        source.format(sha=sha, stamp=stamp)
     L = [
         "# Flight control system of the BQR: six loops upstream of the mixer box (the paper's",
         "# Fig. 3 pattern). WRITTEN BY scripts/design_gains.py from the current plant: re-run it",
@@ -523,7 +544,7 @@ def write_toml(path: Path, params: FCSParams, rec: dict, info: dict, rows, vehic
         "",
         "[controller]",
         "format_version = 1",
-        "sample_time_s = 0.0            # 0: every physics step",
+        *_sample_time_lines(params.sample_time),
         "position_hold = false          # hover station keeping (selectable per run)",
         f"schedule_airspeed_ft_s = {_vec(speeds)}",
         f'source = "{src}"',
@@ -539,14 +560,17 @@ def write_toml(path: Path, params: FCSParams, rec: dict, info: dict, rows, vehic
               f"orientation_deg = {_vec(np.asarray(s.orientation) / DEG)}", ""]
     n = len(speeds)
     for j, ch in enumerate(CHANNELS):
-        wz = ", ".join(f"{rec[(ch, V)]['omega_rad_s']:.3g}" for V in speeds)
-        mult = ", ".join(f"{k.split('.')[1]} x{v:.3g}" for V in speeds
+        wz = ", ".join(f"{rec[(ch, V)]['omega_rad_s']:.3g}" if (ch, V) in rec else "kept" for V in speeds)
+        mult = ", ".join(f"{k.split('.')[1]} x{v:.3g}" for V in speeds if V in info
                          for k, v in info[V]["multipliers"].items() if k.startswith(ch + "."))
+        z0 = next(rec[(ch, V)]["zeta"] for V in speeds if (ch, V) in rec)
+        kept = [f"{V:g}" for V in speeds if (ch, V) not in rec]
         L.append(f"[loops.{ch}]")
         L.append("enabled = true")
-        L.append(f"# seed: poles placed at omega = {wz} rad/s, zeta = {rec[(ch, speeds[0])]['zeta']:g}"
+        L.append(f"# seed: poles placed at omega = {wz} rad/s, zeta = {z0:g}"
                  + (f", integrator root at {RHO:g} omega" if j >= 3 else "")
-                 + f" (per schedule airspeed); refinement multipliers: {mult}")
+                 + f" (per schedule airspeed); refinement multipliers: {mult}"
+                 + (f"; the {', '.join(kept)} ft/s gains kept from the earlier design (--extend)" if kept else ""))
         if j >= 3:
             L.append(f"attitude_gain_deg_per_deg = {_vec(params.kp[:, j])}")
             L.append(f"rate_gain_deg_per_deg_per_s = {_vec(params.kd[:, j])}")
@@ -603,7 +627,11 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true", help="only check the existing file against the targets")
     ap.add_argument("--maxfev", type=int, default=6000, help="refinement evaluations per airspeed")
     ap.add_argument("--no-between", action="store_true", help="skip the interpolated-schedule check")
+    ap.add_argument("--extend", default=None, metavar="V1,V2,...",
+                    help="add schedule breakpoints (ft/s) to the existing file, designing only them")
     args = ap.parse_args(argv)
+    if args.extend:
+        return extend(args)
     veh = hla_mj.load_vehicle()
     out = args.out or default_controller_path(veh)
     speeds = SPEEDS_FT_S
@@ -627,6 +655,67 @@ def main(argv=None) -> int:
         if not np.allclose(getattr(back, k), getattr(params, k), rtol=1e-6, atol=1e-12):
             raise RuntimeError(f"controller file round trip: {k} differs")
     print(f"\nwrote {out}")
+    print(f"all targets met: {'yes' if ok else 'NO'}   ({time.perf_counter() - t0:.1f} s)")
+    return 0 if ok else 1
+
+
+#: Airspeeds between the breakpoints that --extend adds where the interpolated schedule is checked.
+BETWEEN_EXTENDED_FT_S = (110.0, 130.0)
+
+
+def _design_stamp(params: FCSParams) -> str:
+    d = params.design or {}
+    return f"vehicle.toml sha256 {d.get('vehicle_sha256_16', '?')}, {d.get('date', '?')}"
+
+
+def extend(args) -> int:
+    """``--extend``: design new breakpoints by steps 1-4, keep the existing ones unchanged."""
+    veh = hla_mj.load_vehicle()
+    out = args.out or default_controller_path(veh)
+    old = load_controller(default_controller_path(veh) if args.out is None or not Path(args.out).exists()
+                          else args.out)
+    old_speeds = tuple(float(v) for v in np.round(old.airspeed / FT, 9))
+    new = tuple(sorted(float(x) for x in args.extend.split(",") if float(x) not in old_speeds))
+    if not new:
+        raise SystemExit("--extend: no new breakpoint")
+    speeds = tuple(sorted(old_speeds + new))
+    between = () if args.no_between else BETWEEN_FT_S + BETWEEN_EXTENDED_FT_S
+    t0 = time.perf_counter()
+    P = plants(veh, tuple(sorted(set(speeds) | set(between))))
+    lims = limits(P, new)
+    gains = {}
+    for i, V in enumerate(old_speeds):
+        for j, ch in enumerate(CHANNELS):
+            gains[(ch, V)] = {k: float(getattr(old, k)[i, j]) for k in ("kp", "kd", "ki", "kx")}
+            lims[(ch, V)] = tuple(float(getattr(old, k)[i, j]) for k in ("out_lo", "out_hi", "int_lo", "int_hi"))
+    base, rec = seed(P, new)
+    # continuation from the last existing breakpoint: its gains relative to the new seed
+    last = max(v for v in old_speeds if v < new[0])
+    x0 = np.array([math.log(max(gains[(c, last)][k], 1e-12) / max(base[(c, new[0])][k], 1e-12))
+                   for c, k in FREE])
+    x0 = np.clip(x0, -3.0, 3.0)
+    g_new, info = refine(P, new, base, args.maxfev, x_start=x0)
+    gains.update({key: val for key, val in g_new.items() if key[1] in new})
+    params = make_params(gains, lims, speeds).with_changes(sample_time=old.sample_time,
+                                                           position_hold=old.position_hold)
+    for i, V in enumerate(speeds):          # the kept breakpoints: exactly as they were
+        if V in old_speeds:
+            k = old_speeds.index(V)
+            for name in ("kp", "kd", "ki", "kx", "out_lo", "out_hi", "int_lo", "int_hi", "vlim"):
+                getattr(params, name)[i] = getattr(old, name)[k]
+    ok, rows = check(P, params, speeds, between)
+    print_rows(rows)
+    src = (f"scripts/design_gains.py: pole placement on single-axis models of the unloaded, loaded and slung "
+           f"linearizations, refined on the coupled closed loops; {', '.join(f'{v:g}' for v in old_speeds)} "
+           f"ft/s as designed before ({_design_stamp(old)}), {', '.join(f'{v:g}' for v in new)} ft/s added "
+           f"by --extend (vehicle.toml sha256 {{sha}}, {{stamp}})")
+    write_toml(out, params, rec, info, rows, veh.path, speeds, source=src)
+    back = load_controller(out)
+    for k in ("kp", "kd", "ki", "kx", "out_lo", "out_hi", "int_lo", "int_hi", "vlim"):
+        if not np.allclose(getattr(back, k), getattr(params, k), rtol=1e-6, atol=1e-12):
+            raise RuntimeError(f"controller file round trip: {k} differs")
+    print(f"\nwrote {out} (breakpoints {', '.join(f'{v:g}' for v in speeds)} ft/s; new: "
+          f"{', '.join(f'{v:g}' for v in new)})")
     print(f"all targets met: {'yes' if ok else 'NO'}   ({time.perf_counter() - t0:.1f} s)")
     return 0 if ok else 1
 
