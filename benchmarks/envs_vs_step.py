@@ -1,0 +1,73 @@
+"""Benchmark: the Gymnasium environments' steps per second against ``Airship.step``.
+
+One process, interleaved rounds (the load of a shared machine cancels in the ratios):
+(a) ``Airship.step(n)`` of a slung ship at hover, n physics steps = one agent step
+(0.1 s of flight); (b) ``StationKeepingEnv.step`` (the same physics plus the action,
+the observation and the reward; turbulence on); (c) the vector env stepping
+``--vehicles`` ships at once (per vehicle). Figures are medians over the rounds.
+
+    python benchmarks/envs_vs_step.py [--rounds 5] [--steps 200] [--vehicles 8]
+
+Prints figures, asserts nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=200, help="agent steps per round and system")
+    ap.add_argument("--vehicles", type=int, default=8)
+    args = ap.parse_args()
+    import gymnasium as gym
+
+    import hla_mj.envs
+    env = gym.make("hla_mj/StationKeeping-v0").unwrapped
+    env.reset(seed=0)
+    ship = env.ship
+    n_sub = env.n_sub
+    venv = hla_mj.envs.make_vector_env("hla_mj/StationKeeping-v0", args.vehicles)
+    venv.reset(seed=0)
+    zero = np.zeros(6, dtype=np.float32)
+    zv = np.zeros((args.vehicles, 6), dtype=np.float32)
+    raw, one, vec = [], [], []
+    for _ in range(args.rounds):
+        env.reset(seed=1)
+        t0 = time.perf_counter()
+        for _ in range(args.steps):
+            ship.step(n_sub)
+        raw.append(args.steps / (time.perf_counter() - t0))
+        env.reset(seed=1)
+        t0 = time.perf_counter()
+        for _ in range(args.steps):
+            env.step(zero)
+        one.append(args.steps / (time.perf_counter() - t0))
+        venv.reset(seed=1)
+        t0 = time.perf_counter()
+        for _ in range(args.steps):
+            venv.step(zv)
+        vec.append(args.steps * args.vehicles / (time.perf_counter() - t0))
+    r, o, v = (statistics.median(x) for x in (raw, one, vec))
+    ratio_o = statistics.median(a / b for a, b in zip(one, raw))
+    ratio_v = statistics.median(a / b for a, b in zip(vec, raw))
+    dt = float(ship.model.opt.timestep)
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"load {os.getloadavg()[0]:.1f}; agent step {n_sub} x {dt:g} s = {n_sub * dt:g} s of flight")
+    print(f"Airship.step({n_sub})            {r:8.0f} agent steps/s  ({r * n_sub * dt:6.0f} x real time)")
+    print(f"StationKeepingEnv.step        {o:8.0f} agent steps/s  ratio to Airship.step {ratio_o:.2f}")
+    print(f"vector env, {args.vehicles} vehicles, per vehicle {v:8.0f} agent steps/s  ratio {ratio_v:.2f}")
+    venv.close()
+    env.close()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

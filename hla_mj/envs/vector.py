@@ -1,0 +1,75 @@
+"""Many vehicles stepped at once: a Gymnasium vector environment over the airship envs.
+
+Each sub-environment owns its ship (its own MuJoCo model and data, its own compiled
+force kernel call); one :meth:`AirshipVectorEnv.step` applies every action, advances
+every ship by the agent step and stacks observations, rewards and flags. There is no
+Python between physics steps of one ship (``Airship.step(n)`` runs the n steps), so the
+rate is that of the compiled step (``benchmarks/envs_vs_step.py`` measures it against
+``Airship.step``). An episode that ends is reset at the next call (Gymnasium's
+``next_step`` autoreset): that call returns the reset observation, reward 0.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+__all__ = ["AirshipVectorEnv"]
+
+
+class AirshipVectorEnv(VectorEnv):
+    """``num_envs`` copies of a registered hla_mj environment (keywords to each)."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
+
+    def __init__(self, env_id: str, num_envs: int = 4, **kwargs):
+        if num_envs < 1:
+            raise ValueError(f"num_envs: expected >= 1, got {num_envs}")
+        spec = gym.spec(env_id)
+        from gymnasium.envs.registration import load_env_creator
+        creator = load_env_creator(spec.entry_point)
+        self.envs = [creator(**kwargs) for _ in range(num_envs)]
+        self.num_envs = num_envs
+        e0 = self.envs[0]
+        self.single_observation_space = e0.observation_space
+        self.single_action_space = e0.action_space
+        self.observation_space = gym.vector.utils.batch_space(e0.observation_space, num_envs)
+        self.action_space = gym.vector.utils.batch_space(e0.action_space, num_envs)
+        self.render_mode = e0.render_mode
+        self.spec = spec
+        self._done = np.zeros(num_envs, dtype=bool)
+        self._obs = np.zeros((num_envs,) + e0.observation_space.shape, dtype=np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+        infos = {}
+        for i, (e, s) in enumerate(zip(self.envs, seeds)):
+            self._obs[i], info = e.reset(seed=s, options=options)
+            infos = self._add_info(infos, info, i)
+        self._done[:] = False
+        return self._obs.copy(), infos
+
+    def step(self, actions):
+        actions = np.asarray(actions)
+        rew = np.zeros(self.num_envs)
+        term = np.zeros(self.num_envs, dtype=bool)
+        trunc = np.zeros(self.num_envs, dtype=bool)
+        infos = {}
+        for i, e in enumerate(self.envs):
+            if self._done[i]:
+                self._obs[i], info = e.reset()
+            else:
+                self._obs[i], rew[i], term[i], trunc[i], info = e.step(actions[i])
+            infos = self._add_info(infos, info, i)
+        self._done = term | trunc
+        return self._obs.copy(), rew, term, trunc, infos
+
+    def render(self):
+        return tuple(e.render() for e in self.envs)
+
+    def close_extras(self, **kwargs):
+        for e in self.envs:
+            e.close()
