@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 SECTIONS = ("## Summary", "## Table 1", "## Fig. 2", "## Fig. 4", "## Fig. 5", "## Table 2",
-            "### Modal ratios", "## Fig. 6", "## Fig. 7", "## Fig. 8", "### Video", "## Beyond the paper: the ship on its mast",
+            "### Modal ratios", "## Fig. 6", "## Fig. 7", "## Fig. 8", "### Video",
+            "## Flight control loop margins at 44 ft/s", "## Beyond the paper: the ship on its mast",
             "### Wind shift on the mast", "### Head to wind with the yaw loop (LPUs holding)",
             "## Beyond the paper: interference and control mixing selection",
             "## Calibrated parameters",
@@ -143,3 +144,15 @@ def test_calibration_scripts_fit_the_package_list(vehicle):
         list(sling.current_parameters(vehicle))
     assert [r["value"] for r in rows] == pytest.approx(script_vals, rel=1e-12)
     assert all(r["in_range"] for r in rows), [r["parameter"] for r in rows if not r["in_range"]]
+
+
+def test_loop_margins_in_the_report(report):
+    """The FCS loop margins at 44 ft/s, unloaded and loaded, are in report.json and report.md:
+    six loops each, the closed loop stable, phase margins above 45 deg (regression of the design)."""
+    _, md, data = report
+    g = data["margins"]["configs"]
+    assert set(g) == {"unloaded", "loaded"}
+    for cfg, d in g.items():
+        assert d["closed_loop_stable"] and len(d["loops"]) == 6
+        assert all(lp["phase_margin_deg"] > 45.0 for lp in d["loops"]), cfg
+        assert f"**{cfg}**, closed loop stable" in md

@@ -122,6 +122,7 @@ def _markdown(r: dict) -> str:
     _md_fig6(r, a)
     _md_fig7(r, a)
     _md_fig8(r, a)
+    _md_margins(r, a)
     markdown_payload_ops(r, a)
     md_mooring(r, a, _md_table)
     markdown_interference_mixing(r, a, _md_table)
@@ -383,6 +384,33 @@ def _md_fig8(r, a):
     else:
         a("(no video: " + "; ".join(v.get("warnings", [])) + ")")
     a("")
+
+
+def _md_margins(r, a):
+    g = r.get("margins", {})
+    a("## Flight control loop margins at 44 ft/s (beyond the paper)")
+    a("")
+    if not g:
+        a("(not computed)\n")
+        return
+    a("Each of the six loops of the example FCS (models/bqr/controller.toml) broken at its output, the "
+      "other five closed (python-control's `stability_margins`; `hla-mj margins`). GM: gain increase "
+      "margin, GM-: gain reduction margin (loops whose broken transfer has right-half-plane poles), PM: "
+      "the smallest phase change at a gain crossover, delay: the smallest added delay that destabilises "
+      "(the 20 Hz controller's hold adds 0.025 s on average); inf: no phase crossover, no gain can "
+      "destabilise the loop that way.")
+    a("")
+    for cfg, d in g.get("configs", {}).items():
+        def db(x, none):          # JSON has no infinity: no crossing is None there
+            return none if x is None else _num(x, ".1f")
+        rows = [[lp["channel"], db(lp.get("gain_margin_db"), "inf"), db(lp.get("gain_reduction_margin_db"), "-inf"),
+                 _num(lp.get("phase_margin_deg"), ".1f"), _num(lp.get("gain_crossover_rad_s"), ".3f"),
+                 _num(lp.get("delay_margin_s"), ".2f")] for lp in d.get("loops", [])]
+        a(f"**{cfg}**, closed loop {'stable' if d.get('closed_loop_stable') else '**unstable**'} "
+          f"(max Re {_num(d.get('max_real_1_s'), '+.4f')} 1/s):")
+        a("")
+        a(_md_table(["loop", "GM, dB", "GM-, dB", "PM, deg", "crossover, rad/s", "delay margin, s"], rows))
+        a("")
 
 
 def _md_calibrated(r, a):

@@ -385,6 +385,16 @@ def _stage_fig8(out: str, vpath, st: dict) -> dict:
     return res
 
 
+def _stage_margins(out: str, vpath, st: dict) -> dict:
+    """The example FCS's loop margins at 44 ft/s, unloaded and loaded (beyond the paper)."""
+    from hla_mj.analysis.loops import margins_analysis
+    res = {}
+    for cfg in ("unloaded", "loaded"):
+        ma = margins_analysis(cfg, 44.0, vehicle=_vehicle(vpath))
+        res[cfg] = {**ma.as_dict(), "text_table": ma.table()}
+    return {"speed_ft_s": 44.0, "configs": res}
+
+
 def _run_stage(args) -> tuple[str, dict, float, str | None]:
     key, out, vpath, st = args
     fn = dict((k, f) for k, _, f in STAGES)[key]
@@ -413,4 +423,5 @@ STAGES: list[tuple[str, str, Callable]] = [
     ("fig2", "Fig. 2 aerodynamics", _stage_fig2),
     ("interference_mixing", "interference and control mixing (beyond the paper)",
      stage_interference_mixing),
+    ("margins", "FCS loop margins at 44 ft/s (beyond the paper)", _stage_margins),
 ]
