@@ -46,7 +46,6 @@ import numpy as np
 from hla_mj.analysis.closed_loop import schedule_note
 from hla_mj.control.controller_file import CHANNELS, FCSParams
 from hla_mj.control.fcs import FlightControlSystem, controller_matrices
-from hla_mj.core import units
 
 __all__ = ["OMEGA_RAD_S", "LoopMargin", "loop_transfer", "loop_margins", "margins_table",
            "schedule_note", "MarginsAnalysis", "margins_analysis", "ClosedLoopSweep",
@@ -320,32 +319,25 @@ def closed_loop_sweep(speeds_ft_s: Sequence[float] = tuple(range(0, 141, 10)), c
     ends), ``loops`` (margins, with ``margins``).
     """
     from hla_mj.analysis.closed_loop import closed_loop_system
-    from hla_mj.analysis.trim import TrimError, trim
-    from hla_mj.core.progress import progress as _progress
-    from hla_mj.simulation.airship import Airship
+    from hla_mj.analysis.sweep import trims_along
     speeds = np.asarray(list(speeds_ft_s), dtype=float)
-    ship = Airship(vehicle, config=config)
     rows, fails = [], {}
     fcs = None
-    try:
-        fcs = _fcs_for(ship, controller, position_hold)
-        for V in _progress(speeds, f"closed loop {config}", progress):
-            try:
-                op = trim(ship, speed=float(V) * units.FT, check_limits=False)
-            except TrimError as e:
-                fails[float(V)] = str(e)
-                rows.append(None)
-                continue
-            cl = closed_loop_system(op, ship, fcs)
-            row = {"speed_ft_s": float(V), "stable": cl.stable, "max_real_1_s": float(np.max(cl.poles.real)),
-                   "beyond_control_limits": bool(np.min(op.limit_margin) < 0.0),
-                   "schedule_note": schedule_note(fcs.params, cl.plant.airspeed),
-                   "roots": cl.roots}
-            if margins:
-                row["loops"] = [m.as_dict() for m in loop_margins(cl, fcs)]
-            rows.append(row)
-    finally:
-        ship.close()
+    for V, ship, op, err in trims_along(speeds, config, vehicle=vehicle, progress=progress, label="closed loop"):
+        if fcs is None:
+            fcs = _fcs_for(ship, controller, position_hold)
+        if op is None:
+            fails[V] = err
+            rows.append(None)
+            continue
+        cl = closed_loop_system(op, ship, fcs)
+        row = {"speed_ft_s": V, "stable": cl.stable, "max_real_1_s": float(np.max(cl.poles.real)),
+               "beyond_control_limits": bool(np.min(op.limit_margin) < 0.0),
+               "schedule_note": schedule_note(fcs.params, cl.plant.airspeed),
+               "roots": cl.roots}
+        if margins:
+            row["loops"] = [m.as_dict() for m in loop_margins(cl, fcs)]
+        rows.append(row)
     return ClosedLoopSweep(config, speeds, rows, fails, str(fcs.params.source.get("file", "")) if fcs else "",
                            bool(fcs.params.position_hold) if fcs else False)
 

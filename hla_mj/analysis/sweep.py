@@ -11,7 +11,7 @@ import numpy as np
 from hla_mj.analysis.modes import modes
 from hla_mj.core import units
 
-__all__ = ["SpeedSweep", "speed_sweep"]
+__all__ = ["SpeedSweep", "speed_sweep", "trims_along"]
 
 
 # --------------------------------------------------------------------------- Fig. 6
@@ -47,6 +47,30 @@ class SpeedSweep:
                 "beyond_control_limits": {str(k): v for k, v in self.beyond_limits.items()}}
 
 
+def trims_along(speeds_ft_s: Sequence[float], config: str, *, vehicle=None, progress: bool | None = None,
+                label: str = "modes"):
+    """``(speed_ft_s, ship, operating point or None, error or None)`` at each axial speed.
+
+    One ship of ``config`` is trimmed at each speed in turn (alpha = 0, without the
+    control-limit check: a linearization needs only the equilibrium) and closed at the
+    end; a failed trim yields its message instead of a point.
+    """
+    from hla_mj.analysis.trim import TrimError, trim
+    from hla_mj.core.progress import progress as _progress
+    from hla_mj.simulation.airship import Airship
+    ship = Airship(vehicle, config=config)
+    try:
+        for V in _progress(np.asarray(list(speeds_ft_s), dtype=float), f"{label} {config}", progress):
+            try:
+                op = trim(ship, speed=float(V) * units.FT, check_limits=False)
+            except TrimError as e:
+                yield float(V), ship, None, str(e)
+                continue
+            yield float(V), ship, op, None
+    finally:
+        ship.close()
+
+
 def speed_sweep(speeds_ft_s: Sequence[float] = tuple(range(0, 141, 10)), config: str = "unloaded", *,
                 vehicle=None, progress: bool | None = None) -> SpeedSweep:
     """Trim, linearize and name the modes at each axial speed (alpha = 0 trims).
@@ -56,23 +80,14 @@ def speed_sweep(speeds_ft_s: Sequence[float] = tuple(range(0, 141, 10)), config:
     needs only the equilibrium.
     """
     from hla_mj.analysis.linearize import linearize
-    from hla_mj.analysis.trim import TrimError, trim
-    from hla_mj.core.progress import progress as _progress
-    from hla_mj.simulation.airship import Airship
     speeds = np.asarray(list(speeds_ft_s), dtype=float)
-    ship = Airship(vehicle, config=config)
     out, fails, beyond = [], {}, {}
-    try:
-        for V in _progress(speeds, f"modes {config}", progress):
-            try:
-                op = trim(ship, speed=float(V) * units.FT, check_limits=False)
-            except TrimError as e:
-                fails[float(V)] = str(e)
-                out.append(None)
-                continue
-            beyond[float(V)] = bool(np.min(op.limit_margin) < 0.0)
-            ms = modes(linearize(op, ship))
-            out.append([m.as_dict() for m in ms])
-    finally:
-        ship.close()
+    for V, ship, op, err in trims_along(speeds, config, vehicle=vehicle, progress=progress):
+        if op is None:
+            fails[V] = err
+            out.append(None)
+            continue
+        beyond[V] = bool(np.min(op.limit_margin) < 0.0)
+        ms = modes(linearize(op, ship))
+        out.append([m.as_dict() for m in ms])
     return SpeedSweep(config, speeds, out, fails, beyond)
