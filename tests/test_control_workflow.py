@@ -131,6 +131,17 @@ def test_mat_is_a_struct(tmp_path):
     assert [str(x[0]) for x in m["state_names"][0, 0].ravel()][:3] == ["u", "v", "w"]
 
 
+def test_linearize_in_wind():
+    """Regression: --wind-ft-s trims in the steady wind (hover in an 8 ft/s crosswind): the
+    operating point records it, the trim converged, and the side-wind derivative couples v."""
+    rec = linear_model_record("unloaded", 0.0, wind_ft_s=8.0, wind_from_deg=90.0)
+    op = rec["operating_point"]
+    assert op["wind_ft_s"] == pytest.approx(8.0) and op["wind_from_deg"] == pytest.approx(90.0)
+    assert op["max_residual_accel"] < 1e-6
+    calm = linear_model_record("unloaded", 0.0)
+    assert not np.allclose(rec["A"], calm["A"])
+
+
 def test_response_files_and_nonlinear_overlay(tmp_path, capsys):
     """Independent solution: a small closed-loop pitch-attitude step, linear against the nonlinear
     simulation (the same step, the 20 Hz controller), agree to 3 % of the step; the DC gain of the
