@@ -8,7 +8,7 @@ Runs the experiment file (hla_mj.run_experiment), then reports from its recordin
 peak change from trim of phi, theta, psi and of the altitude, and the payload's swing
 under the hull (fore-aft and lateral offset of its c.g. from the hanging trim place, in
 ft, and as an angle from the vertical through the hull c.v.). ``--quick`` flies the same
-file to 20 ft/s and back in a minute (a check that the script runs).
+file to 10 ft/s and back in 30 s (a check that the script runs).
 """
 import argparse
 import json
@@ -26,14 +26,14 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("experiment", help="the experiment file (examples/experiments/slung_accelerate.toml)")
     ap.add_argument("--out", default="slung_accelerate", help="run folder")
-    ap.add_argument("--quick", action="store_true", help="to 20 ft/s and back in 60 s")
+    ap.add_argument("--quick", action="store_true", help="to 10 ft/s and back in 30 s")
     args = ap.parse_args()
     path = Path(args.experiment)
     d = tomllib.loads(path.read_text())
     if args.quick:
-        d["experiment"]["duration_s"] = 60.0
-        for r, (start, change) in zip(d["controller"]["references"], ((2.0, 20.0), (32.0, -20.0))):
-            r.update(start_s=start, duration_s=20.0, change_ft_s=change)
+        d["experiment"]["duration_s"] = 30.0
+        for r, (start, change) in zip(d["controller"]["references"], ((1.0, 10.0), (15.0, -10.0))):
+            r.update(start_s=start, duration_s=10.0, change_ft_s=change)
     exp = experiment_from_dict(d, base_dir=path.parent)
     res = hla_mj.run_experiment(exp, args.out, overwrite=True, progress=False)
     rec = res.recording

@@ -26,7 +26,7 @@ RUNS = {
     "fig8_overlay.py": (["--out", "o8", "--quick"], ["o8/fig8.png"]),
     # the experiment file is given on the command line, as a user would
     "slung_accelerate.py": ([str(EXAMPLES / "experiments" / "slung_accelerate.toml"), "--out", "oa", "--quick"],
-                            ["oa/excursions.json", "oa/plots/accelerate.png"]),
+                            ["oa/summary.json", "oa/plots/accelerate.png"]),
 }
 
 
