@@ -1,8 +1,8 @@
 """Hover to 100 ft/s and back with the container slung, under the scheduled FCS: the largest
 attitude and altitude excursions and the payload's swing.
 
-    python examples/slung_accelerate.py examples/experiments/slung_accelerate.toml --out acc
-    python examples/slung_accelerate.py examples/experiments/slung_accelerate.toml --out acc --quick
+    python examples/slung_accelerate.py --out acc            # the installed example file
+    python examples/slung_accelerate.py my_accelerate.toml --out acc --quick
 
 Runs the experiment file (hla_mj.run_experiment), then reports from its recording: the
 peak change from trim of phi, theta, psi and of the altitude, and the payload's swing
@@ -19,16 +19,18 @@ from pathlib import Path
 import numpy as np
 
 import hla_mj
+from hla_mj.experiments.examples import resolve_input
 from hla_mj.experiments.experiment import experiment_from_dict
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("experiment", help="the experiment file (examples/experiments/slung_accelerate.toml)")
+    ap.add_argument("experiment", nargs="?", default="slung_accelerate",
+                    help="the experiment: a TOML file, or an installed example's name")
     ap.add_argument("--out", default="slung_accelerate", help="run folder")
     ap.add_argument("--quick", action="store_true", help="to 10 ft/s and back in 30 s")
     args = ap.parse_args()
-    path = Path(args.experiment)
+    path = resolve_input(args.experiment)
     d = tomllib.loads(path.read_text())
     if args.quick:
         d["experiment"]["duration_s"] = 30.0

@@ -24,9 +24,7 @@ RUNS = {
     "rotor_vs_airspeed.py": (["rotor.png"], ["rotor.png"]),
     "fig7_slung.py": (["o7", "--quick"], ["o7/fig7_slung.png", "o7/fig7_slung_lateral.png"]),
     "fig8_overlay.py": (["--out", "o8", "--quick"], ["o8/fig8.png"]),
-    # the experiment file is given on the command line, as a user would
-    "slung_accelerate.py": ([str(EXAMPLES / "experiments" / "slung_accelerate.toml"), "--out", "oa", "--quick"],
-                            ["oa/summary.json", "oa/plots/accelerate.png"]),
+    "slung_accelerate.py": (["--out", "oa", "--quick"], ["oa/summary.json", "oa/plots/accelerate.png"]),
 }
 
 
