@@ -23,7 +23,7 @@ def _common(p, closed: bool = True) -> None:
     p.add_argument("--speed", type=float, default=44.0, help="trimmed axial speed, ft/s")
     p.add_argument("--wind-ft-s", type=float, default=0.0, help="steady wind at the trim, ft/s")
     p.add_argument("--wind-from-deg", type=float, default=0.0,
-                   help="where the wind blows from, relative to the nose: 0 headwind, 90 from the right")
+                   help="where the wind blows from, deg, relative to the nose: 0 headwind, 90 from the right")
     if closed:
         p.add_argument("--closed-loop", action="store_true",
                        help="with the flight control system closed (controller.toml beside the vehicle)")
