@@ -240,3 +240,68 @@ def test_info_of_a_ship_that_cannot_hover_keeps_its_figures(long_vehicle):
     assert info["hover_power_hp"] is None and info["control_effectiveness"] is None
     assert "rotor_collective" in info["performance_note"]
     json.dumps(info, allow_nan=False)
+
+
+def test_resized_hull_keeps_its_structure_with_a_warning(vehicle, long_vehicle):
+    """Regression (issue 29: a partial file growing the hull made the structure lighter, 73,170
+    -> 68,949 lb, silently, because the inherited hull weight held the gas): the 260-ft file
+    that gives no structure weight keeps the parent's structure exactly, its gas grows with the
+    volume (derived), and the kept value is flagged: status, Vehicle.file_warnings, a
+    VehicleFileWarning at load and info's vehicle_file_warnings all name
+    hull.structure_weight_lb and the dimensions that changed."""
+    from hla_mj.analysis.info import vehicle_info
+    from hla_mj.vehicle.definition import VehicleFileWarning
+    assert long_vehicle.hull_mass == vehicle.hull_mass
+    assert long_vehicle.gas_mass / vehicle.gas_mass == pytest.approx(1.75 / 1.5, rel=1e-12)
+    st = long_vehicle.provenance["hull.structure_weight_lb"]
+    assert st.startswith("inherited; kept although the hull's size changed") and "length_ft 240 -> 260" in st
+    assert [w.split(":")[0] for w in long_vehicle.file_warnings] == ["hull.structure_weight_lb"]
+    with pytest.warns(VehicleFileWarning, match=r"hull\.structure_weight_lb.*volume_ft3 1\.5e\+06 -> 1\.75e\+06"):
+        load_vehicle(long_vehicle.path)
+    info = vehicle_info(long_vehicle, "unloaded", performance=False)
+    assert info["vehicle_file_warnings"] == long_vehicle.file_warnings
+    assert "vehicle_file_warnings" not in vehicle_info(vehicle, "unloaded", performance=False)
+
+
+def test_derived_structure_scales_with_the_envelope_area(vehicle, tmp_path):
+    """Closed form: structure_weight_lb = "derived" is the parent's structure times the ratio of
+    the envelope areas (same areal density), each area the ring integral of the profile, which
+    gives pi D^2 for a sphere; no warning then. The shipped 260-ft example does this."""
+    import math
+    import warnings
+
+    from hla_mj.core.geometry import hull_surface_area
+    assert hull_surface_area(10.0, 10.0, 2.0) == pytest.approx(math.pi * 100.0, rel=1e-6)
+    p = tmp_path / "long.toml"
+    p.write_text(LONG + 'structure_weight_lb = "derived"\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        v = load_vehicle(p)
+    ratio = (hull_surface_area(260.0, 103.0, v.hull_profile_exponent)
+             / hull_surface_area(240.0, 103.0, vehicle.hull_profile_exponent))
+    w0, w1 = vehicle.toml["hull"]["structure_weight_lb"], v.toml["hull"]["structure_weight_lb"]
+    assert w1 == pytest.approx(w0 * ratio, rel=1e-6) and 1.05 < ratio < 1.2
+    assert v.provenance["hull.structure_weight_lb"].startswith("derived: the parent's")
+    assert not v.file_warnings
+    from hla_mj.experiments.examples import example_path
+    assert load_vehicle(example_path("bqr_260ft", "vehicle")).toml["hull"]["structure_weight_lb"] == w1
+
+
+def test_info_and_vehicle_show_use_the_same_names(capsys):
+    """Regression (issue 29: info printed hull weight_lb 68949 where vehicle show printed
+    hull.weight_lb 88900, one name for two quantities): every value info reports under hull and
+    buoyancy is the vehicle file's value of the same dotted name in vehicle show, equal."""
+    from hla_mj.cli import main
+    assert main(["info", "--vehicle", "bqr_260ft", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert main(["vehicle", "show", "bqr_260ft", "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)["values"]
+    n = 0
+    for table in ("hull", "buoyancy"):
+        for k, val in info[table].items():
+            assert shown[f"{table}.{k}"]["value"] == pytest.approx(val, rel=1e-12), k
+            n += 1
+    assert n >= 6 and "hull.structure_weight_lb" in shown
+    assert info["weight_lb"] == pytest.approx(
+        info["hull"]["structure_weight_lb"] + info["hull"]["systems_weight_lb"] + info["lifting_gas_weight_lb"]
+        + 4 * shown["lpu.weight_lb"]["value"], rel=1e-4)

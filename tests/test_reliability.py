@@ -131,7 +131,6 @@ def test_debug_shows_the_traceback():
 
 # ------------------------------------------------------------------ misspellings
 @pytest.mark.parametrize("table, old, new, hint", [
-    ("buoyancy", "hull_weight_includes_gas", "hull_weight_include_gas", "hull_weight_includes_gas"),
     ("tail", "kinematics", "kinematic", "kinematics"),
 ])
 def test_vehicle_misspelt_key(table, old, new, hint):

@@ -34,13 +34,10 @@ def rp():
 
 
 def _buoyancy_lb():
-    """Buoyancy paired with Table 1's weights: the displaced air's weight when those
-    weights hold the gas inside the envelope (the vehicle file says), else the gross
-    lift (displaced air less gas)."""
-    h, b, env = RAW["hull"], RAW["buoyancy"], RAW["environment"]
-    rho_gas = 0.0 if b.get("hull_weight_includes_gas", False) else b["gas_density_slug_ft3"]
-    return ((env["air_density_slug_ft3"] - rho_gas) * env["gravity_ft_s2"]
-            * h["volume_ft3"] * b["gas_fill_fraction"])
+    """Buoyancy paired with Table 1's weights, which hold the gas inside the envelope: the
+    displaced air's weight."""
+    h, env = RAW["hull"], RAW["environment"]
+    return env["air_density_slug_ft3"] * env["gravity_ft_s2"] * h["volume_ft3"]
 
 
 def _hover_thrust_lb(weight_lb):

@@ -28,8 +28,7 @@ def test_table1_geometry(vehicle):
     assert vehicle.hull_diameter / units.FT == pytest.approx(T1["hull_diameter_ft"])
     assert vehicle.hull_volume / units.FT3 == pytest.approx(T1["hull_volume_ft3"])
     systems = vehicle.toml["hull"]["systems_weight_lb"]
-    # Table 1's hull weight holds the gas inside the envelope (vehicle file, [buoyancy]).
-    assert vehicle.weight_includes_gas
+    # Table 1's hull weight holds the gas inside the envelope: structure plus the derived gas.
     assert ((vehicle.hull_mass + vehicle.gas_mass) * vehicle.g / units.LBF
             == pytest.approx(T1["hull_weight_lb"] + systems))
     assert systems < 0.002 * T1["composite_weight_unloaded_lb"]   # only Table 1's rounding gap
@@ -87,29 +86,33 @@ def test_cv_above_cg(vehicle):
     assert 0.0 < un["cv_above_cg_ft"] < lo["cv_above_cg_ft"]
 
 
-def test_gas_in_hull_weight_moves_no_physics_but_the_structure(vehicle):
-    """Closed form: reading the hull weight as holding the gas takes the gas's mass out
-    of the structure (the inertial mass is the file's weight over g), and the gas can
-    never outweigh the hull weight that holds it (error naming the field)."""
-    other = vehicle.with_overrides({"buoyancy": {"hull_weight_includes_gas": False}})
-    assert other.hull_mass - vehicle.hull_mass == pytest.approx(vehicle.gas_mass, rel=1e-12)
+def test_structure_and_gas_are_separate_inputs(vehicle):
+    """Closed form (issue 29): the hull's mass is hull.structure_weight_lb plus the systems, the
+    gas's is (rho_gas fill + rho_air (1 - fill)) V, derived, never an input; structure, systems,
+    gas and LPUs sum to Table 1's 125,000 lb; the old pair hull.weight_lb +
+    buoyancy.hull_weight_includes_gas (one name, two meanings) is refused naming the key that
+    replaced it and the value to write; a structure lighter than nothing is refused."""
+    h, b = vehicle.toml["hull"], vehicle.toml["buoyancy"]
+    assert vehicle.hull_mass == pytest.approx((h["structure_weight_lb"] + h["systems_weight_lb"]) * units.LBM,
+                                              rel=1e-15)
+    gas = (b["gas_density_slug_ft3"] * b["gas_fill_fraction"]
+           + vehicle.toml["environment"]["air_density_slug_ft3"] * (1 - b["gas_fill_fraction"])) * h["volume_ft3"]
+    assert vehicle.gas_mass == pytest.approx(gas * units.SLUG, rel=1e-12)
     m_un = vehicle.hull_mass + vehicle.gas_mass + 4 * vehicle.lpu.mass
     assert vehicle.reported_weight(m_un) / units.LBF == pytest.approx(125000.0, rel=1e-7)
-    assert other.reported_weight(m_un + vehicle.gas_mass) / units.LBF == pytest.approx(125000.0, rel=1e-7)
-    # Weight minus buoyancy is the static heaviness in either reading.
-    assert (vehicle.reported_weight(m_un) - vehicle.reported_buoyancy
-            == pytest.approx(other.reported_weight(m_un) - other.reported_buoyancy, rel=1e-9))
-    with pytest.raises(ParameterError, match=r"buoyancy\.hull_weight_includes_gas.*outweighs"):
-        vehicle.with_overrides({"hull": {"weight_lb": 10000.0}})
+    for old in ({"hull": {"weight_lb": 88900.0}}, {"buoyancy": {"hull_weight_includes_gas": True}}):
+        with pytest.raises(ParameterError, match=r"replaced by hull\.structure_weight_lb"):
+            vehicle.with_overrides(old)
+    with pytest.raises(ParameterError, match=r"structure_weight_lb = 73070\.368"):
+        vehicle.with_overrides({"hull": {"weight_lb": 88900.0}, "buoyancy": {"hull_weight_includes_gas": True}})
 
 
 @pytest.mark.parametrize("table,key,value,needle", [
     ("hull", "length_ft", "long", "hull.length_ft"),
     ("hull", "diameter_ft", float("nan"), "hull.diameter_ft"),
-    ("hull", "weight_lb", -5.0, "hull.weight_lb"),
+    ("hull", "structure_weight_lb", -5.0, "hull.structure_weight_lb"),
     ("rotor", "solidity", 2.0, "rotor.solidity"),
     ("buoyancy", "gas_fill_fraction", 1.5, "buoyancy.gas_fill_fraction"),
-    ("buoyancy", "hull_weight_includes_gas", "yes", "buoyancy.hull_weight_includes_gas"),
     ("payload.sling", "stiffness_lb_ft", float("inf"), "payload.sling.stiffness_lb_ft"),
     ("lpu", "x_ft", [1.0, 2.0], "lpu.x_ft"),
     ("tail", "dihedral_deg", 120.0, "tail.dihedral_deg"),

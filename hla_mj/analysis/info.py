@@ -94,21 +94,24 @@ def _info(ship: Airship) -> dict:
     mass_total = mp["mass"]
     if ship.payload_free:
         mass_total += float(m.body_mass[ship.payload_id])
-    # Weights as the vehicle file (Table 1) gives them: with or without the gas
-    # inside the envelope, buoyancy to match (the displaced air's weight, or the
-    # gross lift); the gas is part of the inertia below either way.
+    # Weights as Table 1 gives them: the gas inside the envelope included, against the
+    # displaced air's weight (weight minus buoyancy is the static heaviness); the gas is
+    # part of the inertia below too.
     weight_lb = v.reported_weight(mass_total) / units.LBF
     buoy_lb = v.reported_buoyancy / units.LBF
     am = v.added_mass
     out = {
         "vehicle": v.name,
         "config": ship.config,
-        "reference": "hull nose on the hull axis; body axes x forward, y right, z down; c.g. and "
-                     "inertia include the gas inside the envelope",
+        "reference": "hull nose on the hull axis; body axes x forward, y right, z down; weights, c.g. and "
+                     "inertia include the gas inside the envelope, buoyancy_lb is the displaced air's weight; "
+                     "hull and buoyancy: the vehicle file's values by its names (hla-mj vehicle show)",
         "weight_lb": weight_lb,
         "vehicle_weight_lb": v.reported_weight(mp["mass"]) / units.LBF,
-        "weight_includes_lifting_gas": v.weight_includes_gas,
         "lifting_gas_slug": v.gas_mass / units.SLUG,
+        "lifting_gas_weight_lb": v.gas_weight / units.LBF,     # derived: volume, gas density, fill
+        "displaced_air_weight_lb": v.displaced_air_weight / units.LBF,
+        "gross_lift_lb": v.buoyancy / units.LBF,             # displaced air less the gas
         "inertial_mass_slug": mass_total / units.SLUG,
         "buoyancy_lb": buoy_lb,
         "buoyancy_ratio": buoy_lb / weight_lb,
@@ -121,7 +124,12 @@ def _info(ship: Airship) -> dict:
             "length_ft": v.hull_length / units.FT,
             "diameter_ft": v.hull_diameter / units.FT,
             "volume_ft3": v.hull_volume / units.FT3,
-            "weight_lb": v.hull_mass * v.g / units.LBF,
+            "structure_weight_lb": float(v.toml["hull"]["structure_weight_lb"]),
+            "systems_weight_lb": float(v.toml["hull"].get("systems_weight_lb", 0.0)),
+        },
+        "buoyancy": {
+            "gas_density_slug_ft3": float(v.toml["buoyancy"]["gas_density_slug_ft3"]),
+            "gas_fill_fraction": float(v.toml["buoyancy"]["gas_fill_fraction"]),
         },
         "added_mass": {
             "method": "Lamb, prolate spheroid of the hull's fineness",
@@ -136,6 +144,8 @@ def _info(ship: Airship) -> dict:
                    "ntendon": int(m.ntendon), "timestep_s": float(m.opt.timestep),
                    "integrator": v.integrator},
     }
+    if v.file_warnings:
+        out["vehicle_file_warnings"] = v.file_warnings
     if ship.payload_free:
         sl = v.payload.sling
         out["sling"] = {

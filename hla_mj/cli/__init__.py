@@ -226,7 +226,24 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
 
+def _one_line_warnings() -> None:
+    """Warnings meant for the user (a vehicle file that kept an inherited value) as one line,
+    ``hla-mj: warning: ...``, without the source line Python shows."""
+    import warnings
+    plain = warnings.formatwarning
+    if getattr(plain, "hla_mj", False):
+        return
+
+    def fmt(message, category, filename, lineno, line=None):
+        if category.__name__ == "VehicleFileWarning":
+            return f"hla-mj: warning: {message}\n"
+        return plain(message, category, filename, lineno, line)
+    fmt.hla_mj = True
+    warnings.formatwarning = fmt
+
+
 def _main(argv: list[str] | None) -> int:
+    _one_line_warnings()
     args = build_parser().parse_args(argv)
     from hla_mj.analysis.trim import TrimError
     from hla_mj.core.validation import ParameterError

@@ -28,7 +28,8 @@ def _cmd_show(args) -> int:
     if args.only:
         rows = {k: r for k, r in rows.items() if r["status"].startswith(args.only)}
     if args.json:
-        print(json.dumps({"vehicle": v.name, "file": str(v.path), "values": rows}, indent=2))
+        print(json.dumps({"vehicle": v.name, "file": str(v.path), "values": rows,
+                          "warnings": v.file_warnings}, indent=2))
         return 0
     print(f"{v.name}  ({v.path})")
     width = max((len(k) for k in rows), default=10)
@@ -38,14 +39,24 @@ def _cmd_show(args) -> int:
         if t != table:
             print(f"[{t}]")
             table = t
-        status, _, how = r["status"].partition(": ")
+        status, how = _status(r["status"])
         print(f"  {k:<{width}}  {_show_value(r['value']):<28} {status}" + (f"  ({how})" if how else ""))
     counts: dict[str, int] = {}
     for r in rows.values():
-        s = r["status"].split(":")[0].split(" ")[0]
+        s = _status(r["status"])[0].split(" ")[0]
         counts[s] = counts.get(s, 0) + 1
     print(", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
     return 0
+
+
+def _status(st: str) -> tuple[str, str]:
+    """(status, how) of a provenance entry; an inherited value kept although what it depends
+    on changed reads ``inherited`` with the warning as its how."""
+    from hla_mj.vehicle.derive import KEPT
+    if st.startswith(KEPT):
+        return "inherited", "WARNING: " + st.split("; ", 1)[1]
+    status, _, how = st.partition(": ")
+    return status, how
 
 
 def _show_value(v) -> str:

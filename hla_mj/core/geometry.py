@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["hull_radius", "hull_volume", "hull_profile_integrals", "profile_exponent_for_volume",
-           "thin_shell_radii_of_gyration"]
+           "thin_shell_radii_of_gyration", "hull_surface_area"]
 
 
 def hull_radius(s: np.ndarray, length: float, diameter: float, exponent: float) -> np.ndarray:
@@ -84,6 +84,24 @@ def profile_exponent_for_volume(length: float, diameter: float, volume: float,
     return float(brentq(lambda n: hull_volume(length, diameter, n) - volume, lo, hi, xtol=1e-10))
 
 
+def hull_surface_area(length: float, diameter: float, exponent: float, n: int = 4001) -> float:
+    """Wetted area of the hull's surface of revolution (meridian profile of :func:`hull_radius`),
+    by the same ring integration as :func:`thin_shell_radii_of_gyration`; unit of ``length``
+    squared. Closed-form check: a sphere (``exponent`` 2, ``diameter == length``) gives pi D^2."""
+    return float(_shell_rings(length, diameter, exponent, n)[2].sum())
+
+
+def _shell_rings(length: float, diameter: float, exponent: float, n: int):
+    """The surface of revolution as ``n - 1`` rings: mean radius, station from the c.v.
+    (forward +), area of each."""
+    s = np.linspace(0.0, length, n)
+    r = hull_radius(s, length, diameter, exponent)
+    dl = np.hypot(np.diff(s), np.diff(r))               # meridian arc elements (finite at the ends)
+    rm = 0.5 * (r[1:] + r[:-1])
+    xm = 0.5 * length - 0.5 * (s[1:] + s[:-1])
+    return rm, xm, 2.0 * np.pi * rm * dl
+
+
 def thin_shell_radii_of_gyration(length: float, diameter: float, exponent: float,
                                  n: int = 4001) -> tuple[float, float, float]:
     """Radii of gyration of the hull as a thin shell of uniform areal density.
@@ -98,12 +116,7 @@ def thin_shell_radii_of_gyration(length: float, diameter: float, exponent: float
     (k_x, k_y, k_z) : tuple of float
         Same unit as ``length``; ``k_y == k_z``.
     """
-    s = np.linspace(0.0, length, n)
-    r = hull_radius(s, length, diameter, exponent)
-    dl = np.hypot(np.diff(s), np.diff(r))               # meridian arc elements (finite at the ends)
-    rm = 0.5 * (r[1:] + r[:-1])
-    xm = 0.5 * length - 0.5 * (s[1:] + s[:-1])
-    dA = 2.0 * np.pi * rm * dl
+    rm, xm, dA = _shell_rings(length, diameter, exponent, n)
     a = dA.sum()
     kx2 = float((rm * rm * dA).sum() / a)
     ky2 = float(((xm * xm + 0.5 * rm * rm) * dA).sum() / a)

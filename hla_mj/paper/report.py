@@ -153,8 +153,9 @@ def _md_table1(r, a):
                 [[x["quantity"], x["unit"], _num(x["paper"], ",.6g"), _num(x["model"], ",.6g"),
                   {True: "yes", False: "**no**", None: "-"}[x["matches"]]] for x in t["rows"]]))
     a("")
-    a("The hull weight is read as the vehicle file reads Table 1 ([buoyancy] hull_weight_includes_gas): "
-      "its 88,900 lb hold the helium inside the envelope, so the structure is that weight less the gas, and "
+    a("Table 1's hull weight is read as holding the lifting gas: its 88,900 lb are the structure (the "
+      "vehicle file's hull.structure_weight_lb, 73,070 lb) and the helium inside the envelope (derived from "
+      "the volume, the gas density and the fill, 15,830 lb), and "
       "the rotors carry the composite weight less the displaced air (the README's \"How close it is\" gives "
       "the paper's results that require this reading).")
     a("")

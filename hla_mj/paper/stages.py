@@ -87,10 +87,9 @@ def _stage_table1(out: str, vpath, st: dict) -> dict:
         ("hull diameter", "ft", "hull_diameter_ft", info["unloaded"]["hull"]["diameter_ft"]),
         ("hull volume", "ft^3", "hull_volume_ft3", info["unloaded"]["hull"]["volume_ft3"]),
         ("tail area (45-deg vee)", "ft^2", "tail_area_ft2", float(toml["tail"]["total_area_ft2"])),
-        # Table 1's hull weight holds the gas inside the envelope (the vehicle file's
-        # [buoyancy] hull_weight_includes_gas): compared the way the file reads it.
-        ("hull weight" + (", the gas inside the envelope included" if v.weight_includes_gas else "")
-         + " (+ 100 lb systems)", "lb", "hull_weight_lb", v.reported_weight(v.hull_mass + v.gas_mass) / lb),
+        # Table 1's hull weight holds the gas inside the envelope: compared as the structure
+        # (hull.structure_weight_lb) plus the gas derived from volume, gas density and fill.
+        ("hull weight, the gas inside the envelope included (+ 100 lb systems)", "lb", "hull_weight_lb", v.reported_weight(v.hull_mass + v.gas_mass) / lb),
         ("rotor diameter", "ft", "rotor_diameter_ft", float(toml["rotor"]["diameter_ft"])),
         ("propeller diameter", "ft", "propeller_diameter_ft", float(toml["propeller"]["diameter_ft"])),
         ("engine power, each LPU", "hp", "engine_power_hp", v.lpu.engine_power / units.HP),

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,7 +25,6 @@ from hla_mj.core.geometry import hull_volume
 from hla_mj.core.validation import (
     CheckedTable,
     ParameterError,
-    get_bool,
     get_float,
     get_int,
     get_str,
@@ -34,7 +34,7 @@ from hla_mj.core.validation import (
 from hla_mj.forces.added_mass import spheroid_added_mass
 from hla_mj.forces.mixer import MixerParams
 
-__all__ = ["CONFIGURATIONS", "Vehicle", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
+__all__ = ["CONFIGURATIONS", "Vehicle", "VehicleFileWarning", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
            "default_vehicle_path", "models_dir"]
 
 CONFIGURATIONS = ("unloaded", "loaded", "slung", "payload-only", "moored")
@@ -112,8 +112,8 @@ class Vehicle:
     hull_length, hull_diameter, hull_volume : float
         m, m, m^3.
     hull_mass : float
-        kg (structure and systems, gas excluded; with ``hull_weight_includes_gas`` the
-        gas is taken out of the file's hull weight).
+        kg: ``hull.structure_weight_lb`` and ``hull.systems_weight_lb``; the lifting gas
+        is not in it (its mass, ``gas_mass``, follows from volume, gas density and fill).
     hull_cg_b : ndarray (3,)
         Hull structure c.g. from the c.v., m.
     hull_inertia : ndarray (3,)
@@ -157,10 +157,6 @@ class Vehicle:
     timestep: float
     integrator: str
     components: Mapping[str, Any] = field(default_factory=dict)
-    #: Whether the hull weight of the vehicle file (Table 1's) holds the gas inside
-    #: the envelope ([buoyancy] hull_weight_includes_gas): the structure is then that
-    #: weight less the gas, and weights and buoyancy are reported the same way.
-    weight_includes_gas: bool = False
     #: ``{dotted key: "given" | "inherited" | "derived: <how>"}`` for every value of
     #: :attr:`toml` (:mod:`hla_mj.vehicle.derive`; ``hla-mj vehicle show``).
     provenance: Mapping[str, str] = field(default_factory=dict)
@@ -170,17 +166,27 @@ class Vehicle:
         return str(self.toml.get("vehicle", {}).get("name", self.path.stem))
 
     def reported_weight(self, inertial_mass: float) -> float:
-        """Weight, N, in the vehicle file's convention, of a vehicle whose inertial
-        mass (the gas inside the envelope included) is ``inertial_mass`` kg."""
-        m = inertial_mass if self.weight_includes_gas else inertial_mass - self.gas_mass
-        return m * self.g
+        """Weight, N, as Table 1 gives weights, of a vehicle whose inertial mass (the gas
+        inside the envelope included) is ``inertial_mass`` kg: the gas is in it."""
+        return inertial_mass * self.g
 
     @property
     def reported_buoyancy(self) -> float:
-        """Buoyancy, N, paired with :meth:`reported_weight`: the displaced air's weight
-        when the weights hold the gas, else the gross lift (displaced air less gas).
-        Either way weight minus buoyancy is the static heaviness."""
-        return self.displaced_air_weight if self.weight_includes_gas else self.buoyancy
+        """Buoyancy, N, paired with :meth:`reported_weight` (weights holding the gas): the
+        displaced air's weight. Weight minus buoyancy is the static heaviness."""
+        return self.displaced_air_weight
+
+    @property
+    def gas_weight(self) -> float:
+        """Weight of the gas inside the envelope, N (derived: volume, gas density, fill)."""
+        return self.gas_mass * self.g
+
+    @property
+    def file_warnings(self) -> list[str]:
+        """``"key: why"`` for each inherited value kept although what it depends on changed
+        (the structure weight of a resized hull); ``info`` and ``vehicle show`` print them."""
+        from hla_mj.vehicle.derive import KEPT
+        return [f"{k}: {st}" for k, st in self.provenance.items() if st.startswith(KEPT)]
 
     def with_overrides(self, overrides: Mapping[str, Mapping[str, Any]]) -> "Vehicle":
         """A new vehicle with some TOML fields replaced (paper units), re-validated.
@@ -213,7 +219,15 @@ def load_vehicle(path: str | Path | None = None) -> Vehicle:
     from hla_mj.vehicle.derive import resolve_vehicle_file
     p = Path(path) if path is not None else default_vehicle_path()
     raw, prov = resolve_vehicle_file(p, models_dir())
-    return _with_provenance(vehicle_from_dict(raw, p), prov)
+    v = _with_provenance(vehicle_from_dict(raw, p), prov)
+    for w in v.file_warnings:
+        warnings.warn(f"{p}: {w}", VehicleFileWarning, stacklevel=2)
+    return v
+
+
+class VehicleFileWarning(UserWarning):
+    """A vehicle file kept an inherited value although what it depends on changed
+    (:data:`hla_mj.vehicle.derive.KEPT`): the run goes on, the designer is told."""
 
 
 def _with_provenance(v: Vehicle, prov: Mapping[str, str]) -> Vehicle:
@@ -259,7 +273,8 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
         raise ParameterError(
             f"hull.profile_exponent: {n_prof:g} gives a profile volume of {v_prof / units.FT3:.4g} ft^3, "
             f"more than 0.5 % from hull.volume_ft3 = {V / units.FT3:.4g} ft^3; {_exponent_hint(L, D, V)}")
-    m_h = (get_float(h, "weight_lb", "hull", 1.0, 1e7, unit="lb")
+    _refuse_gas_in_hull_weight(plain)
+    m_h = (get_float(h, "structure_weight_lb", "hull", 1.0, 1e7, unit="lb")
            + get_float(h, "systems_weight_lb", "hull", 0.0, 1e6, unit="lb")) * units.LBM
     cg_below = get_float(h, "cg_below_cv_ft", "hull", -0.5 * D / units.FT, 0.5 * D / units.FT, unit="ft") * units.FT
     cg_aft = get_float(h, "cg_aft_of_cv_ft", "hull", -0.25 * L / units.FT, 0.25 * L / units.FT, unit="ft") * units.FT
@@ -278,16 +293,6 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     # the displaced air's weight acts up at the c.v.; the net is the gross lift.
     gas_mass = (rho_gas * fill + rho * (1.0 - fill)) * V
     displaced_air_weight = rho * g * V
-    # Whether the hull weight given (Table 1's) already holds the gas inside the
-    # envelope. If so the structure is the rest, and the gas is not added again.
-    includes_gas = get_bool(b, "hull_weight_includes_gas", "buoyancy", False)
-    if includes_gas:
-        if gas_mass >= m_h:
-            raise ParameterError(
-                f"buoyancy.hull_weight_includes_gas: the gas inside the envelope "
-                f"({gas_mass * g / units.LBF:.6g} lb) outweighs hull.weight_lb + systems_weight_lb "
-                f"({m_h * g / units.LBF:.6g} lb); the hull weight must exceed the gas weight")
-        m_h = m_h - gas_mass
     hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
 
     am = get_table(raw, "added_mass", "")
@@ -346,9 +351,35 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
                   gas_density=rho_gas, buoyancy=buoyancy, gas_mass=gas_mass,
                   displaced_air_weight=displaced_air_weight, added_mass=added,
                   vehicle_drag_area=drag_area, lpu=lpu, payload=payload, mixer=mixer,
-                  timestep=dt, integrator=integ, weight_includes_gas=includes_gas)
+                  timestep=dt, integrator=integ)
     object.__setattr__(veh, "components", components)
     return veh
+
+
+def _refuse_gas_in_hull_weight(plain: Mapping[str, Any]) -> None:
+    """The old pair ``hull.weight_lb`` + ``buoyancy.hull_weight_includes_gas`` gave one name two
+    meanings (structure alone, or structure and gas); refused, naming the key that replaced it
+    and, where the file says enough, the value to write."""
+    h, b = plain.get("hull", {}), plain.get("buoyancy", {})
+    h, b = (h if isinstance(h, Mapping) else {}), (b if isinstance(b, Mapping) else {})
+    if "weight_lb" not in h and "hull_weight_includes_gas" not in b:
+        return
+    w, inc = h.get("weight_lb"), b.get("hull_weight_includes_gas", False) is True
+    hint = ""
+    try:
+        rho = float(plain["environment"]["air_density_slug_ft3"])
+        rho_g, fill, V = float(b["gas_density_slug_ft3"]), float(b["gas_fill_fraction"]), float(h["volume_ft3"])
+        gas_lb = (rho_g * fill + rho * (1.0 - fill)) * V * units.SLUG / units.LBM
+        if isinstance(w, (int, float)) and not isinstance(w, bool):
+            hint = (f"; this file's weight_lb = {w:g} with hull_weight_includes_gas = {str(inc).lower()} is "
+                    f"hull.structure_weight_lb = {w - gas_lb if inc else w:.8g} (the gas, {gas_lb:.8g} lb, "
+                    f"{'taken out' if inc else 'not in it'})")
+    except (KeyError, TypeError, ValueError):
+        pass
+    raise ParameterError("hull.weight_lb and buoyancy.hull_weight_includes_gas: replaced by "
+                         "hull.structure_weight_lb, the structure without the lifting gas (the gas weight is "
+                         "derived from hull.volume_ft3, buoyancy.gas_density_slug_ft3 and gas_fill_fraction)"
+                         + hint)
 
 
 def _exponent_hint(L: float, D: float, V: float) -> str:

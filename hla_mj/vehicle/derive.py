@@ -41,6 +41,15 @@ length, not at the parent's feet). Each derivation is one function below:
     parent's clearance between disc tip and hull.
 ``payload.cg_z_ft``
     the parent's hang below the sling's hull points, below the new points.
+``hull.structure_weight_lb``
+    only when the file writes ``"derived"`` for it: the parent's structure weight scaled
+    with the envelope's surface area (the same areal density, the rule of the thin-shell
+    radii of gyration above; :func:`hla_mj.core.geometry.hull_surface_area`). Inherited
+    as it is otherwise, also when the hull's size changes: the structure of a bigger hull
+    is the designer's number, not a rule's. That case is flagged: its status reads
+    ``inherited; kept although the hull's size changed ...`` and :func:`resolve_vehicle_file`'s
+    caller warns (:data:`KEPT`). The lifting gas is never inherited: its weight follows from
+    the volume, the gas density and the fill.
 
 :func:`resolve_vehicle_file` returns the merged table and, for every leaf
 value, whether it is ``given`` (in this file), ``inherited`` (from the file it
@@ -55,13 +64,21 @@ from typing import Any
 
 import numpy as np
 
-from hla_mj.core.geometry import hull_radius, profile_exponent_for_volume, thin_shell_radii_of_gyration
+from hla_mj.core.geometry import (
+    hull_radius,
+    hull_surface_area,
+    profile_exponent_for_volume,
+    thin_shell_radii_of_gyration,
+)
 from hla_mj.core.validation import ParameterError, read_toml
 
-__all__ = ["DERIVED", "resolve_vehicle_file", "resolve_layers", "builtin_vehicle", "flatten"]
+__all__ = ["DERIVED", "KEPT", "resolve_vehicle_file", "resolve_layers", "builtin_vehicle", "flatten"]
 
 #: The string a vehicle file writes for a value it wants derived.
 DERIVED = "derived"
+
+#: Status prefix of an inherited value kept although what it depends on changed (a warning).
+KEPT = "inherited; kept although"
 
 #: Status of a leaf value: given in the file, inherited from the file it extends, derived.
 GIVEN, INHERITED = "given", "inherited"
@@ -384,11 +401,33 @@ def _payload_hang(c: _Ctx) -> None:
           f"the parent's hang, {drop:.4g} ft below the sling's hull points")
 
 
+def _structure_weight(c: _Ctx) -> None:
+    key = "hull.structure_weight_lb"
+    w0 = c.get(key, base=True)
+    if key in c.given and c.get(key) != DERIVED:
+        return
+    dims = [k for k in _HULL_GEOMETRY if k in c.changed]
+    if c.get(key) == DERIVED:
+        if not isinstance(w0, (int, float)) or isinstance(w0, bool):
+            raise ParameterError(f"{key} = \"derived\": needs a parent vehicle (extends) whose structure weight "
+                                 f"it scales with the envelope's area; give the number instead")
+        a0, a1 = (hull_surface_area(c.num("hull.length_ft", base=b), c.num("hull.diameter_ft", base=b),
+                                    c.num("hull.profile_exponent", base=b)) for b in (True, False))
+        c.set(key, _r(float(w0) * a1 / a0, 6),
+              f"the parent's {float(w0):.6g} lb times the envelope area ratio {a1:.6g}/{a0:.6g} ft^2 "
+              f"(same areal density)")
+        return
+    if dims and w0 is not None and c.prov.get(key, "").startswith(INHERITED):
+        was = ", ".join(f"{k.split('.')[1]} {c.get(k, base=True):g} -> {c.get(k):g}" for k in dims)
+        c.prov[key] = (f"{KEPT} the hull's size changed ({was}): the structure of the parent's hull; "
+                       f"give {key}, or \"derived\" to scale it with the envelope area")
+
+
 #: In order: each sees the values the ones before it set.
 _DERIVATIONS: tuple[Callable[[_Ctx], None], ...] = (
     _hull_exponent, _hull_radii, _tail_station, _tail_radius, _lpu_x,
     _scale_with_diameter("lpu.z_ft", "LPU height"),
     _scale_with_diameter("hull.cg_below_cv_ft", "structure c.g. height"),
     _scale_with_diameter("payload.sling.hull_points_z_ft", "sling hull points' height"),
-    _lpu_y, _payload_hang,
+    _lpu_y, _payload_hang, _structure_weight,
 )
