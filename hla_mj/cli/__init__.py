@@ -204,10 +204,12 @@ def _resolve_vehicle_name(args) -> None:
     """``--vehicle NAME``: an installed example vehicle (hla-mj examples) when no such file exists."""
     v = getattr(args, "vehicle", None)
     if isinstance(v, str) and v and not Path(v).exists():
-        from hla_mj.experiments.examples import EXAMPLE_KINDS, examples_dir
-        if (examples_dir() / EXAMPLE_KINDS["vehicle"] / (v if v.endswith(".toml") else f"{v}.toml")).is_file():
-            from hla_mj.experiments.examples import resolve_input
+        from hla_mj.core.validation import ParameterError
+        from hla_mj.experiments.examples import resolve_input
+        try:
             args.vehicle = str(resolve_input(v, "vehicle"))
+        except ParameterError:
+            pass                # no such example either: load_vehicle names the missing file
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -240,6 +242,8 @@ def _one_line_warnings() -> None:
         return plain(message, category, filename, lineno, line)
     fmt.hla_mj = True
     warnings.formatwarning = fmt
+    from hla_mj.vehicle.definition import VehicleFileWarning
+    warnings.simplefilter("once", VehicleFileWarning)     # a file loaded three times warns once
 
 
 def _main(argv: list[str] | None) -> int:
