@@ -428,7 +428,8 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
     sample, [4] return after each sample (1/0), [5] the sling attached, [6] the sling taut
     now, [7] the stop condition hit, [8] the turbulence index to extend, [9] a sample needs
-    ``mj_forward`` (else ``mj_kinematics``, as the recorder). ``W[199]`` receives the time
+    ``mj_forward`` (else ``mj_kinematics``, as the recorder), [10] the step of the first
+    row of ``sched`` and ``pilot_tab`` (a block of the schedule: ``k_end`` stays within it). ``W[199]`` receives the time
     before the last step. ``fc``: [0] the FCS's
     next sample time, [1] its sample time, [2] the next commanded event's time.
     ``rows[nrow[0]:]`` receive samples up to ``rows.shape[0]``.
@@ -441,6 +442,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     dec = K[1]
     ctl_on = K[2] != 0
     n_ctl = K[3]
+    k_off = K[10]                   # the step of sched's first row (a block of the schedule)
     ntb = grid.shape[0]
     mp_ = as_voidptr(mp)
     dp_ = as_voidptr(dp)
@@ -454,12 +456,12 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
             if rcols.size:
                 _ref_schedules(t, rs, rcols, fargs[5], fargs[6])
             for i in range(6, 28):
-                ctrl[i] = sched[k, i]
+                ctrl[i] = sched[k - k_off, i]
             if k % n_ctl == 0:
                 if t + 1e-9 >= fc[0]:
                     pil = fargs[13]
                     for i in range(6):
-                        pil[i] = pilot_tab[k, i]
+                        pil[i] = pilot_tab[k - k_off, i]
                     v = U[UI[UI_VREL]:UI[UI_VREL] + 3]
                     va = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
                     _fcs_update(t, qpos, qvel, va, fargs[0], fargs[1], fargs[2], fargs[3], fargs[4],
@@ -474,7 +476,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                     ctrl[i] = fargs[11][24 + i]
         else:
             for i in range(28):
-                ctrl[i] = sched[k, i]
+                ctrl[i] = sched[k - k_off, i]
         for i in range(nw):
             wbefore[i] = warn[i]
         mj_step_c(mp_, dp_)
@@ -564,10 +566,11 @@ class CompiledLoop:
     ----------
     ship : Airship
     recorder : hla_mj.experiments.recorder.Recorder
-    sched : ndarray (n_steps, 28)
-        ``ctrl`` a step.
-    pilot : ndarray (n_steps, 6)
-        The FCS's feed-forward a step.
+    sched : InputSchedule or ndarray (n_steps, 28)
+        ``ctrl`` a step: an :class:`~hla_mj.experiments.signals.InputSchedule` gives it a
+        block at a time (the loop stops at each block's end for the next).
+    pilot : ndarray (n_steps, 6) or None
+        The FCS's feed-forward a step (None with an InputSchedule).
     ctl : FlightControlSystem or None
     n_ctl : int
         Physics steps per FCS sample.
@@ -584,8 +587,14 @@ class CompiledLoop:
         m, d = ship.model, ship.data
         self.ship, self.recorder, self.events = ship, recorder, events
         cat = recorder.catalogue
-        self.sched = np.ascontiguousarray(sched)
-        self.pilot = np.ascontiguousarray(pilot)
+        if pilot is None:               # an InputSchedule: one block at a time
+            self.inputs = sched
+            self.sched = np.zeros((0, 28))
+            self.pilot = np.zeros((0, 6))
+        else:
+            self.inputs = None
+            self.sched = np.ascontiguousarray(sched)
+            self.pilot = np.ascontiguousarray(pilot)
         self.ctl = ctl
         self.tv = time_view(d)
         self.lay = layout(ship)
@@ -710,7 +719,7 @@ class CompiledLoop:
         P[P_NQ], P[P_NV] = m.nq, m.nv
         self.P = P
         self.W = np.zeros(200)
-        self.K = np.zeros(10, dtype=np.int64)
+        self.K = np.zeros(11, dtype=np.int64)
         self.K[1] = dec
         self.K[2] = ctl is not None
         self.K[3] = n_ctl
@@ -748,6 +757,12 @@ class CompiledLoop:
     def run(self, k_end: int, rows: np.ndarray, nrow: np.ndarray, row0: np.ndarray, t_event: float) -> int:
         """One call of the compiled loop (see :func:`_run_block`); returns its exit code."""
         s, d = self.ship, self.ship.data
+        if self.inputs is not None:
+            if not self.K[10] <= self.K[0] < self.K[10] + self.sched.shape[0]:   # the next block
+                ctrl, pil = self.inputs.rows(int(self.K[0]))
+                self.sched, self.pilot = np.ascontiguousarray(ctrl), np.ascontiguousarray(pil)
+                self.K[10] = self.K[0]
+            k_end = min(k_end, int(self.K[10]) + self.sched.shape[0])
         self.fc[2] = t_event
         if self.ctl is not None:
             self.fc[0] = self.ctl._t_next

@@ -25,6 +25,7 @@ from hla_mj.experiments.experiment import (
     experiment_from_dict,
     load_experiment,
 )
+from hla_mj.experiments.signals import InputSchedule
 from hla_mj.forces.mixer import CONTROL_NAMES
 
 __all__ = ["Result", "run_experiment", "mujoco_warning_name"]
@@ -304,12 +305,9 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             warnings.append(f"record: rate {exp.record_rate:g} Hz rounded to {1.0 / (dec * dt):g} Hz "
                             f"(a whole number of {dt:g}-s steps)")
         # ctrl is held over each step (MuJoCo); the signals are sampled at mid-step, the
-        # hold's second-order approximation (a step at a step boundary still starts there)
-        t_mid = (np.arange(n_steps) + 0.5) * dt
-        sched = np.tile(ship.data.ctrl.copy(), (n_steps, 1))
-        for s in exp.inputs:
-            sched[:, s.index] += s(t_mid)
-        pilot = sched[:, 0:6] - point.ctrl[0:6]
+        # hold's second-order approximation (a step at a step boundary still starts there);
+        # computed a block of steps at a time, so memory does not grow with the duration
+        inputs = InputSchedule(ship.data.ctrl.copy(), exp.inputs, dt, n_steps, point.ctrl)
 
         cat = Catalogue(ship, ctl)
         rec_names = list(exp.record_channels)
@@ -319,7 +317,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 rec_names.append(c)
         n_rows = n_steps // dec + 2
         n_ch = len(cat.select(rec_names))
-        need, budget = n_rows * n_ch * 8, memory_budget()
+        need, budget = n_rows * n_ch * 8 + inputs.nbytes, memory_budget()
         # with an output folder, a recording above STREAM_ABOVE streams (a long all-channel run
         # keeps a few MiB in memory); without one, it must fit the memory budget
         keep_all = need <= (min(budget, STREAM_ABOVE) if out is not None else budget)
@@ -400,7 +398,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             why = eligible(ship, ctl, capture, events)
             if why is None:
                 from hla_mj.experiments.run_loop import CompiledLoop
-                fast = CompiledLoop(ship, recorder, sched, pilot, ctl, n_ctl, dec,
+                fast = CompiledLoop(ship, recorder, inputs, None, ctl, n_ctl, dec,
                                     events, [(j, lim, 0) for j, _, lim in stop_abs]
                                     + [(j, lim, 1) for j, _, lim in stop_del])
             elif loop == "compiled":
@@ -412,7 +410,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 k, t_good = _run_compiled(fast, n_steps, recording, recorder, chunk, writer, flushed, flush,
                                           events, idx, stop_abs, stop_del, row0, bar, ship)
             else:
-                k, t_good = _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl,
+                k, t_good = _run_python(ship, n_steps, events, ctl, inputs, n_ctl,
                                         moor, clip_steps, clip_first, dec, recording, recorder, chunk, writer,
                                         flushed, flush, idx, stop_abs, stop_del, row0, capture, bar)
             t_good = float(d.time)
@@ -500,7 +498,7 @@ def set_experiment_wind(exp: Experiment, ship, point) -> None:
     ship.forward()
 
 
-def _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl, moor, clip_steps, clip_first, dec, recording,
+def _run_python(ship, n_steps, events, ctl, inputs, n_ctl, moor, clip_steps, clip_first, dec, recording,
                 recorder, chunk, writer, flushed, flush, idx, stop_abs, stop_del, row0, capture, bar):
     """The step-at-a-time loop (runs that need Python between the steps: see
     :func:`hla_mj.experiments.run_loop.eligible`). Returns (steps, time of the last good
@@ -509,16 +507,20 @@ def _run_python(ship, n_steps, events, ctl, sched, pilot, n_ctl, moor, clip_step
     d = ship.data
     k = 0
     t_good = float(d.time)
+    n_blk = inputs.block
     try:
         for k in range(n_steps):
             t_good = float(d.time)
             events.before_step(t_good)
+            j = k % n_blk
+            if j == 0:
+                sched, pilot = inputs.rows(k)
             if ctl is not None:
-                d.ctrl[6:] = sched[k, 6:]
+                d.ctrl[6:] = sched[j, 6:]
                 if k % n_ctl == 0:
-                    ctl.step(ship, float(d.time), pilot[k])
+                    ctl.step(ship, float(d.time), pilot[j])
             else:
-                d.ctrl[:] = sched[k]
+                d.ctrl[:] = sched[j]
             ship.step(1)
             events.after_step(float(d.time))
             if moor.on:
@@ -581,6 +583,8 @@ def _run_compiled(fast, n_steps, recording, recorder, chunk, writer, flushed, fl
             recording.n = int(nrow[0])
             bar.update(d.time)
             if code == rl.DONE:
+                if fast.step < n_steps:         # the end of a block of the input schedule
+                    continue
                 return n_steps - 1, float(d.time)
             if code == rl.EVENT_TIME:
                 events.before_step(float(d.time))

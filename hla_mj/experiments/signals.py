@@ -14,7 +14,7 @@ from hla_mj.core.validation import ParameterError
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 from hla_mj.vehicle.mjcf import CTRL_NAMES
 
-__all__ = ["SIGNAL_TYPES", "Signal", "resolve_channel"]
+__all__ = ["SIGNAL_TYPES", "InputSchedule", "Signal", "resolve_channel"]
 
 SIGNAL_TYPES = ("step", "pulse", "ramp", "doublet", "sine", "one_minus_cosine")
 
@@ -110,3 +110,47 @@ class Signal:
         if self.type == "sine":
             d["frequency_hz"] = self.frequency
         return d
+
+
+class InputSchedule:
+    """The per-step ``ctrl`` of a run, computed a block of steps at a time (so that a
+    run's memory does not grow with its duration).
+
+    Step ``k``'s row is the trim ``ctrl`` plus every signal sampled at mid-step,
+    ``(k + 0.5) dt`` (the hold's second-order approximation: MuJoCo holds ``ctrl`` over
+    the step). ``pilot`` is the first six (command) columns less the trim's commands,
+    what a flight control system reads as the pilot's input.
+
+    Parameters
+    ----------
+    base : ndarray, shape (nu,)
+        The trim ``ctrl``.
+    signals : sequence of Signal
+    dt : float
+        s.
+    n_steps : int
+    ref_cmd : ndarray, shape (6,)
+        The trim's commands (subtracted for ``pilot``).
+    block : int
+        Steps per block.
+    """
+
+    def __init__(self, base, signals, dt: float, n_steps: int, ref_cmd, block: int = 4096):
+        self.base = np.array(base, dtype=float)
+        self.signals = list(signals)
+        self.dt, self.n_steps, self.block = float(dt), int(n_steps), max(1, int(block))
+        self.ref_cmd = np.array(ref_cmd, dtype=float)[0:6]
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes one block holds (ctrl and pilot)."""
+        return self.block * (self.base.size + 6) * 8
+
+    def rows(self, k0: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(ctrl, pilot)`` of steps ``k0`` to ``k0 + block`` (fewer at the end)."""
+        k1 = min(self.n_steps, k0 + self.block)
+        t_mid = (np.arange(k0, k1) + 0.5) * self.dt
+        ctrl = np.tile(self.base, (k1 - k0, 1))
+        for s in self.signals:
+            ctrl[:, s.index] += s(t_mid)
+        return ctrl, ctrl[:, 0:6] - self.ref_cmd
