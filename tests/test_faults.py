@@ -3,7 +3,9 @@ checked before they run, campaigns that survive signals, disks and networks, exi
 as documented, memory that does not grow with a run's duration."""
 
 import numpy as np
+import pytest
 
+from hla_mj.core.validation import ParameterError
 from hla_mj.experiments.signals import InputSchedule, Signal
 
 
@@ -50,3 +52,97 @@ def test_long_run_memory_independent_of_duration(tmp_path):
     peak_kib, reason = p.stdout.split(" ", 1)
     assert reason.startswith("stop condition"), p.stdout
     assert int(peak_kib) < 800 * 1024, f"{int(peak_kib) / 1024:.0f} MiB"
+
+
+# ------------------------------------------------------------------ files a vehicle file names
+def test_vehicle_mjcf_is_the_skeleton_used(tmp_path):
+    """A vehicle file's ``[vehicle] mjcf`` is the skeleton the model is built from, in the
+    built-in scene too (it included its own bqr.xml before, so the key was checked to
+    exist and never read): a broken custom skeleton is a ParameterError naming
+    vehicle.mjcf; a working one with an extra site puts that site in the model."""
+    import mujoco
+
+    from hla_mj.vehicle.definition import default_vehicle_path, load_vehicle
+    from hla_mj.vehicle.mjcf import build_model
+    (tmp_path / "custom.xml").write_text("<mujoco><worldbody><bad/></worldbody></mujoco>")
+    (tmp_path / "v.toml").write_text('extends = "bqr"\n[vehicle]\nmjcf = "custom.xml"\n')
+    v = load_vehicle(tmp_path / "v.toml")
+    with pytest.raises(ParameterError, match=r"vehicle\.(mjcf|scene).*custom\.xml"):
+        build_model(v, "unloaded")
+    skel = (default_vehicle_path().parent / "bqr.xml").read_text()
+    assert "<worldbody>" in skel
+    (tmp_path / "custom.xml").write_text(skel.replace("<worldbody>", '<worldbody><site name="h30_marker"/>', 1))
+    for scene in (True, False):
+        m = build_model(load_vehicle(tmp_path / "v.toml"), "unloaded", scene=scene)
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "h30_marker") >= 0
+
+
+# ------------------------------------------------------------------ numbers and structures
+def _write(p, text):
+    p.write_text(text)
+    return p
+
+
+def test_huge_integer_is_a_range_error(tmp_path):
+    """An integer literal beyond any float (1 followed by 400 zeros) is a ParameterError
+    naming the field, in check_range (OverflowError before) and in every file kind;
+    one beyond 1e12 in a field open above is out of range too, with the range shown."""
+    from hla_mj.control.controller_file import load_controller
+    from hla_mj.core.validation import check_range
+    from hla_mj.experiments.experiment import load_experiment
+    from hla_mj.vehicle.definition import load_vehicle
+    big = "1" + "0" * 400
+    with pytest.raises(ParameterError, match=r"x: an integer of 401 digits is outside the accepted range \[0, 10\]"):
+        check_range(10 ** 400, "x", 0.0, 10.0)
+    with pytest.raises(ParameterError, match=r"y: 1e\+13 is outside the accepted range \[0, 1e\+12\]"):
+        check_range(10 ** 13, "y", 0.0)
+    with pytest.raises(ParameterError, match="hull.length_ft"):
+        load_vehicle(_write(tmp_path / "v.toml", f'extends = "bqr"\n[hull]\nlength_ft = {big}\n'))
+    with pytest.raises(ParameterError, match="beyond a 64-bit integer"):
+        load_experiment(_write(tmp_path / "e.toml", f"[experiment]\nduration_s = {big}\n"))
+    with pytest.raises(ParameterError, match="controller.sample_time_s|beyond a 64-bit"):
+        load_controller(_write(tmp_path / "c.toml", f"[controller]\nsample_time_s = {big}\n"))
+
+
+@pytest.mark.parametrize("kind", ["array", "table"])
+def test_deep_nesting_is_refused(tmp_path, kind):
+    """Arrays or tables nested 5,000 deep (RecursionError before) in an experiment file:
+    one ParameterError saying how deep is accepted; 40 deep (parsed, then walked without
+    recursion) the same."""
+    from hla_mj.experiments.experiment import load_experiment
+    for n in (5000, 40):
+        if kind == "array":
+            text = "[experiment]\nname = " + "[" * n + "]" * n + "\n"
+        else:
+            text = "[experiment]\nname = " + "{a = " * n + "1" + "}" * n + "\n"
+        with pytest.raises(ParameterError, match="nested deeper than 32 levels"):
+            load_experiment(_write(tmp_path / "e.toml", text))
+
+
+def test_long_extends_chain_is_refused(tmp_path):
+    """A chain of 1,500 vehicle files each extending the next (RecursionError before):
+    a ParameterError naming the limit, after reading no more than it."""
+    from hla_mj.vehicle.definition import load_vehicle
+    n = 1500
+    for i in range(n):
+        ref = f"v{i + 1}.toml" if i + 1 < n else "bqr"
+        _write(tmp_path / f"v{i}.toml", f'extends = "{ref}"\n')
+    with pytest.raises(ParameterError, match="extends: a chain of more than 16 vehicle files"):
+        load_vehicle(tmp_path / "v0.toml")
+    _write(tmp_path / "v1490.toml", 'extends = "bqr"\n')      # a chain of 10 loads
+    assert load_vehicle(tmp_path / "v1480.toml").name
+
+
+def test_long_string_is_refused(tmp_path):
+    """A string of 100,000 characters (an experiment name) is refused with its length."""
+    from hla_mj.experiments.experiment import load_experiment
+    with pytest.raises(ParameterError, match=r"experiment.name: a string of 100000 characters, more than the 4096"):
+        load_experiment(_write(tmp_path / "e.toml", '[experiment]\nname = "' + "x" * 100_000 + '"\n'))
+
+
+def test_tail_area_has_an_upper_bound(tmp_path):
+    """``tail.total_area_ft2 = 1e300`` passed the checks and reached a MuJoCo ValueError
+    about non-finite vertices: now a ParameterError naming the field and its range."""
+    from hla_mj.vehicle.definition import load_vehicle
+    with pytest.raises(ParameterError, match=r"tail.total_area_ft2: 1e\+300 is outside the accepted range"):
+        load_vehicle(_write(tmp_path / "v.toml", 'extends = "bqr"\n[tail]\ntotal_area_ft2 = 1e300\n'))

@@ -15,6 +15,7 @@ from hla_mj.core.validation import (
     CheckedTable,
     ParameterError,
     check_range,
+    check_structure,
     get_bool,
     get_float,
     get_int,
@@ -322,6 +323,7 @@ def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSPa
     """
     if not isinstance(raw, Mapping):
         raise ParameterError("controller file: expected tables")
+    check_structure(raw.data if isinstance(raw, CheckedTable) else raw, "")
     raw = CheckedTable(raw.data if isinstance(raw, CheckedTable) else raw, label="controller file")
     c = get_table(raw, "controller", "")
     get_int(c, "format_version", "controller", 1, 1, default=1)

@@ -16,7 +16,25 @@ import tomllib
 
 __all__ = ["ParameterError", "get_float", "get_vec", "get_int", "get_str",
            "get_bool", "get_table", "check_range", "check_keys", "did_you_mean", "read_toml",
-           "CheckedTable"]
+           "check_structure", "CheckedTable", "MAX_MAGNITUDE", "MAX_DEPTH", "MAX_STRING", "MAX_ITEMS",
+           "MAX_FILE_BYTES"]
+
+#: Bounds on what any input file (vehicle, controller, experiment, campaign) may hold,
+#: checked before any value is used. No physical quantity of a heavy-lift airship in
+#: the files' units comes near 1e12 (the largest, the hull volume, is ~1e7 ft^3), so a
+#: range open at either end is closed there: a number beyond it is a typo, and would
+#: overflow MuJoCo or the force models instead of giving an error.
+MAX_MAGNITUDE = 1e12
+#: Tables and arrays nested deeper than this (the deepest file we read nests 4).
+MAX_DEPTH = 32
+#: Characters of one string or key (a description, a path, a name).
+MAX_STRING = 4096
+#: Elements of one array, or keys of one table (the longest, a gain schedule, has ~10).
+MAX_ITEMS = 100_000
+#: Bytes of one file (the vehicle file is ~10 KiB).
+MAX_FILE_BYTES = 4 << 20
+#: TOML's integers are 64-bit (the TOML spec); Python reads any size.
+_INT64 = 2 ** 63
 
 
 class ParameterError(ValueError):
@@ -42,15 +60,57 @@ def _fmt_range(lo: float, hi: float, lo_open: bool, hi_open: bool) -> str:
 def check_range(value: float, path: str, lo: float = -math.inf, hi: float = math.inf,
                 lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
     """Return ``value`` as float if finite and inside the range, else raise."""
+    if lo < -MAX_MAGNITUDE:
+        lo, lo_open = -MAX_MAGNITUDE, False
+    if hi > MAX_MAGNITUDE:
+        hi, hi_open = MAX_MAGNITUDE, False
     rng = _fmt_range(lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(f"{path}: expected a number in {rng}, got {value!r}")
-    v = float(value)
+        raise ParameterError(f"{path}: expected a number in {rng}, got {_short(value)}")
+    try:
+        v = float(value)
+    except OverflowError:           # an integer beyond any float
+        raise ParameterError(f"{path}: {_short(value)} is outside the accepted range {rng}") from None
     if not math.isfinite(v):
         raise ParameterError(f"{path}: expected a finite number in {rng}, got {v!r}")
     if v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
         raise ParameterError(f"{path}: {v:g} is outside the accepted range {rng}")
     return v
+
+
+def _short(value: Any, n: int = 60) -> str:
+    """``repr`` of a value cut to ``n`` characters (a huge number or string in a message)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10 ** 40:
+        return f"an integer of {len(str(abs(value)))} digits"
+    r = repr(value)
+    return r if len(r) <= n else f"{r[:n]}... ({len(r)} characters)"
+
+
+def check_structure(data: Any, where: str = "file") -> None:
+    """Raise :class:`ParameterError` if a parsed file holds more than any reader takes:
+    tables or arrays nested deeper than :data:`MAX_DEPTH`, an array or table of more
+    than :data:`MAX_ITEMS`, a string or key longer than :data:`MAX_STRING`, an integer
+    beyond TOML's 64 bits. Walks with its own stack (no recursion limit to meet)."""
+    stack = [(data, where, 0)]
+    while stack:
+        v, path, depth = stack.pop()
+        if isinstance(v, (Mapping, list, tuple)):
+            if depth >= MAX_DEPTH:
+                raise ParameterError(f"{path}: tables and arrays nested deeper than {MAX_DEPTH} levels")
+            if len(v) > MAX_ITEMS:
+                raise ParameterError(f"{path}: {len(v)} elements, more than the {MAX_ITEMS} accepted")
+            if isinstance(v, Mapping):
+                for k, x in v.items():
+                    if isinstance(k, str) and len(k) > MAX_STRING:
+                        raise ParameterError(f"{path}: a key of {len(k)} characters, more than the "
+                                             f"{MAX_STRING} accepted")
+                    stack.append((x, f"{path}.{k}" if path else str(k), depth + 1))
+            else:
+                stack.extend((x, f"{path}[{i}]", depth + 1) for i, x in enumerate(v))
+        elif isinstance(v, str) and len(v) > MAX_STRING:
+            raise ParameterError(f"{path}: a string of {len(v)} characters, more than the {MAX_STRING} accepted")
+        elif isinstance(v, int) and not isinstance(v, bool) and not -_INT64 <= v < _INT64:
+            raise ParameterError(f"{path}: {_short(v)} is beyond a 64-bit integer (TOML's range)")
 
 
 def get_table(d: Mapping[str, Any], key: str, path: str) -> Mapping[str, Any]:
@@ -118,7 +178,7 @@ def get_int(d: Mapping[str, Any], key: str, path: str, lo: int, hi: int,
         return default
     v = d[key]
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-        raise ParameterError(f"{full}: expected an integer in [{lo}, {hi}], got {v!r}")
+        raise ParameterError(f"{full}: expected an integer in [{lo}, {hi}], got {_short(v)}")
     return int(v)
 
 
@@ -133,7 +193,9 @@ def get_str(d: Mapping[str, Any], key: str, path: str, choices: Sequence[str] | 
     v = d[key]
     if not isinstance(v, str) or (choices is not None and v not in choices):
         raise ParameterError(f"{full}: expected " + (f"one of {list(choices)}" if choices else "a string")
-                             + f", got {v!r}")
+                             + f", got {_short(v)}")
+    if len(v) > MAX_STRING:
+        raise ParameterError(f"{full}: a string of {len(v)} characters, more than the {MAX_STRING} accepted")
     return v
 
 
@@ -173,15 +235,25 @@ def read_toml(path: str | Path, what: str = "file") -> dict:
     """Parse a TOML file; a missing file, a folder, unreadable bytes or bad TOML raise
     ParameterError naming the file (``what``: the kind of file, for the message)."""
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"{p}: " + (f"is a folder, expected a {what}" if p.is_dir() else f"{what} not found"))
+    if len(str(p)) > MAX_STRING:
+        raise ParameterError(f"{str(p)[:60]}...: a path of {len(str(p))} characters")
     try:
+        if not p.is_file():
+            raise ParameterError(f"{p}: " + (f"is a folder, expected a {what}" if p.is_dir() else f"{what} not found"))
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ParameterError(f"{p}: {size / 2**20:.1f} MiB, larger than the {MAX_FILE_BYTES >> 20} MiB "
+                                 f"a {what} may be")
         with open(p, "rb") as f:
-            return tomllib.load(f)
+            data = tomllib.load(f)
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise ParameterError(f"{p}: tables and arrays nested deeper than {MAX_DEPTH} levels") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ParameterError(f"{p}: {what} cannot be read ({e})") from None
+    check_structure(data, "")
+    return data
 
 
 class CheckedTable(_MappingABC):

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 from hla_mj.core.outputs import atomic_write_text, check_writable_dir, safe_child
-from hla_mj.core.validation import ParameterError
+from hla_mj.core.validation import ParameterError, check_structure
 from hla_mj.experiments.campaign import SIM_LOCK, as_finished, dask_session, set_dotted
 from hla_mj.experiments.experiment import _check_keys, experiment_from_dict
 from hla_mj.experiments.runner import run_experiment
@@ -62,6 +62,7 @@ def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str
     """
     if not isinstance(d, Mapping):
         raise ParameterError("experiment file: expected tables")
+    check_structure(d, "")
     d = copy.deepcopy(dict(d))
     batch = d.pop("batch", None)
     if not isinstance(d.get("experiment", {}), Mapping):

@@ -130,6 +130,7 @@ from hla_mj.core.validation import (
     ParameterError,
     check_keys,
     check_range,
+    check_structure,
     get_bool,
     get_float,
     get_int,
@@ -354,6 +355,7 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     from hla_mj.analysis.trim import TrimCondition
     if not isinstance(d, Mapping):
         raise ParameterError("experiment: expected a table")
+    check_structure(d, "")
     _check_keys(d, _TOP_KEYS, "experiment file")
     base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
 

@@ -67,7 +67,6 @@ airspeed and rate.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -218,12 +217,12 @@ class HullAeroParams:
             Naming the field and the accepted range.
         """
         h = hull_section
-        length = get_float(h, "length_ft", hull_path, 0.0, math.inf, lo_open=True, unit="ft") * FT
-        diameter = get_float(h, "diameter_ft", hull_path, 0.0, math.inf, lo_open=True, unit="ft") * FT
+        length = get_float(h, "length_ft", hull_path, 10.0, 2000.0, unit="ft") * FT
+        diameter = get_float(h, "diameter_ft", hull_path, 1.0, 2000.0, unit="ft") * FT
         if not length > diameter:
             raise ParameterError(f"{hull_path}.length_ft: must exceed diameter_ft "
                                  f"(prolate hull), got {length / FT:g} <= {diameter / FT:g}")
-        volume = get_float(h, "volume_ft3", hull_path, 0.0, math.inf, lo_open=True, unit="ft3") * FT3
+        volume = get_float(h, "volume_ft3", hull_path, 1e3, 1e9, unit="ft3") * FT3
         n = get_float(h, "profile_exponent", hull_path, 1.0, 10.0, lo_open=True)
         s = section
         cd0 = get_float(s, "axial_drag_coefficient", path, 0.005, 0.2)

@@ -181,7 +181,7 @@ class TailParams:
             Naming the field and the accepted range.
         """
         s = section
-        area = get_float(s, "total_area_ft2", path, 0.0, math.inf, lo_open=True, unit="ft2") * FT2
+        area = get_float(s, "total_area_ft2", path, 0.0, 1e6, lo_open=True, unit="ft2") * FT2
         gam = get_float(s, "dihedral_deg", path, 10.0, 80.0, unit="deg")
         ar = get_float(s, "panel_aspect_ratio", path, 0.3, 6.0)
         kep = get_float(s, "end_plate_factor", path, 1.0, 2.0)
@@ -194,12 +194,12 @@ class TailParams:
         if not a2 >= a1 + 2.0:
             raise ParameterError(f"{path}.alpha_2_deg: {a2:g} must exceed alpha_1_deg "
                                  f"({a1:g}) by at least 2 deg")
-        x_ac = get_float(s, "ac_x_ft", path, unit="ft")
-        r_ac = get_float(s, "ac_radius_ft", path, 0.0, math.inf, lo_open=True, unit="ft")
+        x_ac = get_float(s, "ac_x_ft", path, -2000.0, 2000.0, unit="ft")
+        r_ac = get_float(s, "ac_radius_ft", path, 0.0, 1000.0, lo_open=True, unit="ft")
         if hull_section is not None:
             from hla_mj.core.geometry import hull_radius
-            length = get_float(hull_section, "length_ft", hull_path, 0.0, math.inf, lo_open=True)
-            dia = get_float(hull_section, "diameter_ft", hull_path, 0.0, math.inf, lo_open=True)
+            length = get_float(hull_section, "length_ft", hull_path, 10.0, 2000.0)
+            dia = get_float(hull_section, "diameter_ft", hull_path, 1.0, 2000.0)
             n = get_float(hull_section, "profile_exponent", hull_path, 1.0, 10.0, lo_open=True)
             if not -0.5 * length <= x_ac <= 0.5 * length:
                 raise ParameterError(f"{path}.ac_x_ft: {x_ac:g} is outside the hull, accepted "

@@ -25,6 +25,7 @@ from hla_mj.core.geometry import hull_volume
 from hla_mj.core.validation import (
     CheckedTable,
     ParameterError,
+    check_structure,
     get_float,
     get_int,
     get_str,
@@ -257,6 +258,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     key or table raises :class:`ParameterError` with the closest known name.
     """
     plain = raw.data if isinstance(raw, CheckedTable) else raw
+    check_structure(plain, "")
     raw = CheckedTable(plain, label="vehicle file").accept(*_TOP_LEVEL_EXTRA)
     _vehicle_table(raw, Path(path))
     env = get_table(raw, "environment", "")

@@ -72,6 +72,9 @@ from hla_mj.core.geometry import (
 )
 from hla_mj.core.validation import ParameterError, read_toml
 
+#: Longest chain of vehicle files extending each other (the built-in ones chain 1 or 2).
+MAX_EXTENDS = 16
+
 __all__ = ["DERIVED", "KEPT", "resolve_vehicle_file", "resolve_layers", "builtin_vehicle", "flatten"]
 
 #: The string a vehicle file writes for a value it wants derived.
@@ -163,6 +166,9 @@ def resolve_vehicle_file(path: str | Path, models: Path, _seen: tuple = ()) -> t
     FileNotFoundError
     """
     p = Path(path).resolve()
+    if len(_seen) >= MAX_EXTENDS:
+        raise ParameterError(f"extends: a chain of more than {MAX_EXTENDS} vehicle files extending each other "
+                             f"(from {_seen[0]}); flatten it")
     if p in _seen:
         raise ParameterError(f"extends: circle of vehicle files: {' -> '.join(map(str, (*_seen, p)))}")
     child = _read(p)

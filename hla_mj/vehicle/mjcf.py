@@ -34,6 +34,7 @@ callbacks read ``data.ctrl``, so ``mjd_transitionFD`` gives their columns.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import mujoco
@@ -96,11 +97,47 @@ def scene_path(vehicle: Vehicle) -> Path:
 
 
 def _skeleton_file(vehicle: Vehicle, key: str, default: str) -> Path:
-    p = vehicle.path.parent / str(vehicle.toml.get("vehicle", {}).get(key, default))
-    if p.exists():
+    """The file ``[vehicle] <key>`` names: beside the vehicle file, else the built-in
+    model's file of that name (the loader checked one of them exists)."""
+    name = str(vehicle.toml.get("vehicle", {}).get(key, default))
+    p = vehicle.path.parent / name
+    if p.is_file():
         return p
     from hla_mj.vehicle.definition import default_vehicle_path
-    return default_vehicle_path().parent / default
+    return default_vehicle_path().parent / name
+
+
+_INCLUDE = re.compile(r"""<include\s+file\s*=\s*(["'])(.*?)\1\s*/>""")
+
+
+def _read_spec(vehicle: Vehicle, scene: bool) -> mujoco.MjSpec:
+    """The MjSpec of the vehicle's skeleton (``[vehicle] mjcf``), in its scene if asked.
+
+    The scene includes one skeleton; if that is not the file ``[vehicle] mjcf`` names
+    (the built-in scene with an own skeleton), the scene's include is pointed at it, so
+    the model is always built from the skeleton the vehicle file names."""
+    skel = mjcf_path(vehicle).resolve()
+    src = scene_path(vehicle).resolve() if scene else skel
+    key = "scene" if scene else "mjcf"
+    try:
+        if not scene:
+            return mujoco.MjSpec.from_file(str(src))
+        text = src.read_text()
+        inc = _INCLUDE.findall(text)
+        if len(inc) != 1:
+            raise ParameterError(f"vehicle.scene: {src} must include exactly one skeleton (<include file=.../>), "
+                                 f"found {len(inc)}")
+        if (src.parent / inc[0][1]).resolve() == skel:
+            return mujoco.MjSpec.from_file(str(src))
+        text = _INCLUDE.sub(lambda m: f'<include file="{skel}"/>', text)
+        return mujoco.MjSpec.from_string(text)
+    except ValueError as e:   # MuJoCo's XML parser: a missing or broken skeleton / scene
+        if isinstance(e, ParameterError):
+            raise
+        raise ParameterError(f"vehicle.{key}: MuJoCo cannot read {src}" + ("" if not scene else f" with {skel}")
+                             + f": {str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ParameterError(f"vehicle.{key}: cannot read {src} ({e})") from None
 
 
 def _flu(v_frd: np.ndarray) -> list:
@@ -139,12 +176,7 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     """
     if config not in CONFIGURATIONS:
         raise ParameterError(f"config: {config!r} is not one of {list(CONFIGURATIONS)}")
-    src = scene_path(vehicle) if scene else mjcf_path(vehicle)
-    try:
-        spec = mujoco.MjSpec.from_file(str(src))
-    except ValueError as e:   # MuJoCo's XML parser: a missing or broken skeleton / scene
-        raise ParameterError(f"vehicle.{'scene' if scene else 'mjcf'}: MuJoCo cannot read {src}: "
-                             f"{str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
+    spec = _read_spec(vehicle, scene)
     spec.modelname = f"{vehicle.name} ({config})"
     if config == "moored":
         if mooring is None:

@@ -37,6 +37,7 @@ from hla_mj.core.geometry import hull_radius
 from hla_mj.core.validation import (
     ParameterError,
     check_keys,
+    check_structure,
     did_you_mean,
     get_float,
     get_str,
@@ -123,6 +124,7 @@ def load_mooring(vehicle, path: str | Path | None = None, overrides: Mapping[str
 
 def mooring_from_dict(raw: Mapping[str, Any], vehicle, path: Path | None = None) -> MooringDef:
     """Validate a parsed mooring file (paper units) against ``vehicle`` and convert to SI."""
+    check_structure(raw, "")
     check_keys(raw, ["mooring"], "mooring file")
     t = get_table(raw, "mooring", "")
     known = {"mast_height_ft", "fitting_ft", "fitting_type", "weak_link_break_load_lb", "heaviness_lb",

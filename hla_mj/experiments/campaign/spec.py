@@ -17,6 +17,7 @@ from hla_mj.core.validation import (
     ParameterError,
     check_keys,
     check_range,
+    check_structure,
     did_you_mean,
     get_bool,
     get_int,
@@ -407,6 +408,7 @@ def campaign_from_dict(d: Mapping, base_dir: str | Path | None = None, name_defa
     from hla_mj.experiments.experiment import _read_toml
     if not isinstance(d, Mapping):
         raise ParameterError("campaign file: expected tables")
+    check_structure(d, "")
     check_keys(d, _CAMPAIGN_KEYS, "campaign file")
     base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
     ct = d.get("campaign", {})
