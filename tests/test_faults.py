@@ -146,3 +146,26 @@ def test_tail_area_has_an_upper_bound(tmp_path):
     from hla_mj.vehicle.definition import load_vehicle
     with pytest.raises(ParameterError, match=r"tail.total_area_ft2: 1e\+300 is outside the accepted range"):
         load_vehicle(_write(tmp_path / "v.toml", 'extends = "bqr"\n[tail]\ntotal_area_ft2 = 1e300\n'))
+
+
+# ------------------------------------------------------------------ analysis says what it stands on
+def test_linearize_warns_on_an_untrimmed_ship(vehicle):
+    """linearize about a ship that is not at an equilibrium (built, never trimmed: its
+    buoyancy and weight do not balance) returned modes with no warning; now an
+    OperatingPointWarning says so. Trimmed at 44 ft/s, no warning."""
+    import warnings
+
+    from hla_mj import Airship, units
+    from hla_mj.analysis.linearize import OperatingPointWarning, linearize
+    from hla_mj.analysis.trim import trim
+    ship = Airship(vehicle, "unloaded")
+    try:
+        with pytest.warns(OperatingPointWarning, match="not at an equilibrium"):
+            linearize(None, ship, states="flight")
+        op = trim(ship, speed=44.0 * units.FT)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", OperatingPointWarning)
+            linearize(op, ship, states="flight")
+            linearize(None, ship, states="flight")      # the trimmed state itself
+    finally:
+        ship.close()

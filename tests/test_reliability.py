@@ -365,7 +365,8 @@ def test_signals_deferred_while_writing():
 
 def test_sigterm_keeps_the_data(tmp_path):
     """SIGTERM left no output at all (all in memory, written at the end); now it stops the
-    run like Ctrl-C: data.parquet and a summary describing it (one subprocess)."""
+    run like Ctrl-C: data.parquet and a summary describing it, exit code 130 as the README's
+    table says (one subprocess)."""
     f = tmp_path / "long.toml"
     # 20000 s: still stepping when the signal comes (600 s at the 0.025 s step ran out in
     # about 1.5 s, before it, and the run then ended by itself)
@@ -384,7 +385,7 @@ def test_sigterm_keeps_the_data(tmp_path):
     finally:
         if p.poll() is None:
             p.kill()
-    assert p.returncode == 3
+    assert p.returncode == 130          # the README's exit code for an interrupt (it was 3)
     s = json.loads((out / "summary.json").read_text())
     assert s["completed"] is False and s["stop_reason"].startswith("interrupted")
     import pyarrow.parquet as pq

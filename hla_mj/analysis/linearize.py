@@ -84,7 +84,7 @@ from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.simulation.operating_point import apply_operating_point
 
-__all__ = ["continuous_jacobians", "linearize", "state_map", "component_jacobians", "augmented_mass_inverse", "state_names", "state_map_jacobian", "COMPONENTS"]
+__all__ = ["continuous_jacobians", "linearize", "state_map", "component_jacobians", "augmented_mass_inverse", "state_names", "state_map_jacobian", "COMPONENTS", "OperatingPointWarning", "EQUILIBRIUM_TOL"]
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 
@@ -246,6 +246,36 @@ def state_map_jacobian(ship, eps: float = 1e-6) -> np.ndarray:
 
 
 
+#: Largest generalized acceleration (m/s^2, rad/s^2) of a point linearize takes as an
+#: equilibrium without a warning: 1000 times the trim's tolerance (1e-7).
+EQUILIBRIUM_TOL = 1e-4
+
+
+class OperatingPointWarning(UserWarning):
+    """The point a linear model stands on is not a converged equilibrium (modes about it
+    describe no steady flight), or holds a control at its limit."""
+
+
+def _warn_if_not_equilibrium(point, d) -> None:
+    import warnings
+    acc = float(np.max(np.abs(d.qacc), initial=0.0))
+    if point is not None and not getattr(point, "converged", True):
+        warnings.warn("linearize: the operating point's trim did not converge (max residual "
+                      f"{getattr(point, 'max_residual', float('nan')):.3g}); its modes describe no steady flight",
+                      OperatingPointWarning, stacklevel=3)
+    elif not acc <= EQUILIBRIUM_TOL:
+        i = int(np.argmax(np.abs(d.qacc)))
+        warnings.warn(f"linearize: the ship is not at an equilibrium (|acceleration| {acc:.3g} in degree of "
+                      f"freedom {i}, more than {EQUILIBRIUM_TOL:g}); trim it first (hla_mj.analysis.trim.trim) "
+                      f"and pass the operating point", OperatingPointWarning, stacklevel=3)
+    margin = getattr(point, "limit_margin", None)
+    if margin is not None and np.any(np.asarray(margin) <= 0.0):
+        from hla_mj.forces.mixer import CONTROL_NAMES
+        at = [CONTROL_NAMES[i] for i in np.flatnonzero(np.asarray(margin) <= 0.0)]
+        warnings.warn(f"linearize: the operating point holds {', '.join(at)} at its limit; the linear model "
+                      f"does not see the saturation", OperatingPointWarning, stacklevel=3)
+
+
 def linearize(operating_point=None, ship=None, *, states="all", inputs="all", eps: float = 1e-6,
               dt: float | None = None) -> LinearModel:
     """Linearize a ship about an operating point, in the paper's states.
@@ -275,6 +305,13 @@ def linearize(operating_point=None, ship=None, *, states="all", inputs="all", ep
     LinearModel
         Holds ``control.StateSpace`` views (``ss``, ``commands``,
         ``controls``, ``gusts``, ``longitudinal()``, ``lateral()``).
+
+    Warns
+    -----
+    OperatingPointWarning
+        The point is not an equilibrium (an untrimmed ship: a generalized acceleration
+        above :data:`EQUILIBRIUM_TOL`, or a trim that did not converge), or it holds a
+        control at its limit.
     """
     if ship is None:
         raise TypeError("linearize needs the ship the operating point belongs to")
@@ -285,6 +322,7 @@ def linearize(operating_point=None, ship=None, *, states="all", inputs="all", ep
         apply_operating_point(operating_point, ship)
     m, d = ship.model, ship.data
     mujoco.mj_forward(m, d)
+    _warn_if_not_equilibrium(operating_point, d)
     A_mj, B_mj = continuous_jacobians(m, d, eps=eps, dt=dt)
     G = state_map_jacobian(ship)
     H = np.linalg.inv(G)

@@ -6,12 +6,14 @@ give too (see the README). Keys of JSON output name their units.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from hla_mj.core.outputs import DISK_ERRNOS
 from hla_mj.vehicle.definition import CONFIGURATIONS
 
 __all__ = ["main"]
@@ -212,6 +214,15 @@ def _resolve_vehicle_name(args) -> None:
             pass                # no such example either: load_vehicle names the missing file
 
 
+#: Exit codes (the README's table): done; bad input (a file, an option, no trim); a run
+#: that stopped early or a campaign with failed runs; the machine refused (a full disk,
+#: an unwritable output during the work, an unreachable scheduler); interrupted (Ctrl-C
+#: or SIGTERM, what was finished kept).
+EXIT_OK, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_RESOURCE, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
+#: OSErrors that are the machine's, not a bug: no space, quota, I/O, read-only, access.
+_SYSTEM_ERRNOS = DISK_ERRNOS | {errno.ENOTCONN, errno.ECONNREFUSED, errno.ETIMEDOUT}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; an expected error (bad input, no trim) is one line on stderr
     and exit code 2, a bug keeps its traceback; ``--debug`` shows every traceback. Output
@@ -250,21 +261,27 @@ def _main(argv: list[str] | None) -> int:
     _one_line_warnings()
     args = build_parser().parse_args(argv)
     from hla_mj.analysis.trim import TrimError
-    from hla_mj.core.validation import ParameterError
+    from hla_mj.core.validation import ParameterError, ResourceError
     try:
         _resolve_vehicle_name(args)
         return int(args.func(args) or 0)
-    except (ParameterError, TrimError) as e:
+    except (ParameterError, TrimError, ResourceError) as e:
         if args.debug:
             raise
         msg = " ".join(str(e).split())          # one line, whatever the message holds
         print(f"hla-mj {args.command}: error: {msg}", file=sys.stderr)
-        return 2
+        return EXIT_RESOURCE if isinstance(e, ResourceError) else EXIT_BAD_INPUT
+    except OSError as e:
+        if args.debug or e.errno not in _SYSTEM_ERRNOS:
+            raise
+        print(f"hla-mj {args.command}: error: {e.strerror}" + (f": {e.filename}" if e.filename else ""),
+              file=sys.stderr)
+        return EXIT_RESOURCE
     except KeyboardInterrupt:
         if args.debug:
             raise
         print(f"hla-mj {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -10,26 +10,32 @@ __all__ = ["register_cli"]
 
 # ---------------------------------------------------------------------------- command line
 def _cmd_campaign(args) -> int:
+    from hla_mj.cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_STOPPED
     from hla_mj.experiments.campaign import run_campaign
     from hla_mj.experiments.examples import resolve_input
     campaign = resolve_input(args.campaign, "campaign")
     from hla_mj.core.outputs import check_folder_kind
     check_folder_kind(args.out, "campaign")
+
+    def say(msg: str) -> None:
+        print(f"hla-mj campaign: {msg}" if msg.startswith("warning") else f"hla-mj campaign: dashboard {msg}",
+              file=sys.stderr)
     try:
         rep = run_campaign(campaign, args.out, workers=args.workers, scheduler=args.scheduler,
                            max_runs=args.max_runs, restart=args.restart, retry_failed=args.retry_failed,
                            histories=True if args.histories else None,
-                           progress=False if args.no_progress else None)
-    except KeyboardInterrupt:
+                           progress=False if args.no_progress else None,
+                           connect_timeout=args.connect_timeout, host=args.host, announce=say)
+    except KeyboardInterrupt:       # Ctrl-C or SIGTERM: the finished rows were written
         print("hla-mj campaign: interrupted; the finished runs are kept, the same command resumes",
               file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     if args.json:
         print(json.dumps(rep))
     else:
         from hla_mj.cli import print_result
         print_result({**rep, "summary": str(Path(rep["out"]) / "summary.md")}, False)
-    return 3 if rep["failed"] else 0
+    return EXIT_STOPPED if rep["failed"] else EXIT_OK
 
 
 def register_cli(sub) -> None:
@@ -41,6 +47,11 @@ def register_cli(sub) -> None:
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the embedded Dask cluster (default: cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, tcp://host:port")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to wait for --scheduler before giving up")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address every listener of the embedded cluster binds to, dashboard included "
+                        "(0.0.0.0 opens them to the network)")
     p.add_argument("--max-runs", type=int, default=None, help="run at most N of the unfinished runs now, "
                    "sample by sample across the sweep points")
     p.add_argument("--restart", action="store_true", help="discard the folder's runs (a changed campaign)")

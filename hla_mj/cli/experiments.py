@@ -51,7 +51,11 @@ def _cmd_simulate(args) -> int:
         print_result(brief, args.json)
         if not args.json:
             print(_summary_line(s, out))
-        return 0 if res.completed else 3
+        from hla_mj.cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_STOPPED
+        if res.stop_reason.startswith("interrupted"):     # Ctrl-C or SIGTERM: the data are kept
+            print(f"hla-mj simulate: {res.stop_reason}; {out} holds what was recorded", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        return EXIT_OK if res.completed else EXIT_STOPPED
     for name, t, base in cases:   # validate every case before starting any
         experiment_from_dict(t, base_dir=base, name_default=name)
     from hla_mj.core.outputs import check_writable_dir, safe_child

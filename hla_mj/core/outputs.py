@@ -10,6 +10,7 @@ becomes a path (a plot, a batch case) is checked to stay inside the folder
 """
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 from hla_mj.core.validation import ParameterError
 
 __all__ = ["check_writable_dir", "check_writable_file", "safe_child", "atomic_write_text", "RUN_KINDS",
-           "folder_kind", "check_folder_kind"]
+           "folder_kind", "check_folder_kind", "remove_partial", "DISK_ERRNOS"]
 
 
 def check_writable_dir(path: str | Path, what: str = "--out") -> Path:
@@ -126,3 +127,27 @@ def check_folder_kind(path: str | Path, kind: str, what: str = "--out") -> None:
         label = RUN_KINDS[held[0]][0]
         raise ParameterError(f"{what}: {path} holds {label} ({', '.join(held[1])}), not {RUN_KINDS[kind][0]}; "
                              f"give another folder (or remove that one)")
+
+
+#: OSErrors of a disk or folder that refuses a write (full, quota, I/O, read-only, access).
+DISK_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EIO", "EROFS", "EACCES", "EPERM")
+                        if hasattr(errno, n))
+
+
+def remove_partial(folder: str | Path, *subfolders: str) -> list[Path]:
+    """Remove the temporary files (``.*.tmp``, as :func:`atomic_write_text` and the Parquet
+    writers name them) left in ``folder`` and its ``subfolders`` by a write that failed
+    (a full disk); returns what was removed. Never raises."""
+    gone = []
+    for d in (Path(folder), *(Path(folder) / s for s in subfolders)):
+        try:
+            cands = list(d.glob(".*.tmp")) + list(d.glob("*.tmp"))
+        except OSError:
+            continue
+        for p in cands:
+            try:
+                p.unlink()
+                gone.append(p)
+            except OSError:
+                pass
+    return gone

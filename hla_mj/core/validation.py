@@ -14,7 +14,7 @@ from typing import Any, Iterator, Mapping, Sequence
 import numpy as np
 import tomllib
 
-__all__ = ["ParameterError", "get_float", "get_vec", "get_int", "get_str",
+__all__ = ["ParameterError", "ResourceError", "get_float", "get_vec", "get_int", "get_str",
            "get_bool", "get_table", "check_range", "check_keys", "did_you_mean", "read_toml",
            "check_structure", "CheckedTable", "MAX_MAGNITUDE", "MAX_DEPTH", "MAX_STRING", "MAX_ITEMS",
            "MAX_FILE_BYTES"]
@@ -39,6 +39,12 @@ _INT64 = 2 ** 63
 
 class ParameterError(ValueError):
     """A parameter is missing, of the wrong type, non-finite or out of range."""
+
+
+class ResourceError(RuntimeError):
+    """The machine refused what a valid input asked for: a disk that filled up or an output
+    that could not be written during the work, a scheduler that could not be reached.
+    The command line shows it in one line, exit code 4."""
 
 
 _MISSING = object()

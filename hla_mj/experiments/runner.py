@@ -16,6 +16,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.interrupts import signals_deferred as _signals_deferred
+from hla_mj.core.interrupts import sigterm_as_interrupt as _sigterm_as_interrupt
 from hla_mj.core.outputs import atomic_write_text
 from hla_mj.core.validation import ParameterError
 from hla_mj.experiments.experiment import (
@@ -475,6 +477,11 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             summary["cost_s"]["write"] = time.perf_counter() - t_w
         ok = True
         return res
+    except OSError as e:         # a full disk, an output folder gone or made read-only
+        from hla_mj.core.outputs import DISK_ERRNOS
+        if out is None or e.errno not in DISK_ERRNOS:
+            raise
+        raise _products_failed(out, e) from None
     finally:
         if model_key is None:
             ship.close()
@@ -496,6 +503,29 @@ def set_experiment_wind(exp: Experiment, ship, point) -> None:
             dd.attach(ship)
     ship.set_wind(wf)
     ship.forward()
+
+
+def _products_failed(out: Path, err: OSError):
+    """After a write failed: remove the partial files, mark the summary (or remove it, if
+    even that cannot be written, so that no file says the run is still running), and
+    return the one-line error. The flushed parts in ``data.parts/`` stay: they are data."""
+    from hla_mj.core.outputs import remove_partial
+    from hla_mj.core.validation import ResourceError
+    remove_partial(out, "data.parts", "plots")
+    what = f"{err.strerror or err}" + (f": {err.filename}" if getattr(err, "filename", None) else "")
+    parts = out / "data.parts"
+    kept = (f"; {parts} holds the rows flushed before it" if parts.is_dir() and any(parts.glob("part-*"))
+            else "")
+    try:
+        atomic_write_text(out / "summary.json", json.dumps(
+            {"completed": False, "stop_reason": f"the run's products could not be written ({what}){kept}",
+             "data": {"parts": "data.parts"} if kept else None}, indent=2))
+    except OSError:
+        try:
+            (out / "summary.json").unlink()
+        except OSError:
+            pass
+    return ResourceError(f"out: cannot write the run's products in {out} ({what}){kept}")
 
 
 def _run_python(ship, n_steps, events, ctl, inputs, n_ctl, moor, clip_steps, clip_first, dec, recording,
@@ -683,41 +713,6 @@ def _prepare_out(out: Path, exp: Experiment, overwrite: bool) -> None:
             shutil.rmtree(q) if q.is_dir() and not q.is_symlink() else q.unlink()
         except OSError as e:
             raise ParameterError(f"out: cannot remove the earlier run's {q} ({e.strerror or e})") from None
-
-
-def _sigterm_as_interrupt():
-    """Make SIGTERM raise KeyboardInterrupt (as Ctrl-C) in the main thread; returns the
-    function that restores the previous handler."""
-    import signal
-    import threading
-    if threading.current_thread() is not threading.main_thread():
-        return lambda: None
-
-    def on_term(signum, frame):
-        raise KeyboardInterrupt("SIGTERM")
-    prev = signal.signal(signal.SIGTERM, on_term)
-    return lambda: signal.signal(signal.SIGTERM, prev)
-
-
-class _signals_deferred:
-    """While the products are written, Ctrl-C and SIGTERM wait; raised after."""
-
-    def __enter__(self):
-        import signal
-        import threading
-        self.got, self.prev = [], {}
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self.prev[sig] = signal.signal(sig, lambda s, f: self.got.append(s))
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-        for sig, h in self.prev.items():
-            signal.signal(sig, h)
-        if self.got and exc[0] is None:
-            raise KeyboardInterrupt("signal while writing the run's products (they were written)")
-        return False
 
 
 def mujoco_warning_name(i: int) -> str:

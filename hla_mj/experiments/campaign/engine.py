@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence
 
-from hla_mj.experiments.campaign.spec import Campaign, load_campaign
+from hla_mj.experiments.campaign.spec import MAX_PLAN_RUNS, Campaign, check_plan_size, load_campaign
 from hla_mj.experiments.campaign.store import RunStore
 from hla_mj.experiments.campaign.summary import write_summary
 from hla_mj.experiments.campaign.worker import STATUSES, execute_run
@@ -17,14 +18,40 @@ __all__ = ["run_campaign", "dask_session", "as_finished", "interleaved"]
 
 
 # ---------------------------------------------------------------------------- Dask
+#: Seconds to wait for a scheduler given by address before giving up (``connect_timeout``).
+CONNECT_TIMEOUT_S = 10.0
+#: Address every listener of the embedded cluster binds to (scheduler, workers, dashboard).
+LOCALHOST = "127.0.0.1"
+_ADDRESS_RE = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(:(\d{1,5}))?(/.*)?$")
+
+
+def check_scheduler_address(address: str, what: str = "--scheduler") -> str:
+    """``protocol://host:port`` (``tcp://10.0.0.5:8786``), else ParameterError; a bare
+    ``host:port`` is taken as ``tcp://host:port``."""
+    from hla_mj.core.validation import ParameterError
+    a = str(address).strip()
+    if "://" not in a and re.match(r"^[A-Za-z0-9_.-]+:\d{1,5}$", a):
+        a = f"tcp://{a}"
+    m = _ADDRESS_RE.match(a)
+    if not m or (m.group(4) is not None and not 0 < int(m.group(4)) < 65536):
+        raise ParameterError(f"{what}: {address!r} is not a scheduler address; expected tcp://HOST:PORT "
+                             f"(e.g. tcp://127.0.0.1:8786)")
+    return a
+
+
 @contextmanager
-def dask_session(workers: int | None = None, scheduler: str | None = None, client=None):
+def dask_session(workers: int | None = None, scheduler: str | None = None, client=None, *,
+                 connect_timeout: float = CONNECT_TIMEOUT_S, host: str = LOCALHOST,
+                 announce: Callable[[str], None] | None = None):
     """A Dask client for a set of runs, closed on exit if made here.
 
     ``client`` is used as it is; else a client of the scheduler at
-    ``scheduler`` (``tcp://host:port``); else a new embedded ``LocalCluster``
-    of ``workers`` processes (default: the cores), one thread each (MuJoCo's
-    callback is process-global), without a dashboard on a fixed port.
+    ``scheduler`` (``tcp://host:port``), waiting at most ``connect_timeout`` s for it
+    (then :class:`~hla_mj.core.validation.ResourceError`); else a new embedded
+    ``LocalCluster`` of ``workers`` processes (default: the cores), one thread each
+    (MuJoCo's callback is process-global), every listener (scheduler, workers,
+    dashboard) bound to ``host`` (localhost unless asked), the dashboard on a free
+    port; ``announce`` is called with the dashboard's address.
     """
     if client is not None:
         yield client
@@ -32,13 +59,25 @@ def dask_session(workers: int | None = None, scheduler: str | None = None, clien
     import logging
 
     from distributed import Client, LocalCluster
+
+    from hla_mj.core.validation import ResourceError
     if scheduler:
-        with Client(scheduler) as c:
+        addr = check_scheduler_address(scheduler)
+        try:
+            c = Client(addr, timeout=f"{float(connect_timeout)}s")
+        except (OSError, TimeoutError) as e:
+            raise ResourceError(f"--scheduler: no Dask scheduler answered at {addr} within "
+                                f"{float(connect_timeout):g} s ({type(e).__name__}); start one "
+                                f"(dask scheduler) or leave --scheduler out for an embedded cluster") from None
+        with c:
             yield c
         return
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host=host,
+                      dashboard_address=f"{host}:0", worker_dashboard_address=f"{host}:0",
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as c:
+        if announce is not None and cluster.dashboard_link:
+            announce(cluster.dashboard_link)
         yield c
 
 
@@ -76,7 +115,9 @@ def interleaved(runs: Sequence) -> list:
 def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: int | None = None,
                  scheduler: str | None = None, client=None, max_runs: int | None = None,
                  restart: bool = False, retry_failed: bool = False, histories: bool | None = None,
-                 progress: bool | None = None, summary: bool = True) -> dict:
+                 progress: bool | None = None, summary: bool = True,
+                 connect_timeout: float = CONNECT_TIMEOUT_S, host: str = LOCALHOST,
+                 announce: Callable[[str], None] | None = None) -> dict:
     """Run a campaign's unfinished runs on Dask and write its folder.
 
     Parameters
@@ -103,6 +144,19 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
         Progress bar on stderr (default: on a terminal).
     summary : bool
         Write ``summary.md`` and its figures at the end.
+    connect_timeout : float
+        Seconds to wait for ``scheduler`` (default 10).
+    host : str
+        Address the embedded cluster's listeners bind to (default localhost).
+    announce : callable, optional
+        Called with the embedded cluster's dashboard address.
+
+    Faults: the options, the plan (size, memory, every name the metrics use) and the
+    folder are checked before any run (ParameterError); SIGTERM stops the campaign as
+    Ctrl-C does (KeyboardInterrupt, after the finished rows are written); a corrupt
+    ``runs.parquet`` is rebuilt from the part files, or refused; a write that fails
+    during the work (a full disk) raises :class:`~hla_mj.core.validation.ResourceError`
+    after removing the partial files, the rows written before it kept.
 
     Returns
     -------
@@ -116,25 +170,65 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     The embedded cluster starts worker processes by ``spawn``: a script that
     calls this at its top level needs the ``if __name__ == "__main__":`` guard.
     """
-    from hla_mj.core.progress import progress_bar
+    from hla_mj.core.interrupts import sigterm_as_interrupt
     t0 = time.perf_counter()
+    _check_options(workers, max_runs, scheduler, connect_timeout)
     camp = load_campaign(campaign) if isinstance(campaign, (str, Path)) else campaign
+    check_plan_size([(p, len(v)) for p, v in camp.sweep], camp.samples, camp.name)
     keep = camp.histories if histories is None else bool(histories)
-    store = RunStore(out, camp, restart=restart)
+    restore_term = sigterm_as_interrupt()
+    try:
+        store = RunStore(out, camp, restart=restart)
+        return _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_failed, progress,
+                    summary, connect_timeout, host, announce)
+    except OSError as e:         # a full disk, a folder made read-only during the work
+        from hla_mj.core.outputs import DISK_ERRNOS, remove_partial
+        from hla_mj.core.validation import ResourceError
+        if e.errno not in DISK_ERRNOS:
+            raise
+        remove_partial(out, "parts", "runs")
+        what = f"{e.strerror or e}" + (f": {e.filename}" if getattr(e, "filename", None) else "")
+        raise ResourceError(f"out: cannot write the campaign's results in {out} ({what}); the rows "
+                            f"written before are kept, the same command resumes") from None
+    finally:
+        restore_term()
+
+
+def _check_options(workers, max_runs, scheduler, connect_timeout) -> None:
+    from hla_mj.core.validation import ParameterError
+    cores = os.cpu_count() or 1
+    for name, v, hi in (("--workers", workers, max(8, 4 * cores)), ("--max-runs", max_runs, MAX_PLAN_RUNS)):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= hi):
+            raise ParameterError(f"{name}: expected an integer in [1, {hi}], got {v!r}")
+    if scheduler is not None:
+        check_scheduler_address(scheduler)
+    if isinstance(connect_timeout, bool) or not isinstance(connect_timeout, (int, float)) or \
+            not 0.1 <= connect_timeout <= 600.0:
+        raise ParameterError(f"--connect-timeout: expected a number of seconds in [0.1, 600], got {connect_timeout!r}")
+
+
+def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_failed, progress, summary,
+         connect_timeout, host, announce) -> dict:
+    from hla_mj.core.interrupts import signals_deferred
+    from hla_mj.core.progress import progress_bar
     plan = camp.plan()
     done = store.finished(retry_failed) & {r.run_id for r in plan}
     todo = interleaved([r for r in plan if r.run_id not in done])
     if max_runs is not None:
-        todo = todo[:max(0, int(max_runs))]
+        todo = todo[:int(max_runs)]
     counts = {s: 0 for s in STATUSES}
     if todo:
         metrics = list(camp.metrics)
         tasks = [{"run_id": r.run_id, "point": r.point, "sample": r.sample, "case": camp.case(r),
                   "base_dir": str(camp.base_dir), "metrics": metrics, "simulate": camp.simulates,
                   "histories": keep} for r in todo]
+        for w in store.warnings:            # said before the runs, not only in the result
+            if announce is not None:
+                announce(f"warning: {w}")
         bar = progress_bar(len(todo), camp.name, progress, unit="run")
         try:
-            with dask_session(workers, scheduler, client) as c:
+            with dask_session(workers, scheduler, client, connect_timeout=connect_timeout, host=host,
+                              announce=announce) as c:
                 for i, got, err in as_finished(c, execute_run, tasks, f"{camp.name}-run"):
                     r = todo[i]
                     if err is None:
@@ -153,7 +247,8 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
                     store.maybe_flush()
         finally:
             bar.close()
-            store.flush(compact=True)
+            with signals_deferred():     # a second Ctrl-C / SIGTERM waits for the rows
+                store.flush(compact=True)
     elif not store.runs_path.exists():
         store.flush(compact=True)
     if summary:
@@ -161,6 +256,6 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     n_done = len(store.finished() & {r.run_id for r in plan})
     return {"runs": len(plan), "ran": len(todo), "skipped": len(done), "failed": counts["failed"],
             "diverged": counts["diverged"], "remaining": len(plan) - n_done, "out": str(store.out),
-            "wall_s": round(time.perf_counter() - t0, 3)}
+            "wall_s": round(time.perf_counter() - t0, 3), "warnings": list(store.warnings)}
 
 

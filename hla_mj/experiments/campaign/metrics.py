@@ -10,7 +10,8 @@ import numpy as np
 
 from hla_mj.core.validation import ParameterError, check_keys, did_you_mean, get_bool, get_float, get_str
 
-__all__ = ["Metric", "metric_from_table", "metric_value", "METRIC_KINDS", "MODE_QUANTITIES", "META_COLUMNS"]
+__all__ = ["Metric", "metric_from_table", "metric_value", "check_metric_names", "METRIC_KINDS", "MODE_QUANTITIES",
+           "META_COLUMNS", "SUMMARY_FIELDS", "CHANNEL_STATS"]
 
 METRIC_KINDS = ("peak", "max", "min", "rms", "value_at", "event_time", "summary", "mode")
 MODE_QUANTITIES = ("zeta", "omega_rad_s", "inv_T_1_s", "real_1_s", "period_s")
@@ -65,9 +66,12 @@ class Metric:
     description: str = ""
 
     def channel_names(self) -> list[str]:
+        """The recorded channels it reads (a ``summary`` of ``channels.NAME...``: NAME)."""
         out = []
         for c in self.channels:
             out += list(c) if isinstance(c, tuple) else [c]
+        if self.kind == "summary" and self.field and self.field.startswith("channels."):
+            out.append(self.field.split(".")[1])
         return out
 
     def exceeds(self, x: np.ndarray) -> np.ndarray:
@@ -136,6 +140,51 @@ def metric_from_table(name: str, t: Any) -> Metric:
     side = get_str(t, "limit_side", where, ("above", "below"), default="above")
     return Metric(name=name, kind=kind, channels=chans, delta=delta, limit=limit, limit_side=side,
                   description=get_str(t, "description", where, default=""), **kw)
+
+
+#: Top-level fields of a run's summary (:func:`hla_mj.experiments.runner.run_experiment`).
+SUMMARY_FIELDS = ("experiment", "description", "completed", "stop_reason", "t_end_s", "duration_s", "steps",
+                  "samples", "wall_time_s", "run_id", "realtime_factor", "final_state", "warnings",
+                  "channels", "trim", "seed", "versions", "vehicle", "events", "mooring", "divergence")
+#: Statistics of each channel in a summary (``channels.NAME.STAT``).
+CHANNEL_STATS = ("trim", "peak_abs_delta", "t_peak_s", "min", "max", "final")
+#: A moored run's ``mooring`` fields.
+MOORING_FIELDS = ("peak_mast_load_lb", "t_peak_s", "broke", "break_load_setting_lb", "coupled_at_end",
+                  "break_time_s", "break_load_lb")
+
+
+def check_metric_names(m: Metric) -> None:
+    """Resolve a metric's names that do not depend on the vehicle before any run: a mode
+    name against the names :mod:`hla_mj.analysis.modes` gives, an event against those
+    :mod:`hla_mj.experiments.events` logs, a summary field against the summary's fields
+    (a channel's statistic, a moored run's mooring field). ParameterError with the
+    closest name."""
+    where = f"outputs.{m.name}"
+    if m.kind == "mode":
+        from hla_mj.analysis.modes import _ORDER as ORDER
+        from hla_mj.analysis.modes import NEUTRAL_NAMES, PAYLOAD_MODE_NAMES, VEHICLE_MODE_NAMES
+        known = list(dict.fromkeys([*VEHICLE_MODE_NAMES, *ORDER, *PAYLOAD_MODE_NAMES, *NEUTRAL_NAMES.values()]))
+        if m.mode not in known:
+            raise ParameterError(f"{where}.mode: no mode {m.mode!r}{did_you_mean(m.mode, known)}; modes: {known}")
+    if m.kind == "event_time" and m.event is not None:
+        from hla_mj.experiments.events import ACTIONS, DETECTED
+        known = [*ACTIONS, *DETECTED]
+        if m.event not in known:
+            raise ParameterError(f"{where}.event: no event {m.event!r}{did_you_mean(m.event, known)}; "
+                                 f"events: {known}")
+    if m.kind == "summary":
+        parts = m.field.split(".")
+        if parts[0] not in SUMMARY_FIELDS:
+            raise ParameterError(f"{where}.field: a run summary has no {parts[0]!r}"
+                                 f"{did_you_mean(parts[0], SUMMARY_FIELDS)}; fields: {list(SUMMARY_FIELDS)}")
+        if parts[0] == "channels" and (len(parts) != 3 or parts[2] not in CHANNEL_STATS):
+            stat = parts[2] if len(parts) > 2 else ""
+            raise ParameterError(f"{where}.field: expected channels.CHANNEL.STAT with STAT one of "
+                                 f"{list(CHANNEL_STATS)}, got {m.field!r}{did_you_mean(stat, CHANNEL_STATS)}")
+        if parts[0] == "mooring" and (len(parts) != 2 or parts[1] not in MOORING_FIELDS):
+            f = parts[1] if len(parts) > 1 else ""
+            raise ParameterError(f"{where}.field: expected mooring.FIELD with FIELD one of {list(MOORING_FIELDS)}, "
+                                 f"got {m.field!r}{did_you_mean(f, MOORING_FIELDS)}")
 
 
 def _series(rec, trim_of, name: str, delta: bool) -> np.ndarray:

@@ -6,6 +6,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +25,7 @@ from hla_mj.core.validation import (
     get_str,
     read_toml,
 )
-from hla_mj.experiments.campaign.metrics import metric_from_table
+from hla_mj.experiments.campaign.metrics import check_metric_names, metric_from_table
 from hla_mj.experiments.campaign.worker import SIM_LOCK
 
 __all__ = ["Campaign", "Distribution", "RunSpec", "load_campaign", "campaign_from_dict", "set_dotted",
@@ -270,7 +271,7 @@ class Campaign:
 
     @property
     def n_points(self) -> int:
-        return int(np.prod([len(v) for _, v in self.sweep])) if self.sweep else 1
+        return math.prod(len(v) for _, v in self.sweep)
 
     @property
     def n_runs(self) -> int:
@@ -461,10 +462,14 @@ def campaign_from_dict(d: Mapping, base_dir: str | Path | None = None, name_defa
                 raise ParameterError(f"monte_carlo.draw.{p!r}: also swept in [sweep]; one or the other")
             draws.append((p, _distribution(t, p, f"monte_carlo.draw.{p!r}")))
 
+    check_plan_size([(p, len(v)) for p, v in sweep], samples, where=str(path or "campaign"))
+
     ot = d.get("outputs", {})
     if not isinstance(ot, Mapping) or not ot:
         raise ParameterError("outputs: expected at least one metric table [outputs.NAME]")
     metrics = [metric_from_table(n, t) for n, t in ot.items()]
+    for m in metrics:
+        check_metric_names(m)
     clash = set(ot) & ({p for p, _ in sweep} | {p for p, _ in draws})
     if clash:
         raise ParameterError(f"outputs: metric name(s) {sorted(clash)} equal an input path")
@@ -478,6 +483,40 @@ def campaign_from_dict(d: Mapping, base_dir: str | Path | None = None, name_defa
     if validate:
         _validate(camp)
     return camp
+
+
+#: Most runs a campaign may plan: 1e5 runs of the shortest experiment (a few seconds
+#: each) are days of one core; more is a typo in a sweep list or in monte_carlo.runs.
+MAX_PLAN_RUNS = 100_000
+#: Bytes the plan holds per run while a campaign runs: its RunSpec and inputs (~0.5 kB),
+#: its row (~0.5 kB), its task with the experiment table (~1 kB pickled) and its Dask
+#: future (~2 kB): measured on examples/campaigns/gust_monte_carlo.toml, rounded up.
+PLAN_BYTES_PER_RUN = 4096
+
+
+def plan_memory_limit() -> int:
+    """Bytes a campaign's plan may hold: a quarter of the memory available, at most 2 GiB."""
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        avail = 8 << 30
+    return int(min(2 << 30, avail // 4))
+
+
+def check_plan_size(sweep_sizes: list, samples: int, where: str = "campaign") -> int:
+    """The plan's size, sweep points x Monte Carlo runs, and its memory; ParameterError
+    with the figures if it has more than :data:`MAX_PLAN_RUNS` runs or needs more than
+    :func:`plan_memory_limit`. Checked before the plan is drawn."""
+    points = math.prod(n for _, n in sweep_sizes)
+    n = points * int(samples)
+    need, limit = n * PLAN_BYTES_PER_RUN, plan_memory_limit()
+    if n > MAX_PLAN_RUNS or need > limit:
+        grid = " x ".join(f"{n_} ({p})" for p, n_ in sweep_sizes) or "1"
+        raise ParameterError(
+            f"campaign: the plan has {n:,} runs (sweep {grid} = {points:,} points, x {samples:,} Monte Carlo "
+            f"run(s) each), needing about {need / 2**30:,.1f} GiB to plan and track; the limit is "
+            f"{MAX_PLAN_RUNS:,} runs and {limit / 2**30:.3g} GiB: split the campaign or shorten its lists")
+    return n
 
 
 def _validate(camp: Campaign) -> None:

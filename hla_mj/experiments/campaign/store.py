@@ -21,9 +21,13 @@ class RunStore:
     rewritten from all rows (to a temporary file, then renamed) at each
     flush, so readers never see a half-written file. Reading takes
     ``runs.parquet`` and every part, the last row of a run id winning.
+    Compacting merges the parts into one (all rows), so the parts alone can
+    always rebuild ``runs.parquet``: a corrupt ``runs.parquet`` is rebuilt from
+    them on resume (said in :attr:`warnings`), or refused when there are none.
     """
 
     def __init__(self, out: str | Path, camp: Campaign, restart: bool = False):
+        from hla_mj.core.outputs import check_writable_dir
         self.out = Path(out)
         self.camp = camp
         self.hash = camp.hash()
@@ -31,8 +35,10 @@ class RunStore:
         self.parts = self.out / "parts"
         self.runs_path = self.out / "runs.parquet"
         self.hist = self.out / "runs"
+        self.warnings: list[str] = []
+        check_writable_dir(self.out, "--out")        # a file, a read-only folder: one line, before any run
         if self.meta_path.exists() and not restart:
-            old = json.loads(self.meta_path.read_text())
+            old = self._read_meta()
             if old.get("hash") != self.hash:
                 raise ParameterError(
                     f"{self.out}: holds campaign {old.get('name')!r} with hash {old.get('hash')}, and this "
@@ -53,6 +59,17 @@ class RunStore:
         self.pending: list[dict] = []
         self.last_flush = time.monotonic()
         self._seq = self._next_seq()
+
+    def _read_meta(self) -> dict:
+        try:
+            old = json.loads(self.meta_path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError) as e:
+            old = e
+        if not isinstance(old, dict):
+            why = f"{type(old).__name__}: {old}" if isinstance(old, Exception) else "not a JSON object"
+            raise ParameterError(f"{self.meta_path}: not a readable campaign record ({' '.join(why.split())[:200]}); "
+                                 f"--restart discards the folder's runs, or use another --out")
+        return old
 
     def _clear(self) -> None:
         import shutil
@@ -83,15 +100,37 @@ class RunStore:
              "metrics": {m.name: m.description or m.kind for m in self.camp.metrics}})})
 
     def _read_existing(self) -> list[dict]:
+        """The rows of an earlier session: ``runs.parquet`` then every part (the last row of a
+        run id winning); a corrupt ``runs.parquet`` is rebuilt from the parts (they hold
+        every row), or refused (ParameterError) if there are none; a corrupt part is skipped,
+        said in :attr:`warnings` (its runs, unless in ``runs.parquet``, run again)."""
         import pyarrow.parquet as pq
         rows: dict[int, dict] = {}
-        files = ([self.runs_path] if self.runs_path.exists() else []) + sorted(self.parts.glob("part-*.parquet"))
-        for f in files:
+        parts = sorted(self.parts.glob("part-*.parquet")) if self.parts.is_dir() else []
+        main_err = None
+        if self.runs_path.exists():
+            try:
+                for r in pq.read_table(self.runs_path).to_pylist():
+                    rows[int(r["run_id"])] = r
+            except Exception as e:
+                main_err, rows = " ".join(f"{type(e).__name__}: {e}".split())[:200], {}
+        bad = []
+        for f in parts:
             try:
                 for r in pq.read_table(f).to_pylist():
                     rows[int(r["run_id"])] = r
-            except Exception:   # a part cut off by a crash: its runs run again
-                continue
+            except Exception:
+                bad.append(f.name)
+        if main_err is not None:
+            if len(bad) == len(parts):
+                raise ParameterError(
+                    f"{self.runs_path}: cannot be read ({main_err}) and no part file holds its rows, so the "
+                    f"finished runs cannot be recovered; restore the file, or --restart to run every run again")
+            self.warnings.append(f"{self.runs_path.name} could not be read ({main_err}); rebuilt from "
+                                 f"{len(parts) - len(bad)} part file(s) in {self.parts.name}/: {len(rows)} runs")
+        if bad:
+            self.warnings.append(f"part file(s) {', '.join(bad)} could not be read; their runs not in "
+                                 f"{self.runs_path.name} run again")
         return list(rows.values())
 
     def _next_seq(self) -> int:
@@ -120,16 +159,22 @@ class RunStore:
         cols = {f.name: [_cell(r.get(f.name), f.type) for r in rows] for f in self.schema}
         return pa.table(cols, schema=self.schema)
 
+    def _write_part(self, rows: list[dict]) -> Path:
+        import pyarrow.parquet as pq
+        self.parts.mkdir(exist_ok=True)
+        p = self.parts / f"part-{self._seq:06d}.parquet"
+        self._seq += 1
+        pq.write_table(self._table(rows), p.with_suffix(".tmp"))
+        os.replace(p.with_suffix(".tmp"), p)
+        return p
+
     def flush(self, compact: bool = False) -> None:
         """Write the pending rows as a part file and rewrite ``runs.parquet``;
-        ``compact``: then remove the parts (``runs.parquet`` holds them all)."""
+        ``compact``: then merge the parts into one holding every row (the copy
+        ``runs.parquet`` is rebuilt from if it is ever corrupt)."""
         import pyarrow.parquet as pq
         if self.pending:
-            self.parts.mkdir(exist_ok=True)
-            p = self.parts / f"part-{self._seq:06d}.parquet"
-            self._seq += 1
-            pq.write_table(self._table(self.pending), p.with_suffix(".tmp"))
-            os.replace(p.with_suffix(".tmp"), p)
+            self._write_part(self.pending)
             self.pending = []
         rows = [self.rows[i] for i in sorted(self.rows)]
         tmp = self.runs_path.with_suffix(".tmp")
@@ -137,8 +182,12 @@ class RunStore:
         os.replace(tmp, self.runs_path)
         self.last_flush = time.monotonic()
         if compact and self.parts.is_dir():
-            for p in self.parts.glob("part-*.parquet"):
-                p.unlink()
+            old = sorted(self.parts.glob("part-*.parquet"))
+            if len(old) > 1 or (rows and not old):
+                keep = self._write_part(rows)
+                for p in old:
+                    if p != keep:
+                        p.unlink()
 
     def dataframe(self):
         import pyarrow.parquet as pq
