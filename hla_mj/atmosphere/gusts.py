@@ -278,6 +278,8 @@ def _groups(applies_to, path: str) -> frozenset | None:
         return None
     if isinstance(applies_to, str):
         applies_to = (applies_to,)
+    if not isinstance(applies_to, (list, tuple)) or not all(isinstance(g, str) for g in applies_to):
+        raise ParameterError(f"{path}: expected 'all' or a list of {list(GROUPS)}, got {applies_to!r}"[:300])
     out = frozenset(applies_to)
     bad = [g for g in out if g not in GROUPS]
     if bad or not out:

@@ -191,9 +191,13 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
     opt.density = 0.0      # MuJoCo's fluid model stays off: hla_mj owns aerodynamics
     opt.viscosity = 0.0
 
-    _set_hull(spec, vehicle, altitude_m)
-    _set_lpus(spec, vehicle)
-    _set_payload(spec, vehicle, altitude_m)
+    try:
+        _set_hull(spec, vehicle, altitude_m)
+        _set_lpus(spec, vehicle)
+        _set_payload(spec, vehicle, altitude_m)
+    except AttributeError as e:      # spec.body/site/geom(name) is None: a skeleton without it
+        raise ParameterError(f"vehicle.mjcf: {mjcf_path(vehicle)} is not an airship skeleton (an element the "
+                             f"model sets is missing: {e}); start from the built-in model's bqr.xml") from None
 
     if config in ("unloaded", "moored"):
         _delete_cables(spec)
