@@ -169,3 +169,14 @@ def test_linearize_warns_on_an_untrimmed_ship(vehicle):
             linearize(None, ship, states="flight")      # the trimmed state itself
     finally:
         ship.close()
+
+
+def test_batch_grid_size_is_bounded():
+    """A [batch] grid of three lists of 100 values (1e6 cases, each a deep copy of the
+    experiment table, expanded in memory before): refused before expanding, with the
+    figure."""
+    from hla_mj.experiments.batch import expand_batch
+    grid = {k: [float(i) for i in range(1, 101)] for k in ("trim.speed_ft_s", "experiment.duration_s",
+                                                           "record.rate_hz")}
+    with pytest.raises(ParameterError, match=r"the plan has 1,000,000 runs"):
+        expand_batch({"experiment": {"name": "b"}, "batch": {"grid": grid}})

@@ -20,6 +20,7 @@ from typing import Mapping, Sequence
 from hla_mj.core.outputs import atomic_write_text, check_writable_dir, safe_child
 from hla_mj.core.validation import ParameterError, check_structure
 from hla_mj.experiments.campaign import SIM_LOCK, as_finished, dask_session, set_dotted
+from hla_mj.experiments.campaign.spec import check_plan_size
 from hla_mj.experiments.experiment import _check_keys, experiment_from_dict
 from hla_mj.experiments.runner import run_experiment
 
@@ -80,6 +81,7 @@ def expand_batch(d: Mapping, name_default: str = "experiment") -> list[tuple[str
     for k in keys:
         if not isinstance(grid[k], list) or not grid[k]:
             raise ParameterError(f"batch.grid.{k}: expected a non-empty list of values")
+    check_plan_size([(f"batch.grid.{k}", len(grid[k])) for k in keys], 1, "batch.grid")   # before expanding it
     cases = []
     for combo in itertools.product(*(grid[k] for k in keys)):
         c = copy.deepcopy(d)

@@ -174,7 +174,7 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     t0 = time.perf_counter()
     _check_options(workers, max_runs, scheduler, connect_timeout)
     camp = load_campaign(campaign) if isinstance(campaign, (str, Path)) else campaign
-    check_plan_size([(p, len(v)) for p, v in camp.sweep], camp.samples, camp.name)
+    check_plan_size([(p, len(v)) for p, v in camp.sweep], camp.samples, "campaign")
     keep = camp.histories if histories is None else bool(histories)
     restore_term = sigterm_as_interrupt()
     try:

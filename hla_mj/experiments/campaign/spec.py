@@ -462,7 +462,7 @@ def campaign_from_dict(d: Mapping, base_dir: str | Path | None = None, name_defa
                 raise ParameterError(f"monte_carlo.draw.{p!r}: also swept in [sweep]; one or the other")
             draws.append((p, _distribution(t, p, f"monte_carlo.draw.{p!r}")))
 
-    check_plan_size([(p, len(v)) for p, v in sweep], samples, where=str(path or "campaign"))
+    check_plan_size([(p, len(v)) for p, v in sweep], samples, "campaign")
 
     ot = d.get("outputs", {})
     if not isinstance(ot, Mapping) or not ot:
@@ -513,7 +513,7 @@ def check_plan_size(sweep_sizes: list, samples: int, where: str = "campaign") ->
     if n > MAX_PLAN_RUNS or need > limit:
         grid = " x ".join(f"{n_} ({p})" for p, n_ in sweep_sizes) or "1"
         raise ParameterError(
-            f"campaign: the plan has {n:,} runs (sweep {grid} = {points:,} points, x {samples:,} Monte Carlo "
+            f"{where}: the plan has {n:,} runs (sweep {grid} = {points:,} points, x {samples:,} Monte Carlo "
             f"run(s) each), needing about {need / 2**30:,.1f} GiB to plan and track; the limit is "
             f"{MAX_PLAN_RUNS:,} runs and {limit / 2**30:.3g} GiB: split the campaign or shorten its lists")
     return n
