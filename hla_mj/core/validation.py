@@ -16,7 +16,7 @@ import tomllib
 
 __all__ = ["ParameterError", "ResourceError", "get_float", "get_vec", "get_int", "get_str",
            "get_bool", "get_table", "check_range", "check_keys", "did_you_mean", "read_toml",
-           "check_structure", "CheckedTable", "MAX_MAGNITUDE", "MAX_DEPTH", "MAX_STRING", "MAX_ITEMS",
+           "check_structure", "check_file_name", "CheckedTable", "MAX_MAGNITUDE", "MAX_DEPTH", "MAX_STRING", "MAX_ITEMS",
            "MAX_FILE_BYTES"]
 
 #: Bounds on what any input file (vehicle, controller, experiment, campaign) may hold,
@@ -90,6 +90,23 @@ def _short(value: Any, n: int = 60) -> str:
         return f"an integer of {len(str(abs(value)))} digits"
     r = repr(value)
     return r if len(r) <= n else f"{r[:n]}... ({len(r)} characters)"
+
+
+#: Bytes of one file or folder name (NAME_MAX of Linux and macOS).
+_NAME_MAX = 255
+
+
+def check_file_name(name: str, path: str) -> str:
+    """``name`` (a file path a file names) if the system can look it up: no part longer
+    than 255 bytes, at most :data:`MAX_STRING` characters, no NUL; else ParameterError
+    naming ``path`` (the OSError of a lookup before)."""
+    if not isinstance(name, str):
+        raise ParameterError(f"{path}: expected a file name, got {_short(name)}")
+    long = [q for q in Path(name).parts if len(q.encode("utf-8", "surrogatepass")) > _NAME_MAX]
+    if "\0" in name or len(name) > MAX_STRING or long:
+        raise ParameterError(f"{path}: {_short(name)} is not a usable file name"
+                             + (f" (a part of {len(long[0])} characters; at most {_NAME_MAX})" if long else ""))
+    return name
 
 
 def check_structure(data: Any, where: str = "file") -> None:

@@ -9,7 +9,7 @@ from typing import Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from hla_mj.core.validation import ParameterError, did_you_mean, get_bool, get_str
+from hla_mj.core.validation import ParameterError, check_file_name, did_you_mean, get_bool, get_str
 from hla_mj.forces.mixer import COMMANDS
 
 __all__ = ["Controller", "controller_from_table"]
@@ -71,7 +71,7 @@ def _controller_from_table(table: Mapping, provided=None, path: str = "controlle
     from hla_mj.control.fcs import FlightControlSystem
     hold = get_bool(table, "position_hold", path, default=None) if "position_hold" in table else None
     ff = get_bool(table, "load_feedforward", path, default=False)
-    f = get_str(table, "file", path, default="")
+    f = check_file_name(get_str(table, "file", path, default=""), f"{path}.file")
     p = None
     if f:
         p = Path(base_dir or ".") / f

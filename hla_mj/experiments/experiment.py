@@ -128,6 +128,7 @@ from hla_mj.core import units
 from hla_mj.core.outputs import safe_child
 from hla_mj.core.validation import (
     ParameterError,
+    check_file_name,
     check_keys,
     check_range,
     check_structure,
@@ -369,7 +370,7 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     vt = _table(d, "vehicle")
     _check_keys(vt, {"file", "config", "overrides", "ground_contact", "mooring"}, "vehicle")
     ground_contact = get_bool(vt, "ground_contact", "vehicle", default=False)
-    vfile = get_str(vt, "file", "vehicle", default="builtin")
+    vfile = check_file_name(get_str(vt, "file", "vehicle", default="builtin"), "vehicle.file")
     vehicle = None if vfile == "builtin" else (base_dir / vfile).resolve()
     config = get_str(vt, "config", "vehicle", CONFIGURATIONS, default="unloaded")
     overrides = vt.get("overrides", {})

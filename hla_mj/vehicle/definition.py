@@ -25,6 +25,7 @@ from hla_mj.core.geometry import hull_volume
 from hla_mj.core.validation import (
     CheckedTable,
     ParameterError,
+    check_file_name,
     check_structure,
     get_float,
     get_int,
@@ -405,7 +406,7 @@ def _vehicle_table(raw: Mapping[str, Any], path: Path) -> None:
     if not isinstance(confs, list) or not confs or any(c not in CONFIGURATIONS for c in confs):
         raise ParameterError(f"vehicle.configurations: expected a list of {list(CONFIGURATIONS)}, got {confs!r}")
     for key, dflt in (("mjcf", "bqr.xml"), ("scene", "scene.xml")):
-        f = get_str(vt, key, "vehicle", default=dflt)
+        f = check_file_name(get_str(vt, key, "vehicle", default=dflt), f"vehicle.{key}")
         fp = Path(path).parent / f
         if not fp.is_file() and not (default_vehicle_path().parent / f).is_file():   # beside it, or the package's
             raise ParameterError(f"vehicle.{key}: {fp} " + ("is a folder" if fp.is_dir() else "not found")

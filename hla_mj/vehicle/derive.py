@@ -70,7 +70,7 @@ from hla_mj.core.geometry import (
     profile_exponent_for_volume,
     thin_shell_radii_of_gyration,
 )
-from hla_mj.core.validation import ParameterError, read_toml
+from hla_mj.core.validation import ParameterError, check_file_name, read_toml
 
 #: Longest chain of vehicle files extending each other (the built-in ones chain 1 or 2).
 MAX_EXTENDS = 16
@@ -111,6 +111,7 @@ def _read(p: Path) -> dict:
 def _parent_path(ref: Any, child: Path, models: Path) -> Path:
     if not isinstance(ref, str) or not ref:
         raise ParameterError(f"{child}: extends: expected a built-in vehicle name or a file path, got {ref!r}")
+    check_file_name(ref, f"{child}: extends")
     cand = Path(ref).expanduser()
     cand = cand if cand.is_absolute() else child.parent / cand
     if cand.is_file():

@@ -16,6 +16,7 @@ import numpy as np
 
 from hla_mj.core.validation import (
     ParameterError,
+    check_file_name,
     check_keys,
     check_range,
     check_structure,
@@ -419,7 +420,7 @@ def campaign_from_dict(d: Mapping, base_dir: str | Path | None = None, name_defa
     name = get_str(ct, "name", "campaign", default=name_default)
     if not re.match(r"^[A-Za-z0-9_.+-]+$", name):
         raise ParameterError(f"campaign.name: letters, digits and _ . + - only, got {name!r}")
-    exp_file = get_str(ct, "experiment", "campaign")
+    exp_file = check_file_name(get_str(ct, "experiment", "campaign"), "campaign.experiment")
     exp_path = (base_dir / exp_file).resolve()
     if not exp_path.is_file():
         raise ParameterError(f"campaign.experiment: experiment file {exp_path} not found")
