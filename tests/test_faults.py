@@ -32,9 +32,11 @@ def test_input_schedule_blocks_equal_the_whole_run():
 
 def test_long_run_memory_independent_of_duration(tmp_path):
     """A run of 1e5 s recording at 0.1 Hz (ten million steps) stopped by a stop condition
-    at its first sample, in a child process: its peak resident memory stays below 800 MiB (364 MiB measured)
-    (the whole-run input schedule it built before was 2.2 GB, allocated before the first
-    step, outside the memory estimate: 1431 MiB measured)."""
+    at its first sample, in a child process after a 1-s run of the same experiment (the
+    kernel's load or compile, whose own peak is not the run's): the long run raises the
+    peak resident memory by less than 300 MiB (the whole-run input schedule it built
+    before was 2.2 GB, allocated before the first step, outside the memory estimate:
+    1431 MiB peak measured; 364 MiB after, 0 above the warm-up)."""
     import json
     import subprocess
     import sys
@@ -44,14 +46,17 @@ def test_long_run_memory_independent_of_duration(tmp_path):
            "record": {"rate_hz": 0.1, "channels": ["basic"]},
            "stop": {"max_abs": {"t_s": 5.0}}}
     code = ("import json, resource, sys; from hla_mj.experiments.runner import run_experiment; "
-            "r = run_experiment(json.loads(sys.argv[1]), sys.argv[2]); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, r.stop_reason)")
+            "e = json.loads(sys.argv[1]); w = json.loads(json.dumps(e)); "
+            "w['experiment']['duration_s'] = 1.0; w['record']['rate_hz'] = 1.0; run_experiment(w); "
+            "p0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; "
+            "r = run_experiment(e, sys.argv[2]); "
+            "print(p0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, r.stop_reason)")
     p = subprocess.run([sys.executable, "-c", code, json.dumps(exp), str(tmp_path / "run")],
-                       capture_output=True, text=True, timeout=600)
+                       capture_output=True, text=True, timeout=1800)
     assert p.returncode == 0, p.stderr[-2000:]
-    peak_kib, reason = p.stdout.split(" ", 1)
+    p0, p1, reason = p.stdout.strip().splitlines()[-1].split(" ", 2)
     assert reason.startswith("stop condition"), p.stdout
-    assert int(peak_kib) < 800 * 1024, f"{int(peak_kib) / 1024:.0f} MiB"
+    assert int(p1) - int(p0) < 300 * 1024, f"{int(p0) / 1024:.0f} -> {int(p1) / 1024:.0f} MiB"
 
 
 # ------------------------------------------------------------------ files a vehicle file names

@@ -36,6 +36,7 @@ class RunStore:
         self.runs_path = self.out / "runs.parquet"
         self.hist = self.out / "runs"
         self.warnings: list[str] = []
+        self._rebuilt = False
         check_writable_dir(self.out, "--out")        # a file, a read-only folder: one line, before any run
         if self.meta_path.exists() and not restart:
             old = self._read_meta()
@@ -59,6 +60,8 @@ class RunStore:
         self.pending: list[dict] = []
         self.last_flush = time.monotonic()
         self._seq = self._next_seq()
+        if self._rebuilt:               # write the rebuilt runs.parquet now (nothing may be left to run)
+            self.flush()
 
     def _read_meta(self) -> dict:
         try:
@@ -126,6 +129,7 @@ class RunStore:
                 raise ParameterError(
                     f"{self.runs_path}: cannot be read ({main_err}) and no part file holds its rows, so the "
                     f"finished runs cannot be recovered; restore the file, or --restart to run every run again")
+            self._rebuilt = True
             self.warnings.append(f"{self.runs_path.name} could not be read ({main_err}); rebuilt from "
                                  f"{len(parts) - len(bad)} part file(s) in {self.parts.name}/: {len(rows)} runs")
         if bad:
