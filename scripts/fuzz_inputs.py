@@ -5,7 +5,7 @@ Each case takes a built-in file (the vehicle, its controller, an example experim
 campaign) and applies 1 to 4 mutations at random key paths: a value of another type, NaN or
 an infinity, a scaled number, a deleted or extra key, a misspelt key, and the hostile values
 of issue 30 (integers to 10^420, floats beyond 1e12, nesting to 5,000 deep, strings to
-20,000 characters). The loader (and, for a vehicle, the MuJoCo model build) must give a
+20,000 characters, file names over 255). The loader (and, for a vehicle, the MuJoCo model build) must give a
 ParameterError or accept it; anything else is a traceback, printed with its case.
 
     python scripts/fuzz_inputs.py [--cases 1040] [--seed 30]
@@ -52,7 +52,7 @@ def _value(rng: random.Random):
         lambda: float("nan"), lambda: float("inf"), lambda: -float("inf"), lambda: 0.0, lambda: -1.0,
         lambda: 1e300, lambda: -1e300, lambda: 1e13, lambda: rng.uniform(-1e6, 1e6), lambda: rng.randint(-10**9, 10**9),
         lambda: 10 ** rng.randint(19, 420), lambda: -(10 ** rng.randint(19, 420)), lambda: True, lambda: "abc",
-        lambda: "x" * rng.randint(5000, 20000), lambda: [], lambda: {}, lambda: {"x": 1.0}, lambda: [1.0, "a"],
+        lambda: "x" * rng.randint(5000, 20000), lambda: "n" * rng.randint(256, 4000), lambda: [], lambda: {}, lambda: {"x": 1.0}, lambda: [1.0, "a"],
         lambda: _nest(rng.choice(["array", "table"]), rng.randint(33, 5000)),
     ])()
 

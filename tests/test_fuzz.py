@@ -306,10 +306,15 @@ HOSTILE = st.one_of(
         lambda t: _nest(t[0], t[1], 1.0)),
     st.integers(min_value=1, max_value=20000).map(lambda n: "x" * n),
 )
+#: Where a file name goes (a name over 255 bytes was an OSError traceback).
+NAME_PATHS = {"experiment": [("vehicle", "file"), ("controller", "file")], "campaign": [("campaign", "experiment")],
+              "vehicle": [("vehicle", "mjcf"), ("vehicle", "scene")], "controller": []}
 
 
-def _hostile_case(base: dict):
-    return st.lists(st.tuples(st.sampled_from(_paths(base)), HOSTILE), min_size=1, max_size=3)
+def _hostile_case(base: dict, kind: str = ""):
+    at = st.sampled_from(_paths(base) + NAME_PATHS.get(kind, []))
+    return st.lists(st.tuples(at, st.one_of(HOSTILE, st.integers(min_value=256, max_value=3000).map(
+        lambda n: "n" * n))), min_size=1, max_size=3)
 
 
 def _inject(base: dict, muts) -> dict:
@@ -330,7 +335,7 @@ def _inject(base: dict, muts) -> dict:
     lambda kind: st.tuples(st.just(kind), _hostile_case({"vehicle": VEHICLE, "controller": CONTROLLER,
                                                          "experiment": EXPERIMENTS["fig8_open_loop.toml"],
                                                          "campaign": _load(ROOT / "examples" / "campaigns" /
-                                                                           "tail_trade.toml")}[kind]))))
+                                                                           "tail_trade.toml")}[kind], kind))))
 def test_fuzz_numbers_and_structures_bounded(case):
     """Huge integers (to 10^420), floats beyond 1e12, nesting to 4,000 deep and strings to
     20,000 characters, anywhere in a vehicle, controller, experiment or campaign file:
