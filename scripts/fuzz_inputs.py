@@ -70,6 +70,8 @@ def mutate(base: dict, rng: random.Random) -> dict:
             cur = parent[key]
         except (KeyError, IndexError, TypeError):
             continue
+        if not isinstance(parent, (dict, list)):      # an earlier mutation put a string there
+            continue
         kind = rng.choice(["set", "set", "scale", "scale", "delete", "extra", "typo"])
         if kind == "set":
             parent[key] = _value(rng)
