@@ -9,7 +9,8 @@ file), to bring the model's results to the paper's, by bounded least
 squares on residuals scaled by each target's tolerance:
 
 * Table 2 line a (unloaded, 44 ft/s, controls fixed): 1/T within 20 %,
-  omega within 20 %, zeta within 0.05 or 25 %;
+  omega within 20 %, zeta within 0.05 or 25 % (``--goal 0.1``: omega and 1/T
+  scored within 10 %, issue 26's goal);
 * Table 2 line b (loaded, rigid payload), same rule;
 * Fig. 4: maximum speed at 6100 hp (within 10 ft/s), maximum-range and
   maximum-endurance speeds (within 15 ft/s), unloaded and loaded;
@@ -134,8 +135,14 @@ def _targets():
     return t2, pv["performance"]
 
 
+#: The band the omega and 1/T residuals are scaled by: Table 2's tolerance, 20 %, or
+#: issue 26's goal, 10 % (``--goal 0.1``); a damping ratio keeps its 0.05 or 25 %.
+FREQ_BAND = [0.20]
+
+
 def evaluate(v, performance: bool = True, crosswind: bool = True) -> tuple[np.ndarray, list]:
     """Residuals (scaled so that 1 = at the tolerance) and a printable table."""
+    band = FREQ_BAND[0]
     t2, perf = _targets()
     res, rows = [], []
     for cfg, tgt in t2.items():
@@ -153,12 +160,12 @@ def evaluate(v, performance: bool = True, crosswind: bool = True) -> tuple[np.nd
             if isinstance(p, tuple):
                 z, w = m[k]
                 rz = (z - p[0]) / max(0.05, 0.25 * abs(p[0]))
-                rw = math.log(w / p[1]) / math.log(1.2)
+                rw = math.log(w / p[1]) / math.log(1.0 + band)
                 res += [rz, rw]
                 rows.append((f"Table 2 {cfg} {k} [zeta, omega]", list(p), [round(z, 3), round(w, 3)],
                              abs(rz) <= 1 and abs(rw) <= 1))
             else:
-                r = (m[k] - p) / (0.2 * abs(p))
+                r = (m[k] - p) / (band * abs(p))
                 res.append(r)
                 rows.append((f"Table 2 {cfg} {k} 1/T", p, round(m[k], 4), abs(r) <= 1 and m[k] * p > 0))
     # Fig. 6: the roll damping ratio "reaching 0.53 at 140 ft/s" (unloaded, alpha = 0),
@@ -213,7 +220,11 @@ def main() -> None:
                     help="least-squares iterations (each costs one evaluation per parameter)")
     ap.add_argument("--only", default=None,
                     help="comma-separated parameter names to fit (default: all)")
+    ap.add_argument("--goal", type=float, default=0.20,
+                    help="the band omega and 1/T are scored in: 0.20 = Table 2's tolerance, 0.10 = "
+                         "issue 26's goal")
     args = ap.parse_args()
+    FREQ_BAND[0] = args.goal
     base = load_vehicle()
     x0 = np.array([_get(base, t, k) for t, k, *_ in PARAMETERS])
     print("parameters (vehicle file):")

@@ -77,14 +77,20 @@ def overrides(x) -> dict:
             "payload": {"cg_z_ft": KEEL_Z_FT + drop}}
 
 
+#: The band an omega residual is scaled by: Table 2's tolerance, 20 %, or issue 26's
+#: goal, 10 % (``--goal 0.1``); "within" stays Table 2's 20 %.
+FREQ_BAND = [0.20]
+
+
 def _cell(q: str, paper: float, model: float | None) -> tuple[float, bool]:
     if model is None or not math.isfinite(model):
         return 4.0, False
     if q == "zeta":
         r = (model - paper) / max(0.05, 0.25 * abs(paper))
         return r, abs(r) <= 1.0 and np.sign(model) == np.sign(paper)
-    r = math.log(model / paper) / math.log(1.2)
-    return r, abs(r) <= 1.0
+    band = 0.20 if q == "ratio" else FREQ_BAND[0]
+    r = math.log(model / paper) / math.log(1.0 + band)
+    return r, abs(math.log(model / paper)) <= math.log(1.2)
 
 
 def sling_residuals(vehicle, lines: str = "de", analyses: dict | None = None) -> tuple[np.ndarray, list]:
@@ -144,7 +150,7 @@ def sling_residuals(vehicle, lines: str = "de", analyses: dict | None = None) ->
             ratio = None if pm is None else pm.modal_ratios.get("alpha_h_theta_h_theta_p")
             tp = None if ratio is None or ratio[2] is None else float(ratio[2])
             pp = float(pub["modal_ratios"]["coupled_pitch_alpha_h_theta_h_theta_p"][2])
-            rr, okr = _cell("omega", pp, tp)
+            rr, okr = _cell("ratio", pp, tp)
             res.append(rr)
             rows.append(("coupled pitch |theta_p : theta_h| (within 20 %)", pp,
                          None if tp is None else round(tp, 4), okr))
@@ -203,7 +209,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fit", action="store_true", help="run the bounded least-squares fit")
     ap.add_argument("--max-evals", type=int, default=60)
+    ap.add_argument("--goal", type=float, default=0.20,
+                    help="the band omega is scored in: 0.20 = Table 2's tolerance, 0.10 = issue 26's goal")
     args = ap.parse_args()
+    FREQ_BAND[0] = args.goal
     base = load_vehicle()
     x0 = current_parameters(base)
     print("parameters (vehicle file):")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hla_mj.forces.added_mass import kirchhoff_velocity_terms, lamb_coefficients, spheroid_added_mass
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms
 from hla_mj.forces.hull import HullAeroParams, hull_forces, potential_weight
 from hla_mj.core.units import DEG, FT, FT_LBF, LBF, SLUG_FT3
 from hla_mj.core.validation import ParameterError
@@ -33,10 +33,12 @@ def rho(raw):
 
 @pytest.fixture(scope="module")
 def diag(raw, hp, rho):
+    """The hull's apparent mass by the file's [added_mass] method (issue 26: its own shape)."""
+    from hla_mj.vehicle.apparent_mass import hull_apparent_mass
     am = raw["added_mass"]
-    return spheroid_added_mass(hp.length, hp.diameter, hp.volume, rho,
-                               (am["axial_factor"], am["transverse_factor"],
-                                am["rotational_factor"]))["diag"]
+    return hull_apparent_mass(am["method"], hp.length, hp.diameter, raw["hull"]["profile_exponent"],
+                              hp.volume, rho, (am["axial_factor"], am["transverse_factor"],
+                                               am["rotational_factor"]), am.get("panel_count", 240))["diag"]
 
 
 def vel(alpha_deg, beta_deg=0.0, V=V50):
@@ -187,7 +189,7 @@ def test_jones_delaurier_static_moment_closed_form(raw, rho, diag):
     assert dz == pytest.approx(-k * rho * V50 ** 2 * hp.area_sep, rel=1e-5)
     munk = (diag[2] - diag[0]) * V50 ** 2
     assert 0.4 < dm / munk < 0.7
-    assert k == pytest.approx(np.subtract(*lamb_coefficients(hp.length / hp.diameter)[1::-1]))
+    assert k == pytest.approx((diag[2] - diag[0]) / (rho * hp.volume), rel=1e-12)
 
 
 def test_munk_kept_fraction_in_crossflow_regime(hp, rho, diag):
@@ -292,8 +294,10 @@ def test_regression_snapshot_50ft_s(raw, rho, diag):
     v = pitch_vel(10.0)
     f, m = hull_forces(hp, v, np.zeros(3), rho)
     _, mk = kirchhoff_velocity_terms(diag, v, np.zeros(3))
-    assert f[2] / LBF == pytest.approx(-5081.5, rel=1e-3)
-    assert (m[1] + mk[1]) / FT_LBF == pytest.approx(4.942e5, rel=1e-3)
+    # issue 26: -5081.5 lb and 4.942e5 ft lb with Lamb's k2 - k1 (0.5727), -5090.3 and 4.953e5
+    # with the hull's own (0.5740)
+    assert f[2] / LBF == pytest.approx(-5090.3, rel=1e-3)
+    assert (m[1] + mk[1]) / FT_LBF == pytest.approx(4.953e5, rel=1e-3)    # 4.942e5 with Lamb's
 
 
 def _bad(raw, key, value, section="hull_aero"):

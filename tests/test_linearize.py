@@ -63,11 +63,13 @@ def test_kinematic_rows(unloaded44):
 def test_roll_closed_form_buoyant_hull(vehicle):
     """Closed form: the neutrally buoyant hull (gravity scaled so weight = buoyancy),
     aerodynamics and rotors off, at rest. Buoyancy B acts at the c.v., the c.g. is h
-    below it, the transverse added mass m22 acts at the c.v. (the spheroid's added roll
-    inertia i44 is zero). Sway and roll couple through the mass matrix
-    [[m + m22, -m h], [-m h, I_x + i44 + m h^2]] (c.v. sway, roll), the stiffness is
-    B h on roll only, so exactly omega^2 = B h / (I_x + i44 + h^2 m m22 / (m + m22))
-    and the roll centre is m h / (m + m22) below the c.v. (between c.v. and c.g.)."""
+    below it. Sway, roll and yaw couple through the mass matrix about the c.v., the rigid
+    body's (m, its c.g. offset r, its inertia) plus the apparent mass M_A (the hull's m22 at
+    the c.v., the tail panels' and rotor discs' off it: their roll inertia and sway-roll,
+    roll-yaw coupling); the stiffness is B h on roll only, so exactly
+    omega^2 = B h (M^-1)_pp, and the mode shape is M^-1 e_p: the roll centre lies
+    (M^-1)_vp / (M^-1)_pp below the c.v. (with M_A = diag: m h / (m + m22), between c.v.
+    and c.g.)."""
     ship = Airship(vehicle, "unloaded", aero=False, rotors=False)
     try:
         mp = ship.mass_properties()
@@ -78,12 +80,21 @@ def test_roll_closed_form_buoyant_hull(vehicle):
         assert np.max(np.abs(ship.data.qacc)) < 1e-9          # an equilibrium
         lin = linearize(None, ship, states="flight")
         roll = modes(lin)["roll"]
-        m22, i44 = vehicle.added_mass["diag"][1], vehicle.added_mass["diag"][3]
+        r = np.asarray(mp["cg_b"], float)
+        rx = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        M = np.zeros((6, 6))
+        M[:3, :3] = m * np.eye(3)
+        M[:3, 3:] = -m * rx
+        M[3:, :3] = m * rx
+        M[3:, 3:] = mp["inertia_b"] - m * rx @ rx
+        M += ship.apparent_mass_matrix()
+        lat = [1, 3, 5]                                  # v, p, r
+        Mi = np.linalg.inv(M[np.ix_(lat, lat)])
         Ix = mp["inertia_b"][0, 0]
-        omega = np.sqrt(B * h / (Ix + i44 + h * h * m * m22 / (m + m22)))
+        omega = np.sqrt(B * h * Mi[1, 1])
         assert roll.omega == pytest.approx(omega, rel=1e-5)
         assert abs(roll.zeta) < 1e-6
-        centre_ft = m * h / (m + m22) / units.FT
+        centre_ft = Mi[0, 1] / Mi[1, 1] / units.FT
         assert roll.modal_ratios["roll_center_below_cv_ft"] == pytest.approx(centre_ft, rel=1e-4)
         # without added mass the hull rolls about its c.g.
         ship.enable["added_mass"] = False

@@ -127,6 +127,27 @@ def test_phases_wrapped(analyses):
     assert n >= 3
 
 
+def test_heave_vibration_modal_ratio_follows_the_mass_ratio_rule(analyses):
+    """Consistency with the paper's rule (Sec. III, Table 2 line e): in the coupled heave
+    vibration the hull's heave over the payload's, |w_h : w_p|, is the payload mass over
+    the vehicle's effective z-mass (its mass and the z apparent mass its free joint
+    carries: hull, tail panels) within 5 %, as the paper's own pair is (0.179 against
+    0.175, 2 %); and the ratio is within 10 % of the paper's 0.179."""
+    from hla_mj import Airship
+    from hla_mj.vehicle.definition import load_vehicle
+    v = load_vehicle()
+    ratio = analyses["slung"].modes["heave vibration"].modal_ratios["w_h_to_w_p"]
+    ship = Airship(v, "slung")
+    try:
+        m_vehicle = ship.mass_properties()["mass"]
+        m33 = ship.apparent_mass_matrix()[2, 2]
+    finally:
+        ship.close()
+    rule = v.payload.mass / (m_vehicle + m33)
+    assert ratio == pytest.approx(rule, rel=0.05)
+    assert ratio == pytest.approx(0.179, rel=0.10)
+
+
 def test_table2_rule_and_rows(analyses):
     """The issue's rule as coded (closed form): omega and 1/T within 20 %, zeta within
     0.05 or 25 %, same stability sign; and the comparison rows for lines a, d, e cover

@@ -39,8 +39,8 @@ def _pendulum_omegas(ship, added_mass=True):
     """Closed form: small oscillations about the masthead of a rigid body under its
     weight W at the c.g. and its static lift B at the c.v. (forces fixed in the world).
     Inertia about the masthead P (paper body axes): I_cg + m (|r_g|^2 1 - r_g r_g^T)
-    plus the apparent mass, whose translational part acts at the c.v. (parallel
-    axis: [r_c]x^T M11 [r_c]x) and rotational part diag(M_A,rot). Stiffness (the
+    plus the apparent mass's 6 x 6 about the c.v. moved to P (its rotational block there:
+    M22 + [r_c]x^T M11 [r_c]x + the coupling terms). Stiffness (the
     second variation of -F.(R r) for each force F at r): (F.r) 1 - (F r^T + r F^T)/2.
     Returns the non-zero natural frequencies of I^-1 K, rad/s (yaw is neutral)."""
     v = ship.vehicle
@@ -49,9 +49,10 @@ def _pendulum_omegas(ship, added_mass=True):
     r_g, r_c = mp["cg_b"] - P, -P
     I = mp["inertia_b"] + mp["mass"] * (r_g @ r_g * np.eye(3) - np.outer(r_g, r_g))
     if added_mass:
-        am = np.asarray(v.added_mass["diag"])
-        X = np.array([[0, -r_c[2], r_c[1]], [r_c[2], 0, -r_c[0]], [-r_c[1], r_c[0], 0]])
-        I = I + np.diag(am[3:]) + X.T @ np.diag(am[:3]) @ X
+        # the apparent mass about the c.v. (every body's, 6 x 6), moved to the masthead:
+        # for a rotation about P its rotational block there
+        from hla_mj.forces.apparent_mass_shape import transfer
+        I = I + transfer(ship.apparent_mass_matrix(), r_c)[3:, 3:]
     W = mp["mass"] * v.g
     B = ship.static_lift
     K = np.zeros((3, 3))
@@ -137,14 +138,14 @@ def test_pendulum_about_masthead_with_apparent_mass(coarse, axis, channel, which
     """Closed form (within 2 %): in still air (aero on, LPUs off, no heaviness) the small
     pitch (35 s) and roll (12 s) oscillations about the masthead have the frequencies of
     the rigid pendulum whose inertia about the masthead includes the apparent mass
-    (parallel axis for the apparent mass too); without it they would be 24 % (pitch)
-    and 3 % (roll) faster. Roll is coupled to the neutral yaw through the product of
+    (parallel axis for the apparent mass too); without it they would be about 20 % (pitch)
+    and 2.4 % (roll) faster. Roll is coupled to the neutral yaw through the product of
     inertia about the masthead; the closed form has it."""
     ship = Airship(coarse, "moored")
     w_pitch, w_roll = _pendulum_omegas(ship)
     expected = (w_pitch, w_roll)[which]
     w_bare = _pendulum_omegas(ship, added_mass=False)[which]
-    assert abs(w_bare / expected - 1.0) > 0.025
+    assert abs(w_bare / expected - 1.0) > 0.02
     _on_mast(ship, **{axis: 1.0 * units.DEG})
     period = 2 * np.pi / expected
     w = _measured_omega(ship, channel, 1.2 * period)
@@ -228,14 +229,15 @@ def test_bad_mooring_input(vehicle):
 
 
 def test_grounded_equilibrium_flagged_not_ridden(vehicle):
-    """A 2000-lb-heavy ship in 30 ft/s: the tail-to-wind statics pitch it 23 deg nose up,
-    the envelope below the ground: that equilibrium is flagged grounded (computed with
-    the ground's contacts off, its mast load the free-hanging one, under 1e4 lb), no
-    error is raised since the ship rides at a stable one clear of the ground (40 ft)."""
+    """A 2000-lb-heavy ship in 30 ft/s: the tail-to-wind statics pitch it 38 deg nose up
+    (23 deg before issue 26's apparent mass and recalibration), the envelope below the
+    ground: that equilibrium is flagged grounded (computed with the ground's contacts off,
+    its mast load the free-hanging one, under 1.5e4 lb), no error is raised since the ship
+    rides at a stable one clear of the ground (40 ft)."""
     from hla_mj.analysis.mooring import moored_trim
     tr = moored_trim(30.0, 0.0, vehicle=vehicle, heaviness_lb=2000.0, modes=True)
     tail = [e for e in tr.equilibria if abs(abs(np.degrees(e.beta)) - 180.0) < 1.0]
-    assert tail and tail[0].grounded and tail[0].mast_load_lb()["total"] < 1e4
+    assert tail and tail[0].grounded and tail[0].mast_load_lb()["total"] < 1.5e4
     assert tr.riding is not None and not tr.riding.grounded and tr.riding.clearance > 30.0 * units.FT
     assert tr.ship.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT == 0
 

@@ -74,9 +74,10 @@ def test_release_zeroes_every_tension_and_the_container_falls():
 
 def test_release_initial_hull_acceleration_closed_form():
     """Closed form: the instant the sling lets go, the hull's vertical acceleration is the
-    released hook load over the vehicle's mass plus its vertical apparent mass,
-    a = F / (m + m_z), within 0.5 % (the hull hovers level, so the pitching moment of the
-    unequal fore and aft legs does not couple into the vertical)."""
+    released hook load over the vehicle's mass plus its vertical apparent mass (every
+    body's the hull carries), a = F / (m + m_z), within 0.5 % (the hull hovers level, so
+    the pitching moment of the unequal fore and aft legs does not couple into the
+    vertical but through the tail's heave-pitch apparent mass, 2e-4 of it)."""
     from hla_mj import Airship
     from hla_mj.analysis.trim import trim
     ship = Airship(config="slung")
@@ -86,7 +87,7 @@ def test_release_initial_hull_acceleration_closed_form():
     ship.release_sling()
     a1 = ship.data.qacc[ship.hull_dof + 2]
     m = ship.mass_properties()["mass"]
-    m_z = float(ship.vehicle.added_mass["diag"][2])
+    m_z = float(ship.apparent_mass_matrix()[2, 2])     # hull, tail panels, rotor discs
     assert F > 0.9 * ship.vehicle.payload.mass * ship.vehicle.g
     assert a1 - a0 == pytest.approx(F / (m + m_z), rel=5e-3)
 

@@ -89,10 +89,14 @@ def test_hover_figure_of_merit_and_power_budget(rp):
     assert 0.0 < th[0] < th[1] < rp.collective_max
 
 
-def test_hover_regression_snapshot(rp):
+def test_hover_regression_snapshot():
     """Regression snapshot of the hover trim (collective deg, power hp, FM) at 6,500 and
-    16,500 lb a rotor with the vehicle file's parameters (values of this model version,
-    after the calibration of tip speed 551 ft/s, solidity 0.0738, cd0 0.011)."""
+    16,500 lb a rotor with the vehicle file's parameters but the snapshot's own calibrated
+    ones (tip speed 551 ft/s, solidity 0.0738, cd0 0.011: the values of this model version
+    before issue 26's recalibration, so that the snapshot checks the rotor model, not the
+    calibration)."""
+    rp = RotorParams.from_toml({**RAW["rotor"], "tip_speed_ft_s": 551.0, "solidity": 0.0738,
+                                "profile_drag_coefficient": 0.011})
     th, P, fm = hover_power(rp, np.array([6500.0, 16500.0]) * units.LBF, RHO)
     assert th / units.DEG == pytest.approx([7.0156, 13.9877], abs=2e-3)
     assert P / units.HP == pytest.approx([486.99, 1419.49], rel=1e-4)

@@ -9,13 +9,19 @@ from hla_mj.vehicle.mjcf import build_model
 CONFIGS = ("unloaded", "loaded", "slung", "payload-only")
 
 
+#: The hull's own apparent mass only (the tail panels', container's and rotor discs' off):
+#: diagonal at the c.v., the closed forms below are the hull's.
+HULL_ONLY = {"added_mass": {"tail": False, "payload": False, "rotor_disc_factor": 0.0}}
+
+
 @pytest.fixture(scope="module")
 def centred(vehicle):
     """The vehicle with its c.g. moved onto the c.v. (hull c.g. and LPUs on the axis, the
     LPUs moved out so their discs clear the hull's equator), so that a force at the c.v.
-    produces no moment about the c.g."""
+    produces no moment about the c.g.; the hull's apparent mass only (HULL_ONLY)."""
     return vehicle.with_overrides({"hull": {"cg_below_cv_ft": 0.0},
-                                   "lpu": {"z_ft": [0.0] * 4, "y_ft": [85.0, -85.0, -85.0, 85.0]}})
+                                   "lpu": {"z_ft": [0.0] * 4, "y_ft": [85.0, -85.0, -85.0, 85.0]},
+                                   **HULL_ONLY})
 
 
 @pytest.mark.parametrize("config", CONFIGS)
@@ -146,7 +152,8 @@ def test_gravity_does_not_act_on_added_mass(vehicle):
     """Closed form: level and at rest with rotors and aerodynamics off, the hull's vertical
     acceleration is (B - W) / (m + m33), B the gross lift and W the structural weight, m
     the inertial mass with the gas inside the envelope: the added mass resists the
-    acceleration but weighs nothing."""
+    acceleration but weighs nothing (the hull's own apparent mass, at the c.v.)."""
+    vehicle = vehicle.with_overrides(HULL_ONLY)
     ship = Airship(vehicle, "unloaded", aero=False, rotors=False)
     try:
         ship.forward()

@@ -159,8 +159,8 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
     cables are internal forces, so over 3 s of cables stretching and going slack (RK4):
     (1) added mass off: total linear and angular momentum of all bodies are constant to
     round-off; (2) added mass on: the linear impulse of hull, LPUs and payload plus the
-    hull's fluid impulse R M_11 R^T v_cv (potential flow; v_cv the c.v. velocity, world
-    axes) is constant to 1e-8 relative (exact but for RK4's truncation error of this
+    fluid impulse R (M_11 v + M_12 omega) of every body the hull carries (potential flow,
+    the 6 x 6 about the c.v.; v the c.v. velocity, body axes) is constant to 1e-8 relative (exact but for RK4's truncation error of this
     state-dependent invariant, since the hull turns slightly)."""
     for added in (False, True):
         ship = Airship(vehicle, "slung", aero=False, rotors=False, buoyancy=False, added_mass=added)
@@ -176,14 +176,15 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
             d.qvel[b:b + 3] += [0.1, -0.1, -1.0]          # away from the hull (MuJoCo z up)
             d.qvel[b + 3:b + 6] += [0.02, -0.01, 0.02]
             mujoco.mj_forward(m, d)
-            am = np.asarray(vehicle.added_mass["diag"])[:3]
+            flip = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])   # paper axes -> MuJoCo's
+            Mmj = ship.apparent_mass_matrix() * np.outer(flip, flip)   # what the hull carries
 
             def momentum():
                 mujoco.mj_subtreeVel(m, d)
                 p = m.body_subtreemass[0] * d.subtree_linvel[0].copy()
                 if added:
                     R = d.xmat[ship.hull_id].reshape(3, 3)
-                    p += (R * am) @ R.T @ d.qvel[a:a + 3]
+                    p += R @ (Mmj[:3, :3] @ (R.T @ d.qvel[a:a + 3]) + Mmj[:3, 3:] @ d.qvel[a + 3:a + 6])
                 return p, d.subtree_angmom[0].copy()
 
             p0, h0 = momentum()

@@ -10,6 +10,7 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.simulation.airship import Airship
+from hla_mj.vehicle.apparent_mass import apparent_mass_report
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
 
 __all__ = ["vehicle_info"]
@@ -26,7 +27,8 @@ def vehicle_info(vehicle: Vehicle | None = None, config: str = "unloaded", *,
     -------
     dict
         ``weight_lb``, ``buoyancy_lb``, ``buoyancy_ratio``, ``cg_ft``,
-        ``cv_ft``, ``inertia_slug_ft2`` (3x3 about the c.g.), ``added_mass``,
+        ``cv_ft``, ``inertia_slug_ft2`` (3x3 about the c.g.), ``apparent_mass`` (each body's
+        6 x 6 about the c.v. and their total), ``added_mass`` (the hull's diagonal),
         ``mujoco_density``; for the slung configurations ``sling``; with a
         payload ``payload_aero`` (container size and coefficients); with
         ``performance`` (free hull only) ``hover_power_hp`` (total and per
@@ -131,8 +133,10 @@ def _info(ship: Airship) -> dict:
             "gas_density_slug_ft3": float(v.toml["buoyancy"]["gas_density_slug_ft3"]),
             "gas_fill_fraction": float(v.toml["buoyancy"]["gas_fill_fraction"]),
         },
+        "apparent_mass": apparent_mass_report(v.components["apparent_mass"], ship.apparent_mass_matrix(),
+                                              ship.rigid_payload),
         "added_mass": {
-            "method": "Lamb, prolate spheroid of the hull's fineness",
+            "method": am["method"],
             "k1": am["k1"], "k2": am["k2"], "k_prime": am["k_prime"],
             "m11_slug": am["m11"] / units.SLUG, "m22_slug": am["m22"] / units.SLUG,
             "m33_slug": am["m33"] / units.SLUG,

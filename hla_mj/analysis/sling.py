@@ -484,7 +484,9 @@ def heave_mass_ratio(vehicle: Vehicle, *, include_gas: bool = True) -> dict:
         ``added_mass_m33_slug``, ``gas_mass_slug``.
     """
     mv = vehicle.hull_mass + 4 * vehicle.lpu.mass
-    m33 = float(vehicle.added_mass["m33"])
+    # the z apparent mass the hull's joint carries with the payload slung: hull, tail
+    # panels, rotor discs (hla_mj.vehicle.apparent_mass)
+    m33 = float(vehicle.components["apparent_mass"].total(False)[2, 2])
     gas = vehicle.gas_mass
     den = mv + m33 + (gas if include_gas else 0.0)
     s = units.SLUG

@@ -27,11 +27,14 @@ def _cmd_show(args) -> int:
     rows = {k: {"value": val, "status": v.provenance.get(k, "given")} for k, val in values.items()}
     if args.only:
         rows = {k: r for k, r in rows.items() if r["status"].startswith(args.only)}
+    am = v.components["apparent_mass"]
     if args.json:
-        print(json.dumps({"vehicle": v.name, "file": str(v.path), "values": rows,
-                          "warnings": v.file_warnings}, indent=2))
+        print(json.dumps({"vehicle": v.name, "file": str(v.path), "apparent_mass_method": am.method,
+                          "values": rows, "warnings": v.file_warnings}, indent=2))
         return 0
     print(f"{v.name}  ({v.path})")
+    print(f"apparent mass: hull by {am.method}; tail panels {'on' if am.tail.any() else 'off'}, "
+          f"payload container {'on' if am.payload_own.any() else 'off'} ([added_mass] tail, payload)")
     width = max((len(k) for k in rows), default=10)
     table = None
     for k, r in rows.items():

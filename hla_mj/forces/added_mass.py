@@ -24,7 +24,8 @@ import numpy as np
 
 from hla_mj.core.mathutil import cross3
 
-__all__ = ["lamb_coefficients", "spheroid_added_mass", "kirchhoff_velocity_terms"]
+__all__ = ["lamb_coefficients", "spheroid_added_mass", "kirchhoff_velocity_terms",
+           "kirchhoff_velocity_terms_6x6"]
 
 
 def lamb_coefficients(fineness: float) -> tuple[float, float, float]:
@@ -112,3 +113,31 @@ def kirchhoff_velocity_terms(diag: np.ndarray, v_rel_b: np.ndarray,
     force = -cross3(omega_b, mv)
     moment = -cross3(omega_b, jw) - cross3(v_rel_b, mv)
     return force, moment
+
+
+def kirchhoff_velocity_terms_6x6(M: np.ndarray, v_rel_b: np.ndarray,
+                                 omega_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity-dependent added-mass force and moment of a full 6 x 6 ``M_A``.
+
+    With the fluid's momentum ``P = M11 v + M12 omega`` and angular momentum
+    ``H = M21 v + M22 omega`` (body axes, about the reference point), Kirchhoff's
+    equations give ``F = -omega x P`` and ``M = -omega x H - v x P`` besides the
+    acceleration terms (Lamb, Hydrodynamics, sec. 124; Newman, Marine Hydrodynamics,
+    sec. 4.13). With a diagonal ``M`` this is :func:`kirchhoff_velocity_terms`.
+
+    Parameters
+    ----------
+    M : array (6, 6)
+        Added-mass matrix about the reference point, body axes (u v w p q r).
+    v_rel_b, omega_b : arrays (3,)
+        Velocity of the reference point relative to the air and the body's rates.
+
+    Returns
+    -------
+    force_b, moment_b : arrays (3,)
+    """
+    M = np.asarray(M, float)
+    nu = np.concatenate([np.asarray(v_rel_b, float), np.asarray(omega_b, float)])
+    P = M[:3] @ nu
+    H = M[3:] @ nu
+    return -cross3(omega_b, P), -cross3(omega_b, H) - cross3(v_rel_b, P)

@@ -46,7 +46,8 @@ and :func:`hull_forces` returns the sum of
    (by 43 % for the example hull at ``x_s`` = 0.8 L) and adds a linear
    pitch/yaw damping ``-k rho |u| (x_s^2 S_s + Q_f) q`` present in axial
    flight. ``k = (m33 - m11) / (rho Vol)`` is the same coefficient as the
-   Munk moment's (Lamb's ``k2 - k1`` times the [added_mass] factors).
+   Munk moment's (``k2 - k1`` of the [added_mass] method, the hull's own meridian's
+   or Lamb's spheroid's, times the [added_mass] factors).
 
 4. **Regimes**: attached flow (the above) up to the total incidence
    ``alpha_1`` (stall / vortex breakdown, the paper: ~35 deg), predominantly
@@ -74,8 +75,9 @@ import numpy as np
 
 from hla_mj.core.geometry import hull_radius
 from hla_mj.core.units import DEG, FT, FT3
-from hla_mj.core.validation import ParameterError, get_float, get_int
+from hla_mj.core.validation import ParameterError, get_float, get_int, get_str
 from hla_mj.forces.added_mass import lamb_coefficients
+from hla_mj.forces.apparent_mass_shape import HULL_METHODS, profile_hull_added_mass
 
 __all__ = ["HullAeroParams", "hull_forces", "potential_weight"]
 
@@ -237,11 +239,20 @@ class HullAeroParams:
         fcf = get_float(s, "crossflow_munk_fraction", path, 0.0, 1.0)
         nstrip = get_int(s, "strip_count", path, 8, 64, default=20)
         fa = ft = 1.0
+        method, panels = "spheroid", 240
         if added_mass_section is not None:
             fa = get_float(added_mass_section, "axial_factor", added_mass_path, 0.0, 3.0, default=1.0)
             ft = get_float(added_mass_section, "transverse_factor", added_mass_path, 0.0, 3.0,
                            default=1.0)
-        k1, k2, _ = lamb_coefficients(length / diameter)
+            method = get_str(added_mass_section, "method", added_mass_path, tuple(HULL_METHODS))
+            panels = get_int(added_mass_section, "panel_count", added_mass_path, 60, 800, default=240)
+        if method == "panel":
+            # the same coefficients as the hull's matrix (hla_mj.vehicle.apparent_mass):
+            # (m33 - m11) / (rho Vol) of the hull's own meridian
+            M1, _, _ = profile_hull_added_mass(float(length), float(diameter), float(n), int(panels))
+            k1, k2 = M1[0, 0] / volume, M1[2, 2] / volume
+        else:
+            k1, k2, _ = lamb_coefficients(length / diameter)
         return cls.build(length=length, diameter=diameter, volume=volume, profile_exponent=n,
                          axial_drag_coefficient=cd0, crossflow_drag_coefficient=cdc,
                          crossflow_efficiency=eta, separation_station=sep,

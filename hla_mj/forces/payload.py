@@ -7,8 +7,9 @@ moments, and viscous drag and damping loads"):
   and bottom faces integrated in strips along the container, with the local
   cross-flow velocity including rotation (``v + r x``, ``w - q x``), so the
   pitch and yaw damping come from the same strips and grow with incidence;
-* potential-flow (Munk) moment of the equivalent prolate spheroid (same
-  length, diameter ``sqrt(width * height)``, the box's volume), from
+* potential-flow (Munk) moment and Kirchhoff terms of the box's own apparent mass
+  (:func:`hla_mj.forces.apparent_mass_shape.box_added_mass`, DNV-RP-C205's rectangular
+  prisms; before issue 26 the equivalent prolate spheroid's), from
   :func:`hla_mj.forces.added_mass.kirchhoff_velocity_terms`;
 * the sharp-edged box's transverse force at small incidence (the
   quasi-steady galloping force of Den Hartog and Parkinson): at a small
@@ -30,8 +31,10 @@ moments, and viscous drag and damping loads"):
 
 Every load is a smooth function of the velocities, zero at zero airspeed.
 
-The payload's own added mass (the box displaces 3 slug of air against its
-1243 slug) is neglected in its inertia: 0.3 % of the payload mass.
+The payload's own added mass (1.0 / 3.1 / 2.8 slug along / across / down against its
+1243 slug) enters the hull's mass matrix when the container is rigidly attached
+(:mod:`hla_mj.vehicle.apparent_mass`); slung, its acceleration terms are neglected
+(0.2 % of the payload mass).
 Coefficients: cargo-container wind-tunnel data as used for helicopter slung
 loads (Sampath 1980, the paper's ref. 18), in the vehicle file.
 """
@@ -44,7 +47,8 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.core.validation import get_float, get_table
-from hla_mj.forces.added_mass import kirchhoff_velocity_terms, lamb_coefficients
+from hla_mj.forces.added_mass import kirchhoff_velocity_terms
+from hla_mj.forces.apparent_mass_shape import box_added_mass
 
 __all__ = ["PayloadAeroParams", "payload_forces"]
 
@@ -80,14 +84,9 @@ class PayloadAeroParams:
         cdv = get_float(a, "vertical_drag_coefficient", ap, 0.0, 3.0)
         a1 = get_float(a, "transverse_force_slope_per_rad", ap, -5.0, 5.0, unit="1/rad")
         s0 = np.sin(get_float(a, "transverse_force_limit_deg", ap, 1.0, 45.0, unit="deg") * units.DEG)
-        d_eq = np.sqrt(w * h)
-        vol = L * w * h
-        if L > d_eq:
-            k1, k2, kp = lamb_coefficients(L / d_eq)
-        else:  # stubby box: sphere values
-            k1, k2, kp = 0.5, 0.5, 0.0
-        i_f = vol * ((0.5 * L) ** 2 + (0.5 * d_eq) ** 2) / 5.0
-        diag = np.array([k1 * vol, k2 * vol, k2 * vol, 0.0, kp * i_f, kp * i_f])
+        # The box's own apparent mass per unit density (DNV-RP-C205 coefficients,
+        # hla_mj.forces.apparent_mass_shape.box_added_mass): diagonal about its centre.
+        diag = np.diag(box_added_mass(L, w, h, rho=1.0)["matrix"]).copy()
         return cls(L, w, h, cda, cds, cdv, a1, float(s0), diag, 0.5 * L * _XG, 0.5 * L * _WG)
 
 

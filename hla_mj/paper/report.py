@@ -243,18 +243,36 @@ def _md_table2(r, a):
       "sling under a hull held in steady flight; e slung payload, payload modes. `(1/T)`: real root s = -1/T "
       "(negative: divergent); `[zeta, omega]`: pair, omega in rad/s. Rule: " + t["rule"] + ".")
     a("")
+    a("`before`: the model before issue 26 (the hull's apparent mass Lamb's spheroid, the structure's "
+      "radii the thin spheroid's; recorded in `hla_mj/paper/table2_before_issue26.toml`), beside the paper "
+      "and the model as it is now (apparent mass from the real shapes, every body's, coupled). `10 %`: "
+      "issue 26's goal for the frequency and 1/T cells.")
+    a("")
+    from hla_mj.paper.table2 import before_issue26, within_goal
+    before = before_issue26()
     rows = []
+    n_goal = n_goal_before = n_freq = 0
     for x in t["cells"]:
         mark = _mark(x["ok"])
         if x["ok"] is False and x["within_tolerance"] and not x["same_stability"]:
             mark = "**OUTSIDE** (stability sign)"
         q = {"1/T_1_s": "1/T, 1/s", "omega_rad_s": "omega, rad/s"}.get(x["quantity"], x["quantity"])
-        rows.append([x["line"], x["mode"], q, _num(x["paper"], ".4g"), _num(x["model"], ".4g"), mark])
-    a(_md_table(["line", "mode", "quantity", "paper", "model", "mark"], rows))
+        b = before.get((x["line"], x["mode"], x["quantity"]))
+        g, gb = within_goal(x["quantity"], x["paper"], x["model"]), within_goal(x["quantity"], x["paper"], b)
+        if g is not None:
+            n_freq += 1
+            n_goal += g
+            n_goal_before += bool(gb)
+        goal = "" if g is None else ("yes" if g else "no") + f" (before: {'yes' if gb else 'no'})"
+        rows.append([x["line"], x["mode"], q, _num(x["paper"], ".4g"), _num(b, ".4g"), _num(x["model"], ".4g"),
+                     mark, goal])
+    a(_md_table(["line", "mode", "quantity", "paper", "before", "model", "mark", "10 %"], rows))
     s = t["summary"]
     a("")
     a(f"Within tolerance: **{s['cells_within']}/{s['cells']}** cells ("
       + ", ".join(f"line {k}: {v}" for k, v in s["by_line"].items()) + ").")
+    a(f"Frequency and 1/T cells within 10 % of the paper: **{n_goal}/{n_freq}** (before issue 26: "
+      f"{n_goal_before}/{n_freq}).")
     a("")
     a("### Modal ratios quoted in the paper's text")
     a("")

@@ -9,7 +9,8 @@ import numpy as np
 
 from hla_mj.analysis.modes import TABLE2_LINES, ModeSet, analyze, wrap_phase_deg
 
-__all__ = ["TOL_OMEGA", "TOL_ZETA_ABS", "TOL_ZETA_REL", "Table2Comparison", "compare_table2"]
+__all__ = ["TOL_OMEGA", "TOL_ZETA_ABS", "TOL_ZETA_REL", "TOL_FREQUENCY_GOAL", "Table2Comparison",
+           "compare_table2", "before_issue26"]
 
 
 _KEY_TO_MODE = {"surge_inv_T": "surge", "heave_inv_T": "heave", "pitch": "pitch",
@@ -26,6 +27,31 @@ TOL_ZETA_ABS = 0.05   #: zeta within 0.05 ...
 
 
 TOL_ZETA_REL = 0.25   #: ... or 25 %
+
+
+#: Issue 26's goal for the frequency and 1/T cells: within 10 % (same stability sign).
+TOL_FREQUENCY_GOAL = 0.10
+
+
+def before_issue26() -> dict:
+    """Table 2 as the model gave it before issue 26 (a recorded regression, not a target:
+    ``hla_mj/paper/table2_before_issue26.toml``), keyed by (line, mode, quantity)."""
+    from importlib import resources
+
+    import tomllib
+    with resources.files("hla_mj").joinpath("paper/table2_before_issue26.toml").open("rb") as f:
+        cells = tomllib.load(f)["cell"]
+    return {(c["line"], c["mode"], c["quantity"]): c["model"] for c in cells}
+
+
+def within_goal(quantity: str, paper: float, model: float | None) -> bool | None:
+    """Issue 26's 10 % goal for a frequency or 1/T cell (None for a damping ratio)."""
+    if quantity == "zeta":
+        return None
+    if model is None or not np.isfinite(model):
+        return False
+    same = quantity == "omega_rad_s" or np.sign(model) == np.sign(paper)
+    return bool(abs(model - paper) <= TOL_FREQUENCY_GOAL * abs(paper) and same)
 
 
 def _within(quantity: str, paper: float, model: float | None) -> tuple[bool, bool, bool]:

@@ -387,7 +387,14 @@ class Airship(ReferenceCallback, SlingAndGround):
         self._payload_p = comp["payload"]
         self._mixer = v.mixer
         self._payload_aero = True
-        self._am = np.asarray(v.added_mass["diag"], dtype=float)
+        # The apparent mass about the c.v., paper body axes: every body the hull carries
+        # (hla_mj.vehicle.apparent_mass: the hull's own, the tail panels', the rotor discs',
+        # a rigid container's). The step takes its diagonal: the coupling terms of the bodies
+        # off the c.v. (the tail's m35 = -m26 = 6,225 slug ft, m24 = 4,568 slug ft,
+        # m46 = -4.7e5 slug ft^2) wait for issue 24's one-source kernel (a 21-entry patch).
+        am = v.components["apparent_mass"]
+        self._AM_full = np.array(am.total(self.rigid_payload), dtype=float)
+        self._am = np.diag(self._AM_full).copy()
         self._buoy = v.displaced_air_weight   # with gravity on the gas body: net = gross lift
         self._drag_area = v.vehicle_drag_area / 4.0
         self._rdir = v.lpu.rotor_direction
@@ -733,6 +740,15 @@ class Airship(ReferenceCallback, SlingAndGround):
         return ((w_e * _FLIP) @ R) * _FLIP
 
     # mass properties from the compiled model --------------------------------
+    def apparent_mass_matrix(self) -> np.ndarray:
+        """The apparent mass the hull's free joint carries in MuJoCo's mass matrix: 6 x 6
+        about the c.v., paper body axes (u v w p q r), SI; zero with the hull fixed or the
+        effect off. Today the diagonal of every body's total (the coupling terms wait for
+        issue 24's one-source kernel)."""
+        if not (self.hull_free and self.enable["added_mass"]):
+            return np.zeros((6, 6))
+        return np.diag(self._am)
+
     def mass_properties(self) -> dict:
         """Mass, c.g. and inertia of the vehicle (hull subtree) from the MuJoCo model.
 

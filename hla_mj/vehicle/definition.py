@@ -27,14 +27,16 @@ from hla_mj.core.validation import (
     ParameterError,
     check_file_name,
     check_structure,
+    get_bool,
     get_float,
     get_int,
     get_str,
     get_table,
     get_vec,
 )
-from hla_mj.forces.added_mass import spheroid_added_mass
 from hla_mj.forces.mixer import MixerParams
+from hla_mj.vehicle.apparent_mass import METHODS as AM_METHODS
+from hla_mj.vehicle.apparent_mass import apparent_mass_from_definition, hull_apparent_mass
 
 __all__ = ["CONFIGURATIONS", "Vehicle", "VehicleFileWarning", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
            "default_vehicle_path", "models_dir"]
@@ -128,7 +130,10 @@ class Vehicle:
         Weight of the air the hull displaces, N: the force applied at the c.v.
         (with gravity on the gas mass it nets the gross lift).
     added_mass : dict
-        From :func:`hla_mj.forces.added_mass.spheroid_added_mass` (SI).
+        The hull's, from :func:`hla_mj.vehicle.apparent_mass.hull_apparent_mass` (SI):
+        ``matrix`` (6 x 6 about the c.v.), its ``diag``, ``method``, k1, k2, k'.
+        ``components["apparent_mass"]`` holds every body's
+        (:class:`~hla_mj.vehicle.apparent_mass.ApparentMass`).
     lpu : LPUDef
     payload : PayloadDef
     mixer : MixerParams
@@ -299,10 +304,14 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     hull_inertia = m_h * np.array([kx * kx, ky * ky, kz * kz])
 
     am = get_table(raw, "added_mass", "")
-    get_str(am, "method", "added_mass", ("lamb_prolate_spheroid",))
+    am_method = get_str(am, "method", "added_mass", tuple(AM_METHODS))
     fac = tuple(get_float(am, k, "added_mass", 0.0, 2.0)
                 for k in ("axial_factor", "transverse_factor", "rotational_factor"))
-    added = spheroid_added_mass(L, D, V, rho, fac)
+    am_tail = get_bool(am, "tail", "added_mass", False)
+    am_payload = get_bool(am, "payload", "added_mass", False)
+    am_panels = get_int(am, "panel_count", "added_mass", 60, 800, default=240)
+    am_rotor = get_float(am, "rotor_disc_factor", "added_mass", 0.0, 1.0, default=0.0)
+    added = hull_apparent_mass(am_method, L, D, n_prof, V, rho, fac, am_panels)
 
     vd = get_table(raw, "vehicle_drag", "")
     drag_area = get_float(vd, "flat_plate_area_ft2", "vehicle_drag", 0.0, 5000.0, unit="ft^2") * units.FT2
@@ -355,6 +364,11 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
                   displaced_air_weight=displaced_air_weight, added_mass=added,
                   vehicle_drag_area=drag_area, lpu=lpu, payload=payload, mixer=mixer,
                   timestep=dt, integrator=integ)
+    components["apparent_mass"] = apparent_mass_from_definition(
+        method=am_method, length=L, diameter=D, exponent=n_prof, volume=V, rho=rho, factors=fac,
+        tail_params=components["tail"], payload_size=payload.size, payload_cg_b=payload.cg_b,
+        payload_pitch=payload.pitch, with_tail=am_tail, with_payload=am_payload, n_panels=am_panels,
+        rotor_hubs_b=lpu.rotor_hub_b, rotor_radius=components["rotor"].radius, rotor_disc_factor=am_rotor)
     object.__setattr__(veh, "components", components)
     return veh
 

@@ -20,9 +20,9 @@ length, not at the parent's feet). Each derivation is one function below:
 ``hull.radius_of_gyration_{x,y,z}_ft``
     the envelope as a thin shell of uniform areal density on its own profile
     (:func:`hla_mj.core.geometry.thin_shell_radii_of_gyration`). For the BQR
-    (240 x 103 ft, n = 2.5005) this gives 45.3 / 73.8 / 73.8 ft against the
-    file's 42.0 / 75.4 (+7.7 % / -2.1 %), which come from a spheroid
-    approximation; the BQR file gives its own, so they stay.
+    (240 x 103 ft, n = 2.5005) this gives 45.3 / 73.8 / 73.8 ft, which the BQR
+    file takes (issue 26; it gave the thin spheroid's 42.0 / 75.4 before, -7.3 % /
+    +2.1 %).
 ``tail.ac_x_ft``
     from ``tail.ac_station_fraction`` (the a.c. station aft of the nose as a
     fraction of the hull length, 0 nose, 1 tail), or the parent's fraction.
