@@ -64,8 +64,10 @@ def _value_options():
                 for n, sp in a.choices.items():
                     yield from walk(sp, path + [n])
             elif a.option_strings and a.nargs != 0 and not a.choices:
+                # a dotted-quad default (campaign --host 127.0.0.1) is an address, not a number
                 numeric = a.type in (float, int) or a.metavar == "START:STOP:STEP" \
-                    or (isinstance(a.default, str) and re.fullmatch(r"[-\d.:,]+", a.default))
+                    or (isinstance(a.default, str) and re.fullmatch(r"[-\d.:,]+", a.default)
+                        and not re.fullmatch(r"\d{1,3}(\.\d{1,3}){3}", a.default))
                 if numeric:
                     yield " ".join(path), a
     return list(walk(ap, []))
