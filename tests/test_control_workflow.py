@@ -82,7 +82,8 @@ def test_margins_at_44_regression(capsys):
         assert lp["phase_margin_deg"] >= 45.0
         assert lp["delay_margin_s"] > 10 * res["hold_delay_s"]
     yaw = res["loops"][-1]
-    assert yaw["gain_reduction_margin_db"] == pytest.approx(-26.0, abs=0.3)
+    # the snapshot as of issue 26 (apparent mass from the real shapes, recalibrated vehicle): -26.0 before
+    assert yaw["gain_reduction_margin_db"] == pytest.approx(-28.96, abs=0.3)
     assert yaw["phase_margin_deg"] == pytest.approx(87.6, abs=0.5)
 
 

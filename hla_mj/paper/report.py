@@ -331,9 +331,13 @@ def _md_fig7(r, a):
     f = r.get("fig7_slung", {})
     big = list(f.get("steps", {}).values())[-1] if f.get("steps") else {}
     lat = big.get("lateral_peak_nonlinear") or {}
-    if lat and max(abs(v) for v in list(lat.values()) + list(big["lateral_peak_linear_full"].values())) == 0.0:
+    # Rounding level: the finite-difference linear model of a mirror-symmetric ship keeps lateral
+    # couplings of order 1e-12, so its "lateral response" to a surge step is noise far below this.
+    zero = 1e-6
+    if lat and max(abs(v) for v in list(lat.values()) + list(big["lateral_peak_linear_full"].values())) < zero:
         a(f"Lateral states after the {list(f['steps'])[-1]} deg slung step: none, nonlinear and full linear "
-          f"(every one of {', '.join(k.rsplit('_', 1)[0] for k in lat)} stays exactly 0). The vehicle is mirror-"
+          f"(every one of {', '.join(k.rsplit('_', 1)[0] for k in lat)} stays below {zero:g}, rounding; "
+          "the nonlinear run's exactly 0). The vehicle is mirror-"
           "symmetric about its plane of symmetry, its rotors and propellers turning in mirrored senses "
           "(`lpu.rotor_direction`, `propeller_direction` = [1, -1, 1, -1]), so a surge step, itself "
           "symmetric, excites no lateral state. The paper's \"longitudinal/lateral coupling\" needs an "
