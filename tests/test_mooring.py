@@ -87,7 +87,7 @@ def _bare_M(ship) -> np.ndarray:
     return M
 
 
-@pytest.mark.parametrize("kernel", ["native", "reference"])
+@pytest.mark.parametrize("kernel", ["native", "python"])
 def test_mujoco_solves_the_coupling_with_the_apparent_mass(vehicle, kernel):
     """Formulation (hla_mj.simulation.apparent_mass): off the masthead and moving, MuJoCo's
     accelerations are those of M + A with the coupling's force, (M + A) qacc = qfrc_smooth
@@ -116,7 +116,7 @@ def test_apparent_mass_added_once_per_position_stage(vehicle, config):
     stage plus A, to round-off); a re-evaluation that skips the position stage (as
     mjd_transitionFD's velocity and control columns do) adds nothing: its accelerations are
     the same bit for bit, in both kernels."""
-    for kernel in ("native", "reference"):
+    for kernel in ("native", "python"):
         ship = Airship(vehicle, config, kernel=kernel)
         m, d = ship.model, ship.data
         ship.set_flight_state(u=8.0, w=0.5, theta=0.05, phi=0.02, q=0.01, r=0.002)
@@ -382,7 +382,7 @@ def test_moored_experiment_summary(tmp_path):
     assert res.recording["mooring_coupled_nd"][-1] == 1.0
 
 
-@pytest.mark.parametrize("kernel", ["native", "reference"])
+@pytest.mark.parametrize("kernel", ["native", "python"])
 def test_contact_sees_the_apparent_mass(vehicle, kernel):
     """Contacts too (issue 19): with the moored ship pitched nose up until its envelope
     touches the ground, the acceleration the contact force produces is (M + A)^-1 J_c^T f_c,

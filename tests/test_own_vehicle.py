@@ -158,9 +158,10 @@ def test_vehicle_show_cli(tmp_path, capsys):
 
 
 def test_cli_trim_is_python_trim(capsys):
-    """Regression: hla-mj trim (on the numpy reference by default, and says so) gives the
-    Python trim's operating point (the compiled kernel; payload aerodynamics on) to 1e-9;
-    --kernel native too; --paper-convention turns them off and the output says so."""
+    """Regression: hla-mj trim (on the native route by default, and says so) gives the
+    Python trim's operating point (payload aerodynamics on) to 1e-9; --kernel python (the
+    same compiled evaluation from a Python callback) too; --paper-convention turns them
+    off and the output says so."""
     from hla_mj.cli import main
     ship = Airship(config="loaded")
     try:
@@ -170,10 +171,10 @@ def test_cli_trim_is_python_trim(capsys):
     assert main(["trim", "--config", "loaded", "--speed", "44", "--json"]) == 0
     on = json.loads(capsys.readouterr().out)
     assert on["payload_aero"] is True and on["power_hp"]["total"] == pytest.approx(ref, rel=1e-9)
-    assert on["kernel"] == "reference"
-    assert main(["trim", "--config", "loaded", "--speed", "44", "--json", "--kernel", "native"]) == 0
+    assert on["kernel"] == "native"
+    assert main(["trim", "--config", "loaded", "--speed", "44", "--json", "--kernel", "python"]) == 0
     nat = json.loads(capsys.readouterr().out)
-    assert nat["kernel"] == "native" and nat["power_hp"]["total"] == pytest.approx(ref, rel=1e-9)
+    assert nat["kernel"] == "python" and nat["power_hp"]["total"] == pytest.approx(ref, rel=1e-9)
     assert main(["trim", "--config", "loaded", "--speed", "44", "--json", "--paper-convention"]) == 0
     off = json.loads(capsys.readouterr().out)
     assert off["payload_aero"] is False and off["power_hp"]["total"] < ref

@@ -88,9 +88,9 @@ def test_trim_solver_reports_nan_forces_as_failure(monkeypatch):
     """A model whose forces turn NaN gives TrimError ('non-finite'), not a converged point."""
     from hla_mj.analysis.trim import TrimError, trim
     from hla_mj.simulation.airship import Airship
-    ship = Airship(config="unloaded", kernel="reference")     # the Python callback, patched here
+    ship = Airship(config="unloaded", kernel="python")     # the Python callback, patched here
     try:
-        monkeypatch.setattr(ship, "_callback", lambda m, d: d.qfrc_applied.__setitem__(slice(None), np.nan))
+        monkeypatch.setattr(ship._forces, "evaluate", lambda m, d: d.qfrc_applied.__setitem__(slice(None), np.nan))
         with pytest.raises(TrimError, match="non-finite"):
             trim(ship, speed=44 * units.FT)
     finally:

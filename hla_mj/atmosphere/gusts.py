@@ -83,14 +83,22 @@ from typing import Sequence
 
 import numpy as np
 
+from hla_mj.atmosphere.field import (
+    KIND_ONE_MINUS_COSINE,
+    _four_point_batch,
+    _omc_batch,
+    disturbance_wind,
+)
 from hla_mj.atmosphere.wind import GROUPS
 from hla_mj.core import units
+from hla_mj.core.compiled import batch
 from hla_mj.core.validation import ParameterError, check_range
 
 __all__ = ["GustAnchor", "GustDisturbance", "OneMinusCosineGust", "SPATIAL_MODES", "one_minus_cosine", "four_point_field", "four_point_reference_b", "anchor_from_ship", "direction_vector"]
 
 #: How a disturbance varies over the vehicle (see the module notes).
 SPATIAL_MODES = ("uniform", "penetration", "four_point")
+
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 #: Minimum airspeed for a frozen field, m/s (below it the field does not move past the vehicle).
@@ -121,17 +129,10 @@ def one_minus_cosine(t: np.ndarray, peak: float, duration: float, start: float =
     array (...)
         The profile; zero before ``start`` and after ``start + duration``.
     """
-    s = (np.asarray(t, dtype=float) - start) / duration
-    inside = (s >= 0.0) & (s <= 1.0)
-    return np.where(inside, 0.5 * peak * (1.0 - np.cos(2.0 * np.pi * s)), 0.0)
-
-
-
-
-
-
-
-
+    shape, (tt,) = batch((t, False))
+    out = np.empty(tt.shape[0])
+    _omc_batch(tt, float(peak), float(duration), float(start), out)
+    return out.reshape(shape)
 
 
 def four_point_reference_b(length: float, diameter: float) -> np.ndarray:
@@ -163,12 +164,11 @@ def four_point_field(values: np.ndarray, length: float, diameter: float,
         ``mean + G_x x + G_y y`` with ``mean`` the average of the four,
         ``G_x = (nose - tail) / L``, ``G_y = (right - left) / D``.
     """
-    v = np.asarray(values, dtype=float)
-    mean = v.mean(axis=0)
-    gx = (v[0] - v[1]) / length
-    gy = (v[2] - v[3]) / diameter
-    p = np.asarray(points_b, dtype=float)
-    return mean + p[:, 0:1] * gx + p[:, 1:2] * gy
+    v = np.ascontiguousarray(values, dtype=float).reshape(4, 3)
+    p = np.ascontiguousarray(points_b, dtype=float).reshape(-1, 3)
+    out = np.empty(p.shape)
+    _four_point_batch(v, float(length), float(diameter), p, out)
+    return out
 
 
 def direction_vector(direction: str | Sequence[float], anchor: "GustAnchor | None" = None,
@@ -292,9 +292,9 @@ def _groups(applies_to, path: str) -> frozenset | None:
 class GustDisturbance:
     """Base of the disturbances: spatial structure and anchoring.
 
-    Subclasses implement ``_field(tau, eta) -> (N, 3)`` NED m/s, a function
-    of the gust time ``tau`` (s) and lateral air-mass position ``eta`` (m,
-    right of the flight path) of each point.
+    Subclasses write their parameters into the compiled record (``pack``); the model,
+    a function of the gust time ``tau`` (s) and lateral air-mass position ``eta`` (m,
+    right of the flight path) of each point, is in :mod:`hla_mj.atmosphere.field`.
 
     Parameters
     ----------
@@ -345,28 +345,33 @@ class GustDisturbance:
                                  f"attached to a vehicle first: call .attach(ship)")
         return self.anchor
 
-    def _tau_eta(self, t: float, points_e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def pack(self, rec) -> None:
+        """Write this disturbance's parameters into its compiled record ``rec``
+        (:data:`hla_mj.atmosphere.field.DISTURBANCE`), by name."""
+        rec.spatial = SPATIAL_MODES.index(self.spatial)
         an = self.anchor
-        rel = points_e - an.origin_e - an.wind_e * (t - an.t0)
-        return an.t0 + (rel @ an.axis_e) / an.airspeed, rel @ an.lateral_e
+        if an is not None:
+            rec.t0 = an.t0
+            rec.origin_e[:] = an.origin_e
+            rec.axis_e[:] = an.axis_e
+            rec.lateral_e[:] = an.lateral_e
+            rec.forward_e[:] = an.forward_e
+            rec.airspeed = an.airspeed
+            rec.wind_e[:] = an.wind_e
+            rec.hull_length = self._L
+            rec.hull_diameter = self._D
+
+    def ready(self) -> bool:
+        """False until the disturbance can be evaluated (attached, if it must be)."""
+        return not (self.needs_anchor and self.anchor is None)
 
     def __call__(self, t: float, points_e: np.ndarray) -> np.ndarray:
-        """Air velocity (N, 3) NED m/s at points (N, 3) NED m and time t (s)."""
-        pts = np.asarray(points_e, dtype=float).reshape(-1, 3)
-        n = pts.shape[0]
-        if self.spatial == "uniform":
-            return self._field(np.full(n, float(t)), np.zeros(n))
-        self._require_anchor()
-        if self.spatial == "penetration":
-            return self._field(*self._tau_eta(t, pts))
-        # four-point: sample at the hull's four points, then the linear field
-        c, R = _hull_pose(self._ship)
-        ref_e = c + self._ref_b @ R.T
-        vals = self._field(*self._tau_eta(t, ref_e))
-        return four_point_field(vals, self._L, self._D, (pts - c) @ R)
-
-    def _field(self, tau: np.ndarray, eta: np.ndarray) -> np.ndarray:  # pragma: no cover
-        raise NotImplementedError
+        """Air velocity (N, 3) NED m/s at points (N, 3) NED m and time t (s): the compiled
+        model (:func:`hla_mj.atmosphere.field.disturbance_wind`)."""
+        if self.spatial != "uniform":
+            self._require_anchor()
+        pose = _hull_pose(self._ship) if self.spatial == "four_point" else None
+        return disturbance_wind(self, t, points_e, pose)
 
     def describe(self) -> dict:
         """Parameters in paper units (for metadata)."""
@@ -415,11 +420,21 @@ class OneMinusCosineGust(GustDisturbance):
     def _on_attach(self) -> None:
         self.direction_e = direction_vector(self._direction_spec, self.anchor)
 
-    def _field(self, tau: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    def ready(self) -> bool:
+        return super().ready() and self.direction_e is not None
+
+    def __call__(self, t: float, points_e: np.ndarray) -> np.ndarray:
         if self.direction_e is None:
             direction_vector(self._direction_spec, None)   # raises the explanation
-        mag = one_minus_cosine(tau, self.peak, self.duration, self.start)
-        return mag[:, None] * self.direction_e
+        return super().__call__(t, points_e)
+
+    def pack(self, rec) -> None:
+        super().pack(rec)
+        rec.kind = KIND_ONE_MINUS_COSINE
+        rec.peak = self.peak
+        rec.duration = self.duration
+        rec.start = self.start
+        rec.direction_e[:] = self.direction_e
 
     def describe(self) -> dict:
         return {**super().describe(), "peak_ft_s": self.peak / units.FT, "duration_s": self.duration,

@@ -9,6 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
+from hla_mj.atmosphere.field import FIELD_BEFORE, FIELD_BEYOND, KIND_DRYDEN, _samples_batch
 from hla_mj.atmosphere.gusts import MIN_AIRSPEED, GustDisturbance
 from hla_mj.core import units
 from hla_mj.core.validation import ParameterError, check_range
@@ -300,22 +301,38 @@ class DrydenTurbulence(GustDisturbance):
         self._state = x
         self._grid = np.concatenate(chunks)
 
+    def pack(self, rec) -> None:
+        super().pack(rec)
+        rec.kind = KIND_DRYDEN
+        if self._grid.shape[0] < 2:
+            self._extend(2)
+        self._grid = np.ascontiguousarray(self._grid, dtype=float)
+        rec.grid = self._grid.ctypes.data
+        rec.rows = self._grid.shape[0]
+        rec.n_out = self.n_out
+        rec.dx = self.dx
+        rec.x0 = self._x0
+
     def samples(self, xi: np.ndarray) -> np.ndarray:
         """The field (N, n_out) at along-path positions ``xi`` (m): u, v, w [, roll gust].
 
-        Linear interpolation on the generated grid (extended on demand).
+        Linear interpolation on the generated grid (extended on demand), the compiled
+        :func:`hla_mj.atmosphere.field.dryden_samples_at`.
         """
-        s = (np.asarray(xi, dtype=float) - self._x0) / self.dx
-        if s.size and s.min() < 0.0:
-            raise ParameterError(f"turbulence field asked for at {float(np.min(xi)):.1f} m, before its "
-                                 f"start {self._x0:.1f} m")
-        i = np.floor(s).astype(np.int64)
-        top = int(i.max()) + 2 if s.size else 0
-        if top > self._grid.shape[0]:
+        from hla_mj.atmosphere.field import DISTURBANCE
+        from hla_mj.core.compiled import new_record
+        x = np.ascontiguousarray(xi, dtype=float).reshape(-1)
+        out = np.empty((x.size, self.n_out))
+        rec = new_record(DISTURBANCE)
+        while True:
+            self.pack(rec)
+            status, top = _samples_batch(rec, x, out)
+            if status == FIELD_BEFORE:
+                raise ParameterError(f"turbulence field asked for at {float(np.min(xi)):.1f} m, before its "
+                                     f"start {self._x0:.1f} m")
+            if status != FIELD_BEYOND:
+                return out
             self._extend(top)
-        f = (s - i)[:, None]
-        g = self._grid
-        return g[i] * (1.0 - f) + g[i + 1] * f
 
     def _on_attach(self) -> None:
         an = self.anchor
@@ -324,13 +341,6 @@ class DrydenTurbulence(GustDisturbance):
                                  f"frozen field needs at least {MIN_AIRSPEED} m/s (give airspeed_ft_s)")
         # Start the grid behind the rearmost point of the vehicle.
         self.reset_field(-(2.0 * self._L + 200.0))
-
-    def _field(self, tau: np.ndarray, eta: np.ndarray) -> np.ndarray:
-        an = self._require_anchor()
-        xi = an.airspeed * (tau - an.t0)
-        g = self.samples(xi)
-        w = g[:, 2] + (eta * g[:, 3] if self.n_out == 4 else 0.0)
-        return g[:, 0:1] * an.forward_e + g[:, 1:2] * an.lateral_e + w[:, None] * np.array([0.0, 0.0, 1.0])
 
     @property
     def needs_anchor(self) -> bool:

@@ -20,6 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
+from hla_mj.atmosphere.field import KIND_WIND_SHIFT, disturbance_wind
 from hla_mj.core import units
 from hla_mj.core.validation import ParameterError, check_range
 
@@ -62,19 +63,23 @@ class WindShift:
             self.base_e = np.asarray(ship.wind.steady_e, dtype=float).copy()
         return self
 
-    def turned(self, t: float) -> float:
-        """The turn at time ``t``, rad."""
-        x = min(max((t - self.start) / self.duration, 0.0), 1.0)
-        return self.angle * x
+    def ready(self) -> bool:
+        """False until there is a steady wind to turn."""
+        return self.base_e is not None
+
+    def pack(self, rec) -> None:
+        """Write the shift into its compiled record (:data:`hla_mj.atmosphere.field.DISTURBANCE`)."""
+        rec.kind = KIND_WIND_SHIFT
+        rec.spatial = 0                  # uniform in space, at the evaluation's time
+        rec.angle = self.angle
+        rec.duration = self.duration
+        rec.start = self.start
+        rec.base_e[:] = self.base_e
 
     def __call__(self, t: float, points_e: np.ndarray) -> np.ndarray:
         if self.base_e is None:
             raise ParameterError("wind shift: no steady wind to turn; give base_e or attach it to a vehicle")
-        a = self.turned(t)
-        c, s = math.cos(a), math.sin(a)
-        b = self.base_e
-        d = np.array([c * b[0] - s * b[1] - b[0], s * b[0] + c * b[1] - b[1], 0.0])
-        return np.broadcast_to(d, (len(points_e), 3))
+        return disturbance_wind(self, t, points_e, None)
 
     def describe(self) -> dict:
         return {"type": "wind_shift", "angle_deg": self.angle / units.DEG, "duration_s": self.duration,

@@ -4,9 +4,10 @@ Each configuration is trimmed at 44 ft/s (``payload-only`` starts from its
 initial state: its hull is fixed; ``moored`` rides at its equilibrium on the mast
 in a 30 ft/s wind, at the vehicle file's ground-contact step) and stepped through the public
 :meth:`~hla_mj.simulation.airship.Airship.step`, the configurations
-interleaved round by round in one process, first with the compiled kernel,
-then with the numpy reference (one kernel at a time: with a reference
-vehicle alive the kernel would be called through the Python dispatcher).
+interleaved round by round in one process, first on the native route (MuJoCo
+calls the compiled callback), then on the Python route (the same compiled
+force evaluation called from a Python callback; one route at a time: with a
+Python-route vehicle alive the native one is called through the Python dispatcher).
 Absolute times on a shared machine move by up to 2x between runs. It prints
 figures; it asserts nothing.
 """
@@ -76,7 +77,7 @@ def measure(ships: dict, seconds: float = 2.0, rounds: int = 5, reference_second
 
 def _cmd_bench(args) -> int:
     configs = args.configs.split(",")
-    kernels = ("native", "reference") if args.kernel == "both" else (args.kernel,)
+    kernels = ("native", "python") if args.kernel == "both" else (args.kernel,)
     res = {}
     # One kernel at a time: while a reference vehicle is alive MuJoCo's callback is the
     # Python dispatcher, which would put a trampoline in front of the compiled kernel.
@@ -100,10 +101,11 @@ def register_cli(sub) -> None:
                                      "and force kernel")
     p.add_argument("--configs", default="unloaded,loaded,slung,payload-only,moored",
                    help="comma-separated configurations")
-    p.add_argument("--kernel", default="both", choices=("native", "reference", "both"),
-                   help="force kernel(s) to time: the compiled one, the numpy reference, or both")
+    p.add_argument("--kernel", default="both", choices=("native", "python", "both"),
+                   help="route(s) to time: MuJoCo calling the compiled callback, the same evaluation "
+                        "called from Python, or both")
     p.add_argument("--seconds", type=float, default=2.0,
-                   help="simulated seconds a round (compiled kernel; the reference runs 0.2 s)")
+                   help="simulated seconds a round (native route; the Python route runs 0.2 s)")
     p.add_argument("--rounds", type=int, default=5, help="interleaved rounds; the figures are their medians")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_bench)

@@ -29,10 +29,10 @@ def register_cli(sub) -> None:
     p.add_argument("--paper-convention", action="store_true",
                    help="trim without the payload's aerodynamics, as the paper's performance trims "
                         "(default: with them, as hla_mj.trim in Python); the output names it (payload_aero)")
-    p.add_argument("--kernel", choices=("reference", "native"), default=None,
-                   help="force path (default: HLA_MJ_KERNEL if set, else the numpy reference: a lone trim "
-                        "never steps, and loading the compiled kernel costs more (about 0.8 s) than the "
-                        "trim's hundred evaluations on the reference (about 0.05 s); the same physics to 1e-12)")
+    p.add_argument("--kernel", choices=("native", "python", "reference"), default=None,
+                   help="route of the one force implementation (default: HLA_MJ_KERNEL if set, else "
+                        "native, MuJoCo calling the compiled callback; python: the same compiled models "
+                        "called from a Python callback, for debugging; reference: a former name of python)")
     p.set_defaults(func=_cmd_trim)
 
     p = sub.add_parser("power", help="power required against axial speed (Fig. 4)")
@@ -139,7 +139,7 @@ def _cmd_trim(args) -> int:
     check_range(args.roll_deg, "--roll-deg", -90.0, 90.0, unit="deg")
     import os
     v = load_vehicle(args.vehicle)
-    ship = Airship(v, args.config, kernel=args.kernel or os.environ.get("HLA_MJ_KERNEL") or "reference")
+    ship = Airship(v, args.config, kernel=args.kernel or os.environ.get("HLA_MJ_KERNEL") or "native")
     ship.payload_aero = not args.paper_convention
     op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
               climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,

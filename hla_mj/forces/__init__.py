@@ -7,10 +7,17 @@ Takes in: parameter objects (SI, each read from its own vehicle-file table)
 and arrays of velocities relative to the air, rates and controls.
 Gives out: body-axis forces and moments (N, N m). May import: :mod:`hla_mj.core`.
 
-Every model is a function of arrays with arbitrary leading batch dimensions
-(one vehicle, four rotors, N vehicles ...), SI units, body axes x forward,
-y right, z down, and returns body-axis forces and moments. None touches
-MuJoCo: :mod:`hla_mj.simulation.airship` is the thin adapter that feeds them each step.
+This stage holds the physics. Each model is written once, as a scalar numba function
+of one state (``hull_loads``, ``tail_panel_loads``, ``rotor_loads``,
+``propeller_loads``, ``payload_loads``, ``flat_plate_drag_at``, ``kirchhoff_loads``,
+``cable_tension_at``, ``mix_at``) on its parameters' record (``HULL``, ``ROTOR``, ...:
+numpy structured dtypes derived from the parameter dataclasses by name,
+:mod:`hla_mj.core.compiled`), with its source in the module docstring. The compiled
+step (:mod:`hla_mj.simulation.kernel`) inlines exactly these functions; every Python
+caller uses them through the batch wrappers (``hull_forces``, ``rotor_forces``, ...),
+functions of arrays with arbitrary leading batch dimensions (one vehicle, four rotors,
+N vehicles ...), SI units, body axes x forward, y right, z down. None touches MuJoCo:
+:mod:`hla_mj.simulation` is the glue that feeds them each step.
 
 ==============  ==============================================  =====================
 module          effect                                          owner of

@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from hla_mj.core.compiled import batch, jit, jit_batch
 from hla_mj.core.mathutil import cross3
 
-__all__ = ["lamb_coefficients", "spheroid_added_mass", "kirchhoff_velocity_terms",
+__all__ = ["lamb_coefficients", "spheroid_added_mass", "kirchhoff_loads", "kirchhoff_velocity_terms",
            "kirchhoff_velocity_terms_6x6"]
 
 
@@ -87,6 +88,28 @@ def spheroid_added_mass(length: float, diameter: float, volume: float, rho: floa
             "displaced_air_inertia": i_f, "diag": diag}
 
 
+@jit
+def kirchhoff_loads(m11, m22, m33, i44, i55, i66, u, v, w, p, q, r, F, M):
+    """Velocity-dependent added-mass (Kirchhoff) force ``F`` and moment ``M`` of one state,
+    diagonal ``M_A``: ``-omega x (M11 v)`` and ``-omega x (M22 omega) - v x (M11 v)`` (the
+    last term the Munk moment)."""
+    a, b, c = m11 * u, m22 * v, m33 * w                # M11 v
+    ja, jb, jc = i44 * p, i55 * q, i66 * r             # M22 omega
+    F[0] = -(q * c - r * b)
+    F[1] = -(r * a - p * c)
+    F[2] = -(p * b - q * a)
+    M[0] = -(q * jc - r * jb) - (v * c - w * b)
+    M[1] = -(r * ja - p * jc) - (w * a - u * c)
+    M[2] = -(p * jb - q * ja) - (u * b - v * a)
+
+
+@jit_batch
+def _kirchhoff_batch(D, V, W, F, M):
+    for j in range(V.shape[0]):
+        kirchhoff_loads(D[j, 0], D[j, 1], D[j, 2], D[j, 3], D[j, 4], D[j, 5], V[j, 0], V[j, 1],
+                        V[j, 2], W[j, 0], W[j, 1], W[j, 2], F[j], M[j])
+
+
 def kirchhoff_velocity_terms(diag: np.ndarray, v_rel_b: np.ndarray,
                              omega_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Velocity-dependent added-mass force and moment on the body, at the c.v.
@@ -108,11 +131,16 @@ def kirchhoff_velocity_terms(diag: np.ndarray, v_rel_b: np.ndarray,
         Munk moment: for ``v = (u, 0, w)`` it is ``(m33 - m11) u w`` about y,
         nose-up for positive angle of attack (destabilizing).
     """
-    mv = diag[:3] * v_rel_b
-    jw = diag[3:] * omega_b
-    force = -cross3(omega_b, mv)
-    moment = -cross3(omega_b, jw) - cross3(v_rel_b, mv)
-    return force, moment
+    dg = np.asarray(diag, dtype=float)
+    shape = np.broadcast_shapes(dg.shape[:-1], np.shape(v_rel_b)[:-1], np.shape(omega_b)[:-1])
+    n = int(np.prod(shape, dtype=np.int64))
+    D = np.ascontiguousarray(np.broadcast_to(dg, shape + (6,))).reshape(n, 6)
+    _, (v, om) = batch((np.broadcast_to(v_rel_b, shape + (3,)), True),
+                       (np.broadcast_to(omega_b, shape + (3,)), True))
+    F = np.empty((n, 3))
+    M = np.empty((n, 3))
+    _kirchhoff_batch(D, v, om, F, M)
+    return F.reshape(shape + (3,)), M.reshape(shape + (3,))
 
 
 def kirchhoff_velocity_terms_6x6(M: np.ndarray, v_rel_b: np.ndarray,

@@ -73,19 +73,19 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from hla_mj.core.compiled import batch, cached_record, hyp, jit, jit_batch, params_dtype, smoothstep_down
 from hla_mj.core.geometry import hull_radius
 from hla_mj.core.units import DEG, FT, FT3
 from hla_mj.core.validation import ParameterError, get_float, get_int, get_str
 from hla_mj.forces.added_mass import lamb_coefficients
 from hla_mj.forces.apparent_mass_shape import HULL_METHODS, profile_hull_added_mass
 
-__all__ = ["HullAeroParams", "hull_forces", "potential_weight"]
+__all__ = ["HullAeroParams", "HULL", "hull_record", "hull_loads", "potential_weight_at", "hull_forces",
+           "potential_weight"]
 
 
-def _smoothstep_down(angle: np.ndarray, a1: float, inv_span: float) -> np.ndarray:
-    """1 below ``a1``, 0 above ``a1 + 1/inv_span``, C1 cubic in between."""
-    t = np.clip((angle - a1) * inv_span, 0.0, 1.0)
-    return 1.0 - t * t * (3.0 - 2.0 * t)
+#: Strip stations the compiled hull holds at most.
+MAX_STRIPS = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,6 +123,8 @@ class HullAeroParams:
     x_sep, area_sep, jd_c0, jd_c1 : float
         ``x_s`` (m, negative: aft), ``S_s`` (m^2), ``x_s S_s + V_f`` (m^3) and
         ``x_s^2 S_s + Q_f`` (m^4) of the Jones & DeLaurier truncation.
+    strip_count : int
+        Number of strip stations (at most :data:`MAX_STRIPS`).
     """
 
     length: float
@@ -143,6 +145,7 @@ class HullAeroParams:
     area_sep: float = 0.0
     jd_c0: float = 0.0
     jd_c1: float = 0.0
+    strip_count: int = 0
 
     # ------------------------------------------------------------------
     @classmethod
@@ -188,7 +191,8 @@ class HullAeroParams:
                    separation_station=separation_station, alpha_1=alpha_1, alpha_2=alpha_2,
                    munk_factor=munk_factor, profile_exponent=n,
                    crossflow_munk_fraction=crossflow_munk_fraction, x_stations=x,
-                   planform_weights=b, x_sep=x_s, area_sep=area_s, jd_c0=jd0, jd_c1=jd1)
+                   planform_weights=b, x_sep=x_s, area_sep=area_s, jd_c0=jd0, jd_c1=jd1,
+                   strip_count=strip_count)
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], hull_section: Mapping[str, Any],
@@ -260,6 +264,84 @@ class HullAeroParams:
                          crossflow_munk_fraction=fcf, strip_count=nstrip)
 
 
+#: The hull's compiled parameters, by the names of :class:`HullAeroParams`.
+HULL = params_dtype(HullAeroParams, {"x_stations": MAX_STRIPS, "planform_weights": MAX_STRIPS})
+
+
+def hull_record(p: HullAeroParams):
+    """``p`` as a :data:`HULL` record (built once per parameter object)."""
+    return cached_record(p, HULL)
+
+
+@jit
+def potential_weight_at(h, u, v, w):
+    """Regime weight ``g`` of the potential-flow loads (1 attached, 0 cross-flow): the C1
+    smoothstep of the total incidence ``atan2(sqrt(v^2 + w^2), |u|)`` from ``alpha_1`` to
+    ``alpha_2`` (the module's item 4)."""
+    return smoothstep_down(math.atan2(hyp(v, w), abs(u)), h.alpha_1, h.alpha_2)
+
+
+@jit
+def hull_loads(h, u, v, w, p, q, r, rho, F, M):
+    """Viscous hull force ``F`` and moment ``M`` about the c.v. (paper body axes, N and
+    N m) of one state: the module's items 1 to 4, term by term. ``h`` a :data:`HULL`
+    record; ``(u, v, w)`` the c.v.'s velocity relative to the air, ``(p, q, r)`` the body
+    rates, ``rho`` the air density."""
+    au = abs(u)
+    # 1. Axial drag, -1/2 C_D0 Vol^(2/3) u |u| (per unit density).
+    X = -0.5 * h.axial_drag_coefficient * h.volume ** (2.0 / 3.0) * (u * au)
+    # 2. Allen & Perkins viscous cross-flow: strip i at x_i sees c_i = (v + r x_i, w - q x_i)
+    #    and feels -eta C_dc / 2 b_i |c_i| c_i; its moment about the c.v. is x cross f.
+    k_cf = 0.5 * h.crossflow_efficiency * h.crossflow_drag_coefficient
+    Y_cf = Z_cf = M_cf = N_cf = 0.0
+    for i in range(int(h.strip_count)):
+        x = h.x_stations[i]
+        b = h.planform_weights[i]
+        cy = v + r * x
+        cz = w - q * x
+        c = hyp(cy, cz)
+        fy = -k_cf * b * c * cy
+        fz = -k_cf * b * c * cz
+        Y_cf += fy
+        Z_cf += fz
+        M_cf -= x * fz
+        N_cf += x * fy
+    # 3. Jones & DeLaurier potential flow truncated at x_s, with c0 = (v, w), c1 = (r, -q):
+    #    F = -k S_s (|u| c0 + u x_s c1),  G = k [(x_s S_s + V_f) u c0 + (x_s^2 S_s + Q_f) |u| c1],
+    #    and Munk's moment (of hla_mj.forces.added_mass) as G_munk = k Vol u c0.
+    k = h.munk_factor
+    Y_jd = -k * h.area_sep * (au * v + u * h.x_sep * r)
+    Z_jd = -k * h.area_sep * (au * w - u * h.x_sep * q)
+    Gy_jd = k * (h.jd_c0 * u * v + h.jd_c1 * au * r)
+    Gz_jd = k * (h.jd_c0 * u * w - h.jd_c1 * au * q)
+    Gy_munk = k * h.volume * u * v
+    Gz_munk = k * h.volume * u * w
+    # 4. Regimes: g = 1 attached, 0 cross-flow; the potential part is
+    #    g (F, G) + ((1 - g) f_cf - 1) G_munk.
+    g = potential_weight_at(h, u, v, w)
+    f_munk = (1.0 - g) * h.crossflow_munk_fraction - 1.0
+    Gy = g * Gy_jd + f_munk * Gy_munk
+    Gz = g * Gz_jd + f_munk * Gz_munk
+    F[0] = X * rho
+    F[1] = (g * Y_jd + Y_cf) * rho
+    F[2] = (g * Z_jd + Z_cf) * rho
+    M[0] = 0.0
+    M[1] = (Gz + M_cf) * rho                 # M = G_z
+    M[2] = (-Gy + N_cf) * rho                # N = -G_y
+
+
+@jit_batch
+def _hull_batch(h, V, W, rho, F, M):
+    for j in range(V.shape[0]):
+        hull_loads(h, V[j, 0], V[j, 1], V[j, 2], W[j, 0], W[j, 1], W[j, 2], rho[j], F[j], M[j])
+
+
+@jit_batch
+def _weight_batch(h, V, g):
+    for j in range(V.shape[0]):
+        g[j] = potential_weight_at(h, V[j, 0], V[j, 1], V[j, 2])
+
+
 def potential_weight(p: HullAeroParams, v_rel_b: np.ndarray) -> np.ndarray:
     """Regime weight ``g`` of the potential-flow loads (1 attached, 0 cross-flow).
 
@@ -274,9 +356,10 @@ def potential_weight(p: HullAeroParams, v_rel_b: np.ndarray) -> np.ndarray:
     ndarray (...)
         ``g`` in [0, 1], a C1 function of the total incidence.
     """
-    v = np.asarray(v_rel_b, dtype=float)
-    ang = np.arctan2(np.hypot(v[..., 1], v[..., 2]), np.abs(v[..., 0]))
-    return _smoothstep_down(ang, p.alpha_1, 1.0 / (p.alpha_2 - p.alpha_1))
+    shape, (v,) = batch((v_rel_b, True))
+    g = np.empty(v.shape[0])
+    _weight_batch(hull_record(p), v, g)
+    return g.reshape(shape)
 
 
 def hull_forces(p: HullAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarray,
@@ -304,47 +387,8 @@ def hull_forces(p: HullAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarray,
         must be added to it (this function's moment already contains the
         correction that turns it into the separated-flow value).
     """
-    v = np.asarray(v_rel_b, dtype=float)
-    om = np.asarray(omega_b, dtype=float)
-    u, vy, w = v[..., 0], v[..., 1], v[..., 2]
-    q, r = om[..., 1], om[..., 2]
-    au = np.abs(u)
-    # 1. Axial drag, -1/2 C_D0 Vol^(2/3) u |u| (per unit density).
-    X = -0.5 * p.axial_drag_coefficient * p.volume ** (2.0 / 3.0) * (u * au)
-    # 2. Allen & Perkins viscous cross-flow: each strip i at x_i sees the cross-flow
-    #    c_i = (v + r x_i, w - q x_i) and feels -eta C_dc / 2 b_i |c_i| c_i.
-    x, b = p.x_stations, p.planform_weights
-    cy = vy[..., None] + r[..., None] * x
-    cz = w[..., None] - q[..., None] * x
-    k_cf = 0.5 * p.crossflow_efficiency * p.crossflow_drag_coefficient
-    speed = np.hypot(cy, cz)
-    fy = -k_cf * b * speed * cy
-    fz = -k_cf * b * speed * cz
-    Y_cf, Z_cf = fy.sum(-1), fz.sum(-1)
-    M_cf, N_cf = -(x * fz).sum(-1), (x * fy).sum(-1)        # moments x cross f about the c.v.
-    # 3. Jones & DeLaurier potential flow truncated at x_s, with c0 = (v, w), c1 = (r, -q):
-    #    F = -k S_s (|u| c0 + u x_s c1),  G = k [(x_s S_s + V_f) u c0 + (x_s^2 S_s + Q_f) |u| c1],
-    #    and Munk's moment (of hla_mj.forces.added_mass) as G_munk = k Vol u c0.
-    kj = p.munk_factor
-    Y_jd = -kj * p.area_sep * (au * vy + u * p.x_sep * r)
-    Z_jd = -kj * p.area_sep * (au * w - u * p.x_sep * q)
-    Gy_jd = kj * (p.jd_c0 * u * vy + p.jd_c1 * au * r)
-    Gz_jd = kj * (p.jd_c0 * u * w - p.jd_c1 * au * q)
-    Gy_munk = kj * p.volume * u * vy
-    Gz_munk = kj * p.volume * u * w
-    # 4. Regimes: g = 1 attached, 0 cross-flow (C1 in the total incidence); the potential
-    #    part is g (F, G) + ((1 - g) f_cf - 1) G_munk.
-    g = potential_weight(p, v)
-    f_munk = (1.0 - g) * p.crossflow_munk_fraction - 1.0
-    Gy = g * Gy_jd + f_munk * Gy_munk
-    Gz = g * Gz_jd + f_munk * Gz_munk
-    out = np.empty(np.shape(u) + (6,))
-    out[..., 0] = X
-    out[..., 1] = g * Y_jd + Y_cf
-    out[..., 2] = g * Z_jd + Z_cf
-    out[..., 3] = 0.0
-    out[..., 4] = Gz + M_cf                                  # M = G_z
-    out[..., 5] = -Gy + N_cf                                 # N = -G_y
-    rr = np.asarray(rho, dtype=float)
-    out *= rr[..., None] if rr.ndim else rr
-    return out[..., :3], out[..., 3:]
+    shape, (v, om, r) = batch((v_rel_b, True), (omega_b, True), (rho, False))
+    F = np.empty(v.shape)
+    M = np.empty(v.shape)
+    _hull_batch(hull_record(p), v, om, r, F, M)
+    return F.reshape(shape + (3,)), M.reshape(shape + (3,))

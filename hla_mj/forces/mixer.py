@@ -30,9 +30,10 @@ from typing import Mapping
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.compiled import cached_record, jit, jit_batch, params_dtype
 from hla_mj.core.validation import get_float
 
-__all__ = ["COMMANDS", "CONTROL_KINDS", "CONTROL_NAMES", "MixerParams", "mix",
+__all__ = ["COMMANDS", "CONTROL_KINDS", "CONTROL_NAMES", "MixerParams", "MIXER", "mixer_record", "mix_at", "mix",
            "mixing_matrix"]
 
 COMMANDS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
@@ -107,6 +108,37 @@ def mixing_matrix(gains: Mapping[str, float], crossfeed: float, yaw_cyclic_ratio
     return K.reshape(16, 6)
 
 
+#: The mixer's compiled parameters, by the names of :class:`MixerParams`.
+MIXER = params_dtype(MixerParams, {"matrix": (16, 6), "lower": 16, "upper": 16})
+
+
+def mixer_record(p: MixerParams):
+    """``p`` as a :data:`MIXER` record (built once per parameter object)."""
+    return cached_record(p, MIXER)
+
+
+@jit
+def mix_at(x, commands, direct, controls, clipped):
+    """Controls ``clip(matrix commands + direct, lower, upper)`` into ``controls`` (16,)
+    and ``clipped`` (+1 where the upper limit clipped, -1 the lower, 0 otherwise). ``x``
+    a :data:`MIXER` record, ``commands`` (6,), ``direct`` (16,), rad."""
+    for i in range(16):
+        raw = 0.0
+        for j in range(6):
+            raw += commands[j] * x.matrix[i, j]
+        raw = raw + direct[i]
+        lo = x.lower[i]
+        hi = x.upper[i]
+        controls[i] = min(max(raw, lo), hi)
+        clipped[i] = (1.0 if raw > hi else 0.0) - (1.0 if raw < lo else 0.0)
+
+
+@jit_batch
+def _mix_batch(x, C, D, out, clipped):
+    for j in range(C.shape[0]):
+        mix_at(x, C[j], D[j], out[j], clipped[j])
+
+
 def mix(p: MixerParams, commands: np.ndarray, direct: np.ndarray | None = None,
         out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Controls from commands, clipped to the limits.
@@ -128,9 +160,17 @@ def mix(p: MixerParams, commands: np.ndarray, direct: np.ndarray | None = None,
     clipped : array (..., 16) of int8
         +1 where the upper limit clipped, -1 the lower, 0 otherwise.
     """
-    raw = np.matmul(commands, p.matrix.T)
-    if direct is not None:
-        raw = raw + direct
-    controls = np.clip(raw, p.lower, p.upper, out=out)
-    clipped = (raw > p.upper).astype(np.int8) - (raw < p.lower).astype(np.int8)
-    return controls, clipped
+    c = np.asarray(commands, dtype=float)
+    d = np.zeros(16) if direct is None else np.asarray(direct, dtype=float)
+    shape = np.broadcast_shapes(c.shape[:-1], d.shape[:-1])
+    n = int(np.prod(shape, dtype=np.int64))
+    C = np.ascontiguousarray(np.broadcast_to(c, shape + (6,))).reshape(n, 6)
+    D = np.ascontiguousarray(np.broadcast_to(d, shape + (16,))).reshape(n, 16)
+    controls = np.empty((n, 16))
+    clipped = np.empty((n, 16))
+    _mix_batch(mixer_record(p), C, D, controls, clipped)
+    controls = controls.reshape(shape + (16,))
+    if out is not None:
+        out[...] = controls
+        controls = out
+    return controls, clipped.reshape(shape + (16,)).astype(np.int8)

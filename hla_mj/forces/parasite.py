@@ -2,9 +2,29 @@
 nacelles, outriggers, car), each an equivalent flat-plate area ``f = D / q``."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["flat_plate_drag"]
+from hla_mj.core.compiled import batch, jit, jit_batch
+
+__all__ = ["flat_plate_drag_at", "flat_plate_drag"]
+
+
+@jit
+def flat_plate_drag_at(area, vx, vy, vz, rho, F):
+    """Add the drag ``-1/2 rho f |v| v`` of an equivalent flat-plate area ``f`` (m^2), for
+    the velocity ``(vx, vy, vz)`` relative to the air, to ``F`` (N)."""
+    c = -0.5 * rho * area * math.sqrt(vx * vx + vy * vy + vz * vz)
+    F[0] += c * vx
+    F[1] += c * vy
+    F[2] += c * vz
+
+
+@jit_batch
+def _drag_batch(A, V, rho, F):
+    for j in range(V.shape[0]):
+        flat_plate_drag_at(A[j], V[j, 0], V[j, 1], V[j, 2], rho[j], F[j])
 
 
 def flat_plate_drag(area: float | np.ndarray, v_rel_b: np.ndarray, rho: float) -> np.ndarray:
@@ -24,6 +44,7 @@ def flat_plate_drag(area: float | np.ndarray, v_rel_b: np.ndarray, rho: float) -
     force_b : array (..., 3)
         N, opposite to ``v_rel_b``.
     """
-    v = np.asarray(v_rel_b, dtype=float)
-    speed = np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
-    return (-0.5 * rho * np.asarray(area) * speed)[..., None] * v
+    shape, (a, v, r) = batch((area, False), (v_rel_b, True), (rho, False))
+    F = np.zeros(v.shape)
+    _drag_batch(a, v, r, F)
+    return F.reshape(shape + (3,))

@@ -40,17 +40,19 @@ loads (Sampath 1980, the paper's ref. 18), in the vehicle file.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.compiled import batch, cached_record, jit, jit_batch, params_dtype
 from hla_mj.core.validation import get_float, get_table
-from hla_mj.forces.added_mass import kirchhoff_velocity_terms
+from hla_mj.forces.added_mass import kirchhoff_loads
 from hla_mj.forces.apparent_mass_shape import box_added_mass
 
-__all__ = ["PayloadAeroParams", "payload_forces"]
+__all__ = ["PayloadAeroParams", "PAYLOAD", "payload_record", "payload_loads", "payload_forces"]
 
 # Gauss-Legendre stations for the strip integrals along the container.
 _XG, _WG = np.polynomial.legendre.leggauss(6)
@@ -90,6 +92,69 @@ class PayloadAeroParams:
         return cls(L, w, h, cda, cds, cdv, a1, float(s0), diag, 0.5 * L * _XG, 0.5 * L * _WG)
 
 
+#: The container's compiled parameters, by the names of :class:`PayloadAeroParams`.
+PAYLOAD = params_dtype(PayloadAeroParams, {"added_mass_diag": 6, "x_st": 6, "w_st": 6})
+
+
+def payload_record(p: PayloadAeroParams):
+    """``p`` as a :data:`PAYLOAD` record (built once per parameter object)."""
+    return cached_record(p, PAYLOAD)
+
+
+@jit
+def payload_loads(y, u, v, w, p, q, r, rho, F, M):
+    """Aerodynamic force ``F`` and moment ``M`` on the container about its c.g. (payload
+    axes, N and N m) of one state: the module's items, term by term. ``y`` a
+    :data:`PAYLOAD` record; ``(u, v, w)`` the c.g.'s velocity relative to the air,
+    ``(p, q, r)`` the payload's rates."""
+    # 1. Cross-flow drag in strips: the strip at x_i sees (v + r x_i, w - q x_i) and its
+    #    side and bottom faces feel -1/2 rho C_D (face height) dx_i |c| c.
+    Y = Z = N = Mm = 0.0
+    for i in range(6):
+        x = y.x_st[i]
+        cy = v + r * x
+        cz = w - q * x
+        k_side = -0.5 * y.cd_side * y.height * y.w_st[i]        # side faces, length x height
+        k_bottom = -0.5 * y.cd_vertical * y.width * y.w_st[i]   # top and bottom, length x width
+        fy = abs(cy) * cy * k_side
+        fz = abs(cz) * cz * k_bottom
+        Y += fy
+        Z += fz
+        N += fy * x                                   # x cross f: N = sum x f_y
+        Mm += fz * x                                  #            M = -sum x f_z
+    Y *= rho
+    Z *= rho
+    N *= rho
+    Mm *= rho
+    # 2. Transverse (galloping) force on the end face S_end = width height:
+    #    1/2 rho S_end a1 V^2 s (1 - s^2/s0^2)^2 with s = (v, w) / V, zero beyond s0.
+    V = math.sqrt(u * u + (v * v + w * w))
+    s0sq = y.transverse_limit * y.transverse_limit
+    sy = v / max(V, 1e-9)
+    sz = w / max(V, 1e-9)
+    gy = max(1.0 - (sy * sy) / s0sq, 0.0)
+    gz = max(1.0 - (sz * sz) / s0sq, 0.0)
+    kt = rho * (0.5 * y.width * y.height * y.transverse_slope)
+    Y += kt * V * v * (gy * gy)
+    Z += kt * V * w * (gz * gz)
+    # 3. Potential flow of the equivalent spheroid (Kirchhoff terms, the Munk moment) and
+    #    the end-face pressure drag -1/2 rho C_D,axial (width height) |u| u.
+    D = y.added_mass_diag
+    kirchhoff_loads(rho * D[0], rho * D[1], rho * D[2], rho * D[3], rho * D[4], rho * D[5],
+                    u, v, w, p, q, r, F, M)
+    F[0] -= (0.5 * rho * y.cd_axial * y.width * y.height) * abs(u) * u
+    F[1] += Y
+    F[2] += Z
+    M[1] -= Mm
+    M[2] += N
+
+
+@jit_batch
+def _payload_batch(y, V, W, rho, F, M):
+    for j in range(V.shape[0]):
+        payload_loads(y, V[j, 0], V[j, 1], V[j, 2], W[j, 0], W[j, 1], W[j, 2], rho[j], F[j], M[j])
+
+
 def payload_forces(p: PayloadAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarray,
                    rho: float) -> tuple[np.ndarray, np.ndarray]:
     """Aerodynamic force and moment on the container about its c.g.
@@ -110,40 +175,8 @@ def payload_forces(p: PayloadAeroParams, v_rel_b: np.ndarray, omega_b: np.ndarra
     force_b, moment_b : arrays (..., 3)
         N and N m about the c.g., payload axes.
     """
-    v = np.asarray(v_rel_b, dtype=float)
-    om = np.asarray(omega_b, dtype=float)
-    u, vy, w = v[..., 0], v[..., 1], v[..., 2]
-    q, r = om[..., 1], om[..., 2]
-    x = p.x_st
-    # 1. Cross-flow drag in strips: the strip at x_i sees (v + r x_i, w - q x_i) and its
-    #    side and bottom faces feel -1/2 rho C_D (face height) dx_i |c| c.
-    cy = vy[..., None] + r[..., None] * x
-    cz = w[..., None] - q[..., None] * x
-    ay = np.abs(cy) * cy
-    az = np.abs(cz) * cz
-    k_side = -0.5 * p.cd_side * p.height * p.w_st           # side faces, length x height
-    k_bottom = -0.5 * p.cd_vertical * p.width * p.w_st      # top and bottom, length x width
-    Y = rho * (ay * k_side).sum(-1)
-    Z = rho * (az * k_bottom).sum(-1)
-    N = rho * (ay * (k_side * x)).sum(-1)                   # x cross f: N = sum x f_y
-    M = rho * (az * (k_bottom * x)).sum(-1)                 #            M = -sum x f_z
-    # 2. Transverse (galloping) force on the end face S_end = width height:
-    #    1/2 rho S_end a1 V^2 s (1 - s^2/s0^2)^2 with s = (v, w) / V, zero beyond s0.
-    V = np.sqrt(u * u + (vy * vy + w * w))
-    s0sq = p.transverse_limit * p.transverse_limit
-    sy = vy / np.maximum(V, 1e-9)
-    sz = w / np.maximum(V, 1e-9)
-    gy = np.maximum(1.0 - (sy * sy) / s0sq, 0.0)
-    gz = np.maximum(1.0 - (sz * sz) / s0sq, 0.0)
-    kt = rho * (0.5 * p.width * p.height * p.transverse_slope)
-    Y = Y + kt * V * vy * (gy * gy)
-    Z = Z + kt * V * w * (gz * gz)
-    # 3. Potential flow of the equivalent spheroid (Kirchhoff terms, the Munk moment) and
-    #    the end-face pressure drag -1/2 rho C_D,axial (width height) |u| u.
-    force, moment = kirchhoff_velocity_terms(rho * p.added_mass_diag, v, om)
-    force[..., 0] -= (0.5 * rho * p.cd_axial * p.width * p.height) * np.abs(u) * u
-    force[..., 1] += Y
-    force[..., 2] += Z
-    moment[..., 1] -= M
-    moment[..., 2] += N
-    return force, moment
+    shape, (v, om, r) = batch((v_rel_b, True), (omega_b, True), (rho, False))
+    F = np.empty(v.shape)
+    M = np.empty(v.shape)
+    _payload_batch(payload_record(p), v, om, r, F, M)
+    return F.reshape(shape + (3,)), M.reshape(shape + (3,))

@@ -57,10 +57,12 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.compiled import batch, cached_record, jit, jit_batch, loads_dtype, loads_from, new_record, params_dtype
 from hla_mj.core.validation import get_float, get_int
-from hla_mj.forces.rotor import glauert_inflow
+from hla_mj.forces.rotor import glauert_inflow_at
 
-__all__ = ["PropellerParams", "PropellerLoads", "propeller_forces", "zero_thrust_collective",
+__all__ = ["PropellerParams", "PropellerLoads", "PROPELLER", "PROPELLER_OUT", "propeller_record",
+           "propeller_loads", "propeller_forces", "zero_thrust_collective",
            "propeller_static_power"]
 
 
@@ -156,6 +158,75 @@ class PropellerLoads(NamedTuple):
     thrust_coefficient: np.ndarray  #: C_T = T / (rho A (Omega R)^2)
 
 
+#: The propeller's compiled parameters, by the names of :class:`PropellerParams`.
+PROPELLER = params_dtype(PropellerParams)
+#: A propeller's compiled outputs, by the names of :class:`PropellerLoads`.
+PROPELLER_OUT = loads_dtype(PropellerLoads._fields, vectors=("force_b", "moment_b"))
+
+
+def propeller_record(p: PropellerParams):
+    """``p`` as a :data:`PROPELLER` record (built once per parameter object)."""
+    return cached_record(p, PROPELLER)
+
+
+@jit
+def propeller_loads(P_, vx, vy, vz, collective, direction, rho, out):
+    """One propeller's loads into ``out`` (a :data:`PROPELLER_OUT` record): the module's
+    model, term by term. ``P_`` a :data:`PROPELLER` record; ``(vx, vy, vz)`` the hub's
+    velocity relative to the air (paper body axes, m/s); collective in rad; ``direction``
+    +1 clockwise seen from behind."""
+    th = collective
+    sa = P_.solidity * P_.lift_slope                # sigma a
+    # ---- kinematics over the tip speed: axial flow along +x, edgewise in y-z
+    ivt = 1.0 / P_.tip_speed
+    wz = -(vx * ivt)                                # -lambda_c (the rotor's "descent")
+    mu_y, mu_z = vy * ivt, vz * ivt
+    mu2 = mu_y * mu_y + mu_z * mu_z
+    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda),
+    #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4
+    A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (P_.twist / 4.0)
+    # ---- inflow (Glauert, the rotor's): lambda = lambda_c + lambda_i
+    lam_i = glauert_inflow_at((A2 + wz) * (sa / 8.0), wz, mu2, sa, P_.kappa)
+    lam = lam_i - wz
+    ct2 = A2 - lam                                  # 4 C_T / (sigma a)
+    k = (0.25 * sa * P_.disc_area * P_.tip_speed * P_.tip_speed) * rho
+    T = ct2 * k
+    # ---- normal force (Ribner): N = -(sigma a / 4) rho A (Omega R)^2 (cd0/a + lambda
+    #      (theta_75 - theta_tw/4)) mu, against the edgewise motion
+    cn = (lam * (th - P_.twist / 4.0) + P_.cd0 / P_.lift_slope) * k
+    F = out.force_b
+    F[0] = T
+    F[1] = -mu_y * cn
+    F[2] = -mu_z * cn
+    # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + 3 mu^2) rho A (Omega R)^3
+    #      + propulsive F . v_rel; torque Q = P / Omega, reacted as -direction Q about x
+    p_i = T * lam_i * P_.tip_speed
+    p_0 = (mu2 * 3.0 + 1.0) * (P_.solidity * P_.cd0 / 8.0 * P_.disc_area * P_.tip_speed ** 3 * rho)
+    p_p = F[0] * vx + F[1] * vy + F[2] * vz
+    P = p_i + p_0 + p_p
+    Q = P * (1.0 / P_.omega)
+    M = out.moment_b
+    M[0] = -Q * direction
+    M[1] = 0.0
+    M[2] = 0.0
+    out.thrust = T
+    out.power = P
+    out.torque = Q
+    out.power_induced = p_i
+    out.power_profile = p_0
+    out.power_parasite = p_p
+    out.inflow_ratio = lam
+    out.induced_inflow_ratio = lam_i
+    out.advance_ratio = wz * (-math.pi)
+    out.thrust_coefficient = ct2 * (0.25 * sa)
+
+
+@jit_batch
+def _propeller_batch(P_, V, th, d, rho, out):
+    for j in range(V.shape[0]):
+        propeller_loads(P_, V[j, 0], V[j, 1], V[j, 2], th[j], d[j], rho[j], out[j])
+
+
 def propeller_forces(params: PropellerParams, v_rel_b, omega_b, collective, direction,
                      rho) -> PropellerLoads:
     """Quasi-static loads of a batch of propellers.
@@ -180,48 +251,11 @@ def propeller_forces(params: PropellerParams, v_rel_b, omega_b, collective, dire
     -------
     PropellerLoads
     """
-    P_ = params
-    v = np.asarray(v_rel_b, dtype=float)
-    th = np.asarray(collective, dtype=float)
-    r_ = float(rho) if np.ndim(rho) == 0 else np.asarray(rho, dtype=float)
-    sa = P_.solidity * P_.lift_slope                # sigma a
-    # ---- kinematics over the tip speed: axial flow along +x, edgewise in y-z
-    vn = v * (1.0 / P_.tip_speed)
-    shape = vn.shape[:-1]
-    if th.shape != shape:                           # controls with a larger batch than v
-        shape = np.broadcast_shapes(shape, th.shape)
-        vn = np.broadcast_to(vn, shape + (3,))
-    wz = -vn[..., 0]                                # -lambda_c (the rotor's "descent")
-    mu_y, mu_z = vn[..., 1], vn[..., 2]
-    mu2 = mu_y * mu_y + mu_z * mu_z
-    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda),
-    #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4
-    A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (P_.twist / 4.0)
-    # ---- inflow (Glauert, the rotor's): lambda = lambda_c + lambda_i
-    lam_i = glauert_inflow((A2 + wz) * (sa / 8.0), wz, mu2, sa, P_.kappa)
-    lam = lam_i - wz
-    ct2 = A2 - lam                                  # 4 C_T / (sigma a)
-    T = ct2 * ((0.25 * sa * P_.disc_area * P_.tip_speed * P_.tip_speed) * r_)
-    # ---- normal force (Ribner): N = -(sigma a / 4) rho A (Omega R)^2 (cd0/a + lambda
-    #      (theta_75 - theta_tw/4)) mu, against the edgewise motion
-    cn = (lam * (th - P_.twist / 4.0) + P_.cd0 / P_.lift_slope) * ((0.25 * sa * P_.disc_area * P_.tip_speed * P_.tip_speed) * r_)
-    F = np.empty(shape + (3,))
-    F[..., 0] = T
-    F[..., 1] = -mu_y * cn
-    F[..., 2] = -mu_z * cn
-    # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + 3 mu^2) rho A (Omega R)^3
-    #      + propulsive F . v_rel; torque Q = P / Omega, reacted as -direction Q about x
-    p_i = T * lam_i * P_.tip_speed
-    p_0 = (mu2 * 3.0 + 1.0) * (P_.solidity * P_.cd0 / 8.0 * P_.disc_area * P_.tip_speed ** 3 * r_)
-    p_p = np.vecdot(F, v)
-    P = p_i + p_0 + p_p
-    Q = P * (1.0 / P_.omega)
-    M = np.zeros(F.shape)
-    M[..., 0] = Q * np.negative(direction)
-    return PropellerLoads(force_b=F, moment_b=M, thrust=T, power=P, torque=Q, power_induced=p_i,
-                          power_profile=p_0, power_parasite=p_p, inflow_ratio=lam,
-                          induced_inflow_ratio=lam_i, advance_ratio=wz * (-math.pi),
-                          thrust_coefficient=ct2 * (0.25 * sa))
+    shape, (v, th, d, r) = batch((v_rel_b, True), (collective, False), (direction, False),
+                                 (rho, False))
+    out = new_record(PROPELLER_OUT, v.shape[0])
+    _propeller_batch(propeller_record(params), v, th, d, r, out)
+    return loads_from(PropellerLoads, out, shape)
 
 
 def zero_thrust_collective(params: PropellerParams, v_rel_b=(0.0, 0.0, 0.0)):

@@ -164,9 +164,21 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.core.compiled import (
+    batch,
+    cached_record,
+    hyp,
+    jit,
+    jit_batch,
+    loads_dtype,
+    loads_from,
+    new_record,
+    params_dtype,
+)
 from hla_mj.core.validation import get_float, get_int
 
-__all__ = ["RotorParams", "RotorLoads", "rotor_forces", "glauert_inflow", "hover_collective",
+__all__ = ["RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
+           "glauert_inflow_at", "rotor_forces", "glauert_inflow", "hover_collective",
            "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
 
 #: Newton steps of the inflow solution (from the exact axial root). Three
@@ -325,6 +337,136 @@ class RotorLoads(NamedTuple):
         return self.force_b[..., 1]
 
 
+#: The rotor's compiled parameters, by the names of :class:`RotorParams`.
+ROTOR = params_dtype(RotorParams)
+#: A rotor's compiled outputs, by the names of :class:`RotorLoads`.
+ROTOR_OUT = loads_dtype(RotorLoads._fields, vectors=("force_b", "moment_b"))
+
+
+def rotor_record(p: RotorParams):
+    """``p`` as a :data:`ROTOR` record (built once per parameter object)."""
+    return cached_record(p, ROTOR)
+
+
+@jit
+def glauert_inflow_at(C, wz, mu2, sa, kappa):
+    """Mean induced inflow ``lambda_i = kappa u`` of Glauert's momentum theory.
+
+    ``u sqrt(mu^2 + delta^2 + (u - wz)^2) = C - kappa (sigma a / 8) u`` (``C`` the
+    thrust term ``C_T / 2`` at ``lambda = lambda_c``, ``wz = -lambda_c``), with the
+    vortex-ring blend ``delta^2 = c_vrs w^2 / (|C| (|C| + wz^2))``, ``w = wz C`` where the
+    axial flow opposes the thrust: :data:`NEWTON_ITERATIONS` Newton steps from the exact
+    axial-flight root (the module notes). Shared by rotor and propeller.
+    """
+    kB = kappa * sa / 8.0                         # d(C_T/2)/du through lambda
+    w = max(wz * C, _TINY)
+    aC = abs(C)
+    sm = math.sqrt(mu2 + (w * w) * VRS_BLEND / (aC * (aC + wz * wz) + _TINY))   # sqrt(mu^2 + delta^2)
+    # start: the axial-flight root (thrust-sign mirrored)
+    bp = wz * math.copysign(0.5, C) + kappa * sa / 16.0
+    u = C / (hyp(sm, math.sqrt(bp * bp + aC) - bp) + kB)
+    for _ in range(NEWTON_ITERATIONS):
+        lam = u - wz
+        s = hyp(sm, lam)
+        r = u * lam / s
+        u = (u * r + C) / (s + r + kB)
+    return u * kappa
+
+
+@jit
+def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, direction, rho, out):
+    """One rotor's loads into ``out`` (a :data:`ROTOR_OUT` record): the module's model,
+    term by term. ``R`` a :data:`ROTOR` record; ``(vx, vy, vz)`` the hub's velocity
+    relative to the air and ``(p, q)`` the body rates (paper body axes, m/s, rad/s);
+    controls in rad; ``direction`` +1 counter-clockwise seen from above, -1 clockwise."""
+    d = direction
+    th = collective
+    sa = R.solidity * R.lift_slope                # sigma a
+    tw = R.twist
+    # ---- kinematics over the tip speed, mirrored into the counter-clockwise frame
+    ivt = 1.0 / R.tip_speed
+    nx, ny, nz = vx * ivt, vy * ivt, vz * ivt
+    wz = nz                                       # -lambda_c (descent positive)
+    m = complex(nx, ny * d)                       # m = mu_x + i mu_y
+    mu2 = m.real * m.real + m.imag * m.imag
+    W = complex(p * (1.0 / R.omega) * d, q * (1.0 / R.omega))   # W = (p + i q) / Omega
+    # C = theta_1s + i theta_1c: the body-fixed TPP command (lon + i lat) through the
+    # swashplate phase atan(eps_0), -(1 - i eps_0) / sqrt(1 + eps_0^2)
+    eps0 = 8.0 * (R.nu2 - 1.0) / R.lock_number
+    C = complex(lon_cyclic, lat_cyclic * d) * (-complex(1.0, -eps0) / math.sqrt(1.0 + eps0 * eps0))
+    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda), with
+    #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4 + Re(conj(m) (C + W / 2))
+    A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (tw / 4.0) + (m.conjugate() * (C + W * 0.5)).real
+    # ---- inflow (Glauert): lambda_i = kappa u, u s = C_T / 2, lambda = lambda_i - wz
+    lam_i = glauert_inflow_at((A2 + wz) * (sa / 8.0), wz, mu2, sa, R.kappa)
+    lam = lam_i - wz
+    ct2 = A2 - lam                                # 4 C_T / (sigma a)
+    T = ct2 * (0.5 * (0.5 * sa * R.disc_area * R.tip_speed * R.tip_speed) * rho)
+    # ---- flapping (Padfield 3.2.1): Lock number gamma, hinge-offset term eps
+    gam = R.lock_number / RHO_SEA_LEVEL * rho
+    eps = 8.0 * (R.nu2 - 1.0) / gam
+    # coning beta_0 = gamma/nu^2 [ct2/6 + theta_75/72 + mu^2 (theta_tw/32 - theta_75/24)
+    # + theta_tw/160] (the module's form, with the cyclic and rate terms inside ct2)
+    b0 = ((ct2 * 12.0 + th) + mu2 * (tw * 72.0 / 32.0 - th * 3.0) + tw * 72.0 / 160.0) * (gam / (72.0 * R.nu2))
+    ac = complex(lam * 2.0 - th * (8.0 / 3.0), b0 * (4.0 / 3.0))  # 2 lambda - 8/3 theta_75 + 4/3 i beta_0
+    mh = m * m * 0.5                                                 # m^2 / 2
+    # G = m (2 lambda - 8/3 theta_75 + 4/3 i beta_0) - (1 + mu^2) C - m^2/2 conj(C) - (1 + 16 i / gamma) W
+    G = m * ac - C * (mu2 + 1.0) - mh * C.conjugate() - W * complex(1.0, 16.0 / gam)
+    # longitudinal inflow gradient (wake skew): + i f lambda_i m / (|(mu, lambda)| + |lambda|)
+    G += m * (complex(0.0, lam_i * R.inflow_gradient_factor) / (math.sqrt(mu2 + lam * lam) + abs(lam) + _TINY))
+    # TPP tilt from the shaft, forward + i right: tau = -i B
+    #   = [(1 + i eps) G + m^2/2 conj(G)] / (1 + eps^2 - mu^4/4)
+    tau = (G * complex(1.0, eps) + mh * G.conjugate()) / ((1.0 + eps * eps) - mu2 * mu2 * 0.25)
+    tx = tau.real
+    ty = tau.imag * d
+    # ---- on the airframe at the hub: thrust along the TPP normal (tx, ty, -1) / |.|,
+    #      the profile H-force -sigma cd0 / 4 rho A (Omega R)^2 mu (in plane, Johnson ch. 5)
+    kd = 0.25 * R.solidity * R.cd0 * R.disc_area * R.tip_speed * R.tip_speed * rho
+    sc = T / hyp(1.0, abs(tau))
+    F = out.force_b
+    F[0] = tx * sc - nx * kd
+    F[1] = ty * sc - ny * kd
+    F[2] = -sc
+    # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + K mu^2) rho A (Omega R)^3
+    #      + parasite F . v_rel; torque Q = P / Omega
+    p_i = T * lam_i * R.tip_speed
+    p_0 = (mu2 * R.profile_power_mu_factor + 1.0) * (R.solidity * R.cd0 / 8.0 * R.disc_area * R.tip_speed ** 3 * rho)
+    p_p = F[0] * vx + F[1] * vy + F[2] * vz
+    P = p_i + p_0 + p_p
+    Q = P * (1.0 / R.omega)
+    # ---- hub moment K_h (tilt right, -tilt forward); torque reaction direction * Q about z
+    M = out.moment_b
+    M[0] = ty * R.hub_stiffness
+    M[1] = tx * -R.hub_stiffness
+    M[2] = Q * d
+    out.thrust = T
+    out.power = P
+    out.torque = Q
+    out.power_induced = p_i
+    out.power_profile = p_0
+    out.power_parasite = p_p
+    out.inflow_ratio = lam
+    out.induced_inflow_ratio = lam_i
+    out.advance_ratio = math.sqrt(mu2)
+    out.coning = b0
+    out.flap_lon = -tx
+    out.flap_lat = ty
+    out.thrust_coefficient = ct2 * (0.25 * sa)
+
+
+@jit_batch
+def _rotor_batch(R, V, Om, th, lat, lon, d, rho, out):
+    for j in range(V.shape[0]):
+        rotor_loads(R, V[j, 0], V[j, 1], V[j, 2], Om[j, 0], Om[j, 1], th[j], lat[j], lon[j], d[j],
+                    rho[j], out[j])
+
+
+@jit_batch
+def _inflow_batch(C, wz, mu2, sa, kappa, out):
+    for j in range(C.shape[0]):
+        out[j] = glauert_inflow_at(C[j], wz[j], mu2[j], sa, kappa)
+
+
 def rotor_forces(params: RotorParams, v_rel_b, omega_b, collective, lat_cyclic, lon_cyclic,
                  direction, rho) -> RotorLoads:
     """Quasi-static loads of a batch of rotors.
@@ -358,83 +500,12 @@ def rotor_forces(params: RotorParams, v_rel_b, omega_b, collective, lat_cyclic, 
     The batch shape is that of ``v_rel_b[..., 0] * direction`` and, if
     larger, of ``collective``; the other inputs broadcast to it.
     """
-    R = params
-    v = np.asarray(v_rel_b, dtype=float)
-    th = np.asarray(collective, dtype=float)
-    d = direction
-    r_ = float(rho) if np.ndim(rho) == 0 else np.asarray(rho, dtype=float)
-    rho3 = r_[..., None] if np.ndim(r_) else r_   # rho against (..., 3) vectors
-    sa = R.solidity * R.lift_slope                # sigma a
-    tw = R.twist
-    # ---- kinematics over the tip speed, mirrored into the counter-clockwise frame
-    vn = v * (1.0 / R.tip_speed)
-    mu_y = vn[..., 1] * d
-    shape = mu_y.shape
-    if th.shape != shape or vn.shape[:-1] != shape:   # controls or direction with a larger batch than v
-        shape = np.broadcast_shapes(shape, th.shape)
-        vn = np.broadcast_to(vn, shape + (3,))
-        mu_y = np.broadcast_to(mu_y, shape)
-    mu_x = vn[..., 0]
-    wz = vn[..., 2]                               # -lambda_c (descent positive)
-    mu2 = mu_x * mu_x + mu_y * mu_y
-    m = mu_x + 1j * mu_y                          # m = mu_x + i mu_y
-    om = np.asarray(omega_b, dtype=float) * (1.0 / R.omega)
-    W = om[..., 0] * d + 1j * om[..., 1]          # W = (p + i q) / Omega
-    # C = theta_1s + i theta_1c: the body-fixed TPP command (lon + i lat) through the
-    # swashplate phase atan(eps_0), -(1 - i eps_0) / sqrt(1 + eps_0^2)
-    eps0 = 8.0 * (R.nu2 - 1.0) / R.lock_number
-    C = (lon_cyclic + 1j * (lat_cyclic * d)) * (-complex(1.0, -eps0) / math.sqrt(1.0 + eps0 * eps0))
-    # ---- thrust without inflow: C_T = (sigma a / 4)(A2 - lambda), with
-    #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4 + Re(conj(m) (C + W / 2))
-    A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (tw / 4.0) + (np.conj(m) * (C + W * 0.5)).real
-    # ---- inflow (Glauert): lambda_i = kappa u, u s = C_T / 2, lambda = lambda_i - wz
-    lam_i = glauert_inflow((A2 + wz) * (sa / 8.0), wz, mu2, sa, R.kappa)
-    lam = lam_i - wz
-    ct2 = A2 - lam                                # 4 C_T / (sigma a)
-    T = ct2 * (0.5 * (0.5 * sa * R.disc_area * R.tip_speed * R.tip_speed) * r_)
-    # ---- flapping (Padfield 3.2.1): Lock number gamma, hinge-offset term eps
-    gam = R.lock_number / RHO_SEA_LEVEL * r_
-    eps = 8.0 * (R.nu2 - 1.0) / gam
-    # coning beta_0 = gamma/nu^2 [ct2/6 + theta_75/72 + mu^2 (theta_tw/32 - theta_75/24)
-    # + theta_tw/160] (the module's form, with the cyclic and rate terms inside ct2)
-    b0 = ((ct2 * 12.0 + th) + mu2 * (tw * 72.0 / 32.0 - th * 3.0) + tw * 72.0 / 160.0) * (gam / (72.0 * R.nu2))
-    ac = (lam * 2.0 - th * (8.0 / 3.0)) + 1j * (b0 * (4.0 / 3.0))   # 2 lambda - 8/3 theta_75 + 4/3 i beta_0
-    mh = m * m * 0.5                                                 # m^2 / 2
-    # G = m (2 lambda - 8/3 theta_75 + 4/3 i beta_0) - (1 + mu^2) C - m^2/2 conj(C) - (1 + 16 i / gamma) W
-    G = m * ac - C * (mu2 + 1.0) - mh * np.conj(C) - W * (1.0 + 16.0j / gam)
-    # longitudinal inflow gradient (wake skew): + i f lambda_i m / (|(mu, lambda)| + |lambda|)
-    with np.errstate(invalid="ignore"):           # inf / inf only in a diverging state
-        G += m * (lam_i * (1j * R.inflow_gradient_factor) / (np.sqrt(mu2 + lam * lam) + np.abs(lam) + _TINY))
-    # TPP tilt from the shaft, forward + i right: tau = -i B
-    #   = [(1 + i eps) G + m^2/2 conj(G)] / (1 + eps^2 - mu^4/4)
-    tau = (G * (1.0 + 1j * eps) + mh * np.conj(G)) / ((1.0 + eps * eps) - mu2 * mu2 * 0.25)
-    tx = tau.real
-    ty = tau.imag * d
-    # ---- on the airframe at the hub: thrust along the TPP normal (tx, ty, -1) / |.|,
-    #      the profile H-force -sigma cd0 / 4 rho A (Omega R)^2 mu (in plane, Johnson ch. 5)
-    tilt = np.empty(shape + (3,))
-    tilt[..., 0] = tx
-    tilt[..., 1] = ty
-    tilt[..., 2] = -1.0
-    kd = 0.25 * R.solidity * R.cd0 * R.disc_area * R.tip_speed * R.tip_speed
-    F = tilt * (T / np.hypot(1.0, np.abs(tau)))[..., None]
-    F -= vn * (np.array([kd, kd, 0.0]) * rho3)
-    # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + K mu^2) rho A (Omega R)^3
-    #      + parasite F . v_rel; torque Q = P / Omega
-    p_i = T * lam_i * R.tip_speed
-    p_0 = (mu2 * R.profile_power_mu_factor + 1.0) * (R.solidity * R.cd0 / 8.0 * R.disc_area * R.tip_speed ** 3 * r_)
-    p_p = np.vecdot(F, v)
-    P = p_i + p_0 + p_p
-    Q = P * (1.0 / R.omega)
-    # ---- hub moment K_h (tilt right, -tilt forward); torque reaction direction * Q about z
-    M = np.empty(shape + (3,))
-    M[..., 0] = ty * R.hub_stiffness
-    M[..., 1] = tx * -R.hub_stiffness
-    M[..., 2] = Q * d
-    return RotorLoads(force_b=F, moment_b=M, thrust=T, power=P, torque=Q, power_induced=p_i,
-                      power_profile=p_0, power_parasite=p_p, inflow_ratio=lam,
-                      induced_inflow_ratio=lam_i, advance_ratio=np.sqrt(mu2), coning=b0,
-                      flap_lon=-tx, flap_lat=ty, thrust_coefficient=ct2 * (0.25 * sa))
+    shape, (v, om, th, lat, lon, d, r) = batch(
+        (v_rel_b, True), (omega_b, True), (collective, False), (lat_cyclic, False),
+        (lon_cyclic, False), (direction, False), (rho, False))
+    out = new_record(ROTOR_OUT, v.shape[0])
+    _rotor_batch(rotor_record(params), v, om, th, lat, lon, d, r, out)
+    return loads_from(RotorLoads, out, shape)
 
 
 def glauert_inflow(C, wz, mu2, sa, kappa):
@@ -446,19 +517,10 @@ def glauert_inflow(C, wz, mu2, sa, kappa):
     where the axial flow opposes the thrust: :data:`NEWTON_ITERATIONS` Newton steps from
     the exact axial-flight root (the module notes). Shared by rotor and propeller.
     """
-    kB = kappa * sa / 8.0                         # d(C_T/2)/du through lambda
-    w = np.maximum(wz * C, _TINY)
-    aC = np.abs(C)
-    sm = np.sqrt(mu2 + (w * w) * VRS_BLEND / (aC * (aC + wz * wz) + _TINY))   # sqrt(mu^2 + delta^2)
-    # start: the axial-flight root (thrust-sign mirrored)
-    bp = wz * np.copysign(0.5, C) + kappa * sa / 16.0
-    u = C / (np.hypot(sm, np.sqrt(bp * bp + aC) - bp) + kB)
-    for _ in range(NEWTON_ITERATIONS):
-        lam = u - wz
-        s = np.hypot(sm, lam)
-        r = u * lam / s
-        u = (u * r + C) / (s + r + kB)
-    return u * kappa
+    shape, (c, w, m2) = batch((C, False), (wz, False), (mu2, False))
+    out = np.empty(c.shape[0])
+    _inflow_batch(c, w, m2, float(sa), float(kappa), out)
+    return out.reshape(shape)
 
 
 def trim_collective(params: RotorParams, thrust_N, rho, v_rel_b=(0.0, 0.0, 0.0),

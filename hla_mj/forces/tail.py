@@ -47,10 +47,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from hla_mj.core.compiled import cached_record, jit, jit_batch, params_dtype, ramp
 from hla_mj.core.units import DEG, FT, FT2
 from hla_mj.core.validation import ParameterError, get_float, get_str
 
-__all__ = ["TailParams", "tail_forces", "tail_panel_geometry", "tail_loads_about_cv",
+__all__ = ["TailParams", "TAIL", "tail_record", "tail_panel_loads", "tail_forces", "tail_panel_geometry", "tail_loads_about_cv",
            "helmbold_lift_slope"]
 
 
@@ -234,6 +235,68 @@ def tail_panel_geometry(p: TailParams) -> dict:
             "chord": p.chord, "area": p.panel_area}
 
 
+#: The tail's compiled parameters, by the names of :class:`TailParams` (``normal_b`` the
+#: two panels' normals, row 0 right, 1 left).
+TAIL = params_dtype(TailParams, {"normal_b": (2, 3)})
+
+
+def tail_record(p: TailParams):
+    """``p`` as a :data:`TAIL` record (built once per parameter object)."""
+    return cached_record(p, TAIL)
+
+
+@jit
+def tail_panel_loads(t, i, vx, vy, vz, rho, F, M):
+    """Force ``F`` at panel ``i``'s a.c. and its moment ``M`` about it (paper body axes,
+    N and N m) for the panel's velocity ``(vx, vy, vz)`` relative to the air: the module's
+    model, term by term. ``t`` a :data:`TAIL` record."""
+    nx, ny, nz = t.normal_b[i, 0], t.normal_b[i, 1], t.normal_b[i, 2]
+    # Independence principle: only the chord-plane velocity (u_p, w_p) = (V.x, V.n) acts.
+    u = vx
+    wn = vx * nx + vy * ny + vz * nz
+    au = abs(u)
+    aw = abs(wn)
+    v2sq = u * u + wn * wn + 1e-24                 # |V_p|^2 (1e-24: finite at rest)
+    V = math.sqrt(v2sq)
+    # Regimes: attached weight W = 1 - t^2 (3 - 2 t), t the folded incidence
+    # atan2(|w_p|, |u_p|) ramped from 0 at alpha_1p to 1 at alpha_2p (a C1 smoothstep).
+    s = ramp(math.atan2(aw, au), t.alpha_1_panel, t.alpha_2_panel)
+    sep = s * s * (3.0 - 2.0 * s)                  # 1 - W, formed without cancellation
+    W = 1.0 - sep
+    # Attached flow: C_L = a sin(alpha_p) cos(alpha_p) = a u_p w_p / V_p^2 (Helmbold /
+    # DATCOM 4.1.3.2 slope); C_D = C_D0 + C_L^2 / (pi A_e e), A_e = k_ep A.
+    cl = (t.lift_slope * u) * wn / v2sq
+    cd = t.profile_drag_coefficient + cl * cl / (math.pi * t.end_plate_factor * t.aspect_ratio
+                                                 * t.span_efficiency)
+    # Lift normal to the panel's velocity, drag against it, per unit 1/2 rho S:
+    # V_p (C_L (w_p, -u_p) - C_D (u_p, w_p)).
+    fx_att = V * cl * wn - V * cd * u
+    fn_att = -V * cl * u - V * cd * wn
+    # Cross-flow (Hoerner): skin friction -C_D0 |u_p| u_p along x, flat-plate normal
+    # force -C_N90 |w_p| w_p along n.
+    fx_cf = -t.profile_drag_coefficient * au * u
+    fn_cf = -t.normal_force_coefficient_90 * aw * wn
+    qs = 0.5 * t.panel_area * rho
+    fx = (fx_cf + W * (fx_att - fx_cf)) * qs
+    fn = (fn_cf + W * (fn_att - fn_cf)) * qs
+    F[0] = fx + fn * nx
+    F[1] = fn * ny
+    F[2] = fn * nz
+    # Centre of pressure aft of the a.c. by dx = c (0.25 (1 - W) + 0.5 W [u_p < 0]):
+    # mid-chord in cross-flow, three-quarter chord in attached reverse flow. The normal
+    # force there gives the moment dx (x cross n) f_n = dx f_n (0, n_z, -n_y).
+    dx = t.chord * (0.25 * sep + 0.5 * W * (1.0 if u < 0.0 else 0.0))
+    M[0] = 0.0
+    M[1] = dx * fn * nz
+    M[2] = -dx * fn * ny
+
+
+@jit_batch
+def _tail_batch(t, V, rho, F, M):
+    for j in range(V.shape[0]):
+        tail_panel_loads(t, j % 2, V[j, 0], V[j, 1], V[j, 2], rho[j // 2], F[j], M[j])
+
+
 def tail_forces(p: TailParams, v_rel_panels_b: np.ndarray,
                 rho: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Force at each panel's a.c. and the panel moment about it.
@@ -256,53 +319,21 @@ def tail_forces(p: TailParams, v_rel_panels_b: np.ndarray,
         centre-of-pressure shift in stall, cross-flow and reverse flow).
     """
     v = np.asarray(v_rel_panels_b, dtype=float)
-    n = p.normal_b                                  # (2, 3), row 0 right panel, 1 left
-    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
-    # Independence principle: only the chord-plane velocity (u_p, w_p) = (V.x, V.n) acts.
-    u = v[..., 0]
-    w = v[..., 0] * nx + v[..., 1] * ny + v[..., 2] * nz
-    au, aw = np.abs(u), np.abs(w)
-    v2sq = u * u + w * w + 1e-24                    # |V_p|^2 (1e-24: finite at rest)
-    V = np.sqrt(v2sq)
-    # Regimes: attached weight W = 1 - t^2 (3 - 2 t), t the folded incidence
-    # atan2(|w_p|, |u_p|) ramped from 0 at alpha_1p to 1 at alpha_2p (a C1 smoothstep).
-    t = np.interp(np.arctan2(aw, au), (p.alpha_1_panel, p.alpha_2_panel), (0.0, 1.0))
-    sep = t * t * (3.0 - 2.0 * t)                   # 1 - W, formed without cancellation
-    W = 1.0 - sep
-    # Attached flow: C_L = a sin(alpha_p) cos(alpha_p) = a u_p w_p / V_p^2 (Helmbold /
-    # DATCOM 4.1.3.2 slope); C_D = C_D0 + C_L^2 / (pi A_e e), A_e = k_ep A.
-    cl = (p.lift_slope * u) * w / v2sq
-    cd = p.profile_drag_coefficient + _induced_drag_factor(p) * cl * cl
-    # Lift normal to the panel's velocity, drag against it, per unit 1/2 rho S:
-    # V_p (C_L (w_p, -u_p) - C_D (u_p, w_p)).
-    fx_att = V * cl * w - V * cd * u
-    fn_att = -V * cl * u - V * cd * w
-    # Cross-flow (Hoerner): skin friction -C_D0 |u_p| u_p along x, flat-plate normal
-    # force -C_N90 |w_p| w_p along n.
-    fx_cf = -p.profile_drag_coefficient * au * u
-    fn_cf = -p.normal_force_coefficient_90 * aw * w
-    r = np.asarray(rho, dtype=float)
-    qs = 0.5 * p.panel_area * (r[..., None] if r.ndim else r)
-    fx = (fx_cf + W * (fx_att - fx_cf)) * qs
-    fn = (fn_cf + W * (fn_att - fn_cf)) * qs
-    force = np.empty(fn.shape + (3,))
-    force[..., 0] = fx + fn * nx
-    force[..., 1] = fn * ny
-    force[..., 2] = fn * nz
-    # Centre of pressure aft of the a.c. by dx = c (0.25 (1 - W) + 0.5 W [u_p < 0]):
-    # mid-chord in cross-flow, three-quarter chord in attached reverse flow. The normal
-    # force there gives the moment dx (x cross n) f_n = dx f_n (0, n_z, -n_y).
-    dx = p.chord * (0.25 * sep + 0.5 * W * (u < 0.0))
-    moment = np.empty(fn.shape + (3,))
-    moment[..., 0] = 0.0
-    moment[..., 1] = dx * fn * nz
-    moment[..., 2] = -dx * fn * ny
-    return force, moment
+    if v.shape[-2:] != (2, 3):
+        raise ValueError(f"v_rel_panels_b: shape {v.shape}, expected (..., 2, 3)")
+    shape, (vb, r) = _panels_batch(v, rho)
+    F = np.empty(vb.shape)
+    M = np.empty(vb.shape)
+    _tail_batch(tail_record(p), vb, r, F, M)
+    return F.reshape(shape + (2, 3)), M.reshape(shape + (2, 3))
 
 
-def _induced_drag_factor(p: TailParams) -> float:
-    """``1 / (pi A_e e)`` with the effective aspect ratio ``A_e = k_ep A``."""
-    return 1.0 / (math.pi * p.end_plate_factor * p.aspect_ratio * p.span_efficiency)
+def _panels_batch(v, rho):
+    """The (..., 2, 3) panel velocities and the density broadcast to one flat batch."""
+    shape = np.broadcast_shapes(v.shape[:-2], np.shape(rho))
+    vb = np.ascontiguousarray(np.broadcast_to(v, shape + (2, 3))).reshape(-1, 3)
+    r = np.ascontiguousarray(np.broadcast_to(np.asarray(rho, dtype=float), shape)).reshape(-1)
+    return shape, (vb, r)
 
 
 def tail_loads_about_cv(p: TailParams, v_rel_cv_b: np.ndarray, omega_b: np.ndarray,

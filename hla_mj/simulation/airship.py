@@ -9,7 +9,7 @@ velocity stages and before the accelerations are computed:
    component point (hull c.v., two tail panels, four rotor hubs, four
    propeller hubs, the rigid payload) relative to the local air (the wind
    field evaluated at each point, plus the gust ``ctrl`` channels);
-2. the pure force models (``hla_mj.forces``) evaluated in batches;
+2. the force models (``hla_mj.forces``, written once as compiled functions);
 3. buoyancy at the c.v.; cable tensions through the tendon Jacobian;
 4. the hull's apparent mass ``A = J^T M_A J`` added into MuJoCo's own mass
    matrix ``mjData.M`` (re-factorized) in the callback
@@ -32,20 +32,20 @@ Frames: MuJoCo world z up and body y left, z up; the force models use the
 paper's body axes (x fwd, y right, z down). Both differ by flipping y and z
 (:mod:`hla_mj.core.frames`).
 
-Two implementations of that callback compute the same forces. The default,
-``kernel="native"``, is the compiled kernel of :mod:`hla_mj.simulation.kernel`,
-installed as MuJoCo's callback itself (no Python inside ``mj_step``). The
-reference, ``kernel="reference"``, is :meth:`Airship._callback` below, the
-numpy force models of :mod:`hla_mj.forces` called from Python: the
-readable statement of the physics the kernel is tested against. A wind the
-kernel cannot evaluate (a user's own Python disturbance) switches that
-vehicle to the reference with a warning naming it.
+One implementation computes the forces: :func:`hla_mj.simulation.kernel.evaluate`,
+calling the models of :mod:`hla_mj.forces` and :mod:`hla_mj.atmosphere`. It has two
+routes. The default, ``kernel="native"``, is the compiled callback
+(:data:`hla_mj.simulation.kernel.kernel`) installed as MuJoCo's callback itself (no
+Python inside ``mj_step``). ``kernel="python"`` calls the same compiled evaluation from
+a Python callback (``NativeForces.evaluate``): for debugging (with
+``NUMBA_DISABLE_JIT=1`` it runs as plain Python) and for a user's own Python wind
+disturbance, which switches a vehicle to it with a warning naming it.
 
-The callback is global in MuJoCo. While only kernel-mode vehicles are alive
-the kernel is installed directly and routes each call by its ``mjModel``;
-while a reference-mode vehicle is alive a Python dispatcher routes each call
-to the :class:`Airship` owning that ``MjData`` (which calls the kernel for a
-kernel-mode one), so many vehicles of either kind can live in one process.
+The callback is global in MuJoCo. While only native-route vehicles are alive
+the compiled callback is installed directly and routes each call by its ``mjModel``;
+while a Python-route vehicle is alive a Python dispatcher routes each call
+to the :class:`Airship` owning that ``MjData`` (which calls the compiled callback for a
+native one), so many vehicles of either kind can live in one process.
 """
 from __future__ import annotations
 
@@ -64,9 +64,8 @@ from hla_mj.forces.tail import tail_panel_geometry
 from hla_mj.simulation import limits
 from hla_mj.simulation.apparent_mass import hull_block_index, needs_projection
 from hla_mj.simulation.ground_ops import SlingAndGround
-from hla_mj.simulation.kernel_layout import U_M_PATCHED
+from hla_mj.simulation.kernel_layout import USERDATA_SIZE
 from hla_mj.simulation.points import _FLIP, P_TAIL
-from hla_mj.simulation.reference import ReferenceCallback
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
 from hla_mj.vehicle.mjcf import CTRL_NAMES, MOORING_EQUALITY, build_spec, compile_spec
 from hla_mj.vehicle.mooring import MooringDef, load_mooring
@@ -79,8 +78,13 @@ N_CMD, N_CTL, N_GUST = 6, 16, 6
 
 _SIMS: dict[int, "Airship"] = {}
 _INSTALLED = [None]        # which callback is installed: "native", "dispatch"
-#: Kernels: "native" (compiled, the default) or "reference" (numpy, Python).
-KERNELS = ("native", "reference")
+#: Routes of the one force implementation (:func:`hla_mj.simulation.kernel.evaluate`):
+#: "native" (MuJoCo calls the compiled callback, the default) or "python" (a Python
+#: ``mjcb_control`` calls the same function: for debugging, with ``NUMBA_DISABLE_JIT=1``
+#: line by line, and for a user's own Python wind disturbances). "reference", the name of
+#: the numpy path the one implementation replaced (issue 24), is taken as "python".
+KERNELS = ("native", "python")
+_ALIASES = {"reference": "python"}
 _DEFAULT_KERNEL = [None]
 
 
@@ -90,6 +94,7 @@ def default_kernel() -> str:
     "native"."""
     import os
     k = _DEFAULT_KERNEL[0] or os.environ.get("HLA_MJ_KERNEL") or "native"
+    k = _ALIASES.get(k, k)
     if k not in KERNELS:
         raise ValueError(f"HLA_MJ_KERNEL: {k!r} is not one of {list(KERNELS)}")
     return k
@@ -99,6 +104,7 @@ def set_default_kernel(kernel: str | None) -> None:
     """Set the process-wide default kernel ("native", "reference"; None: back to the
     environment's / "native"). Vehicles built inside experiments, trims, sweeps and
     ``reproduce`` use it."""
+    kernel = _ALIASES.get(kernel, kernel)
     if kernel is not None and kernel not in KERNELS:
         raise ValueError(f"kernel: {kernel!r} is not one of {list(KERNELS)}")
     _DEFAULT_KERNEL[0] = kernel
@@ -110,7 +116,7 @@ def _dispatch(m, d) -> None:
         if sim._native is not None:
             sim._native_call(m._address, d._address)
         else:
-            sim._callback(m, d)
+            sim._forces.evaluate(m, d)
 
 
 def _install() -> None:
@@ -131,10 +137,6 @@ def _install() -> None:
     _INSTALLED[0] = name
 
 
-#: Doubles of ``mjData.userdata`` the compiled kernel writes its outputs to
-#: (:data:`hla_mj.simulation.kernel_layout.USERDATA_SIZE`, repeated here so that a
-#: reference-only run never imports numba; a test checks they agree).
-USERDATA_SIZE = 310
 
 
 class _Switches(dict):
@@ -148,8 +150,8 @@ class _Switches(dict):
         if key not in self:
             raise KeyError(f"enable: {key!r} is not one of {list(self)}")
         super().__setitem__(key, bool(value))
-        if self._ship._native is not None:
-            self._ship._native.set_enable()
+        if getattr(self._ship, "_forces", None) is not None:
+            self._ship._forces.set_enable()
 
 
 class SimulationDiverged(RuntimeError):
@@ -183,7 +185,7 @@ class ComponentLoads:
     buoyancy: float = 0.0        #: N
 
 
-class Airship(ReferenceCallback, SlingAndGround):
+class Airship(SlingAndGround):
     """One vehicle in MuJoCo with hla_mj's forces.
 
     Parameters
@@ -236,6 +238,7 @@ class Airship(ReferenceCallback, SlingAndGround):
                  kernel: str | None = None):
         if kernel is None:
             kernel = default_kernel()
+        kernel = _ALIASES.get(kernel, kernel)
         if kernel not in KERNELS:
             raise ValueError(f"kernel: {kernel!r} is not one of {list(KERNELS)}")
         self.vehicle = vehicle if vehicle is not None else load_vehicle()
@@ -252,6 +255,7 @@ class Airship(ReferenceCallback, SlingAndGround):
         self.model = compile_spec(spec)
         self.data = mujoco.MjData(self.model)
         self._native = None
+        self._forces = None
         self._enable = _Switches(self, aero=aero, rotors=rotors, buoyancy=buoyancy,
                                  added_mass=added_mass)
         #: Whether the weak link parts the coupling above its break load.
@@ -260,12 +264,15 @@ class Airship(ReferenceCallback, SlingAndGround):
         self.break_event: dict | None = None
         self._check_model()
         self._setup()
+        from hla_mj.simulation.kernel import kernel as _k
+        from hla_mj.simulation.kernel_packing import NativeForces
+        self._forces = NativeForces(self)
+        self._native_call = _k.ctypes
+        self.loads = self._forces.loads
         if kernel == "native":
-            from hla_mj.simulation.kernel import kernel as _k
-            from hla_mj.simulation.kernel_packing import NativeForces
-            self._native = NativeForces(self)
-            self._native_call = _k.ctypes
-            self.loads = self._native.loads
+            self._native = self._forces
+        else:
+            self._forces.route_native(False)
         self.set_wind(wind if wind is not None else WindField())
         _SIMS[id(self.data)] = self
         _install()
@@ -274,8 +281,8 @@ class Airship(ReferenceCallback, SlingAndGround):
 
     @property
     def kernel(self) -> str:
-        """The force implementation in use: "native" or "reference" (:data:`KERNELS`)."""
-        return "reference" if self._native is None else "native"
+        """The route of the force implementation in use: "native" or "python" (:data:`KERNELS`)."""
+        return "python" if self._native is None else "native"
 
     @property
     def enable(self) -> dict:
@@ -290,8 +297,8 @@ class Airship(ReferenceCallback, SlingAndGround):
     @mixer.setter
     def mixer(self, value) -> None:
         self._mixer = value
-        if self._native is not None:
-            self._native.set_mixer(value)
+        if self._forces is not None:
+            self._forces.set_mixer(value)
 
     @property
     def _sling_attached(self) -> bool:
@@ -300,8 +307,8 @@ class Airship(ReferenceCallback, SlingAndGround):
     @_sling_attached.setter
     def _sling_attached(self, value: bool) -> None:
         self.__sling = bool(value)
-        if getattr(self, "_native", None) is not None:
-            self._native.set_enable()
+        if getattr(self, "_forces", None) is not None:
+            self._forces.set_enable()
 
     @property
     def payload_aero(self) -> bool:
@@ -311,19 +318,19 @@ class Airship(ReferenceCallback, SlingAndGround):
     @payload_aero.setter
     def payload_aero(self, value: bool) -> None:
         self._payload_aero = bool(value)
-        if self._native is not None:
-            self._native.set_enable()
+        if self._forces is not None:
+            self._forces.set_enable()
 
     def use_reference(self, reason: str | None = None) -> None:
-        """Switch this vehicle to the reference kernel (warning once if ``reason`` is given)."""
+        """Switch this vehicle to the Python route (warning once if ``reason`` is given)."""
         if self._native is None:
             return
         if reason is not None:
-            warnings.warn(f"hla_mj: the compiled kernel cannot evaluate {reason}; this vehicle "
-                          f"uses the reference (numpy) force path", RuntimeWarning, stacklevel=3)
-        self._native.close()
+            warnings.warn(f"hla_mj: the compiled callback cannot evaluate {reason}; this vehicle "
+                          f"uses the Python route (the same force models, with {reason} in Python)",
+                          RuntimeWarning, stacklevel=3)
+        self._forces.route_native(False)
         self._native = None
-        self.loads = self._ref_loads
         if id(self.data) in _SIMS:
             _install()
 
@@ -403,13 +410,11 @@ class Airship(ReferenceCallback, SlingAndGround):
         self._Rp_rel = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # payload -> hull (FRD)
         self._payload_buoy = v.rho * v.g * float(np.prod(v.payload.size))
 
-        self._ref_loads = ComponentLoads(v_rel_b=np.zeros((n, 3)), force_b=np.zeros((n, 3)),
-                                         moment_b=np.zeros((n, 3)), controls=np.zeros(16),
-                                         clipped=np.zeros(16, dtype=np.int8))
         #: The loads of the last evaluation (:class:`ComponentLoads`).
-        self.loads = self._ref_loads
+        self.loads = ComponentLoads(v_rel_b=np.zeros((n, 3)), force_b=np.zeros((n, 3)),
+                                    moment_b=np.zeros((n, 3)), controls=np.zeros(16),
+                                    clipped=np.zeros(16, dtype=np.int8))
         nv = m.nv
-        self._qf = np.zeros(nv)
         self._M = np.zeros((nv, nv))
         self._A = np.zeros((nv, nv))
         if self.hull_free:
@@ -437,51 +442,45 @@ class Airship(ReferenceCallback, SlingAndGround):
     def set_wind(self, wind: WindField) -> None:
         """Replace the wind field.
 
-        With the compiled kernel, a wind it cannot evaluate (see
-        :func:`hla_mj.simulation.kernel_packing.representable`) switches this vehicle to
-        the reference path, with a warning naming the effect.
+        A wind the compiled callback cannot evaluate (a user's own Python disturbance; see
+        :func:`hla_mj.atmosphere.field.representable`) switches this vehicle to the Python
+        route, with a warning naming the effect.
         """
         self.wind = wind
-        if self._native is not None:
-            from hla_mj.simulation.kernel_packing import representable
-            why = representable(wind)
-            if why is None:
-                self._native.set_wind(wind)
-            else:
-                self.use_reference(why)
-        self._wind_eval = None if wind.is_calm else wind.bind(self.point_groups)
-        self._pay_wind_eval = (None if wind.is_calm or not self.payload_free
-                               else wind.bind(("payload",)))
+        from hla_mj.atmosphere.field import representable
+        why = representable(wind)
+        if why is not None:
+            self.use_reference(why)
+        self._forces.set_wind(wind)
         self._hull_wind_eval = None if wind.is_calm else wind.bind(("hull",))
 
     def _wind_changed(self) -> None:
         """A disturbance of this vehicle's wind was (re-)attached: repack it."""
-        if self._native is not None:
+        if self._forces is not None:
             self.set_wind(self.wind)
 
     def close(self) -> None:
         """Detach from MuJoCo's callback (the model stays usable without forces)."""
         _SIMS.pop(id(self.data), None)
-        if self._native is not None:
-            self._native.close()
+        if self._forces is not None:
+            self._forces.close()
         if _SIMS:
             _install()
 
     def __del__(self):
         try:
             _SIMS.pop(id(self.data), None)
-            if self._native is not None:
-                self._native.close()
+            if self._forces is not None:
+                self._forces.close()
         except Exception:
             pass
 
     # ------------------------------------------------------------------ use
     def forward(self) -> None:
         """``mj_forward``: recompute all forces and accelerations."""
-        if self._native is not None:
-            if self._native.wind_stale():
-                self.set_wind(self.wind)
-            self._native.check_ready(self.data.time)
+        if self._forces.wind_stale():
+            self.set_wind(self.wind)
+        self._forces.check_ready(self.data.time)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, n: int = 1) -> None:
@@ -495,14 +494,13 @@ class Airship(ReferenceCallback, SlingAndGround):
         m, d = self.model, self.data
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         n_bad = bad.number
-        nat = self._native
-        if nat is not None:
-            if _INSTALLED[0] != "native":
-                _install()              # reference vehicles may have gone since
-            if nat.wind_stale():
-                self.set_wind(self.wind)
-            nat.check_ready(d.time)
-        track = nat is not None and bool(nat._turb)
+        nat = self._forces
+        if self._native is not None and _INSTALLED[0] != "native":
+            _install()              # Python-route vehicles may have gone since
+        if nat.wind_stale():
+            self.set_wind(self.wind)
+        nat.check_ready(d.time)
+        track = bool(nat._turb)
         watch = self._eq_id >= 0 and self.weak_link
         if n > 1 and not track and not watch:
             # MuJoCo steps the batch itself (no Python between the steps); if it diverged,
@@ -600,8 +598,14 @@ class Airship(ReferenceCallback, SlingAndGround):
     def _mass_matrix_patched(self) -> bool:
         """Whether ``d.M`` holds the apparent mass the callback last added (bit for bit)."""
         d = self.data
-        return bool(self._M_idx.size) and np.array_equal(
-            d.M[self._M_idx], d.userdata[U_M_PATCHED:U_M_PATCHED + len(self._M_idx)])
+        return bool(self._M_idx.size) and np.array_equal(d.M[self._M_idx], self._forces.out.M_patched)
+
+    def _update_A(self, R: np.ndarray) -> np.ndarray:
+        """The hull's apparent mass in generalized coordinates, (nv, nv)."""
+        a = self.hull_dof
+        A = self._A
+        A[a:a + 3, a:a + 3] = (R * self._am[:3]) @ R.T   # R M11 R^T; the rotational block is constant
+        return A
 
     def mechanical_energy(self) -> float:
         """Kinetic energy with the apparent mass plus the potential of weight and static lift, J.

@@ -1,178 +1,66 @@
-"""The force model of one evaluation, compiled: MuJoCo's control callback in native code
-(the callback itself; its layouts, MuJoCo symbols, force models and Python side live in
-:mod:`~hla_mj.simulation.kernel_layout`, :mod:`~hla_mj.simulation.kernel_native`,
-:mod:`~hla_mj.simulation.kernel_physics` and :mod:`~hla_mj.simulation.kernel_packing`).
+"""The force evaluation of one step, compiled: MuJoCo glue that calls the one
+implementation of each force and wind model.
 
-:class:`hla_mj.simulation.airship.Airship` evaluates its forces in ``mjcb_control``. The
-reference path is Python (:meth:`Airship._callback` calling the numpy force
-models of :mod:`hla_mj.forces`); this module is the same computation as one
-numba ``@cfunc`` with MuJoCo's callback signature ``void(const mjModel*,
-mjData*)``, installed with ``mujoco.set_mjcb_control(kernel.ctypes)`` so that
-MuJoCo calls it directly: no Python, and no GIL, runs inside ``mj_step``
-(MuJoCo's python docs, "Callbacks").
+:func:`evaluate` is one evaluation of every hla_mj force for one vehicle: it reads the
+state from ``mjData``'s arrays, calls the models of :mod:`hla_mj.forces` and
+:mod:`hla_mj.atmosphere` (the same functions every Python caller uses; numba inlines
+them here), writes the generalized forces to ``qfrc_passive``, the loads to the
+:data:`~hla_mj.simulation.kernel_layout.OUTPUT` record in ``mjData.userdata``, and adds
+the hull's apparent mass into MuJoCo's mass matrix. It holds no physics of its own:
+frames, sums about the c.v., the cables' generalized forces, the mass-matrix patch.
 
-Each evaluation, exactly as the reference:
+:data:`kernel` is MuJoCo's control callback in native code, a numba ``@cfunc`` with the
+signature ``void(const mjModel*, mjData*)`` installed with
+``mujoco.set_mjcb_control(kernel.ctypes)``: no Python, and no GIL, runs inside
+``mj_step`` (MuJoCo's python docs, "Callbacks"). It finds the vehicle's block (the
+:data:`~hla_mj.simulation.kernel_layout.VEHICLE` record) by the ``mjModel`` it is called
+with (:mod:`~hla_mj.simulation.kernel_native`), views the ``mjData`` arrays through the
+pointer offsets of the block, and calls :func:`evaluate`. The Python route
+(``Airship(kernel="python")``, for debugging and for a user's own Python wind
+disturbances) calls the same :func:`evaluate` from a Python ``mjcb_control``; with
+``NUMBA_DISABLE_JIT=1`` that is plain Python, line by line.
 
-1. the velocity of every component point relative to the air (the wind
-   field at each point at the evaluation's own time: steady wind, one-minus-
-   cosine gusts and Dryden turbulence, uniform, penetrating or four-point, and
-   the wind shift (the steady wind turning); plus the gust ``ctrl`` channels
-   22..27);
-2. hull, tail, rotor (flapping, inflow gradient), propeller, payload and
-   parasite aerodynamics, the mixer with its limits;
-3. buoyancy, cable tensions through the tendon Jacobian, the Kirchhoff
-   velocity terms;
-4. the hull's apparent mass added into MuJoCo's own mass matrix ``mjData.M`` and
-   re-factorized (``mj_factorM``, called from the kernel by symbol in MuJoCo's
-   shared library; :mod:`~hla_mj.simulation.apparent_mass`), so that MuJoCo's smooth
-   acceleration and its constraint solver (the mast's coupling, the ground's
-   contacts) work with ``M + A``.
+Each evaluation:
 
-Where the kernel finds things
------------------------------
-* **Parameters** live in one float64 array per vehicle (the *block*, laid out
-  by the ``B_*`` slots below and filled by :func:`pack_block`), owned by the
-  :class:`~hla_mj.simulation.airship.Airship`. Integers (offsets, indices, flags) are stored
-  as exactly representable doubles.
-* **Routing**: MuJoCo's callback is one global pointer. The kernel finds the
-  block of the ``mjModel`` it is called with in a small native table (the
-  model pointer and block address of every live kernel-mode vehicle), which
-  the compiled code reaches through a linker symbol registered with
-  llvmlite; a model not in the table is left alone. Many vehicles in one
-  process, and many ``MjData`` of one model (``mujoco.rollout`` with
-  ``nthread > 1``), work without the GIL.
-* **mjData fields** are read through pointer-field offsets of the ``mjData``
-  struct, found once per vehicle by :func:`data_offsets` by matching the
-  bindings' array addresses against the struct's memory (each must match
-  exactly one slot), stored in the block.
-* **Outputs** (the loads the recorder reads: per-point velocities, forces
-  and moments, clipped controls, rotor and propeller loads, cable tensions,
-  payload loads) are written each evaluation to ``mjData.userdata`` (laid
-  out by the ``U_*`` slots), so every ``MjData`` has its own, and
-  :class:`~hla_mj.simulation.airship.Airship` exposes them as views.
-* **Scratch** comes from MuJoCo's own stack
-  in the ``mjData`` (``mj_markStack``/``mj_stackAllocNum``/``mj_freeStack``).
-
-Compilation is cached on disk by numba (``cache=True``, in ``__pycache__``
-beside this file, or numba's user cache directory if that is not writable):
-the first use on a machine compiles (about 20 s on one core), later imports
-load the cache (about 0.5 s with numba's own import). Numba keys the callback's cache on
-this file alone (its time stamp and size), not on the inlined models of
-:mod:`~hla_mj.simulation.kernel_physics`: a change there must come with a change here.
+1. the velocity of every component point relative to the air: the wind field at each
+   point at the evaluation's own time (:func:`hla_mj.atmosphere.field.wind_at`), plus the
+   gust ``ctrl`` channels 22..27;
+2. hull, tail, parasite, payload aerodynamics, the mixer with its limits, rotors and
+   propellers, the Kirchhoff velocity terms;
+3. the sum about the hull origin (the c.v.), buoyancy, the slung payload's aerodynamics
+   and the cable tensions through the tendon Jacobian;
+4. the hull's apparent mass into ``mjData.M`` (:mod:`~hla_mj.simulation.apparent_mass`),
+   re-factorized by the caller.
 """
 from __future__ import annotations
 
-import math
+from numba import carray, cfunc, njit, types
 
-from numba import carray, cfunc, types
-
-from hla_mj.simulation.kernel_layout import (
-    _POINT_GROUP,
-    B_AM,
-    B_BUOY,
-    B_CAB_C,
-    B_CAB_K,
-    B_CAB_L0,
-    B_CABLE_ID,
-    B_DRAG_AREA,
-    B_EN_AERO,
-    B_EN_AM,
-    B_EN_BUOY,
-    B_EN_ROTORS,
-    B_HULL_DOF,
-    B_HULL_FREE,
-    B_HULL_ID,
-    B_M_IDX,
-    B_M_PROJECT,
-    B_MIX,
-    B_MIX_HI,
-    B_MIX_LO,
-    B_NBODY,
-    B_NCABLE,
-    B_NM,
-    B_NPTS,
-    B_NTENDON,
-    B_NV,
-    B_OFF_CTRL,
-    B_OFF_M,
-    B_OFF_QFRC_PASSIVE,
-    B_OFF_QVEL,
-    B_OFF_TEN_J,
-    B_OFF_TEN_LENGTH,
-    B_OFF_TEN_VELOCITY,
-    B_OFF_TIME,
-    B_OFF_USERDATA,
-    B_OFF_XMAT,
-    B_OFF_XPOS,
-    B_PAY_AERO,
-    B_PAY_BUOY,
-    B_PAY_DOF,
-    B_PAY_FREE,
-    B_PAY_ID,
-    B_PDIR,
-    B_R_FIXED,
-    B_R_FLU,
-    B_R_VEL_FLU,
-    B_RDIR,
-    B_RHO,
-    B_RIGID_PAY,
-    B_RP_REL,
-    B_SLING,
-    B_WIND_ON,
-    BLOCK_SIZE,
-    U_BUOY,
-    U_CABLE_T,
-    U_CALLS,
-    U_CLIPPED,
-    U_CONTROLS,
-    U_FORCE,
-    U_M_PATCHED,
-    U_MOMENT,
-    U_PAY_F,
-    U_PAY_M,
-    U_PROP_F,
-    U_PROP_M,
-    U_ROT_F,
-    U_ROT_M,
-    U_VREL,
-    USERDATA_SIZE,
-)
+from hla_mj.atmosphere.field import wind_at
+from hla_mj.core._native import address_of, as_f64p, as_record_p
+from hla_mj.forces.added_mass import kirchhoff_loads
+from hla_mj.forces.cable import cable_tension_at
+from hla_mj.forces.hull import hull_loads
+from hla_mj.forces.mixer import mix_at
+from hla_mj.forces.parasite import flat_plate_drag_at
+from hla_mj.forces.payload import payload_loads
+from hla_mj.forces.propeller import propeller_loads
+from hla_mj.forces.rotor import rotor_loads
+from hla_mj.forces.tail import tail_panel_loads
+from hla_mj.simulation.kernel_layout import OUTPUT_T, SCRATCH, SCRATCH_T, VEHICLE_T
 from hla_mj.simulation.kernel_native import (
-    _addr,
-    _as_f64p,
-    _mj_factorM,
-    _mj_freeStack,
-    _mj_markStack,
-    _mj_projectConstraint,
-    _mj_stackAllocNum,
-)
-from hla_mj.simulation.kernel_physics import (
-    _S_A,
-    _S_F,
-    _S_F3,
-    _S_M,
-    _S_M3,
-    _S_PW,
-    _S_QF,
-    _S_R,
-    _S_RN,
-    _S_SIZE,
-    _S_TMP,
-    _S_V,
-    _S_WIND,
-    _add_unit_loads,
-    _lookup,
-    _ptr_at,
-    hull,
-    kirchhoff,
-    payload,
-    propeller,
-    rotor,
-    tail_panel,
-    wind_at,
+    lookup,
+    mj_factorM,
+    mj_freeStack,
+    mj_markStack,
+    mj_projectConstraint,
+    mj_stackAllocNum,
+    pointer_at,
 )
 
-__all__ = ["kernel"]
+__all__ = ["evaluate", "kernel"]
+
+_SCRATCH_DOUBLES = SCRATCH.itemsize // 8
 
 # The compile below is numba's, once per copy of the package (cached after): say so when it runs.
 from hla_mj.simulation.kernel_cache import compile_notice  # noqa: E402
@@ -180,273 +68,300 @@ from hla_mj.simulation.kernel_cache import compile_notice  # noqa: E402
 _notice = compile_notice(__file__)
 
 
-@cfunc(types.void(types.voidptr, types.voidptr), cache=True, nopython=True, error_model="numpy")
-def kernel(m, d):
-    """MuJoCo control callback: every hla_mj force of one evaluation into qfrc_passive."""
-    blk = _lookup(_addr(m))
-    if blk == 0:
-        return
-    B = carray(_as_f64p(blk), BLOCK_SIZE)
-    dp = _addr(d)
-    nv = int(B[B_NV])
-    U = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_USERDATA]))), USERDATA_SIZE)
-    qvel = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_QVEL]))), nv)
-    nbody = int(B[B_NBODY])
-    xmat = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_XMAT]))), 9 * nbody)
-    xpos = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_XPOS]))), 3 * nbody)
-    ctrl = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_CTRL]))), 28)
-    qfp = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_QFRC_PASSIVE]))), nv)
-    t = carray(_as_f64p(dp + int(B[B_OFF_TIME])), 1)[0]
-    rho = B[B_RHO]
-    U[U_CALLS] += 1.0
+@njit(cache=True, error_model="numpy")
+def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, ten_J, Mm):
+    """Every hla_mj force of one evaluation (see the module notes).
 
-    _mj_markStack(d)
-    S = carray(_mj_stackAllocNum(d, _S_SIZE), _S_SIZE)
-    for i in range(_S_SIZE):
-        S[i] = 0.0
-    qf = S[_S_QF:_S_QF + nv]
-    Vf = S[_S_V:_S_V + 36]
-    Fp = S[_S_F:_S_F + 36]
-    Mp = S[_S_M:_S_M + 36]
-    pw = S[_S_PW:_S_PW + 36]
-    wind = S[_S_WIND:_S_WIND + 36]
-    tmp = S[_S_TMP:_S_TMP + 15]
-    f3 = S[_S_F3:_S_F3 + 3]
-    m3 = S[_S_M3:_S_M3 + 3]
-    Rn = S[_S_RN:_S_RN + 9]
-    R = S[_S_R:_S_R + 9]
-    A = S[_S_A:_S_A + 9]
+    ``B`` the vehicle's :data:`~hla_mj.simulation.kernel_layout.VEHICLE` record, ``U`` its
+    :data:`~hla_mj.simulation.kernel_layout.OUTPUT` record (in ``mjData.userdata``), ``S``
+    a :data:`~hla_mj.simulation.kernel_layout.SCRATCH` record; then ``mjData``'s arrays
+    (``xmat`` (nbody, 9), ``xpos`` (nbody, 3), ``ten_J`` (ntendon, nv)), ``t`` its time.
 
-    hid = int(B[B_HULL_ID])
-    free = B[B_HULL_FREE] != 0.0
-    a = int(B[B_HULL_DOF])
+    Returns
+    -------
+    bool
+        True if the apparent mass was added to ``Mm`` (``mjData.M``): the caller
+        re-factorizes (``mj_factorM``, and ``mj_projectConstraint`` if ``B.M_project``).
+    """
+    U.calls += 1.0
+    nv = B.nv
+    qf = S.qf
+    for i in range(nv):
+        qf[i] = 0.0
+    R, Rn, f3, m3 = S.R, S.Rn, S.f3, S.m3
+    Vf, Fp, Mp = U.v_rel_b, U.force_b, U.moment_b
+    rho = B.rho
+    hid = B.hull_id
+    free = B.hull_free != 0
+    a = B.hull_dof
     if free:
-        for k in range(9):
-            R[k] = xmat[9 * hid + k]
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = xmat[hid, 3 * i + j]
         vo0, vo1, vo2 = qvel[a], qvel[a + 1], qvel[a + 2]
         w0, w1, w2 = qvel[a + 3], qvel[a + 4], qvel[a + 5]
     else:
-        for k in range(9):
-            R[k] = B[B_R_FIXED + k]
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = B.R_fixed[i, j]
         vo0 = vo1 = vo2 = w0 = w1 = w2 = 0.0
-    npts = int(B[B_NPTS])
+    npts = B.n_points
     # ---- 1. velocity of every point relative to the air (hull FLU axes, then paper axes)
-    bv0 = vo0 * R[0] + vo1 * R[3] + vo2 * R[6]          # R^T v_o
-    bv1 = vo0 * R[1] + vo1 * R[4] + vo2 * R[7]
-    bv2 = vo0 * R[2] + vo1 * R[5] + vo2 * R[8]
-    wind_on = B[B_WIND_ON] != 0.0
-    hx, hy, hz = xpos[3 * hid], xpos[3 * hid + 1], xpos[3 * hid + 2]
+    bv0 = vo0 * R[0, 0] + vo1 * R[1, 0] + vo2 * R[2, 0]          # R^T v_o
+    bv1 = vo0 * R[0, 1] + vo1 * R[1, 1] + vo2 * R[2, 1]
+    bv2 = vo0 * R[0, 2] + vo1 * R[1, 2] + vo2 * R[2, 2]
+    wind_on = B.wind.blows != 0.0 or B.extra_wind_on != 0.0
+    hx, hy, hz = xpos[hid, 0], xpos[hid, 1], xpos[hid, 2]
+    wind = S.wind
     if wind_on:
-        # the hull pose of hla_mj.atmosphere.gusts._hull_pose: c = xpos * FLIP, (R * FLIP).T * FLIP
+        # the hull pose in NED: c.v. = xpos * FLIP, rotation body -> NED = (R * FLIP).T * FLIP
+        S.c[0], S.c[1], S.c[2] = hx, -hy, -hz
         for i in range(3):
             fi = 1.0 if i == 0 else -1.0
             for j in range(3):
                 fj = 1.0 if j == 0 else -1.0
-                Rn[3 * i + j] = R[3 * j + i] * fj * fi
-        for i in range(npts):
-            rx, ry, rz = B[B_R_FLU + 3 * i], B[B_R_FLU + 3 * i + 1], B[B_R_FLU + 3 * i + 2]
-            pw[3 * i] = hx + (R[0] * rx + R[1] * ry + R[2] * rz)
-            pw[3 * i + 1] = -(hy + (R[3] * rx + R[4] * ry + R[5] * rz))
-            pw[3 * i + 2] = -(hz + (R[6] * rx + R[7] * ry + R[8] * rz))
-        wind_at(B, U, t, pw, _POINT_GROUP, 0, npts, hx, -hy, -hz, Rn, wind, tmp)
+                Rn[i, j] = R[j, i] * fj * fi
+        pts = S.pts
+        points_ned(B, R, hx, hy, hz, pts)
+        wind_at(B.wind, U.wind_report, t, pts, B.point_group, 0, npts, S.c, Rn, wind, S.ref, S.val,
+                S.samp)
+        if B.extra_wind_on != 0.0:
+            for i in range(npts):
+                for k in range(3):
+                    wind[i, k] += B.extra_wind_e[i, k]
     for i in range(npts):
-        rx = B[B_R_VEL_FLU + 3 * i]
-        ry = B[B_R_VEL_FLU + 3 * i + 1]
-        rz = B[B_R_VEL_FLU + 3 * i + 2]
+        rx, ry, rz = B.r_vel_flu[i, 0], B.r_vel_flu[i, 1], B.r_vel_flu[i, 2]
         V0 = bv0 + (w1 * rz - w2 * ry)
         V1 = bv1 + (w2 * rx - w0 * rz)
         V2 = bv2 + (w0 * ry - w1 * rx)
         if wind_on:
-            e0, e1, e2 = wind[3 * i], -wind[3 * i + 1], -wind[3 * i + 2]
-            V0 -= e0 * R[0] + e1 * R[3] + e2 * R[6]
-            V1 -= e0 * R[1] + e1 * R[4] + e2 * R[7]
-            V2 -= e0 * R[2] + e1 * R[5] + e2 * R[8]
-        Vf[3 * i] = V0
-        Vf[3 * i + 1] = -V1
-        Vf[3 * i + 2] = -V2
+            e0, e1, e2 = wind[i, 0], -wind[i, 1], -wind[i, 2]
+            V0 -= e0 * R[0, 0] + e1 * R[1, 0] + e2 * R[2, 0]
+            V1 -= e0 * R[0, 1] + e1 * R[1, 1] + e2 * R[2, 1]
+            V2 -= e0 * R[0, 2] + e1 * R[1, 2] + e2 * R[2, 2]
+        Vf[i, 0] = V0
+        Vf[i, 1] = -V1
+        Vf[i, 2] = -V2
+        for k in range(3):
+            Fp[i, k] = 0.0
+            Mp[i, k] = 0.0
     # the gust ctrl channels: 22..24 at the hull, rotors and propellers, 25..27 at the tail
     for i in range(11):
         c0 = 25 if (i == 1 or i == 2) else 22
-        Vf[3 * i] -= ctrl[c0]
-        Vf[3 * i + 1] -= ctrl[c0 + 1]
-        Vf[3 * i + 2] -= ctrl[c0 + 2]
+        for k in range(3):
+            Vf[i, k] -= ctrl[c0 + k]
     p, q, r = w0, -w1, -w2                      # paper body rates
-    for i in range(3 * npts):
-        U[U_VREL + i] = Vf[i]
 
     # ---- 2. force models, paper axes
-    aero = B[B_EN_AERO] != 0.0
-    pay_aero = B[B_PAY_AERO] != 0.0
+    aero = B.aero_on != 0.0
+    pay_aero = B.payload_aero_on != 0.0
     if aero:
-        hull(B, Vf[0], Vf[1], Vf[2], p, q, r, rho, f3, m3)
-        for k in range(3):
-            Fp[k] = f3[k]
-            Mp[k] = m3[k]
+        hull_loads(B.hull, Vf[0, 0], Vf[0, 1], Vf[0, 2], p, q, r, rho, Fp[0], Mp[0])
         for i in range(2):
-            j = 3 * (1 + i)
-            tail_panel(B, i, Vf[j], Vf[j + 1], Vf[j + 2], rho, f3, m3)
-            for k in range(3):
-                Fp[j + k] = f3[k]
-                Mp[j + k] = m3[k]
-        da = B[B_DRAG_AREA]
+            tail_panel_loads(B.tail, i, Vf[1 + i, 0], Vf[1 + i, 1], Vf[1 + i, 2], rho, Fp[1 + i],
+                             Mp[1 + i])
         for i in range(7, 11):
-            j = 3 * i
-            sp = math.sqrt(Vf[j] * Vf[j] + Vf[j + 1] * Vf[j + 1] + Vf[j + 2] * Vf[j + 2])
-            c = -0.5 * rho * da * sp
+            flat_plate_drag_at(B.lpu_drag_area, Vf[i, 0], Vf[i, 1], Vf[i, 2], rho, Fp[i])
+        if B.rigid_payload != 0 and pay_aero:
+            Q = B.R_payload_hull   # payload -> hull (FRD); v @ Q, omega @ Q into payload axes
+            pu = Vf[11, 0] * Q[0, 0] + Vf[11, 1] * Q[1, 0] + Vf[11, 2] * Q[2, 0]
+            pv = Vf[11, 0] * Q[0, 1] + Vf[11, 1] * Q[1, 1] + Vf[11, 2] * Q[2, 1]
+            pz = Vf[11, 0] * Q[0, 2] + Vf[11, 1] * Q[1, 2] + Vf[11, 2] * Q[2, 2]
+            pp = p * Q[0, 0] + q * Q[1, 0] + r * Q[2, 0]
+            pq = p * Q[0, 1] + q * Q[1, 1] + r * Q[2, 1]
+            pr = p * Q[0, 2] + q * Q[1, 2] + r * Q[2, 2]
+            payload_loads(B.payload, pu, pv, pz, pp, pq, pr, rho, f3, m3)
             for k in range(3):
-                Fp[j + k] += c * Vf[j + k]
-        if B[B_RIGID_PAY] != 0.0 and pay_aero:
-            Q = B_RP_REL        # payload -> hull (FRD), row-major; v @ Rp_rel, omega @ Rp_rel
-            j = 33
-            pu = Vf[j] * B[Q] + Vf[j + 1] * B[Q + 3] + Vf[j + 2] * B[Q + 6]
-            pv = Vf[j] * B[Q + 1] + Vf[j + 1] * B[Q + 4] + Vf[j + 2] * B[Q + 7]
-            pz = Vf[j] * B[Q + 2] + Vf[j + 1] * B[Q + 5] + Vf[j + 2] * B[Q + 8]
-            pp = p * B[Q] + q * B[Q + 3] + r * B[Q + 6]
-            pq = p * B[Q + 1] + q * B[Q + 4] + r * B[Q + 7]
-            pr = p * B[Q + 2] + q * B[Q + 5] + r * B[Q + 8]
-            payload(B, pu, pv, pz, pp, pq, pr, rho, f3, m3)
-            for k in range(3):
-                Fp[j + k] += B[Q + 3 * k] * f3[0] + B[Q + 3 * k + 1] * f3[1] + B[Q + 3 * k + 2] * f3[2]
-                Mp[j + k] += B[Q + 3 * k] * m3[0] + B[Q + 3 * k + 1] * m3[1] + B[Q + 3 * k + 2] * m3[2]
+                Fp[11, k] += Q[k, 0] * f3[0] + Q[k, 1] * f3[1] + Q[k, 2] * f3[2]
+                Mp[11, k] += Q[k, 0] * m3[0] + Q[k, 1] * m3[1] + Q[k, 2] * m3[2]
     # mixer: controls = clip(M cmd + direct, lower, upper)
-    for i in range(16):
-        raw = 0.0
-        for j in range(6):
-            raw += ctrl[j] * B[B_MIX + 6 * i + j]
-        raw = raw + ctrl[6 + i]
-        lo = B[B_MIX_LO + i]
-        hi = B[B_MIX_HI + i]
-        U[U_CONTROLS + i] = min(max(raw, lo), hi)
-        U[U_CLIPPED + i] = (1.0 if raw > hi else 0.0) - (1.0 if raw < lo else 0.0)
-    if B[B_EN_ROTORS] != 0.0:
+    for k in range(6):
+        S.commands[k] = ctrl[k]
+    for k in range(16):
+        S.direct[k] = ctrl[6 + k]
+    mix_at(B.mixer, S.commands, S.direct, U.controls, U.clipped)
+    if B.rotors_on != 0.0:
         for i in range(4):
-            j = 3 * (3 + i)
-            rotor(B, U, i, Vf[j], Vf[j + 1], Vf[j + 2], p, q,
-                  U[U_CONTROLS + 4 * i], U[U_CONTROLS + 4 * i + 1], U[U_CONTROLS + 4 * i + 2],
-                  B[B_RDIR + i], rho, f3, m3)
-            _add_unit_loads(Fp, Mp, U, j, U_ROT_F + 3 * i, U_ROT_M + 3 * i, f3, m3)
+            j = 3 + i
+            out = U.rotor[i]
+            rotor_loads(B.rotor, Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
+                        U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i], rho, out)
+            for k in range(3):
+                Fp[j, k] += out.force_b[k]
+                Mp[j, k] += out.moment_b[k]
         for i in range(4):
-            j = 3 * (7 + i)
-            propeller(B, U, i, Vf[j], Vf[j + 1], Vf[j + 2], U[U_CONTROLS + 4 * i + 3],
-                      B[B_PDIR + i], rho, f3, m3)
-            _add_unit_loads(Fp, Mp, U, j, U_PROP_F + 3 * i, U_PROP_M + 3 * i, f3, m3)
-    am_on = B[B_EN_AM] != 0.0
-    am0, am1, am2 = B[B_AM], B[B_AM + 1], B[B_AM + 2]
-    am3, am4, am5 = B[B_AM + 3], B[B_AM + 4], B[B_AM + 5]
+            j = 7 + i
+            out = U.propeller[i]
+            propeller_loads(B.propeller, Vf[j, 0], Vf[j, 1], Vf[j, 2], U.controls[4 * i + 3],
+                            B.propeller_direction[i], rho, out)
+            for k in range(3):
+                Fp[j, k] += out.force_b[k]
+                Mp[j, k] += out.moment_b[k]
+    am_on = B.added_mass_on != 0.0
+    am = B.added_mass
     if am_on and free:
-        u0, v0, ww0 = Vf[0], Vf[1], Vf[2]
-        kirchhoff(am0, am1, am2, am3, am4, am5, u0, v0, ww0, p, q, r, f3, m3)
+        u0, v0, ww0 = Vf[0, 0], Vf[0, 1], Vf[0, 2]
+        kirchhoff_loads(am[0], am[1], am[2], am[3], am[4], am[5], u0, v0, ww0, p, q, r, f3, m3)
         # and the frame term M11 (omega x v_r): MuJoCo's qacc is inertial
-        Fp[0] += f3[0] + am0 * (q * ww0 - r * v0)
-        Fp[1] += f3[1] + am1 * (r * u0 - p * ww0)
-        Fp[2] += f3[2] + am2 * (p * v0 - q * u0)
+        Fp[0, 0] += f3[0] + am[0] * (q * ww0 - r * v0)
+        Fp[0, 1] += f3[1] + am[1] * (r * u0 - p * ww0)
+        Fp[0, 2] += f3[2] + am[2] * (p * v0 - q * u0)
         for k in range(3):
-            Mp[k] += m3[k]
-    for i in range(3 * npts):
-        U[U_FORCE + i] = Fp[i]
-        U[U_MOMENT + i] = Mp[i]
+            Mp[0, k] += m3[k]
 
     # ---- 3. sum about the hull origin (the c.v.), MuJoCo axes
     Ft0 = Ft1 = Ft2 = Mt0 = Mt1 = Mt2 = 0.0
     for i in range(npts):
-        fx, fy, fz = Fp[3 * i], -Fp[3 * i + 1], -Fp[3 * i + 2]
-        rx, ry, rz = B[B_R_FLU + 3 * i], B[B_R_FLU + 3 * i + 1], B[B_R_FLU + 3 * i + 2]
+        fx, fy, fz = Fp[i, 0], -Fp[i, 1], -Fp[i, 2]
+        rx, ry, rz = B.r_flu[i, 0], B.r_flu[i, 1], B.r_flu[i, 2]
         Ft0 += fx
         Ft1 += fy
         Ft2 += fz
-        Mt0 += (ry * fz - rz * fy) + Mp[3 * i]
-        Mt1 += (rz * fx - rx * fz) - Mp[3 * i + 1]
-        Mt2 += (rx * fy - ry * fx) - Mp[3 * i + 2]
-    buoy_on = B[B_EN_BUOY] != 0.0
+        Mt0 += (ry * fz - rz * fy) + Mp[i, 0]
+        Mt1 += (rz * fx - rx * fz) - Mp[i, 1]
+        Mt2 += (rx * fy - ry * fx) - Mp[i, 2]
+    buoy_on = B.buoyancy_on != 0.0
     if free:
-        qf[a] = R[0] * Ft0 + R[1] * Ft1 + R[2] * Ft2
-        qf[a + 1] = R[3] * Ft0 + R[4] * Ft1 + R[5] * Ft2
-        qf[a + 2] = R[6] * Ft0 + R[7] * Ft1 + R[8] * Ft2
+        qf[a] = R[0, 0] * Ft0 + R[0, 1] * Ft1 + R[0, 2] * Ft2
+        qf[a + 1] = R[1, 0] * Ft0 + R[1, 1] * Ft1 + R[1, 2] * Ft2
+        qf[a + 2] = R[2, 0] * Ft0 + R[2, 1] * Ft1 + R[2, 2] * Ft2
         qf[a + 3] = Mt0
         qf[a + 4] = Mt1
         qf[a + 5] = Mt2
         if buoy_on:
-            qf[a + 2] += B[B_BUOY]
-    U[U_BUOY] = B[B_BUOY] if buoy_on else 0.0
+            qf[a + 2] += B.static_lift
+    U.buoyancy = B.static_lift if buoy_on else 0.0
 
     # ---- the payload on its sling
-    if B[B_PAY_FREE] != 0.0:
-        pid = int(B[B_PAY_ID])
-        b = int(B[B_PAY_DOF])
-        o = 9 * pid
+    if B.payload_free != 0:
+        pid = B.payload_id
+        b = B.payload_dof
         if aero and pay_aero:
+            X = xmat[pid]
             vx, vy, vz = qvel[b], qvel[b + 1], qvel[b + 2]
-            pu = vx * xmat[o] + vy * xmat[o + 3] + vz * xmat[o + 6]
-            pv = vx * xmat[o + 1] + vy * xmat[o + 4] + vz * xmat[o + 7]
-            pz = vx * xmat[o + 2] + vy * xmat[o + 5] + vz * xmat[o + 8]
+            pu = vx * X[0] + vy * X[3] + vz * X[6]
+            pv = vx * X[1] + vy * X[4] + vz * X[7]
+            pz = vx * X[2] + vy * X[5] + vz * X[8]
             if wind_on:
-                pw[0] = xpos[3 * pid]
-                pw[1] = -xpos[3 * pid + 1]
-                pw[2] = -xpos[3 * pid + 2]
-                wind_at(B, U, t, pw, _POINT_GROUP, 11, 1, hx, -hy, -hz, Rn, wind, tmp)
-                e0, e1, e2 = wind[0], -wind[1], -wind[2]
-                pu -= e0 * xmat[o] + e1 * xmat[o + 3] + e2 * xmat[o + 6]
-                pv -= e0 * xmat[o + 1] + e1 * xmat[o + 4] + e2 * xmat[o + 7]
-                pz -= e0 * xmat[o + 2] + e1 * xmat[o + 5] + e2 * xmat[o + 8]
-            payload(B, pu, -pv, -pz, qvel[b + 3], -qvel[b + 4], -qvel[b + 5], rho, f3, m3)
+                pts = S.pts
+                pts[0, 0] = xpos[pid, 0]
+                pts[0, 1] = -xpos[pid, 1]
+                pts[0, 2] = -xpos[pid, 2]
+                wind_at(B.wind, U.wind_report, t, pts, B.point_group, 12, 1, S.c, Rn, wind, S.ref,
+                        S.val, S.samp)
+                if B.extra_wind_on != 0.0:
+                    for k in range(3):
+                        wind[0, k] += B.extra_wind_e[12, k]
+                e0, e1, e2 = wind[0, 0], -wind[0, 1], -wind[0, 2]
+                pu -= e0 * X[0] + e1 * X[3] + e2 * X[6]
+                pv -= e0 * X[1] + e1 * X[4] + e2 * X[7]
+                pz -= e0 * X[2] + e1 * X[5] + e2 * X[8]
+            payload_loads(B.payload, pu, -pv, -pz, qvel[b + 3], -qvel[b + 4], -qvel[b + 5], rho, f3, m3)
             for k in range(3):
-                U[U_PAY_F + k] = f3[k]
-                U[U_PAY_M + k] = m3[k]
+                U.payload_force_b[k] = f3[k]
+                U.payload_moment_b[k] = m3[k]
             g0, g1, g2 = f3[0], -f3[1], -f3[2]
             for k in range(3):
-                qf[b + k] += xmat[o + 3 * k] * g0 + xmat[o + 3 * k + 1] * g1 + xmat[o + 3 * k + 2] * g2
+                qf[b + k] += X[3 * k] * g0 + X[3 * k + 1] * g1 + X[3 * k + 2] * g2
             qf[b + 3] += m3[0]
             qf[b + 4] -= m3[1]
             qf[b + 5] -= m3[2]
         if buoy_on:
-            qf[b + 2] += B[B_PAY_BUOY]
-        nten = int(B[B_NTENDON])
-        tl = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_TEN_LENGTH]))), nten)
-        tv = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_TEN_VELOCITY]))), nten)
-        tJ = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_TEN_J]))), nten * nv)
-        attached = B[B_SLING] != 0.0
-        for c in range(int(B[B_NCABLE])):
-            tid = int(B[B_CABLE_ID + c])
-            stretch = tl[tid] - B[B_CAB_L0 + c]
-            T = B[B_CAB_K + c] * stretch + B[B_CAB_C + c] * tv[tid]
-            T = max(T, 0.0) if stretch > 0.0 else 0.0
+            qf[b + 2] += B.payload_static_lift
+        attached = B.sling_attached != 0.0
+        for c in range(B.n_cables):
+            tid = B.cable_id[c]
+            T = cable_tension_at(ten_length[tid], ten_velocity[tid], B.cable_rest_length[c],
+                                 B.cable_stiffness[c], B.cable_damping[c])
             if not attached:
                 T = 0.0                       # released: every cable carries exactly nothing
-            U[U_CABLE_T + c] = T
+            U.cable_tension[c] = T
+            # cable by cable (not T @ J: BLAS's order leaves the mirror pairs' rounding as a
+            # side force that the unstable sway-yaw root grows)
             for j in range(nv):
-                qf[j] -= T * tJ[tid * nv + j]
+                qf[j] -= T * ten_J[tid, j]
 
     for i in range(nv):
         qfp[i] = qf[i]
 
-    # ---- 4. the apparent mass into MuJoCo's own mass matrix, re-factorized, once per
-    #      position stage (hla_mj.simulation.apparent_mass): d.M still holding the
-    #      entries of the last patch means the position stage was skipped since
+    # ---- 4. the apparent mass into MuJoCo's own mass matrix, once per position stage
+    #      (hla_mj.simulation.apparent_mass): d.M still holding the entries of the last
+    #      patch means the position stage was skipped since
     if am_on and free:
-        Mm = carray(_as_f64p(_ptr_at(dp, int(B[B_OFF_M]))), int(B[B_NM]))
         same = True
         for k in range(9):
-            if Mm[int(B[B_M_IDX + k])] != U[U_M_PATCHED + k]:
+            if Mm[B.M_index[k]] != U.M_patched[k]:
                 same = False
                 break
         if not same:
+            A = S.A
             # R diag(m11, m22, m33) R^T (lower triangle, apparent_mass.PATCHED order), then
             # diag(i44, i55, i66)
             k = 0
             for i in range(3):
                 for j in range(i + 1):
-                    A[k] = (R[3 * i] * am0 * R[3 * j] + R[3 * i + 1] * am1 * R[3 * j + 1]
-                            + R[3 * i + 2] * am2 * R[3 * j + 2])
+                    A[k] = (R[i, 0] * am[0] * R[j, 0] + R[i, 1] * am[1] * R[j, 1]
+                            + R[i, 2] * am[2] * R[j, 2])
                     k += 1
-            A[6], A[7], A[8] = am3, am4, am5
+            A[6], A[7], A[8] = am[3], am[4], am[5]
             for k in range(9):
-                Mm[int(B[B_M_IDX + k])] += A[k]
-            _mj_factorM(m, d)
-            if B[B_M_PROJECT] != 0.0:
-                _mj_projectConstraint(m, d)
-            for k in range(9):
-                U[U_M_PATCHED + k] = Mm[int(B[B_M_IDX + k])]
-    _mj_freeStack(d)
+                Mm[B.M_index[k]] += A[k]
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def points_ned(B, R, hx, hy, hz, pts):
+    """Every component point's position in NED (m) into ``pts``: the hull origin (MuJoCo
+    ``xpos``) plus ``R r_flu``, flipped to north-east-down."""
+    for i in range(B.n_points):
+        rx, ry, rz = B.r_flu[i, 0], B.r_flu[i, 1], B.r_flu[i, 2]
+        pts[i, 0] = hx + (R[0, 0] * rx + R[0, 1] * ry + R[0, 2] * rz)
+        pts[i, 1] = -(hy + (R[1, 0] * rx + R[1, 1] * ry + R[1, 2] * rz))
+        pts[i, 2] = -(hz + (R[2, 0] * rx + R[2, 1] * ry + R[2, 2] * rz))
+
+
+@njit(cache=True, error_model="numpy")
+def record_ud_M_patched(B, U, Mm):
+    """Keep the patched entries of ``d.M`` (after the caller's re-factorization)."""
+    for k in range(9):
+        U.M_patched[k] = Mm[B.M_index[k]]
+
+
+@cfunc(types.void(types.voidptr, types.voidptr), cache=True, nopython=True, error_model="numpy")
+def kernel(m, d):
+    """MuJoCo control callback: every hla_mj force of one evaluation into qfrc_passive."""
+    blk = lookup(address_of(m))
+    if blk == 0:
+        return
+    B = carray(as_record_p(blk, VEHICLE_T), 1)[0]
+    dp = address_of(d)
+    off = B.data_offset
+    nv, nbody, nten = B.nv, B.nbody, B.ntendon
+    U = carray(as_record_p(pointer_at(dp, off.userdata), OUTPUT_T), 1)[0]
+    qvel = carray(as_f64p(pointer_at(dp, off.qvel)), nv)
+    xmat = carray(as_f64p(pointer_at(dp, off.xmat)), (nbody, 9))
+    xpos = carray(as_f64p(pointer_at(dp, off.xpos)), (nbody, 3))
+    ctrl = carray(as_f64p(pointer_at(dp, off.ctrl)), 28)
+    qfp = carray(as_f64p(pointer_at(dp, off.qfrc_passive)), nv)
+    t = carray(as_f64p(dp + off.time), 1)[0]
+    Mm = carray(as_f64p(pointer_at(dp, off.M)), B.nM)
+    if nten > 0:
+        tl = carray(as_f64p(pointer_at(dp, off.ten_length)), nten)
+        tv = carray(as_f64p(pointer_at(dp, off.ten_velocity)), nten)
+        tJ = carray(as_f64p(pointer_at(dp, off.ten_J)), (nten, nv))
+    else:
+        tl = carray(as_f64p(pointer_at(dp, off.qvel)), 0)
+        tv = tl
+        tJ = carray(as_f64p(pointer_at(dp, off.qvel)), (0, nv))
+    mj_markStack(d)
+    S = carray(as_record_p(address_of(mj_stackAllocNum(d, _SCRATCH_DOUBLES)), SCRATCH_T), 1)[0]
+    if evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, tl, tv, tJ, Mm):
+        mj_factorM(m, d)
+        if B.M_project != 0:
+            mj_projectConstraint(m, d)
+        record_ud_M_patched(B, U, Mm)
+    mj_freeStack(d)
 
 
 _notice.done()

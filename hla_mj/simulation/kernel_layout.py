@@ -1,107 +1,100 @@
-"""The memory layouts the compiled kernel (:mod:`hla_mj.simulation.kernel`) shares
-with Python: the ``B_*`` slots of a vehicle's parameter block, the ``D_*`` slots of a
-disturbance in it, and the ``U_*`` slots of the outputs in ``mjData.userdata``."""
+"""The records the compiled step shares with Python (MuJoCo glue): one vehicle's
+parameters (:data:`VEHICLE`, the *block*), the outputs it writes to ``mjData.userdata``
+(:data:`OUTPUT`) and its scratch on MuJoCo's stack (:data:`SCRATCH`).
+
+Every field is declared here once, by name; the force and wind models' own records
+(:data:`~hla_mj.forces.hull.HULL`, :data:`~hla_mj.forces.rotor.ROTOR`, ...,
+:data:`~hla_mj.atmosphere.field.WIND`) are declared by their modules, from their
+parameter dataclasses, and nest in :data:`VEHICLE` unchanged. The memory layout (byte
+offsets) is numpy's for these dtypes: no slot is numbered by hand.
+"""
 from __future__ import annotations
 
-import math
-
 import numpy as np
+from numba import from_dtype
 
+from hla_mj.atmosphere.field import MAX_DISTURBANCES, WIND
+from hla_mj.forces.hull import HULL
+from hla_mj.forces.mixer import MIXER
+from hla_mj.forces.payload import PAYLOAD
+from hla_mj.forces.propeller import PROPELLER, PROPELLER_OUT
+from hla_mj.forces.rotor import ROTOR, ROTOR_OUT
+from hla_mj.forces.tail import TAIL
 
-# ---------------------------------------------------------------------------- layouts
-class _Slots:
-    def __init__(self):
-        self.n = 0
+__all__ = ["VEHICLE", "OUTPUT", "SCRATCH", "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES",
+           "DATA_FIELDS", "VEHICLE_T", "OUTPUT_T", "SCRATCH_T"]
 
-    def __call__(self, size: int = 1) -> int:
-        at = self.n
-        self.n += size
-        return at
+_f8, _i8 = np.float64, np.int64
+#: Component points at most: hull c.v., two tail panels, four rotor and four propeller
+#: hubs, the rigid payload (hla_mj.simulation.points), and the slung payload's c.g.
+MAX_POINTS = 13
+#: Degrees of freedom and sling cables the compiled step handles at most.
+MAX_NV, MAX_CABLES = 32, 4
+#: The ``mjData`` arrays the step reads, found once per vehicle (byte offsets of their
+#: pointers in the struct; ``time`` the offset of the double itself).
+DATA_FIELDS = ("qvel", "xmat", "xpos", "ctrl", "time", "qfrc_passive", "M", "ten_length",
+               "ten_velocity", "ten_J", "userdata")
 
+#: One vehicle's parameters: MuJoCo's sizes and indices (set-up), the switches, the
+#: vehicle's own constants and each model's record.
+VEHICLE = np.dtype([
+    ("data_offset", np.dtype([(f, _i8) for f in DATA_FIELDS])),
+    ("nv", _i8), ("nbody", _i8), ("ntendon", _i8), ("nM", _i8),
+    # d.M's indices of the hull-block entries the apparent mass fills
+    # (hla_mj.simulation.apparent_mass.PATCHED); 1 if mj_projectConstraint must run again
+    ("M_index", _i8, 9), ("M_project", _i8),
+    ("hull_id", _i8), ("hull_free", _i8), ("hull_dof", _i8),
+    ("payload_id", _i8), ("payload_free", _i8), ("payload_dof", _i8), ("rigid_payload", _i8),
+    ("n_points", _i8), ("n_cables", _i8), ("cable_id", _i8, MAX_CABLES),
+    # switches (Airship.enable, payload_aero; 0 after Airship.release_sling)
+    ("aero_on", _f8), ("rotors_on", _f8), ("buoyancy_on", _f8), ("added_mass_on", _f8),
+    ("payload_aero_on", _f8), ("sling_attached", _f8),
+    # the vehicle: air density, static lifts (N), LPU flat-plate drag area (m^2, each)
+    ("rho", _f8), ("static_lift", _f8), ("payload_static_lift", _f8), ("lpu_drag_area", _f8),
+    # points (hull FLU axes from the c.v., m): where each load acts, whose velocity it sees
+    ("r_flu", _f8, (MAX_POINTS, 3)), ("r_vel_flu", _f8, (MAX_POINTS, 3)),
+    # each point's wind group (hla_mj.atmosphere.wind.GROUPS index)
+    ("point_group", _f8, MAX_POINTS),
+    ("R_fixed", _f8, (3, 3)),                 # the hull's attitude when it has no joint
+    ("added_mass", _f8, 6),                   # (m11, m22, m33, i44, i55, i66) about the c.v.
+    ("rotor_direction", _f8, 4), ("propeller_direction", _f8, 4),
+    ("R_payload_hull", _f8, (3, 3)),          # rigid payload axes -> hull (FRD)
+    ("cable_rest_length", _f8, MAX_CABLES), ("cable_stiffness", _f8, MAX_CABLES),
+    ("cable_damping", _f8, MAX_CABLES),
+    # wind at the points from disturbances evaluated in Python (the Python route only)
+    ("extra_wind_on", _f8), ("extra_wind_e", _f8, (MAX_POINTS, 3)),
+    # the models
+    ("hull", HULL), ("tail", TAIL), ("rotor", ROTOR), ("propeller", PROPELLER),
+    ("payload", PAYLOAD), ("mixer", MIXER), ("wind", WIND),
+], align=True)
 
-_b = _Slots()
-# mjData pointer-field offsets (bytes) and the double field `time`
-B_OFF_QVEL, B_OFF_XMAT, B_OFF_XPOS, B_OFF_CTRL, B_OFF_TIME = _b(), _b(), _b(), _b(), _b()
-B_OFF_QFRC_PASSIVE, B_OFF_M = _b(), _b()
-B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J = _b(), _b(), _b()
-B_OFF_USERDATA = _b()
-B_NV, B_NBODY, B_NTENDON, B_NUSERDATA = _b(), _b(), _b(), _b()
-#: the mass matrix's stored entries (m.nC); d.M's indices of the hull-block entries the
-#: apparent mass fills (hla_mj.simulation.apparent_mass.PATCHED); 1 if mj_projectConstraint
-#: must run again after the patch (dual solver, diagexact)
-B_NM, B_M_IDX, B_M_PROJECT = _b(), _b(9), _b()
-B_HULL_ID, B_HULL_FREE, B_HULL_DOF = _b(), _b(), _b()
-B_PAY_ID, B_PAY_FREE, B_PAY_DOF, B_RIGID_PAY, B_NPTS = _b(), _b(), _b(), _b(), _b()
-B_NCABLE, B_CABLE_ID = _b(), _b(4)
-B_EN_AERO, B_EN_ROTORS, B_EN_BUOY, B_EN_AM, B_PAY_AERO = _b(), _b(), _b(), _b(), _b()
-#: 1 while the sling is attached (Airship.release_sling: every cable tension exactly 0)
-B_SLING = _b()
-B_RHO, B_BUOY, B_PAY_BUOY, B_DRAG_AREA = _b(), _b(), _b(), _b()
-B_R_FLU, B_R_VEL_FLU, B_R_FIXED, B_AM = _b(36), _b(36), _b(9), _b(6)
-B_RDIR, B_PDIR, B_RP_REL = _b(4), _b(4), _b(9)
-B_CAB_L0, B_CAB_K, B_CAB_C = _b(4), _b(4), _b(4)
-# hull
-B_H_N, B_H_X, B_H_B = _b(), _b(64), _b(64)
-B_H_CD0, B_H_VOL, B_H_ETACDC, B_H_MUNK, B_H_AREA_S, B_H_X_S = _b(), _b(), _b(), _b(), _b(), _b()
-B_H_JD0, B_H_JD1, B_H_FCF, B_H_A1, B_H_A2 = _b(), _b(), _b(), _b(), _b()
-# tail
-B_T_NORMAL, B_T_AREA, B_T_CD0, B_T_CN90, B_T_A, B_T_KI = _b(6), _b(), _b(), _b(), _b(), _b()
-B_T_CHORD, B_T_A1P, B_T_A2P = _b(), _b(), _b()
-# rotor
-B_R_INV_VT, B_R_INV_OM, B_R_PHASE_RE, B_R_PHASE_IM, B_R_TW = _b(), _b(), _b(), _b(), _b()
-B_R_KA, B_R_KB, B_R_KBH, B_R_KAPPA, B_R_VT, B_R_IGRAD = _b(), _b(), _b(), _b(), _b(), _b()
-B_R_KD, B_R_KH, B_R_CT, B_R_P0, B_R_LOCK, B_R_NU2, B_R_NU2M1 = (_b(), _b(), _b(), _b(), _b(),
-                                                                _b(), _b())
-B_R_SA4, B_R_P0K = _b(), _b()
-# propeller
-B_P_INV_VT, B_P_INV_OM, B_P_TW, B_P_KA, B_P_KB, B_P_KBH = _b(), _b(), _b(), _b(), _b(), _b()
-B_P_KAPPA, B_P_VT, B_P_SA4, B_P_CD0A, B_P_CT, B_P_P0, B_P_N = (_b(), _b(), _b(), _b(), _b(),
-                                                              _b(), _b())
-# payload aerodynamics
-B_Y_W, B_Y_H, B_Y_CDA, B_Y_X, B_Y_K, B_Y_KX = _b(), _b(), _b(), _b(6), _b(12), _b(12)
-B_Y_TK, B_Y_S0, B_Y_DIAG = _b(), _b(), _b(6)
-# mixer
-B_MIX, B_MIX_LO, B_MIX_HI = _b(96), _b(16), _b(16)
-# wind
-MAX_DIST = 8
-#: D_TYPE: 0 inactive (not attached), 1 one-minus-cosine gust, 2 Dryden turbulence, 3 wind shift
-D_TYPE, D_SPATIAL, D_GROUPS, D_T0, D_ORIGIN, D_AXIS, D_LAT, D_FWD = 0, 1, 2, 7, 8, 11, 14, 17
-D_V, D_WIND, D_L, D_D, D_PEAK, D_DUR, D_START, D_DIR = 20, 21, 24, 25, 26, 27, 28, 29
-D_GRID, D_ROWS, D_NOUT, D_DX, D_X0 = 32, 33, 34, 35, 36
-#: a wind shift (type 3) keeps its start and duration in D_START, D_DUR, its turn (rad)
-#: in D_ANGLE and the steady wind it turns (NED, m/s) in D_BASE..D_BASE + 2
-D_ANGLE, D_BASE = 37, 29
-D_SIZE = 40
-B_WIND_ON, B_STEADY, B_NDIST, B_DIST = _b(), _b(3), _b(), _b(MAX_DIST * D_SIZE)
-BLOCK_SIZE = _b.n
-del _b
+#: The outputs of one evaluation, in ``mjData.userdata`` (so every ``MjData``, and each
+#: ``mujoco.rollout`` thread, has its own): the loads the recorder reads.
+OUTPUT = np.dtype([
+    ("v_rel_b", _f8, (12, 3)), ("force_b", _f8, (12, 3)), ("moment_b", _f8, (12, 3)),
+    ("controls", _f8, 16), ("clipped", _f8, 16),
+    ("rotor", ROTOR_OUT, 4), ("propeller", PROPELLER_OUT, 4),
+    ("cable_tension", _f8, MAX_CABLES), ("payload_force_b", _f8, 3),
+    ("payload_moment_b", _f8, 3), ("buoyancy", _f8),
+    # wind_report[0]: 0 ok, 1 turbulence asked beyond the generated field, 2 before its
+    # start; wind_report[1 + k]: the highest grid row disturbance k was asked for
+    ("wind_report", _f8, 1 + MAX_DISTURBANCES),
+    ("calls", _f8),
+    # the hull's mass-matrix entries as the step last patched them (M + A;
+    # hla_mj.simulation.apparent_mass): equal bit for bit, d.M already holds the apparent mass
+    ("M_patched", _f8, 9),
+])
+#: Doubles of ``mjData.userdata`` the outputs take.
+USERDATA_SIZE = OUTPUT.itemsize // 8
+assert OUTPUT.itemsize == 8 * USERDATA_SIZE and all(
+    OUTPUT.fields[n][0].base.kind in "fV" for n in OUTPUT.names)
 
-_u = _Slots()
-U_VREL, U_FORCE, U_MOMENT, U_CONTROLS, U_CLIPPED = _u(36), _u(36), _u(36), _u(16), _u(16)
-U_ROT_F, U_ROT_M, U_ROT_S = _u(12), _u(12), _u(13 * 4)
-U_PROP_F, U_PROP_M, U_PROP_S = _u(12), _u(12), _u(10 * 4)
-U_CABLE_T, U_PAY_F, U_PAY_M, U_BUOY = _u(4), _u(3), _u(3), _u()
-#: 0 ok; 1 turbulence asked beyond the generated field; 2 before its start
-U_STATUS = _u()
-#: per disturbance: the highest grid row a turbulence field was asked for
-U_GRID_TOP = _u(MAX_DIST)
-U_CALLS = _u()
-#: the hull's mass-matrix entries as the callback last patched them (M + A; see
-#: hla_mj.simulation.apparent_mass): equal bit for bit, d.M already holds the apparent mass
-U_M_PATCHED = _u(9)
-USERDATA_SIZE = _u.n
-del _u
+#: The step's scratch (on MuJoCo's stack in the compiled callback).
+SCRATCH = np.dtype([
+    ("qf", _f8, MAX_NV), ("pts", _f8, (MAX_POINTS, 3)), ("wind", _f8, (MAX_POINTS, 3)),
+    ("ref", _f8, (4, 3)), ("val", _f8, 3), ("samp", _f8, 4), ("f3", _f8, 3), ("m3", _f8, 3),
+    ("R", _f8, (3, 3)), ("Rn", _f8, (3, 3)), ("c", _f8, 3), ("A", _f8, 9),
+    ("commands", _f8, 6), ("direct", _f8, 16),
+])
 
-#: Field order of the rotor's scalar outputs (each (4,)) in U_ROT_S: RotorLoads names.
-ROTOR_FIELDS = ("thrust", "power", "torque", "power_induced", "power_profile", "power_parasite",
-                "inflow_ratio", "induced_inflow_ratio", "advance_ratio", "coning", "flap_lon",
-                "flap_lat", "thrust_coefficient")
-PROP_FIELDS = ("thrust", "power", "torque", "power_induced", "power_profile", "power_parasite",
-               "inflow_ratio", "induced_inflow_ratio", "advance_ratio", "thrust_coefficient")
-
-# groups of the 12 component points (hull 0, tail 1, rotor 2, propeller 3, payload 4)
-_POINT_GROUP = np.array([0, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4])
-_GROUP_INDEX = {"hull": 0, "tail": 1, "rotor": 2, "propeller": 3, "payload": 4}
-_TWO_PI = 2.0 * math.pi
-
-
+VEHICLE_T, OUTPUT_T, SCRATCH_T = from_dtype(VEHICLE), from_dtype(OUTPUT), from_dtype(SCRATCH)

@@ -11,10 +11,12 @@ import llvmlite.binding as llvm
 import mujoco
 import numpy as np
 from llvmlite import ir
-from numba import types
+from numba import carray, njit, types
 from numba.extending import intrinsic
 
-__all__ = ["MAX_VEHICLES", "register", "unregister"]
+from hla_mj.core._native import as_i64p
+
+__all__ = ["MAX_VEHICLES", "register", "unregister", "lookup", "pointer_at"]
 
 
 # ---------------------------------------------------------------------------- MuJoCo symbols
@@ -30,12 +32,12 @@ def _mujoco_library() -> str:
 llvm.load_library_permanently(_mujoco_library())
 
 _f64p = types.CPointer(types.float64)
-_mj_factorM = types.ExternalFunction("mj_factorM", types.void(types.voidptr, types.voidptr))
-_mj_projectConstraint = types.ExternalFunction("mj_projectConstraint",
-                                               types.void(types.voidptr, types.voidptr))
-_mj_markStack = types.ExternalFunction("mj_markStack", types.void(types.voidptr))
-_mj_freeStack = types.ExternalFunction("mj_freeStack", types.void(types.voidptr))
-_mj_stackAllocNum = types.ExternalFunction("mj_stackAllocNum", _f64p(types.voidptr, types.uint64))
+mj_factorM = types.ExternalFunction("mj_factorM", types.void(types.voidptr, types.voidptr))
+mj_projectConstraint = types.ExternalFunction("mj_projectConstraint",
+                                              types.void(types.voidptr, types.voidptr))
+mj_markStack = types.ExternalFunction("mj_markStack", types.void(types.voidptr))
+mj_freeStack = types.ExternalFunction("mj_freeStack", types.void(types.voidptr))
+mj_stackAllocNum = types.ExternalFunction("mj_stackAllocNum", _f64p(types.voidptr, types.uint64))
 
 # ---------------------------------------------------------------------------- the routing table
 #: Vehicles the table holds at most.
@@ -58,35 +60,30 @@ def _table_address(typingctx):
     return types.int64(), codegen
 
 
-@intrinsic
-def _addr(typingctx, p):
-    def codegen(context, builder, signature, args):
-        return builder.ptrtoint(args[0], ir.IntType(64))
-    return types.int64(p), codegen
+@njit(cache=True)
+def lookup(model_address):
+    """The block address of the vehicle of ``mjModel`` at ``model_address`` (0: none)."""
+    tab = carray(as_i64p(_table_address()), 1 + 2 * MAX_VEHICLES)
+    for e in range(tab[0]):
+        if tab[1 + 2 * e] == model_address:
+            return tab[2 + 2 * e]
+    return 0
 
 
-@intrinsic
-def _as_f64p(typingctx, a):
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], ir.DoubleType().as_pointer())
-    return _f64p(a), codegen
+@njit(cache=True)
+def pointer_at(struct_address, offset):
+    """The pointer stored at byte ``offset`` of the struct at ``struct_address``."""
+    return carray(as_i64p(struct_address + offset), 1)[0]
 
 
-@intrinsic
-def _as_i64p(typingctx, a):
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], ir.IntType(64).as_pointer())
-    return types.CPointer(types.int64)(a), codegen
-
-
-def register(model_address: int, block: np.ndarray) -> None:
+def register(model_address: int, block) -> None:
     """Route ``mjModel`` at ``model_address`` to ``block`` (kept alive by the caller)."""
     unregister(model_address)
     n = int(_TABLE[0])
     if n >= MAX_VEHICLES:
         raise RuntimeError(f"more than {MAX_VEHICLES} kernel-mode vehicles alive in one process")
     _TABLE[1 + 2 * n] = model_address
-    _TABLE[2 + 2 * n] = block.ctypes.data
+    _TABLE[2 + 2 * n] = block.base.ctypes.data      # the record array holding the block
     _TABLE[0] = n + 1
 
 

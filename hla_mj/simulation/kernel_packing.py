@@ -6,191 +6,27 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import math
 import os
 import re
 
 import mujoco
 import numpy as np
 
+from hla_mj.core.compiled import new_record, to_record
 from hla_mj.simulation.kernel_layout import (
-    _GROUP_INDEX,
-    B_AM,
-    B_BUOY,
-    B_CAB_C,
-    B_CAB_K,
-    B_CAB_L0,
-    B_CABLE_ID,
-    B_DIST,
-    B_DRAG_AREA,
-    B_EN_AERO,
-    B_EN_AM,
-    B_EN_BUOY,
-    B_EN_ROTORS,
-    B_H_A1,
-    B_H_A2,
-    B_H_AREA_S,
-    B_H_B,
-    B_H_CD0,
-    B_H_ETACDC,
-    B_H_FCF,
-    B_H_JD0,
-    B_H_JD1,
-    B_H_MUNK,
-    B_H_N,
-    B_H_VOL,
-    B_H_X,
-    B_H_X_S,
-    B_HULL_DOF,
-    B_HULL_FREE,
-    B_HULL_ID,
-    B_M_IDX,
-    B_M_PROJECT,
-    B_MIX,
-    B_MIX_HI,
-    B_MIX_LO,
-    B_NBODY,
-    B_NCABLE,
-    B_NDIST,
-    B_NM,
-    B_NPTS,
-    B_NTENDON,
-    B_NUSERDATA,
-    B_NV,
-    B_OFF_CTRL,
-    B_OFF_M,
-    B_OFF_QFRC_PASSIVE,
-    B_OFF_QVEL,
-    B_OFF_TEN_J,
-    B_OFF_TEN_LENGTH,
-    B_OFF_TEN_VELOCITY,
-    B_OFF_TIME,
-    B_OFF_USERDATA,
-    B_OFF_XMAT,
-    B_OFF_XPOS,
-    B_P_CD0A,
-    B_P_CT,
-    B_P_INV_OM,
-    B_P_INV_VT,
-    B_P_KA,
-    B_P_KAPPA,
-    B_P_KB,
-    B_P_KBH,
-    B_P_N,
-    B_P_P0,
-    B_P_SA4,
-    B_P_TW,
-    B_P_VT,
-    B_PAY_AERO,
-    B_PAY_BUOY,
-    B_PAY_DOF,
-    B_PAY_FREE,
-    B_PAY_ID,
-    B_PDIR,
-    B_R_CT,
-    B_R_FIXED,
-    B_R_FLU,
-    B_R_IGRAD,
-    B_R_INV_OM,
-    B_R_INV_VT,
-    B_R_KA,
-    B_R_KAPPA,
-    B_R_KB,
-    B_R_KBH,
-    B_R_KD,
-    B_R_KH,
-    B_R_LOCK,
-    B_R_NU2,
-    B_R_NU2M1,
-    B_R_P0,
-    B_R_P0K,
-    B_R_PHASE_IM,
-    B_R_PHASE_RE,
-    B_R_SA4,
-    B_R_TW,
-    B_R_VEL_FLU,
-    B_R_VT,
-    B_RDIR,
-    B_RHO,
-    B_RIGID_PAY,
-    B_RP_REL,
-    B_SLING,
-    B_STEADY,
-    B_T_A,
-    B_T_A1P,
-    B_T_A2P,
-    B_T_AREA,
-    B_T_CD0,
-    B_T_CHORD,
-    B_T_CN90,
-    B_T_KI,
-    B_T_NORMAL,
-    B_WIND_ON,
-    B_Y_CDA,
-    B_Y_DIAG,
-    B_Y_H,
-    B_Y_K,
-    B_Y_KX,
-    B_Y_S0,
-    B_Y_TK,
-    B_Y_W,
-    B_Y_X,
-    BLOCK_SIZE,
-    D_ANGLE,
-    D_AXIS,
-    D_BASE,
-    D_D,
-    D_DIR,
-    D_DUR,
-    D_DX,
-    D_FWD,
-    D_GRID,
-    D_GROUPS,
-    D_L,
-    D_LAT,
-    D_NOUT,
-    D_ORIGIN,
-    D_PEAK,
-    D_ROWS,
-    D_SIZE,
-    D_SPATIAL,
-    D_START,
-    D_T0,
-    D_TYPE,
-    D_V,
-    D_WIND,
-    D_X0,
-    MAX_DIST,
-    PROP_FIELDS,
-    ROTOR_FIELDS,
-    U_BUOY,
-    U_CABLE_T,
-    U_CLIPPED,
-    U_CONTROLS,
-    U_FORCE,
-    U_GRID_TOP,
-    U_MOMENT,
-    U_PAY_F,
-    U_PAY_M,
-    U_PROP_F,
-    U_PROP_M,
-    U_PROP_S,
-    U_ROT_F,
-    U_ROT_M,
-    U_ROT_S,
-    U_STATUS,
-    U_VREL,
+    DATA_FIELDS,
+    MAX_CABLES,
+    MAX_NV,
+    MAX_POINTS,
+    OUTPUT,
+    SCRATCH,
     USERDATA_SIZE,
+    VEHICLE,
 )
 from hla_mj.simulation.kernel_native import register, unregister
 
-__all__ = ["data_offsets", "representable", "pack_wind", "pack_mixer", "pack_enable", "pack_block", "NativeForces"]
+__all__ = ["data_offsets", "representable", "pack_block", "NativeForces"]
 
-# ---------------------------------------------------------------------------- Python side
-_DATA_POINTER_FIELDS = {B_OFF_QVEL: "qvel", B_OFF_XMAT: "xmat", B_OFF_XPOS: "xpos",
-                        B_OFF_CTRL: "ctrl", B_OFF_QFRC_PASSIVE: "qfrc_passive", B_OFF_M: "M",
-                        B_OFF_TEN_LENGTH: "ten_length", B_OFF_TEN_VELOCITY: "ten_velocity",
-                        B_OFF_TEN_J: "ten_J", B_OFF_USERDATA: "userdata"}
 #: Bytes of the mjData struct scanned for its pointer fields.
 _SCAN_BYTES = 1 << 20
 
@@ -212,7 +48,8 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     Returns
     -------
     dict
-        Block slot -> byte offset (-1 for a field of zero size, which the kernel skips).
+        Field name (:data:`~hla_mj.simulation.kernel_layout.DATA_FIELDS`) -> byte offset
+        (-1 for a field of zero size, which the kernel skips).
 
     Raises
     ------
@@ -221,11 +58,11 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     """
     order = _header_order()
     base = data._address
-    needed = {B_OFF_QVEL, B_OFF_XMAT, B_OFF_XPOS, B_OFF_CTRL, B_OFF_QFRC_PASSIVE, B_OFF_M,
-              B_OFF_USERDATA}
+    pointers = [f for f in DATA_FIELDS if f != "time"]
+    needed = {"qvel", "xmat", "xpos", "ctrl", "qfrc_passive", "M", "userdata"}
     if model.ntendon:
-        needed |= {B_OFF_TEN_LENGTH, B_OFF_TEN_VELOCITY, B_OFF_TEN_J}
-    targets = {slot: getattr(data, _DATA_POINTER_FIELDS[slot]).ctypes.data for slot in needed}
+        needed |= {"ten_length", "ten_velocity", "ten_J"}
+    targets = {f: getattr(data, f).ctypes.data for f in needed}
     # Read the struct forward in small chunks and stop at the first consistent layout: never
     # past it (mjData is a few hundred kB, often a mapping of its own: reading beyond its end
     # faults). A chunk that holds qvel's pointer ends inside the pointer run that follows it.
@@ -237,13 +74,13 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
         if pos >= _SCAN_BYTES:
             raise RuntimeError("mjData: no struct layout consistent with mjdata.h found")
         words = _struct_words(base + pos, chunk)
-        for h in np.flatnonzero(words == targets[B_OFF_QVEL]):
+        for h in np.flatnonzero(words == targets["qvel"]):
             run0 = pos + int(h) * 8 - 8 * qi
             if run0 < 0:
                 continue
-            offs = {slot: run0 + 8 * order.index(_DATA_POINTER_FIELDS[slot]) for slot in needed}
-            if all(_struct_words(base + o, 8)[0] == targets[slot] for slot, o in offs.items()):
-                out = {slot: offs.get(slot, -1) for slot in _DATA_POINTER_FIELDS}
+            offs = {f: run0 + 8 * order.index(f) for f in needed}
+            if all(_struct_words(base + o, 8)[0] == targets[f] for f, o in offs.items()):
+                out = {f: offs.get(f, -1) for f in pointers}
                 break
         pos += chunk
     # time: a double field; find it by a probe value
@@ -251,11 +88,11 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     probe = 1234.5678910111213
     data.time = probe
     pw = np.frombuffer(np.float64(probe).tobytes(), dtype=np.int64)[0]
-    hits = np.flatnonzero(_struct_words(base, out[B_OFF_QVEL]) == pw)
+    hits = np.flatnonzero(_struct_words(base, out["qvel"]) == pw)
     data.time = saved
     if hits.size != 1:
         raise RuntimeError(f"mjData.time: found {hits.size} times in the struct")
-    out[B_OFF_TIME] = int(hits[0]) * 8
+    out["time"] = int(hits[0]) * 8
     return out
 
 
@@ -270,248 +107,118 @@ def _header_order() -> list:
 
 
 def representable(wind) -> str | None:
-    """None if the kernel can evaluate ``wind``; else the name of the effect it cannot."""
-    from hla_mj.atmosphere.gusts import OneMinusCosineGust
-    from hla_mj.atmosphere.turbulence import DrydenTurbulence
-    from hla_mj.atmosphere.wind_shift import WindShift
-    if len(wind.disturbances) > MAX_DIST:
-        return f"more than {MAX_DIST} wind disturbances"
-    for dist in wind.disturbances:
-        name = type(dist).__name__
-        if type(dist) not in (OneMinusCosineGust, DrydenTurbulence, WindShift):
-            return f"the wind disturbance {name}"
-    return None
+    """None if the compiled step can evaluate ``wind``; else the name of the effect it cannot."""
+    from hla_mj.atmosphere.field import representable as _r
+    return _r(wind)
 
 
-def _ready(dist) -> bool:
-    """False for a disturbance that cannot be evaluated yet (not attached): the reference
-    raises when asked for it, and so does :meth:`NativeForces.check_ready`."""
-    if getattr(dist, "needs_attach", False):
-        return False                    # a wind shift with no steady wind to turn yet
-    if (getattr(dist, "needs_anchor", False) and dist.anchor is None) \
-            or getattr(dist, "direction_e", 0) is None:
-        return False
-    return True
+def pack_block(ship):
+    """Every parameter of ``ship`` (an :class:`hla_mj.simulation.airship.Airship`) in a new
+    :data:`~hla_mj.simulation.kernel_layout.VEHICLE` record, by name.
 
-
-def _attachment(dist):
-    """What attaching ``dist`` sets (a gust's anchor, a wind shift's steady wind): a new
-    object after each attach, so :meth:`NativeForces.wind_stale` sees a re-attach."""
-    from hla_mj.atmosphere.wind_shift import WindShift
-    return dist.base_e if isinstance(dist, WindShift) else dist.anchor
-
-
-def pack_wind(B: np.ndarray, wind) -> list:
-    """Write the wind field into block ``B``; returns the arrays the block points to
-    (the caller keeps them alive)."""
-    from hla_mj.atmosphere.turbulence import DrydenTurbulence
-    from hla_mj.atmosphere.wind_shift import WindShift
-    keep = []
-    B[B_DIST:B_DIST + MAX_DIST * D_SIZE] = 0.0
-    B[B_STEADY:B_STEADY + 3] = wind.steady_e
-    B[B_WIND_ON] = 0.0 if wind.is_calm else 1.0
-    B[B_NDIST] = len(wind.disturbances)
-    for k, dist in enumerate(wind.disturbances):
-        o = B_DIST + k * D_SIZE
-        if not _ready(dist):
-            continue                    # type 0: inactive until attached
-        for g, gi in _GROUP_INDEX.items():
-            B[o + D_GROUPS + gi] = 1.0 if dist.applies_to is None or g in dist.applies_to else 0.0
-        if isinstance(dist, WindShift):
-            B[o + D_TYPE] = 3           # uniform in space (D_SPATIAL 0), at the evaluation's time
-            B[o + D_ANGLE] = dist.angle
-            B[o + D_DUR] = dist.duration
-            B[o + D_START] = dist.start
-            B[o + D_BASE:o + D_BASE + 3] = dist.base_e
-            continue
-        B[o + D_SPATIAL] = ("uniform", "penetration", "four_point").index(dist.spatial)
-        an = dist.anchor
-        if an is not None:
-            B[o + D_T0] = an.t0
-            B[o + D_ORIGIN:o + D_ORIGIN + 3] = an.origin_e
-            B[o + D_AXIS:o + D_AXIS + 3] = an.axis_e
-            B[o + D_LAT:o + D_LAT + 3] = an.lateral_e
-            B[o + D_FWD:o + D_FWD + 3] = an.forward_e
-            B[o + D_V] = an.airspeed
-            B[o + D_WIND:o + D_WIND + 3] = an.wind_e
-            B[o + D_L] = dist._L
-            B[o + D_D] = dist._D
-        if isinstance(dist, DrydenTurbulence):
-            B[o + D_TYPE] = 2
-            grid = np.ascontiguousarray(dist._grid, dtype=float)
-            if grid.shape[0] < 2:
-                dist._extend(2)
-                grid = np.ascontiguousarray(dist._grid, dtype=float)
-            keep.append(grid)
-            B[o + D_GRID] = grid.ctypes.data
-            B[o + D_ROWS] = grid.shape[0]
-            B[o + D_NOUT] = dist.n_out
-            B[o + D_DX] = dist.dx
-            B[o + D_X0] = dist._x0
-        else:
-            B[o + D_TYPE] = 1
-            B[o + D_PEAK] = dist.peak
-            B[o + D_DUR] = dist.duration
-            B[o + D_START] = dist.start
-            B[o + D_DIR:o + D_DIR + 3] = dist.direction_e
-    return keep
-
-
-def pack_mixer(B: np.ndarray, mixer) -> None:
-    """Write the mixer (matrix and limits) into block ``B``."""
-    B[B_MIX:B_MIX + 96] = np.asarray(mixer.matrix, dtype=float).reshape(96)
-    B[B_MIX_LO:B_MIX_LO + 16] = mixer.lower
-    B[B_MIX_HI:B_MIX_HI + 16] = mixer.upper
-
-
-def pack_enable(B: np.ndarray, enable: dict, payload_aero: bool, sling_attached: bool = True) -> None:
-    """Write the on/off switches into block ``B``."""
-    B[B_EN_AERO] = bool(enable["aero"])
-    B[B_EN_ROTORS] = bool(enable["rotors"])
-    B[B_EN_BUOY] = bool(enable["buoyancy"])
-    B[B_EN_AM] = bool(enable["added_mass"])
-    B[B_PAY_AERO] = bool(payload_aero)
-    B[B_SLING] = bool(sling_attached)
-
-
-def pack_block(ship) -> np.ndarray:
-    """Every parameter of ``ship`` (an :class:`hla_mj.simulation.airship.Airship`) in a new block.
-
-    The force-model parameters are read from the models' public, physical
-    attributes (SI), so that the kernel and the reference share one source.
-    The wind is written separately (:func:`pack_wind`).
+    The force models' records are built from their parameter objects
+    (:func:`hla_mj.core.compiled.to_record`); the wind is written separately
+    (:func:`hla_mj.atmosphere.field.pack_wind`).
     """
     m, d, v = ship.model, ship.data, ship.vehicle
-    B = np.zeros(BLOCK_SIZE)
-    for slot, off in data_offsets(m, d).items():
-        B[slot] = off
-    B[B_NV], B[B_NBODY], B[B_NTENDON], B[B_NUSERDATA] = m.nv, m.nbody, m.ntendon, m.nuserdata
-    B[B_HULL_ID], B[B_HULL_FREE], B[B_HULL_DOF] = ship.hull_id, ship.hull_free, ship.hull_dof
-    B[B_PAY_ID], B[B_PAY_FREE], B[B_PAY_DOF] = ship.payload_id, ship.payload_free, ship.payload_dof
-    B[B_RIGID_PAY] = ship.rigid_payload
-    B[B_NM] = m.nC
+    if m.nv > MAX_NV:
+        raise ValueError(f"the model has {m.nv} degrees of freedom; the compiled step handles {MAX_NV}")
+    B = new_record(VEHICLE)
+    for f, off in data_offsets(m, d).items():
+        B.data_offset[f] = off
+    B.nv, B.nbody, B.ntendon, B.nM = m.nv, m.nbody, m.ntendon, m.nC
+    B.hull_id, B.hull_free, B.hull_dof = ship.hull_id, ship.hull_free, ship.hull_dof
+    B.payload_id, B.payload_free, B.payload_dof = ship.payload_id, ship.payload_free, ship.payload_dof
+    B.rigid_payload = ship.rigid_payload
     if ship.hull_free:
-        B[B_M_IDX:B_M_IDX + 9] = ship._M_idx
-    B[B_M_PROJECT] = ship._M_project
+        B.M_index[:] = ship._M_idx
+    B.M_project = ship._M_project
     n = len(ship.points_b)
-    B[B_NPTS] = n
-    B[B_R_FLU:B_R_FLU + 3 * n] = ship._r_flu.ravel()
-    B[B_R_VEL_FLU:B_R_VEL_FLU + 3 * n] = ship._r_vel_flu.ravel()
+    if n > MAX_POINTS - 1:
+        raise ValueError(f"{n} component points; the compiled step handles {MAX_POINTS - 1}")
+    B.n_points = n
+    B.r_flu[:n] = ship._r_flu
+    B.r_vel_flu[:n] = ship._r_vel_flu
+    from hla_mj.atmosphere.wind import GROUPS
+    B.point_group[:n] = [GROUPS.index(g) for g in ship.point_groups]
+    B.point_group[12] = GROUPS.index("payload")          # the slung payload's c.g.
     if ship._R_fixed is not None:
-        B[B_R_FIXED:B_R_FIXED + 9] = ship._R_fixed.ravel()
-    B[B_AM:B_AM + 6] = ship._am
-    B[B_RDIR:B_RDIR + 4] = ship._rdir
-    B[B_PDIR:B_PDIR + 4] = ship._pdir
-    B[B_RP_REL:B_RP_REL + 9] = ship._Rp_rel.ravel()
-    B[B_RHO], B[B_BUOY], B[B_PAY_BUOY] = ship._rho, ship._buoy, ship._payload_buoy
-    B[B_DRAG_AREA] = ship._drag_area
+        B.R_fixed[:] = ship._R_fixed
+    B.added_mass[:] = ship._am
+    B.rotor_direction[:] = ship._rdir
+    B.propeller_direction[:] = ship._pdir
+    B.R_payload_hull[:] = ship._Rp_rel
+    B.rho, B.static_lift, B.payload_static_lift = ship._rho, ship._buoy, ship._payload_buoy
+    B.lpu_drag_area = ship._drag_area
     ids = list(ship.cable_ids)
-    B[B_NCABLE] = len(ids)
+    if len(ids) > MAX_CABLES:
+        raise ValueError(f"{len(ids)} sling cables; the compiled step handles {MAX_CABLES}")
+    B.n_cables = len(ids)
     if ids:
         sl = v.payload.sling
-        B[B_CABLE_ID:B_CABLE_ID + len(ids)] = ids
-        B[B_CAB_L0:B_CAB_L0 + len(ids)] = np.broadcast_to(sl.rest_length, len(ids))
-        B[B_CAB_K:B_CAB_K + len(ids)] = np.broadcast_to(sl.stiffness, len(ids))
-        B[B_CAB_C:B_CAB_C + len(ids)] = np.broadcast_to(sl.damping, len(ids))
-    # hull (hla_mj.forces.hull)
-    h = ship._hull_p
-    ns = h.x_stations.size
-    if ns > 64:
-        raise ValueError("hull strip_count above 64")
-    B[B_H_N] = ns
-    B[B_H_X:B_H_X + ns] = h.x_stations
-    B[B_H_B:B_H_B + ns] = h.planform_weights
-    B[B_H_CD0], B[B_H_VOL] = h.axial_drag_coefficient, h.volume
-    B[B_H_ETACDC] = h.crossflow_efficiency * h.crossflow_drag_coefficient
-    B[B_H_MUNK], B[B_H_AREA_S], B[B_H_X_S] = h.munk_factor, h.area_sep, h.x_sep
-    B[B_H_JD0], B[B_H_JD1], B[B_H_FCF] = h.jd_c0, h.jd_c1, h.crossflow_munk_fraction
-    B[B_H_A1], B[B_H_A2] = h.alpha_1, h.alpha_2
-    # tail (hla_mj.forces.tail)
-    tp = ship._tail_p
-    B[B_T_NORMAL:B_T_NORMAL + 6] = np.asarray(tp.normal_b).ravel()
-    B[B_T_AREA], B[B_T_CD0] = tp.panel_area, tp.profile_drag_coefficient
-    B[B_T_CN90], B[B_T_A] = tp.normal_force_coefficient_90, tp.lift_slope
-    B[B_T_KI] = 1.0 / (math.pi * tp.end_plate_factor * tp.aspect_ratio * tp.span_efficiency)
-    B[B_T_CHORD], B[B_T_A1P], B[B_T_A2P] = tp.chord, tp.alpha_1_panel, tp.alpha_2_panel
-    # rotor (hla_mj.forces.rotor)
-    rp = ship._rotor_p
-    sa = rp.solidity * rp.lift_slope
-    eps0 = 8.0 * (rp.nu2 - 1.0) / rp.lock_number
-    ph = -complex(1.0, -eps0) / math.sqrt(1.0 + eps0 * eps0)
-    B[B_R_INV_VT], B[B_R_INV_OM] = 1.0 / rp.tip_speed, 1.0 / rp.omega
-    B[B_R_PHASE_RE], B[B_R_PHASE_IM] = ph.real, ph.imag
-    B[B_R_TW], B[B_R_KA], B[B_R_KB] = rp.twist, sa / 8.0, rp.kappa * sa / 8.0
-    B[B_R_KBH], B[B_R_KAPPA], B[B_R_VT] = rp.kappa * sa / 16.0, rp.kappa, rp.tip_speed
-    B[B_R_IGRAD] = rp.inflow_gradient_factor
-    B[B_R_KD] = 0.25 * rp.solidity * rp.cd0 * rp.disc_area * rp.tip_speed ** 2
-    B[B_R_KH] = rp.hub_stiffness
-    B[B_R_CT] = 0.5 * sa * rp.disc_area * rp.tip_speed ** 2
-    B[B_R_P0] = rp.solidity * rp.cd0 / 8.0 * rp.disc_area * rp.tip_speed ** 3
-    B[B_R_LOCK] = rp.lock_number / _rotor_rho_ref()
-    B[B_R_NU2], B[B_R_NU2M1], B[B_R_SA4] = rp.nu2, rp.nu2 - 1.0, 0.25 * sa
-    B[B_R_P0K] = rp.profile_power_mu_factor
-    # propeller (hla_mj.forces.propeller)
-    pp = ship._prop_p
-    sa = pp.solidity * pp.lift_slope
-    B[B_P_INV_VT], B[B_P_INV_OM], B[B_P_TW] = 1.0 / pp.tip_speed, 1.0 / pp.omega, pp.twist
-    B[B_P_KA], B[B_P_KB], B[B_P_KBH] = sa / 8.0, pp.kappa * sa / 8.0, pp.kappa * sa / 16.0
-    B[B_P_KAPPA], B[B_P_VT], B[B_P_SA4] = pp.kappa, pp.tip_speed, 0.25 * sa
-    B[B_P_CD0A] = pp.cd0 / pp.lift_slope
-    B[B_P_CT] = 0.25 * sa * pp.disc_area * pp.tip_speed ** 2
-    B[B_P_P0] = pp.solidity * pp.cd0 / 8.0 * pp.disc_area * pp.tip_speed ** 3
-    B[B_P_N] = 0.25 * sa * pp.disc_area * pp.tip_speed ** 2
-    # payload aerodynamics (hla_mj.forces.payload)
-    y = ship._payload_p
-    B[B_Y_W], B[B_Y_H], B[B_Y_CDA] = y.width, y.height, y.cd_axial
-    B[B_Y_X:B_Y_X + 6] = y.x_st
-    k = -0.5 * np.outer([y.cd_side * y.height, y.cd_vertical * y.width], y.w_st)   # per strip and face
-    B[B_Y_K:B_Y_K + 12] = k.ravel()
-    B[B_Y_KX:B_Y_KX + 12] = (k * y.x_st).ravel()
-    B[B_Y_TK], B[B_Y_S0] = 0.5 * y.width * y.height * y.transverse_slope, y.transverse_limit
-    B[B_Y_DIAG:B_Y_DIAG + 6] = y.added_mass_diag
-    pack_mixer(B, ship.mixer)
-    pack_enable(B, ship.enable, ship.payload_aero, ship._sling_attached)
+        B.cable_id[:len(ids)] = ids
+        B.cable_rest_length[:len(ids)] = np.broadcast_to(sl.rest_length, len(ids))
+        B.cable_stiffness[:len(ids)] = np.broadcast_to(sl.stiffness, len(ids))
+        B.cable_damping[:len(ids)] = np.broadcast_to(sl.damping, len(ids))
+    from hla_mj.forces.hull import HULL
+    from hla_mj.forces.payload import PAYLOAD
+    from hla_mj.forces.propeller import PROPELLER
+    from hla_mj.forces.rotor import ROTOR
+    from hla_mj.forces.tail import TAIL
+    to_record(ship._hull_p, HULL, B.hull)
+    to_record(ship._tail_p, TAIL, B.tail)
+    to_record(ship._rotor_p, ROTOR, B.rotor)
+    to_record(ship._prop_p, PROPELLER, B.propeller)
+    to_record(ship._payload_p, PAYLOAD, B.payload)
+    set_mixer(B, ship.mixer)
+    set_enable(B, ship)
     return B
 
 
-def _rotor_rho_ref() -> float:
-    from hla_mj.forces.rotor import RHO_SEA_LEVEL
-    return RHO_SEA_LEVEL
+def set_mixer(B, mixer) -> None:
+    """Write the mixer (matrix and limits) into the block."""
+    from hla_mj.forces.mixer import MIXER
+    to_record(mixer, MIXER, B.mixer)
+
+
+def set_enable(B, ship) -> None:
+    """Write the on/off switches into the block."""
+    en = ship.enable
+    B.aero_on = bool(en["aero"])
+    B.rotors_on = bool(en["rotors"])
+    B.buoyancy_on = bool(en["buoyancy"])
+    B.added_mass_on = bool(en["added_mass"])
+    B.payload_aero_on = bool(ship.payload_aero)
+    B.sling_attached = bool(ship._sling_attached)
 
 
 class _KernelLoads:
-    """:class:`hla_mj.simulation.airship.ComponentLoads` read from the kernel's outputs in ``mjData.userdata``.
+    """:class:`hla_mj.simulation.airship.ComponentLoads` read from the outputs in
+    ``mjData.userdata`` (the :data:`~hla_mj.simulation.kernel_layout.OUTPUT` record).
 
     The arrays are views of what the last evaluation wrote (``clipped`` is
     converted to int8 on reading); copy them to keep a value.
     """
 
-    def __init__(self, ship, userdata: np.ndarray):
-        n = len(ship.points_b)
-        U = userdata
-        self._ship = ship
-        self._U = U
-        self.v_rel_b = U[U_VREL:U_VREL + 3 * n].reshape(n, 3)
-        self.force_b = U[U_FORCE:U_FORCE + 3 * n].reshape(n, 3)
-        self.moment_b = U[U_MOMENT:U_MOMENT + 3 * n].reshape(n, 3)
-        self.controls = U[U_CONTROLS:U_CONTROLS + 16]
+    def __init__(self, ship, out):
         from hla_mj.forces.propeller import PropellerLoads
         from hla_mj.forces.rotor import RotorLoads
-        rs = U[U_ROT_S:U_ROT_S + 52].reshape(13, 4)
-        ps = U[U_PROP_S:U_PROP_S + 40].reshape(10, 4)
-        self._rotor = RotorLoads(U[U_ROT_F:U_ROT_F + 12].reshape(4, 3),
-                                 U[U_ROT_M:U_ROT_M + 12].reshape(4, 3),
-                                 **{f: rs[i] for i, f in enumerate(ROTOR_FIELDS)})
-        self._prop = PropellerLoads(U[U_PROP_F:U_PROP_F + 12].reshape(4, 3),
-                                    U[U_PROP_M:U_PROP_M + 12].reshape(4, 3),
-                                    **{f: ps[i] for i, f in enumerate(PROP_FIELDS)})
-        self._cable = U[U_CABLE_T:U_CABLE_T + len(ship.cable_ids)]
-        self._pf = U[U_PAY_F:U_PAY_F + 3]
-        self._pm = U[U_PAY_M:U_PAY_M + 3]
+        n = len(ship.points_b)
+        self._ship = ship
+        self._out = out
+        self.v_rel_b = out.v_rel_b[:n]
+        self.force_b = out.force_b[:n]
+        self.moment_b = out.moment_b[:n]
+        self.controls = out.controls
+        self._rotor = RotorLoads(**{f: out.rotor[f] for f in RotorLoads._fields})
+        self._prop = PropellerLoads(**{f: out.propeller[f] for f in PropellerLoads._fields})
+        self._cable = out.cable_tension[:len(ship.cable_ids)]
+        self._pf = out.payload_force_b
+        self._pm = out.payload_moment_b
 
     @property
     def clipped(self) -> np.ndarray:
-        return self._U[U_CLIPPED:U_CLIPPED + 16].astype(np.int8)
+        return self._out.clipped.astype(np.int8)
 
     @property
     def rotor(self):
@@ -540,11 +247,17 @@ class _KernelLoads:
 
     @property
     def buoyancy(self) -> float:
-        return float(self._U[U_BUOY])
+        return float(self._out.buoyancy)
+
+
+def outputs(data) -> np.record:
+    """The :data:`~hla_mj.simulation.kernel_layout.OUTPUT` record of an ``MjData``'s
+    userdata (a view: what the last evaluation wrote)."""
+    return data.userdata[:USERDATA_SIZE].view(OUTPUT).view(np.recarray)[0]
 
 
 class NativeForces:
-    """One vehicle's link to the kernel: its block, routing entry, outputs and wind.
+    """One vehicle's link to the compiled step: its block, routing entry, outputs and wind.
 
     Parameters
     ----------
@@ -566,34 +279,55 @@ class NativeForces:
         self.block = pack_block(ship)
         self._keep: list = []
         self._turb: list = []
+        self._python: list = []
         self.userdata = d.userdata
-        self.loads = _KernelLoads(ship, self.userdata)
+        self.out = outputs(d)
+        self.loads = _KernelLoads(ship, self.out)
+        self._scratch = new_record(SCRATCH)
         self._address = m._address
-        register(self._address, self.block)
+        self._registered = False
+        self.route_native(True)
+
+    def route_native(self, on: bool) -> None:
+        """Route MuJoCo's compiled callback to this vehicle (or not: the Python route)."""
+        if on and not self._registered:
+            register(self._address, self.block)
+        elif not on and self._registered:
+            unregister(self._address)
+        self._registered = on
 
     def close(self) -> None:
-        unregister(self._address)
+        self.route_native(False)
 
     def set_mixer(self, mixer) -> None:
-        pack_mixer(self.block, mixer)
+        set_mixer(self.block, mixer)
 
     def set_enable(self) -> None:
-        s = self.ship
-        pack_enable(self.block, s.enable, s.payload_aero, s._sling_attached)
+        set_enable(self.block, self.ship)
 
     def set_wind(self, wind) -> None:
-        """Write ``wind`` (checked with :func:`representable` by the caller)."""
+        """Write ``wind``: its compiled disturbances into the block; any others (a user's
+        own Python disturbance, the Python route only) are evaluated in Python each step."""
+        from hla_mj.atmosphere.field import pack_wind
         from hla_mj.atmosphere.turbulence import DrydenTurbulence
-        self._turb = [(k, dist) for k, dist in enumerate(wind.disturbances)
-                      if isinstance(dist, DrydenTurbulence)]
+        from hla_mj.atmosphere.wind import WindField
+        compiled = [dd for dd in wind.disturbances if callable(getattr(dd, "pack", None))]
+        self._python = [dd for dd in wind.disturbances if dd not in compiled]
+        self._turb = [(k, dist) for k, dist in enumerate(compiled) if isinstance(dist, DrydenTurbulence)]
         self._wind = wind
+        self._packed = WindField(wind.steady_e, compiled)
         self._anchors = [_attachment(dist) for dist in wind.disturbances]
-        self.userdata[U_STATUS] = 0.0
-        self.userdata[U_GRID_TOP:U_GRID_TOP + MAX_DIST] = 0.0
+        self.out.wind_report[:] = 0.0
         for _, dist in self._turb:
             if dist.anchor is not None:
                 self._ensure_grid(dist, self.GRID_MARGIN)
-        self._keep = pack_wind(self.block, wind)
+        self._keep = pack_wind(self._packed, self.block.wind)
+        self._extra = None
+        if self._python:
+            self._extra = WindField((0.0, 0.0, 0.0), self._python)
+            groups = self.ship.point_groups + ("payload",)
+            self._extra_eval = self._extra.bind(groups)
+        self.block.extra_wind_on = 1.0 if self._python else 0.0
 
     def _ensure_grid(self, dist, rows: int) -> bool:
         if dist._grid.shape[0] < rows:
@@ -602,7 +336,7 @@ class NativeForces:
         return False
 
     def check_ready(self, t: float) -> None:
-        """Raise the reference's error for a disturbance that is not ready (not attached)."""
+        """Raise the model's error for a disturbance that is not ready (not attached)."""
         for dist in self._wind.disturbances:
             if not _ready(dist):
                 dist(t, np.zeros((1, 3)))
@@ -614,20 +348,62 @@ class NativeForces:
 
     def after_step(self) -> None:
         """Keep the turbulence fields generated ahead of the vehicle; raise on a miss."""
-        U = self.userdata
-        if U[U_STATUS] != 0.0:
-            st = int(U[U_STATUS])
-            U[U_STATUS] = 0.0
+        rep = self.out.wind_report
+        if rep[0] != 0.0:
+            st = int(rep[0])
+            rep[0] = 0.0
             from hla_mj.core.validation import ParameterError
             raise ParameterError("turbulence field asked for before its start" if st == 2 else
                                  "turbulence field asked for beyond the rows generated ahead "
                                  "(raise NativeForces.GRID_MARGIN)")
         grew = False
         for k, dist in self._turb:
-            o = B_DIST + k * D_SIZE
-            need = int(U[U_GRID_TOP + k]) + self.GRID_MARGIN
-            if need > self.block[o + D_ROWS] or dist._grid.ctypes.data != self.block[o + D_GRID]:
+            dr = self.block.wind.disturbances[k]
+            need = int(rep[1 + k]) + self.GRID_MARGIN
+            if need > dr["rows"] or dist._grid.ctypes.data != dr["grid"]:
                 self._ensure_grid(dist, need)
                 grew = True
         if grew:
-            self._keep = pack_wind(self.block, self._wind)
+            from hla_mj.atmosphere.field import pack_wind
+            self._keep = pack_wind(self._packed, self.block.wind)
+
+    # ------------------------------------------------------------------ the Python route
+    def evaluate(self, m, d) -> None:
+        """The Python route's ``mjcb_control``: the compiled :func:`~hla_mj.simulation.kernel.evaluate`
+        called from Python (plain Python under ``NUMBA_DISABLE_JIT=1``), after a user's own
+        Python disturbances were evaluated at the points."""
+        from hla_mj.simulation.kernel import evaluate, points_ned, record_ud_M_patched
+        B, S = self.block, self._scratch
+        ship = self.ship
+        if self._extra is not None:
+            R = d.xmat[ship.hull_id].reshape(3, 3) if ship.hull_free else ship._R_fixed
+            x = d.xpos[ship.hull_id]
+            pts = np.zeros((MAX_POINTS, 3))
+            points_ned(B, np.ascontiguousarray(R), x[0], x[1], x[2], pts)
+            n = B.n_points
+            if ship.payload_free:
+                pts[12] = d.xpos[ship.payload_id] * (1.0, -1.0, -1.0)
+            sel = list(range(n)) + [12]
+            B.extra_wind_e[sel] = self._extra_eval(d.time, pts[sel])
+        nt = m.ntendon
+        if evaluate(B, self.out, S, d.qvel, d.xmat, d.xpos, d.ctrl, d.time, d.qfrc_passive,
+                    d.ten_length, d.ten_velocity, d.ten_J.reshape(nt, m.nv), d.M):
+            mujoco.mj_factorM(m, d)
+            if B.M_project:
+                mujoco.mj_projectConstraint(m, d)
+            record_ud_M_patched(B, self.out, d.M)
+
+
+def _ready(dist) -> bool:
+    """False for a disturbance that cannot be evaluated yet (not attached)."""
+    ready = getattr(dist, "ready", None)
+    return True if ready is None else bool(ready())
+
+
+def _attachment(dist):
+    """What attaching ``dist`` sets (a gust's anchor, a wind shift's steady wind): a new
+    object after each attach, so :meth:`NativeForces.wind_stale` sees a re-attach."""
+    from hla_mj.atmosphere.wind_shift import WindShift
+    if isinstance(dist, WindShift):
+        return dist.base_e
+    return getattr(dist, "anchor", None)
