@@ -32,9 +32,12 @@ SNAPSHOT = Path(__file__).resolve().parent / "data" / "kernel_snapshot.npz"
 #: Relative tolerance of each load vector against its norm (the issue's 1e-12).
 TOL = 1e-12
 #: What MuJoCo's solver makes of the loads (accelerations, the mast load; keys starting
-#: with SOLVED): on the mast MuJoCo's Newton system for the nearly hard coupling (solimp
-#: 0.9999) turns loads that agree to 1e-13 into constraint forces that agree to ~1e-12.
-TOL_SOLVED = 1e-11
+#: with SOLVED): these also depend on the vehicle's mass properties, which issue 29's
+#: vehicle-file change (the lifting gas's weight derived, 11661ad, after the snapshot) moved
+#: by about 1e-8 of themselves: held to 1e-7. (At the snapshot's commit they agreed to
+#: 2.3e-12: the mast's nearly hard coupling turns loads that agree to 1e-13 into constraint
+#: forces that agree to ~1e-12.)
+TOL_SOLVED = 1e-7
 #: Norm floor, fraction of a vector's largest norm over the sampled states (see _worst).
 FLOOR = 1e-2
 
@@ -91,7 +94,10 @@ def test_one_implementation_reproduces_the_snapshot(snapshot, config):
         a = np.array(got[n])
         nat = z[f"{config}|load {n}"][order]
         ref = nat + z[f"{config}|reference-minus-native {n}"][order].astype(float)
-        tol = TOL_SOLVED if n.startswith(SOLVED) else TOL
+        # the moored ship's static lift is its weight less its heaviness, so its generalized
+        # forces and buoyancy moved with the weight in 11661ad (see TOL_SOLVED)
+        weight_borne = config == "moored" and n.startswith(("qfrc_passive", "buoyancy"))
+        tol = TOL_SOLVED if n.startswith(SOLVED) or weight_borne else TOL
         for which, b in (("compiled kernel", nat), ("numpy reference", ref)):
             w = _worst(a, b)
             assert w <= tol, f"{config}: {n} differs from the former {which} by {w:.2e} of its norm"

@@ -68,6 +68,7 @@ airspeed and rate.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
