@@ -16,9 +16,9 @@ by name, and so does plain Python.
 
 Caching: numba keys a cached function on its own source file only, so an edit of a
 model inlined into the kernel would leave a stale compiled kernel. The cache locators
-here key every hla_mj function on a digest of all of hla_mj's compiled sources
-(:data:`COMPILED_SOURCES`): any edit there recompiles each function once (about 20 s
-for the kernel on one core), and nothing stale is ever loaded.
+here key every hla_mj function on its own file and on a digest of all of hla_mj's
+compiled physics sources (:data:`COMPILED_SOURCES`): any edit there recompiles each
+function once (about 20 s for the kernel on one core), and nothing stale is ever loaded.
 """
 from __future__ import annotations
 
@@ -67,7 +67,7 @@ class _Ours:
         return super().from_function(py_func, py_file)
 
     def get_source_stamp(self):
-        return _digest()
+        return (super().get_source_stamp(), _digest())
 
 
 class _InTree(_Ours, caching.InTreeCacheLocator):

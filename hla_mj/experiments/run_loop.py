@@ -16,7 +16,7 @@ without Python between the steps:
 * at each recorded sample: ``mj_forward`` (the loads of the sampled state, as the
   recorder has always taken them), every recorded channel computed from that
   evaluation's outputs (the kernel's ``mjData.userdata``, the state, the wind by the
-  kernel's own :func:`~hla_mj.simulation.kernel_physics.wind_at`) by
+  step's own :func:`~hla_mj.atmosphere.field.wind_at`) by
   :func:`_sources`, and the stop conditions.
 
 It returns to Python only for what needs Python: a commanded event's time, a
@@ -31,7 +31,8 @@ step-at-a-time loop of the runner; both give the same channels (tested to 1e-9).
 
 Numba keys the cache of :func:`_run_block` on this file alone, not on the compiled
 functions it calls from :mod:`hla_mj.control.fcs`, :mod:`hla_mj.simulation.limits` and
-:mod:`hla_mj.simulation.kernel_physics`: a change there must come with a change here
+:mod:`hla_mj.atmosphere.field` (hla_mj's cache locator also keys it on the physics
+sources, :mod:`hla_mj.core.compiled`): a change in fcs or limits must come with a change here
 (:data:`_CALLEES_VERSION`).
 """
 from __future__ import annotations
@@ -42,11 +43,10 @@ import mujoco
 import numpy as np
 from numba import njit
 
+from hla_mj.atmosphere.field import MAX_DISTURBANCES, wind_at  # the step's own wind (see _wind_ned)
 from hla_mj.control.fcs import _compiled as _fcs_compiled
 from hla_mj.core import units
 from hla_mj.simulation import kernel_layout as _kl
-from hla_mj.simulation.kernel_layout import _POINT_GROUP
-from hla_mj.simulation.kernel_physics import wind_at  # the kernel's wind (see _wind_ned)
 from hla_mj.simulation.limits import compiled_inside, layout
 from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c, mj_step_c, time_view
 
@@ -87,20 +87,18 @@ def _output_index() -> dict:
     return {"vrel": _kl.U_VREL, "force": _kl.U_FORCE, "moment": _kl.U_MOMENT, "controls": _kl.U_CONTROLS,
             "clipped": _kl.U_CLIPPED, "cable": _kl.U_CABLE_T, "payload_force": _kl.U_PAY_F,
             "payload_moment": _kl.U_PAY_M, "buoyancy": _kl.U_BUOY, "status": _kl.U_STATUS,
-            "grid": _kl.U_GRID_TOP, "rotor_force": _kl.U_ROT_F, "rotor_moment": _kl.U_ROT_M,
-            "prop_force": _kl.U_PROP_F, "prop_moment": _kl.U_PROP_M}
+            "grid": _kl.U_GRID_TOP}
 
 
 def _unit_index(kind: str, field: str, i: int) -> int:
-    """The double of rotor/propeller ``i``'s output ``field`` (a RotorLoads / PropellerLoads name)."""
-    if kind == "rotor":
-        return _kl.U_ROT_S + 4 * _kl.ROTOR_FIELDS.index(field) + i
-    return _kl.U_PROP_S + 4 * _kl.PROP_FIELDS.index(field) + i
+    """The double of rotor/propeller ``i``'s output ``field`` (a RotorLoads / PropellerLoads
+    name), derived from the outputs' record (:func:`hla_mj.simulation.kernel_layout.userdata_index`)."""
+    return _kl.userdata_index("rotor" if kind == "rotor" else "propeller", i, field)
 
 
 def _grid_rows(nat, k: int) -> float:
     """Rows of disturbance ``k``'s turbulence field the kernel has now."""
-    return float(nat.block[_kl.B_DIST + k * _kl.D_SIZE + _kl.D_ROWS])
+    return float(nat.block.wind.disturbances[k]["rows"])
 
 
 # exit codes of _run_block
@@ -126,14 +124,28 @@ def _hull_frame(P, xmat, qvel, R):
 
 @njit(cache=True, error_model="numpy")
 def _wind_ned(B, U, t, pts, groups, g0, n, xpos, h, R, out, tmp, Rn):
-    """The kernel's wind field at ``n`` points (NED, m) -> out (NED, m/s)."""
+    """The wind field at ``n`` points (NED, m) -> out (NED, m/s): the step's own
+    :func:`hla_mj.atmosphere.field.wind_at` on the block's wind record, its report in the
+    outputs (status, then the turbulence rows asked for)."""
     hx, hy, hz = xpos[3 * h], xpos[3 * h + 1], xpos[3 * h + 2]
+    Rn2 = np.empty((3, 3))
     for i in range(3):
         fi = 1.0 if i == 0 else -1.0
         for j in range(3):
             fj = 1.0 if j == 0 else -1.0
             Rn[3 * i + j] = R[3 * j + i] * fj * fi
-    wind_at(B, U, t, pts, groups, g0, n, hx, -hy, -hz, Rn, out, tmp)
+            Rn2[i, j] = Rn[3 * i + j]
+    P2 = np.empty((n, 3))
+    O2 = np.empty((n, 3))
+    for i in range(n):
+        for k in range(3):
+            P2[i, k] = pts[3 * i + k]
+    c = np.array([hx, -hy, -hz])
+    wind_at(B.wind, U[_kl.U_STATUS:_kl.U_STATUS + 1 + MAX_DISTURBANCES], t, P2, groups, g0, n, c, Rn2,
+            O2, np.empty((4, 3)), np.empty(3), np.empty(4))
+    for i in range(n):
+        for k in range(3):
+            out[3 * i + k] = O2[i, k]
 
 
 @njit(cache=True, error_model="numpy")
@@ -181,7 +193,7 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
         a2 = v2
         if wind_on:
             pts[0], pts[1], pts[2] = x0, -x1, -x2
-            _wind_ned(B, U, t, pts, _POINT_GROUP, 0, 1, xpos, h, R, wnd, tmp, Rn)
+            _wind_ned(B, U, t, pts, B.point_group, 0, 1, xpos, h, R, wnd, tmp, Rn)
             e0, e1, e2 = wnd[0], -wnd[1], -wnd[2]
             a0 -= e0 * R[0] + e1 * R[3] + e2 * R[6]
             a1 -= -(e0 * R[1] + e1 * R[4] + e2 * R[7])
@@ -243,7 +255,7 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
                 pts[3 * i] = xpos[3 * h] + (rx * R[0] + ry * R[1] + rz * R[2])
                 pts[3 * i + 1] = -(xpos[3 * h + 1] + (rx * R[3] + ry * R[4] + rz * R[5]))
                 pts[3 * i + 2] = -(xpos[3 * h + 2] + (rx * R[6] + ry * R[7] + rz * R[8]))
-            _wind_ned(B, U, t, pts, _POINT_GROUP, 0, npt, xpos, h, R, wnd, tmp, Rn)
+            _wind_ned(B, U, t, pts, B.point_group, 0, npt, xpos, h, R, wnd, tmp, Rn)
             for i in range(3 * npt):
                 src[o + i] = wnd[i]
     o = off[S_POWER]
@@ -651,9 +663,10 @@ class CompiledLoop:
         for src_name, kind, cls in (("rotor", "rotor", RotorLoads), ("prop", "propeller", PropellerLoads)):
             fl = [f for f in cls._fields if f in _ROTOR_FIELDS]
             gather(src_name, [_unit_index(kind, f, i) if rot_on else -1 for f in fl for i in range(4)])
-        for kind in ("rotor", "prop"):
-            gather(f"{kind}_hub", [(ui[f"{kind}_force"] + i if rot_on else -1) for i in range(12)]
-                   + [(ui[f"{kind}_moment"] + i if rot_on else -1) for i in range(12)])
+        for kind, rec in (("rotor", "rotor"), ("prop", "propeller")):
+            gather(f"{kind}_hub",
+                   [(_kl.userdata_index(rec, i // 3, "force_b") + i % 3 if rot_on else -1) for i in range(12)]
+                   + [(_kl.userdata_index(rec, i // 3, "moment_b") + i % 3 if rot_on else -1) for i in range(12)])
         gather("cables", [ui["cable"] + i for i in range(len(ship.cable_ids))])
         gather("payload_loads", [(ui["payload_force"] + i if pay_on else -1) for i in range(3)]
                + [(ui["payload_moment"] + i if pay_on else -1) for i in range(3)])

@@ -98,3 +98,37 @@ SCRATCH = np.dtype([
 ])
 
 VEHICLE_T, OUTPUT_T, SCRATCH_T = from_dtype(VEHICLE), from_dtype(OUTPUT), from_dtype(SCRATCH)
+
+
+# ---------------------------------------------------------------------------- flat views
+def userdata_index(*path) -> int:
+    """The index in ``mjData.userdata`` (doubles) of an :data:`OUTPUT` field, derived from
+    the declaration: ``userdata_index("force_b")`` its first element,
+    ``userdata_index("rotor", 2, "power")`` rotor 2's power. For compiled code that reads
+    the userdata as a flat array (the run loop)."""
+    dt, off = OUTPUT, 0
+    i = 0
+    while i < len(path):
+        name = path[i]
+        sub, o = dt.fields[name][:2]
+        off += o
+        i += 1
+        if sub.subdtype is not None and i < len(path) and isinstance(path[i], int):
+            base, _ = sub.subdtype
+            off += path[i] * base.itemsize
+            sub = base
+            i += 1
+        dt = sub.base if sub.subdtype is not None else sub
+    return off // 8
+
+
+#: Flat userdata indices of the loads (derived from :data:`OUTPUT`; see :func:`userdata_index`).
+U_VREL, U_FORCE, U_MOMENT = userdata_index("v_rel_b"), userdata_index("force_b"), userdata_index("moment_b")
+U_CONTROLS, U_CLIPPED = userdata_index("controls"), userdata_index("clipped")
+U_CABLE_T, U_BUOY = userdata_index("cable_tension"), userdata_index("buoyancy")
+U_PAY_F, U_PAY_M = userdata_index("payload_force_b"), userdata_index("payload_moment_b")
+U_STATUS = userdata_index("wind_report")
+U_GRID_TOP = U_STATUS + 1
+#: A rotor's and a propeller's output records: first index and stride (doubles).
+U_ROT, U_ROT_STRIDE = userdata_index("rotor"), ROTOR_OUT.itemsize // 8
+U_PROP, U_PROP_STRIDE = userdata_index("propeller"), PROPELLER_OUT.itemsize // 8
