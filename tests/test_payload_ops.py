@@ -31,7 +31,8 @@ def test_container_at_rest_on_the_ground(on_ground):
     """Closed form (statics): the container resting on the ground under the hovering ship
     stays at rest (no creep: it moves less than 1 mm in 10 s) and the ground carries its
     weight less the weight of the air it displaces, within 0.1 %; the slack sling carries
-    nothing, and the trim is the ship's alone (its power is the unloaded hover's)."""
+    nothing, and the trim is the ship's alone (its power is the unloaded hover's with the
+    rotors' ground effect off, less with it on)."""
     ship, op = on_ground
     op.apply(ship)
     v = ship.vehicle
@@ -44,9 +45,14 @@ def test_container_at_rest_on_the_ground(on_ground):
     assert ship.payload_height() == pytest.approx(0.0, abs=0.01)
     assert ship.hook_offset() < 0.05
     from hla_mj import Airship
-    from hla_mj.analysis.trim import trim
+    from hla_mj.analysis.trim import TrimCondition, trim
     unl = trim(Airship(config="unloaded"), speed=0.0)
-    assert op.total_power == pytest.approx(unl.total_power, rel=1e-3)
+    # the rotors' ground effect (hubs about 1.7 R above the ground) saves power; with it off
+    # the power is the unloaded hover's at altitude
+    assert op.total_power < unl.total_power
+    off = Airship(v.with_overrides({"rotor": {"ground_effect": False}}), config="slung", ground_contact=True)
+    op_off = trim(off, TrimCondition(payload_on_ground=True, sling_slack=2.0 * units.FT))
+    assert op_off.total_power == pytest.approx(unl.total_power, rel=1e-3)
 
 
 def test_release_zeroes_every_tension_and_the_container_falls():

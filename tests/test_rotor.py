@@ -4,6 +4,7 @@ damping, rotation sense, batching, parameter checks.
 Parameters come from the project's vehicle file (models/bqr/vehicle.toml),
 read directly so that these tests do not depend on the vehicle loader.
 """
+import dataclasses
 import math
 import pathlib
 import tomllib
@@ -185,7 +186,6 @@ def test_flapping_matches_harmonic_balance(rp):
     harmonic-balance system of the flap equation (hinge offset, Lock number at the actual
     density, body rates, cyclic, any in-plane airflow, both rotation senses, the skewed
     wake's inflow gradient: the vehicle file's and none)."""
-    import dataclasses
     rng = np.random.default_rng(7)
     for i in range(40):
         if i == 20:
@@ -229,7 +229,6 @@ def test_transverse_flow_effect(rp):
     90 deg later), k_x = f tan(chi/2), chi = atan(mu/lambda): right for a counter-clockwise
     rotor, left for a clockwise one, within 3 % at 44 ft/s (the mu^2 terms); thrust and
     coning unchanged (to 1e-6 relative); nothing in hover."""
-    import dataclasses
     rp0 = dataclasses.replace(rp, hinge_offset=0.0)
     rpu = dataclasses.replace(rp0, inflow_gradient_factor=0.0)
     assert rp0.inflow_gradient_factor > 0
@@ -520,3 +519,70 @@ def test_units_conversion(rp):
     assert rp.tip_speed / units.FT == pytest.approx(RAW["rotor"]["tip_speed_ft_s"])
     assert rp.twist / units.DEG == pytest.approx(RAW["rotor"]["twist_deg"])
     assert rp.omega / units.RPM == pytest.approx(RAW["rotor"]["tip_speed_ft_s"] / 28.0 * 60 / (2 * math.pi))
+
+
+# ---------------------------------------------------------------------------- ground effect
+def _same_power_thrust_ratio(rp, height, th0=0.15, rho=1.225):
+    """Hover: the thrust at ``height`` (m) with the collective that gives the shaft power of
+    collective ``th0`` out of ground effect, over the thrust out of it (Newton on the
+    collective)."""
+    z3 = np.zeros(3)
+    oge = rotor_forces(rp, z3, z3, th0, 0.0, 0.0, 1.0, rho)
+    th, h = th0, 1e-6
+    for _ in range(40):
+        f = rotor_forces(rp, z3, z3, th, 0.0, 0.0, 1.0, rho, height).power - oge.power
+        dp = (rotor_forces(rp, z3, z3, th + h, 0.0, 0.0, 1.0, rho, height).power
+              - rotor_forces(rp, z3, z3, th - h, 0.0, 0.0, 1.0, rho, height).power) / (2 * h)
+        th = th - f / dp
+        if abs(f) < 1e-9 * float(oge.power):
+            break
+    ige = rotor_forces(rp, z3, z3, th, 0.0, 0.0, 1.0, rho, height)
+    return float(ige.thrust / oge.thrust), float(ige.ground_effect), th, th0
+
+
+@pytest.mark.parametrize("z_over_R", [1.0, 1.5, 2.0, 4.0])
+def test_ground_effect_is_cheeseman_and_bennett_at_the_same_power(rp, z_over_R):
+    """Closed form (Cheeseman & Bennett, ARC R&M 3021, 1955): hovering with the hub at z
+    above the ground, the same shaft power gives T / T_inf = 1 / (1 - (R / 4 z)^2) (the
+    fade-out starts at 2 diameters, z = 4 R), to 1e-9; the reported ratio is the same."""
+    ratio, k, th, th0 = _same_power_thrust_ratio(rp, z_over_R * rp.radius)
+    closed = 1.0 / (1.0 - (1.0 / (4.0 * z_over_R)) ** 2)
+    assert ratio == pytest.approx(closed, rel=1e-9)
+    assert k == pytest.approx(closed, rel=1e-12)
+
+
+def test_ground_effect_same_thrust_needs_less_collective_and_fades_out(rp):
+    """Direction and validity range: near the ground the same collective gives more thrust
+    (so the same thrust needs less); the ratio falls with height, continuously through the
+    fade-out (C1 smoothstep from 2 to 3 diameters), and is exactly 1 above 3 diameters and
+    with ground_effect off (the out-of-ground-effect loads bit for bit)."""
+    z3 = np.zeros(3)
+    oge = rotor_forces(rp, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225)
+    near = rotor_forces(rp, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225, 1.7 * rp.radius)
+    assert near.thrust > oge.thrust
+    hs = np.linspace(0.5, 8.0, 400) * rp.radius
+    k = rotor_forces(rp, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225, hs).ground_effect
+    assert np.all(np.diff(k) <= 0.0) and k[0] == pytest.approx(4.0 / 3.0)
+    for z in (rp.ground_effect_fade_start_diameters * rp.diameter,
+              rp.ground_effect_fade_end_diameters * rp.diameter):   # no jump at the fade's ends
+        lo, hi = rotor_forces(rp, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225, np.array([z * (1 - 1e-9), z * (1 + 1e-9)])
+                              ).ground_effect
+        assert abs(hi - lo) < 1e-9
+    far = rotor_forces(rp, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225, 3.0 * rp.diameter + 1e-9)
+    for name in far._fields:
+        np.testing.assert_array_equal(getattr(far, name), getattr(oge, name))
+    off = dataclasses.replace(rp, ground_effect=False)
+    low = rotor_forces(off, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225, 0.6 * rp.radius)
+    np.testing.assert_array_equal(low.thrust, rotor_forces(off, z3, z3, 0.15, 0.0, 0.0, 1.0, 1.225).thrust)
+
+
+def test_ground_effect_vehicle_file_switch():
+    """The vehicle file's [rotor] ground_effect = false turns it off; the fade heights are
+    read in rotor diameters, out-of-range values named (closed form of the reader)."""
+    from hla_mj.core.validation import ParameterError
+    sec = dict(RAW["rotor"])
+    assert RotorParams.from_toml(sec).ground_effect is True
+    assert RotorParams.from_toml(dict(sec, ground_effect=False)).ground_effect is False
+    with pytest.raises(ParameterError, match="ground_effect_fade_end_diameters"):
+        RotorParams.from_toml(dict(sec, ground_effect_fade_start_diameters=2.0,
+                                   ground_effect_fade_end_diameters=1.0))

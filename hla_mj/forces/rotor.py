@@ -149,6 +149,28 @@ the modelled forces::
 reverse flow). The energy dissipated by the profile in-plane drag is in
 the profile term, its work on the airframe in the propulsive term.
 
+*Ground effect* (Cheeseman & Bennett, ARC R&M 3021, 1955: the image rotor). A rotor
+at height ``z`` above the ground sees the upwash of its mirror image, a source of the
+wake's strength at ``2 z``; at the same power its thrust is::
+
+    T / T_inf = k(z) = 1 / (1 - (R / 4 z)^2)
+
+(2.2 % at the pickup's ``z = 1.7 R``; 0.4 % at ``z = 4 R``). The model applies it as a
+factor on the induced inflow at the same thrust, ``lambda_i = g kappa u`` with
+``g = k^(-3/2)`` inside the momentum solution: in hover, where the induced power is
+``T lambda_i`` and ``lambda_i ~ sqrt(T)``, equal power then gives exactly ``T / T_inf =
+k`` (tests/test_rotor.py), so the same thrust needs less collective and less power.
+Validity: the result is the hover one (in forward flight the wake is swept behind and
+Cheeseman & Bennett's own correction weakens it; the airship works near the ground at a
+few ft/s); ``z`` is held at or above ``R / 2``, the lowest height of their comparison with
+measurements (``k`` = 4/3 there; the formula is singular at ``R / 4``). Above
+``ground_effect_fade_start_diameters`` (2 diameters: ``k - 1`` = 0.4 %) the excess
+``k - 1`` fades by a C1 smoothstep to zero at ``ground_effect_fade_end_diameters`` (3),
+so a rotor in flight is untouched. ``ground_effect = false`` in the vehicle file turns it
+off. The hub's height above the ground (MuJoCo's ground plane, world ``z = 0``) is fed in
+by the step (:func:`hla_mj.simulation.kernel.evaluate`); Python callers give
+``height`` (default: out of ground effect).
+
 Neglected (documented, small at the airship's rates and speeds): tip loss
 and radially non-uniform inflow (in ``kappa``), compressibility and stall, blade
 weight, lag and flap dynamics (quasi-static), the yaw-rate change of the
@@ -174,11 +196,12 @@ from hla_mj.core.compiled import (
     loads_from,
     new_record,
     params_dtype,
+    smoothstep_down,
 )
-from hla_mj.core.validation import get_float, get_int
+from hla_mj.core.validation import get_bool, get_float, get_int
 
 __all__ = ["RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
-           "glauert_inflow_at", "rotor_forces", "glauert_inflow", "hover_collective",
+           "glauert_inflow_at", "glauert_inflow_ground_at", "ground_effect_at", "rotor_forces", "glauert_inflow", "hover_collective",
            "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
 
 #: Newton steps of the inflow solution (from the exact axial root). Three
@@ -225,6 +248,11 @@ class RotorParams:
         uniform inflow; 1 Coleman; 15 pi / 32 Pitt-Peters).
     collective_min, collective_max, lateral_cyclic_limit, longitudinal_cyclic_limit : float
         Control limits, rad (for the mixer; the force model does not clip).
+    ground_effect : bool
+        Cheeseman & Bennett's ground effect on (the module notes).
+    ground_effect_fade_start_diameters, ground_effect_fade_end_diameters : float
+        Heights of the hub above the ground, in rotor diameters, between which the ground
+        effect fades out.
     """
 
     diameter: float
@@ -243,6 +271,9 @@ class RotorParams:
     collective_max: float = 20.0 * units.DEG
     lateral_cyclic_limit: float = 12.0 * units.DEG
     longitudinal_cyclic_limit: float = 12.0 * units.DEG
+    ground_effect: bool = True
+    ground_effect_fade_start_diameters: float = 2.0
+    ground_effect_fade_end_diameters: float = 3.0
     # ---- derived (filled in __post_init__) ----
     radius: float = field(init=False)
     omega: float = field(init=False)           #: rotor speed, rad/s
@@ -283,6 +314,7 @@ class RotorParams:
         g = get_float
         d = section
         cmin = g(d, "collective_min_deg", path, -10.0, 20.0, unit="deg")
+        fs = g(d, "ground_effect_fade_start_diameters", path, 0.5, 10.0, default=2.0)
         return cls(
             diameter=g(d, "diameter_ft", path, 1.0, 300.0, unit="ft") * units.FT,
             blade_count=get_int(d, "blade_count", path, 2, 12),
@@ -303,6 +335,10 @@ class RotorParams:
                                    unit="deg") * units.DEG,
             longitudinal_cyclic_limit=g(d, "longitudinal_cyclic_limit_deg", path, 0.0, 30.0,
                                         lo_open=True, unit="deg") * units.DEG,
+            ground_effect=get_bool(d, "ground_effect", path, default=True),
+            ground_effect_fade_start_diameters=fs,
+            ground_effect_fade_end_diameters=g(d, "ground_effect_fade_end_diameters", path, fs, 10.0,
+                                               lo_open=True, default=max(3.0, fs + 0.5)),
         )
 
 
@@ -325,6 +361,7 @@ class RotorLoads(NamedTuple):
     flap_lon: np.ndarray       #: a1: longitudinal TPP tilt from the shaft, positive aft
     flap_lat: np.ndarray       #: lateral TPP tilt from the shaft, positive right
     thrust_coefficient: np.ndarray  #: C_T = T / (rho A (Omega R)^2)
+    ground_effect: np.ndarray  #: k = T / T_inf at the same power (1 out of ground effect)
 
     @property
     def h_force(self) -> np.ndarray:
@@ -346,6 +383,22 @@ ROTOR_OUT = loads_dtype(RotorLoads._fields, vectors=("force_b", "moment_b"))
 def rotor_record(p: RotorParams):
     """``p`` as a :data:`ROTOR` record (built once per parameter object)."""
     return cached_record(p, ROTOR)
+
+
+@jit
+def ground_effect_at(R, height):
+    """Cheeseman & Bennett's thrust ratio at the same power, ``k = 1 / (1 - (R / 4 z)^2)``
+    for the hub at ``height`` z (m) above the ground (the module notes): ``z`` held at or
+    above ``R / 2``; the excess ``k - 1`` faded out by a C1 smoothstep between the fade
+    heights; 1 when ``R.ground_effect`` is off."""
+    if R.ground_effect == 0.0:
+        return 1.0
+    z = max(height, 0.5 * R.radius)
+    x = R.radius / (4.0 * z)
+    k = 1.0 / (1.0 - x * x)
+    fade = smoothstep_down(z, R.ground_effect_fade_start_diameters * R.diameter,
+                           R.ground_effect_fade_end_diameters * R.diameter)
+    return 1.0 + (k - 1.0) * fade
 
 
 @jit
@@ -374,11 +427,20 @@ def glauert_inflow_at(C, wz, mu2, sa, kappa):
 
 
 @jit
-def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, direction, rho, out):
+def glauert_inflow_ground_at(C, wz, mu2, sa, kappa, g):
+    """:func:`glauert_inflow_at` with the induced inflow at the same thrust scaled by the
+    ground factor ``g`` (``lambda_i = g kappa u``; ``g = 1`` out of ground effect), the
+    momentum solution's Newton steps unchanged otherwise."""
+    return glauert_inflow_at(C, wz, mu2, sa, kappa * g)
+
+
+@jit
+def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, direction, rho, height, out):
     """One rotor's loads into ``out`` (a :data:`ROTOR_OUT` record): the module's model,
     term by term. ``R`` a :data:`ROTOR` record; ``(vx, vy, vz)`` the hub's velocity
     relative to the air and ``(p, q)`` the body rates (paper body axes, m/s, rad/s);
-    controls in rad; ``direction`` +1 counter-clockwise seen from above, -1 clockwise."""
+    controls in rad; ``direction`` +1 counter-clockwise seen from above, -1 clockwise;
+    ``height`` the hub's height above the ground (m; ``inf``: out of ground effect)."""
     d = direction
     th = collective
     sa = R.solidity * R.lift_slope                # sigma a
@@ -398,7 +460,9 @@ def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, directi
     #      A2 = theta_75 (mu^2 + 2/3) - theta_tw mu^2 / 4 + Re(conj(m) (C + W / 2))
     A2 = th * (mu2 + 2.0 / 3.0) - mu2 * (tw / 4.0) + (m.conjugate() * (C + W * 0.5)).real
     # ---- inflow (Glauert): lambda_i = kappa u, u s = C_T / 2, lambda = lambda_i - wz
-    lam_i = glauert_inflow_at((A2 + wz) * (sa / 8.0), wz, mu2, sa, R.kappa)
+    #      in ground effect the same thrust induces g = k^(-3/2) of it (the module notes)
+    k_ge = ground_effect_at(R, height)
+    lam_i = glauert_inflow_ground_at((A2 + wz) * (sa / 8.0), wz, mu2, sa, R.kappa, k_ge ** -1.5)
     lam = lam_i - wz
     ct2 = A2 - lam                                # 4 C_T / (sigma a)
     T = ct2 * (0.5 * (0.5 * sa * R.disc_area * R.tip_speed * R.tip_speed) * rho)
@@ -452,13 +516,14 @@ def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, directi
     out.flap_lon = -tx
     out.flap_lat = ty
     out.thrust_coefficient = ct2 * (0.25 * sa)
+    out.ground_effect = k_ge
 
 
 @jit_batch
-def _rotor_batch(R, V, Om, th, lat, lon, d, rho, out):
+def _rotor_batch(R, V, Om, th, lat, lon, d, rho, h, out):
     for j in range(V.shape[0]):
         rotor_loads(R, V[j, 0], V[j, 1], V[j, 2], Om[j, 0], Om[j, 1], th[j], lat[j], lon[j], d[j],
-                    rho[j], out[j])
+                    rho[j], h[j], out[j])
 
 
 @jit_batch
@@ -468,7 +533,7 @@ def _inflow_batch(C, wz, mu2, sa, kappa, out):
 
 
 def rotor_forces(params: RotorParams, v_rel_b, omega_b, collective, lat_cyclic, lon_cyclic,
-                 direction, rho) -> RotorLoads:
+                 direction, rho, height=math.inf) -> RotorLoads:
     """Quasi-static loads of a batch of rotors.
 
     Parameters
@@ -489,6 +554,8 @@ def rotor_forces(params: RotorParams, v_rel_b, omega_b, collective, lat_cyclic, 
         +1 counter-clockwise seen from above, -1 clockwise.
     rho : float or array_like, (...)
         Air density, kg/m^3.
+    height : float or array_like, (...)
+        Height of the hub above the ground, m (ground effect); default out of it.
 
     Returns
     -------
@@ -500,11 +567,11 @@ def rotor_forces(params: RotorParams, v_rel_b, omega_b, collective, lat_cyclic, 
     The batch shape is that of ``v_rel_b[..., 0] * direction`` and, if
     larger, of ``collective``; the other inputs broadcast to it.
     """
-    shape, (v, om, th, lat, lon, d, r) = batch(
+    shape, (v, om, th, lat, lon, d, r, h) = batch(
         (v_rel_b, True), (omega_b, True), (collective, False), (lat_cyclic, False),
-        (lon_cyclic, False), (direction, False), (rho, False))
+        (lon_cyclic, False), (direction, False), (rho, False), (height, False))
     out = new_record(ROTOR_OUT, v.shape[0])
-    _rotor_batch(rotor_record(params), v, om, th, lat, lon, d, r, out)
+    _rotor_batch(rotor_record(params), v, om, th, lat, lon, d, r, h, out)
     return loads_from(RotorLoads, out, shape)
 
 

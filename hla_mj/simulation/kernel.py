@@ -184,8 +184,11 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         for i in range(4):
             j = 3 + i
             out = U.rotor[i]
+            # the hub's height above the ground plane (world z = 0): xpos + R r_flu, up
+            height = hz + (R[2, 0] * B.r_flu[j, 0] + R[2, 1] * B.r_flu[j, 1] + R[2, 2] * B.r_flu[j, 2])
             rotor_loads(B.rotor, Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
-                        U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i], rho, out)
+                        U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i], rho,
+                        height, out)
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
