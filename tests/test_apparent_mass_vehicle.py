@@ -5,20 +5,9 @@ import numpy as np
 import pytest
 
 from hla_mj.simulation.airship import Airship
+from mass_matrix import bare_mass_matrix
 
 _S = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])      # paper body axes <-> MuJoCo's
-
-
-def _bare_M(ship) -> np.ndarray:
-    """MuJoCo's mass matrix without the apparent mass (a scratch position stage: no
-    callback runs there)."""
-    m = ship.model
-    d2 = mujoco.MjData(m)
-    d2.qpos[:] = ship.data.qpos
-    mujoco.mj_fwdPosition(m, d2)
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d2, M)
-    return M
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +34,7 @@ def test_component_matrices_sum_to_the_mass_matrix_increment(every_body, config,
         ship.set_flight_state(u=10.0, w=1.0, theta=0.2, phi=-0.15, psi=0.7, q=0.01, r=0.02)
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, M)
-        inc = M - _bare_M(ship)
+        inc = M - bare_mass_matrix(ship)
         # The step carries the diagonal of every body's total today (the coupling terms of
         # the bodies off the c.v. wait for issue 24's one-source kernel).
         total = np.diag(np.diag(am.total(ship.rigid_payload)))

@@ -6,6 +6,7 @@ import pytest
 
 from hla_mj import Airship, ParameterError, units
 from hla_mj.vehicle.mooring import load_mooring, mooring_from_dict
+from mass_matrix import bare_mass_matrix
 
 #: Time step for the time-domain checks: the slowest moored oscillations have
 #: periods of 12 and 35 s (omega dt = 0.026 and 0.009 at 0.05 s, RK4 error
@@ -75,18 +76,6 @@ def _measured_omega(ship, channel, t_end):
     return np.pi / np.mean(np.diff(zc))
 
 
-def _bare_M(ship) -> np.ndarray:
-    """MuJoCo's mass matrix of the current positions without the apparent mass (a scratch
-    MjData's position stage: no callback runs there)."""
-    m = ship.model
-    d2 = mujoco.MjData(m)
-    d2.qpos[:] = ship.data.qpos
-    mujoco.mj_fwdPosition(m, d2)
-    M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d2, M)
-    return M
-
-
 @pytest.mark.parametrize("kernel", ["native", "python"])
 def test_mujoco_solves_the_coupling_with_the_apparent_mass(vehicle, kernel):
     """Formulation (hla_mj.simulation.apparent_mass): off the masthead and moving, MuJoCo's
@@ -99,7 +88,7 @@ def test_mujoco_solves_the_coupling_with_the_apparent_mass(vehicle, kernel):
     m, d = ship.model, ship.data
     ship.set_flight_state(theta=0.02, phi=0.01, q=0.01, r=0.003)    # off the masthead, moving
     assert d.nefc == 3 and d.ncon == 0
-    MA = _bare_M(ship) + ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
+    MA = bare_mass_matrix(ship) + ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
     J = d.efc_J[:3 * m.nv].reshape(3, m.nv)
     scale = np.abs(d.qfrc_constraint).max()
     np.testing.assert_allclose(MA @ d.qacc, d.qfrc_smooth + J.T @ d.efc_force[:3], rtol=0, atol=1e-10 * scale)
@@ -123,7 +112,7 @@ def test_apparent_mass_added_once_per_position_stage(vehicle, config):
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, M)
         A = ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
-        np.testing.assert_allclose(M, _bare_M(ship) + A, rtol=0, atol=1e-12 * np.abs(M).max())
+        np.testing.assert_allclose(M, bare_mass_matrix(ship) + A, rtol=0, atol=1e-12 * np.abs(M).max())
         qacc = d.qacc.copy()
         for stage in (mujoco.mjtStage.mjSTAGE_POS, mujoco.mjtStage.mjSTAGE_VEL):
             for _ in range(2):
@@ -403,7 +392,7 @@ def test_contact_sees_the_apparent_mass(vehicle, kernel):
     J = d.efc_J[:d.nefc * m.nv].reshape(d.nefc, m.nv)[rows]
     g = J.T @ d.efc_force[rows]
     assert g[2] > 0.0                                  # up (MuJoCo z)
-    M = _bare_M(ship)
+    M = bare_mass_matrix(ship)
     MA = M + ship._update_A(d.xmat[ship.hull_id].reshape(3, 3))
     dq = d.qacc - d.qacc_smooth
     np.testing.assert_allclose(dq, np.linalg.solve(MA, d.qfrc_constraint), rtol=0, atol=1e-10 * np.abs(dq).max())
