@@ -248,3 +248,20 @@ def test_simulate_full_disk_leaves_no_tmp_and_no_lie(tmp_path, monkeypatch):
     if s.exists():
         assert "could not be written" in json.loads(s.read_text())["stop_reason"]
     monkeypatch.setattr(PartWriter, "finish", real)
+
+
+def test_cli_exit_status_4_when_the_scheduler_does_not_answer(tmp_path, capsys):
+    """The README's exit-code table, row 4, through the command line (not only the
+    library's ResourceError): ``hla-mj campaign ... --scheduler tcp://127.0.0.1:9
+    --connect-timeout 1`` returns 4 with one line on stderr naming the option, and writes
+    no result rows (the folder holds the plan, so that the same command resumes)."""
+    from hla_mj.cli import EXIT_RESOURCE, main
+    import distributed  # noqa: F401  (its import is not the wait)
+    out = tmp_path / "out"
+    rc = main(["campaign", "gust_monte_carlo", "--out", str(out), "--scheduler",
+               "tcp://127.0.0.1:9", "--connect-timeout", "1", "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == EXIT_RESOURCE == 4
+    assert len(err) == 1 and err[0].startswith("hla-mj campaign: error: --scheduler:"), err
+    import pandas as pd
+    assert len(pd.read_parquet(out / "runs.parquet")) == 0
