@@ -575,12 +575,17 @@ def write_toml(path: Path, params: FCSParams, rec: dict, info: dict, rows, vehic
             L.append(f"attitude_gain_deg_per_deg = {_vec(params.kp[:, j])}")
             L.append(f"rate_gain_deg_per_deg_per_s = {_vec(params.kd[:, j])}")
             L.append(f"integral_gain_deg_per_deg_s = {_vec(params.ki[:, j])}")
+            if ch == "pitch" and np.any(params.kh[:, j]):      # scripts/design_altitude.py's
+                L.append(f"altitude_gain_deg_per_ft = {_vec(params.kh[:, j] * FT / DEG)}")
+                L.append(f"altitude_attitude_limit_deg = {_vec(params.vlim[:, j] / DEG)}")
         else:
             c = FT / DEG
             L.append(f"velocity_gain_deg_per_ft_s = {_vec(params.kp[:, j] * c)}")
             L.append(f"integral_gain_deg_per_ft = {_vec(params.ki[:, j] * c)}")
             L.append(f"position_gain_ft_s_per_ft = {_vec(params.kx[:, j])}")
             L.append(f"position_velocity_limit_ft_s = {_vec(params.vlim[:, j] / FT)}")
+            if np.any(params.kh[:, j]):                        # scripts/design_altitude.py's
+                L.append(f"altitude_gain_ft_s_per_ft = {_vec(params.kh[:, j])}")
         lo = [[params.out_lo[i, j] / DEG, params.out_hi[i, j] / DEG] for i in range(n)]
         il = [[params.int_lo[i, j] / DEG, params.int_hi[i, j] / DEG] for i in range(n)]
         L.append("output_limits_deg = [" + ", ".join(_vec(p) for p in lo) + "]")

@@ -11,6 +11,7 @@ one that no longer occurs) fails the check::
     python scripts/envelope_check.py                    # every 10 ft/s, all three configurations
     python scripts/envelope_check.py --json env.json    # and the full result (roots, margins)
     python scripts/envelope_check.py --controller FILE  # another controller file
+    python scripts/envelope_check.py --altitude-hold    # with the altitude hold (design_altitude.py)
 
 It prints the closed-loop maximum real part at every point and the exceptions.
 """
@@ -24,16 +25,13 @@ import time
 #: (config, speed_ft_s, loop): why. The yaw loop of the unloaded vehicle at high speed has a
 #: gain-REDUCTION margin under 6 dB: the broken loop has the sway-yaw divergence among its poles
 #: (right-half-plane poles of L), which only the yaw loop's gain holds down, and the divergence
-#: grows with speed; 90 and 100 ft/s are on the original schedule (kept as designed), 110 to
-#: 140 ft/s on the extension, where the design method (root and bandwidth targets, no margin
-#: term) leaves 4.5-5 dB.
+#: grows with speed; 130 and 140 ft/s are on the extension, where the design method (root and
+#: bandwidth targets, no margin term) leaves 5.8-5.9 dB. (Before issue 26's apparent mass from
+#: the real shapes, 90 to 120 ft/s were under 6 dB too, 4.9-5.6 dB; they now meet it.) The same
+#: two, no others, with the altitude hold (--altitude-hold).
 KNOWN_EXCEPTIONS = {
-    ("unloaded", 90.0, "yaw"): "gain reduction margin 5.6 dB: sway-yaw divergence held by the yaw loop",
-    ("unloaded", 100.0, "yaw"): "gain reduction margin 5.2 dB: sway-yaw divergence held by the yaw loop",
-    ("unloaded", 110.0, "yaw"): "gain reduction margin 4.9 dB: sway-yaw divergence held by the yaw loop",
-    ("unloaded", 120.0, "yaw"): "gain reduction margin 4.7 dB: sway-yaw divergence held by the yaw loop",
-    ("unloaded", 130.0, "yaw"): "gain reduction margin 4.6 dB: sway-yaw divergence held by the yaw loop",
-    ("unloaded", 140.0, "yaw"): "gain reduction margin 4.5 dB: sway-yaw divergence held by the yaw loop",
+    ("unloaded", 130.0, "yaw"): "gain reduction margin 5.9 dB: sway-yaw divergence held by the yaw loop",
+    ("unloaded", 140.0, "yaw"): "gain reduction margin 5.8 dB: sway-yaw divergence held by the yaw loop",
 }
 
 
@@ -43,13 +41,19 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default=None, help="controller TOML (default: the vehicle's)")
     ap.add_argument("--json", default=None, metavar="FILE", help="write the full result as JSON")
     ap.add_argument("--speeds", default="0:140:10", help="START:STOP:STEP, ft/s")
+    ap.add_argument("--altitude-hold", action="store_true",
+                    help="with the altitude hold's heave and pitch paths closed (controller altitude_hold)")
     args = ap.parse_args(argv)
     from hla_mj.analysis.loops import GM_MIN_DB, PM_MIN_DEG, envelope_check
     from hla_mj.cli import _finite_or_none
     from hla_mj.cli.flight import parse_range
     speeds = parse_range(args.speeds, "--speeds", 0.0, 150.0, "ft/s")
     t0 = time.perf_counter()
-    r = envelope_check(speeds_ft_s=speeds, controller=args.controller)
+    controller = args.controller
+    if args.altitude_hold:
+        from hla_mj.control.controller_file import load_controller
+        controller = load_controller(controller).with_changes(altitude_hold=True)
+    r = envelope_check(speeds_ft_s=speeds, controller=controller)
     print(f"closed-loop maximum real part, 1/s (targets: stable; each loop >= {GM_MIN_DB:g} dB, "
           f">= {PM_MIN_DEG:g} deg)")
     print("  ft/s " + " ".join(f"{V:7g}" for V in speeds))

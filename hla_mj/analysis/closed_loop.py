@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from hla_mj.control.controller_file import CHANNELS, CTRL_INDEX, MEASUREMENTS, REFERENCES, FCSParams
-from hla_mj.control.fcs import FlightControlSystem, _Geometry, _measure, controller_matrices
+from hla_mj.control.fcs import NM, FlightControlSystem, _Geometry, _measure, controller_matrices
 from hla_mj.core.units import FT as _FT
 
 __all__ = ["schedule_note", "sensor_jacobian", "LinearPlant", "linear_plant", "closed_loop_matrix", "ClosedLoop", "root_table", "pendulum_fraction", "match_payload_modes", "closed_loop_system", "closed_loop_modes", "ClosedLoopAnalysis", "closed_loop_analysis"]
@@ -33,15 +33,15 @@ def schedule_note(params: FCSParams, airspeed: float) -> str | None:
 
 
 def sensor_jacobian(fcs: FlightControlSystem, ship, eps: float = 1e-6) -> np.ndarray:
-    """``dm/d(dq, qvel)`` (12 x 2nv) of the sensors at the ship's state, centred differences.
+    """``dm/d(dq, qvel)`` (13 x 2nv) of the sensors at the ship's state, centred differences.
 
     MuJoCo tangent coordinates (``mj_integratePos`` for the rotations), as
     :func:`hla_mj.analysis.linearize.continuous_jacobians`.
     """
     from hla_mj.analysis.linearize import tangent_jacobian
     g = _Geometry(ship, fcs.params)
-    buf = np.zeros(12)
-    angles = np.zeros(12, dtype=bool)
+    buf = np.zeros(NM)
+    angles = np.zeros(NM, dtype=bool)
     angles[0:3] = True
     return tangent_jacobian(ship.model, ship.data, lambda q, v: _measure(g, q, v, buf).copy(),
                             angles, eps)
@@ -56,7 +56,7 @@ class LinearPlant:
     A : ndarray (n, n)
     B : ndarray (n, 12)
         Inputs :attr:`inputs`: the six mixer commands (rad) and the six gusts (m/s).
-    C : ndarray (12, n)
+    C : ndarray (13, n)
         Sensor values (:data:`MEASUREMENTS`) per state.
     states : tuple of str
         All paper states of the configuration (hull position included).
@@ -81,9 +81,12 @@ class LinearPlant:
         :func:`pendulum_fraction` turns relative attitude into motion with."""
         return float(getattr(self.model, "payload_ref_length", 0.0) or 0.0)
 
-    def select(self, position_hold: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
-        """``A, B, C, states`` without the hull position (exact) unless position hold is on."""
-        keep = [i for i, n in enumerate(self.states) if position_hold or n not in ("x", "y", "h")]
+    def select(self, position_hold: bool, altitude_hold: bool = False
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+        """``A, B, C, states`` without the hull position (exact) unless position hold is on
+        (with altitude hold only, the altitude ``h`` is kept)."""
+        drop = () if position_hold else ("x", "y") if altitude_hold else ("x", "y", "h")
+        keep = [i for i, n in enumerate(self.states) if n not in drop]
         return (self.A[np.ix_(keep, keep)], self.B[keep], self.C[:, keep],
                 tuple(self.states[i] for i in keep))
 
@@ -101,33 +104,33 @@ def linear_plant(operating_point, ship, fcs: FlightControlSystem, eps: float = 1
 
 
 def closed_loop_matrix(plant: LinearPlant, s: Mapping[str, np.ndarray], enabled=None,
-                       position_hold: bool = False, full: bool = False):
+                       position_hold: bool = False, full: bool = False, altitude_hold: bool = False):
     """Closed-loop system matrix by direct algebra (fast; for design loops).
 
     The same system as :func:`closed_loop_system` builds with
     ``control.interconnect`` (tested): states the plant's (position dropped
-    unless ``position_hold``) then the six integrators.
+    unless ``position_hold``; ``h`` kept with ``altitude_hold``) then the six integrators.
 
     Returns
     -------
     A : ndarray (n, n)
     states : tuple of str
-    B_ref, C_meas : ndarray (n, 9), (12, n)
+    B_ref, C_meas : ndarray (n, 9), (13, n)
         Only with ``full``: the reference inputs (:data:`REFERENCES`, SI) and
         the sensor outputs (:data:`MEASUREMENTS`).
     """
-    A, B, C, st = plant.select(position_hold)
-    Ak, Bk, Ck, Dk = controller_matrices(s, enabled, position_hold, plant.psi0)
+    A, B, C, st = plant.select(position_hold, altitude_hold)
+    Ak, Bk, Ck, Dk = controller_matrices(s, enabled, position_hold, plant.psi0, altitude_hold)
     Bc = B[:, :6]
-    Dm, Bm = Dk[:, :12], Bk[:, :12]
+    Dm, Bm = Dk[:, :NM], Bk[:, :NM]
     top = np.hstack([A + Bc @ Dm @ C, Bc @ Ck])
     bot = np.hstack([Bm @ C, Ak])
     Acl = np.vstack([top, bot])
     names = st + tuple(f"i_{c}" for c in CHANNELS)
     if not full:
         return Acl, names
-    Br = np.vstack([Bc @ Dk[:, 12:21], Bk[:, 12:21]])
-    Cm = np.hstack([C, np.zeros((12, 6))])
+    Br = np.vstack([Bc @ Dk[:, NM:NM + 9], Bk[:, NM:NM + 9]])
+    Cm = np.hstack([C, np.zeros((NM, 6))])
     return Acl, names, Br, Cm
 
 
@@ -298,7 +301,7 @@ def closed_loop_system(operating_point, ship, fcs: FlightControlSystem | None = 
     coordinates; the controller is :meth:`FlightControlSystem.linear_controller`;
     ``control.interconnect`` closes the loops (commands and measurements
     connected by name). Without position hold the hull position (x, y, h)
-    is dropped (nothing depends on it: exact).
+    is dropped (nothing depends on it: exact); with altitude hold ``h`` is kept.
 
     Parameters
     ----------
@@ -336,13 +339,13 @@ def closed_loop_system(operating_point, ship, fcs: FlightControlSystem | None = 
         plant = linear_plant(operating_point, ship, fcs, eps)
     else:
         apply_operating_point(operating_point, ship)
-    A, B, Cm, st = plant.select(fcs.params.position_hold)
+    A, B, Cm, st = plant.select(fcs.params.position_hold, fcs.params.altitude_hold)
     inp = list(plant.inputs)
     Cs = np.vstack([np.eye(len(st)), Cm])
     P = control.ss(A, B, Cs, np.zeros((Cs.shape[0], B.shape[1])), states=list(st), inputs=inp,
                    outputs=list(st) + [f"m_{n}" for n in MEASUREMENTS], name="plant")
     Ak, Bk, Ck, Dk = controller_matrices(fcs.params.at(plant.airspeed), fcs._en,
-                                         fcs.params.position_hold, plant.psi0)
+                                         fcs.params.position_hold, plant.psi0, fcs.params.altitude_hold)
     K = control.ss(Ak, Bk, Ck, Dk, states=[f"i_{c}" for c in CHANNELS],
                    inputs=[f"m_{n}" for n in MEASUREMENTS] + [f"ref_{n}" for n in REFERENCES]
                    + [f"pilot_{c}" for c in CHANNELS],
@@ -411,15 +414,15 @@ def closed_loop_modes(cl: ClosedLoop, fcs: FlightControlSystem, steps: int = 80)
     from scipy.optimize import linear_sum_assignment
 
     from hla_mj.analysis import modes as _modes
-    ph = fcs.params.position_hold
-    _, _, _, st = cl.plant.select(ph)
+    ph, ah = fcs.params.position_hold, fcs.params.altitude_hold
+    _, _, _, st = cl.plant.select(ph, ah)
     lin = cl.plant.model.submodel(states=st)
     ol_modes = _modes.modes(lin)
     s1 = fcs.params.at(cl.plant.airspeed)
     en = fcs._en
 
     def eig(k):
-        A, _ = closed_loop_matrix(cl.plant, _scaled(s1, k), en, ph)
+        A, _ = closed_loop_matrix(cl.plant, _scaled(s1, k), en, ph, altitude_hold=ah)
         return np.linalg.eigvals(A)
 
     lam = eig(0.0)

@@ -45,7 +45,7 @@ import numpy as np
 
 from hla_mj.analysis.closed_loop import schedule_note
 from hla_mj.control.controller_file import CHANNELS, FCSParams
-from hla_mj.control.fcs import FlightControlSystem, controller_matrices
+from hla_mj.control.fcs import NM, FlightControlSystem, controller_matrices
 
 __all__ = ["OMEGA_RAD_S", "LoopMargin", "loop_transfer", "loop_margins", "margins_table",
            "schedule_note", "MarginsAnalysis", "margins_analysis", "ClosedLoopSweep",
@@ -143,10 +143,11 @@ def loop_transfer(cl, fcs: FlightControlSystem, channel: str):
         raise ValueError(f"channel: {channel!r} is not one of {list(CHANNELS)}")
     j = CHANNELS.index(channel)
     ph = fcs.params.position_hold
-    A, B, C, _ = cl.plant.select(ph)
+    ah = fcs.params.altitude_hold
+    A, B, C, _ = cl.plant.select(ph, ah)
     en = np.asarray(fcs.params.enabled, dtype=bool)
-    Ak, Bk, Ck, Dk = controller_matrices(fcs.params.at(cl.plant.airspeed), en, ph, cl.plant.psi0)
-    Bc, Bm, Dm = B[:, :6], Bk[:, :12], Dk[:, :12]
+    Ak, Bk, Ck, Dk = controller_matrices(fcs.params.at(cl.plant.airspeed), en, ph, cl.plant.psi0, ah)
+    Bc, Bm, Dm = B[:, :6], Bk[:, :NM], Dk[:, :NM]
     M = np.eye(6)
     M[j, j] = 0.0                     # channel j's command is the injected signal
     Acl = np.block([[A + Bc @ M @ Dm @ C, Bc @ M @ Ck], [Bm @ C, Ak]])

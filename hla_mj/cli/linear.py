@@ -170,7 +170,12 @@ def _cmd_margins(args) -> int:
 
         from hla_mj.core import units
         kw = {"wind_speed": args.wind_ft_s * units.FT, "wind_from": math.radians(args.wind_from_deg)}
-    ma = margins_analysis(args.config, args.speed, vehicle=load_vehicle(args.vehicle), controller=args.controller,
+    vehicle = load_vehicle(args.vehicle)
+    controller = args.controller
+    if args.altitude_hold:
+        from hla_mj.control.controller_file import load_controller
+        controller = load_controller(controller, vehicle=vehicle).with_changes(altitude_hold=True)
+    ma = margins_analysis(args.config, args.speed, vehicle=vehicle, controller=controller,
                           position_hold=True if args.position_hold else None, **kw)
     if args.json:
         print_result(ma.as_dict(), True)
@@ -210,6 +215,8 @@ def register_cli(sub) -> None:
                                    "(python-control's stability_margins).")
     _common(p, closed=False)
     p.add_argument("--position-hold", action="store_true", help="with hover station keeping (position loops)")
+    p.add_argument("--altitude-hold", action="store_true",
+                   help="with the altitude hold (altitude into the heave and pitch loops)")
     p.set_defaults(func=_cmd_margins)
 
 

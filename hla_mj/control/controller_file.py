@@ -48,9 +48,11 @@ CONTROLLER_FILE = "controller.toml"
 
 #: Scheduled quantities (n_breakpoints, 6) in SI, in the order of the packed table.
 _SCHED = ("kp", "kd", "ki", "kx", "out_lo", "out_hi", "int_lo", "int_hi", "vlim")
+#: ... and the altitude-hold gains (a keyword field of :class:`FCSParams`), packed after them.
+_SCHED_PACKED = _SCHED + ("kh",)
 
 
-_NS = len(_SCHED)
+_NS = len(_SCHED_PACKED)
 
 
 CTRL_INDEX = {n: i for i, n in enumerate(CTRL_NAMES)}
@@ -103,7 +105,8 @@ class FCSParams:
         Integral-term limits, rad (absolute).
     vlim : ndarray (n, 6)
         Limit on the velocity command from the position error, m/s (surge,
-        sway, heave; unused for the attitude channels).
+        sway, heave; also of the altitude-hold climb-rate command); pitch: the
+        limit of the altitude-hold pitch-attitude offset, rad (0: none).
     crossfeed : ndarray (n, 6, 6)
         ``X[j, i]``: command j per unit loop output i (deviation from trim).
     enabled : ndarray (6,) of bool
@@ -118,6 +121,15 @@ class FCSParams:
         Where each loop's numbers came from (channel -> text), and ``"file"``.
     design : dict
         The design record written by ``scripts/design_gains.py`` (paper units).
+    altitude_hold : bool
+        Altitude hold at any speed (see :mod:`hla_mj.control.fcs`): the altitude error
+        ``h_ref - h`` of the velocity sensor point commands a climb rate through the
+        heave loop (``kh[:, 2]``, 1/s, limited by ``vlim[:, 2]``, in place of the
+        position gain ``kx[:, 2]``) and a pitch-attitude offset through the pitch loop
+        (``kh[:, 4]``, rad/m, limited by ``vlim[:, 4]``).
+    kh : ndarray (n, 6) or None
+        Altitude-hold gains (heave 1/s, pitch rad/m; zero for the other channels);
+        None: zeros.
     """
     airspeed: np.ndarray
     kp: np.ndarray
@@ -137,9 +149,15 @@ class FCSParams:
         "attitude": SensorDef(np.zeros(3)), "rate": SensorDef(np.zeros(3)), "velocity": SensorDef(None)})
     source: Mapping[str, str] = field(default_factory=dict)
     design: Mapping[str, Any] = field(default_factory=dict)
+    altitude_hold: bool = False
+    kh: np.ndarray | None = None
 
     def __post_init__(self):
         n = len(self.airspeed)
+        if self.kh is None:
+            object.__setattr__(self, "kh", np.zeros((n, 6)))
+        if np.shape(self.kh) != (n, 6):
+            raise ParameterError(f"kh: expected shape ({n}, 6), got {np.shape(self.kh)}")
         if n < 1 or np.any(np.diff(self.airspeed) <= 0):
             raise ParameterError("schedule airspeeds: expected one or more increasing values")
         for k in _SCHED:
@@ -152,15 +170,15 @@ class FCSParams:
             raise ParameterError("limits: a lower limit is above its upper limit")
 
     def packed(self) -> np.ndarray:
-        """The scheduled values as one table (n, 9 * 6 + 36) for one interpolation."""
+        """The scheduled values as one table (n, 10 * 6 + 36) for one interpolation."""
         n = len(self.airspeed)
-        return np.concatenate([getattr(self, k) for k in _SCHED] + [self.crossfeed.reshape(n, 36)],
+        return np.concatenate([getattr(self, k) for k in _SCHED_PACKED] + [self.crossfeed.reshape(n, 36)],
                               axis=1)
 
     def at(self, airspeed: float) -> dict:
         """Scheduled values at an airspeed (m/s): dict of (6,) arrays and ``crossfeed`` (6, 6)."""
         row = _interp_rows(self.airspeed, self.packed(), airspeed)
-        out = {k: row[6 * i:6 * i + 6] for i, k in enumerate(_SCHED)}
+        out = {k: row[6 * i:6 * i + 6] for i, k in enumerate(_SCHED_PACKED)}
         out["crossfeed"] = row[6 * _NS:].reshape(6, 6)
         return out
 
@@ -196,13 +214,18 @@ def default_controller_path(vehicle=None) -> Path:
 
 _ATT_KEYS = {"kp": ("attitude_gain_deg_per_deg", 1.0, 0.0, 100.0),
              "kd": ("rate_gain_deg_per_deg_per_s", 1.0, 0.0, 1000.0),
-             "ki": ("integral_gain_deg_per_deg_s", 1.0, 0.0, 100.0)}
+             "ki": ("integral_gain_deg_per_deg_s", 1.0, 0.0, 100.0),
+             # altitude hold (pitch only: the pitch-attitude offset per ft of altitude error)
+             "kh": ("altitude_gain_deg_per_ft", units.DEG / units.FT, 0.0, 10.0),
+             "vlim": ("altitude_attitude_limit_deg", units.DEG, 0.0, 30.0)}
 
 
 _VEL_KEYS = {"kp": ("velocity_gain_deg_per_ft_s", units.DEG / units.FT, 0.0, 100.0),
              "ki": ("integral_gain_deg_per_ft", units.DEG / units.FT, 0.0, 100.0),
              "kx": ("position_gain_ft_s_per_ft", 1.0, 0.0, 10.0),
-             "vlim": ("position_velocity_limit_ft_s", units.FT, 0.0, 100.0)}
+             "vlim": ("position_velocity_limit_ft_s", units.FT, 0.0, 100.0),
+             # altitude hold (heave only: climb-rate command per ft of altitude error)
+             "kh": ("altitude_gain_ft_s_per_ft", 1.0, 0.0, 10.0)}
 
 
 #: Loop variable of each channel (for messages and recording names).
@@ -283,6 +306,7 @@ def load_controller(path: str | Path | None = None, vehicle=None) -> FCSParams:
         [controller]
         sample_time_s = 0.0            # 0: every physics step
         position_hold = false          # hover station keeping
+        altitude_hold = false          # altitude hold at any speed (heave and pitch)
         schedule_airspeed_ft_s = [0.0, 44.0, 100.0]
 
         [sensors.attitude]             # also [sensors.rate], [sensors.velocity]
@@ -338,8 +362,9 @@ def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSPa
     n = len(bp)
     ts = get_float(c, "sample_time_s", "controller", 0.0, 10.0, default=0.0)
     ph = get_bool(c, "position_hold", "controller", default=False)
+    ah = get_bool(c, "altitude_hold", "controller", default=False)
     loops = get_table(raw, "loops", "")
-    T = {k: np.zeros((n, 6)) for k in _SCHED}
+    T = {k: np.zeros((n, 6)) for k in _SCHED_PACKED}
     enabled = np.ones(6, dtype=bool)
     source = {"file": where}
     for j, ch in enumerate(CHANNELS):
@@ -348,7 +373,12 @@ def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSPa
         enabled[j] = get_bool(t, "enabled", path, default=True)
         keys = _ATT_KEYS if j >= 3 else _VEL_KEYS
         for k, (key, scale, lo, hi) in keys.items():
-            dflt = 0.0 if k in ("kx", "vlim") else None
+            if k in ("kh", "vlim") and j in (3, 5):
+                if key in t:
+                    raise ParameterError(f"{path}.{key}: the altitude hold acts through the heave and "
+                                         f"pitch loops only")
+                continue
+            dflt = 0.0 if k in ("kx", "vlim", "kh") else None
             T[k][:, j] = _schedule(t, key, path, n, lo, hi, default=dflt) * scale
         T["out_lo"][:, j], T["out_hi"][:, j] = _limits(t, "output_limits_deg", path, n, -90.0, 90.0)
         T["int_lo"][:, j], T["int_hi"][:, j] = _limits(t, "integrator_limits_deg", path, n, -90.0, 90.0)
@@ -389,4 +419,5 @@ def controller_from_dict(raw: Mapping[str, Any], where: str = "<dict>") -> FCSPa
     if isinstance(raw.get("design"), CheckedTable):
         raw["design"].accept_all()
     raw.reject_unread()
-    return FCSParams(bp * units.FT, *(T[k] for k in _SCHED), X, enabled, ts, ph, sensors, source, design)
+    return FCSParams(bp * units.FT, *(T[k] for k in _SCHED), X, enabled, ts, ph, sensors, source, design,
+                     altitude_hold=ah, kh=T["kh"])

@@ -36,6 +36,26 @@ path); positive heave commands upward acceleration, so its error is
 error of the sensor point, rotated into the heading frame (forward, right,
 down), adds a velocity command ``clip(Kx e_pos, +-limit)``.
 
+Altitude hold (``altitude_hold``, at any speed): the altitude error ``e_h = h_ref - h``
+of the velocity sensor point drives two paths, scheduled against airspeed
+(``[loops.heave] altitude_gain_ft_s_per_ft``, ``[loops.pitch] altitude_gain_deg_per_ft``,
+designed by ``scripts/design_altitude.py``):
+
+* heave: a climb-rate command ``clip(Kh_heave e_h, +-limit)`` added to the body-axis
+  ``w`` reference (in place of the position-hold gain ``Kx``; the heave loop itself is
+  unchanged), the path that acts in hover;
+* pitch: a pitch-attitude offset ``clip(Kh_pitch e_h, +-limit)`` added to the ``theta``
+  reference, the path that acts in forward flight: with ``w`` held, the flight path
+  follows the attitude (``h' = u sin(theta) - w cos(theta)`` at wings level), so the
+  altitude loop through pitch has the kinematic gain ``u Kh_pitch`` and, behind the
+  pitch loop's integrator, no steady altitude error.
+
+A body-axis ``w`` hold alone climbs whenever the pitch attitude moves (0.33 deg at
+100 ft/s is 0.57 ft/s). Feeding the earth-frame climb rate into the heave loop instead
+was tried and rejected: at 100 ft/s it destabilised the closed loop for every heave gain
+(heave and pitch couple through the hull's Munk moment), as did altitude through heave
+alone beyond about a tenth of the hover position gain.
+
 Gains and limits are scheduled against the measured airspeed (linear
 interpolation in tables, held at the end values). Crossfeeds between
 channels add ``X (y - y_trim)`` to the commands (``X[j, i]``: command of
@@ -137,11 +157,13 @@ _G_QA, _G_A, _G_R_ATT, _G_R_RATE_T, _G_R_VEL_T, _G_R_VEL, _G_SIZE = 0, 1, 2, 11,
 _I = {"error": (0, 6), "proportional": (6, 6), "integrator": (12, 6), "output": (18, 6),
       "command": (24, 6), "hold": (30, 6), "output_saturated": (36, 6), "integrator_limited": (42, 6),
       "velocity_command": (48, 3), "measurement": (51, 12), "airspeed": (63, 1), "time": (64, 1),
-      "load_feedforward": (65, 1)}
-_I_SIZE = 66
+      "load_feedforward": (65, 1), "altitude_pitch_offset": (66, 1)}
+_I_SIZE = 67
+#: Number of measurements (:data:`MEASUREMENTS`).
+NM = len(MEASUREMENTS)
 #: Slots of the settings array: position hold (0/1), integration interval (s), number of
-#: reference steps applied so far.
-_C_HOLD, _C_DT, _C_STEP = 0, 1, 2
+#: reference steps applied so far, altitude hold (0/1).
+_C_HOLD, _C_DT, _C_STEP, _C_ALT = 0, 1, 2, 3
 
 
 def _quat2mat_py(q, R):        # pragma: no cover (compiled)
@@ -248,19 +270,28 @@ def _update_py(t, qpos, qvel, va, G, bp, table, en, C, ref, ref0, st_t, st_idx, 
     vc = I[48:51]
     for c in range(3):
         vc[c] = ref[c]
-    if C[_C_HOLD] != 0.0:
+    alt = C[_C_ALT] != 0.0
+    if C[_C_HOLD] != 0.0 or alt:
         dn, de, dh = ref[6] - m[9], ref[7] - m[10], ref[8] - m[11]
         co, si = math.cos(m[2]), math.sin(m[2])
         pe = (co * dn + si * de, co * de - si * dn, -dh)
         for c in range(3):
-            vlim = row[48 + c]
-            vc[c] += min(max(row[18 + c] * pe[c], -vlim), vlim)
+            if C[_C_HOLD] != 0.0 or c == 2:
+                vlim = row[48 + c]
+                k = row[54 + c] if (alt and c == 2) else row[18 + c]   # altitude hold: Kh
+                vc[c] += min(max(k * pe[c], -vlim), vlim)
     e = I[0:6]
     e[0] = vc[0] - m[6]
     e[1] = vc[1] - m[7]
     e[2] = -(vc[2] - m[8])          # heave: positive command = upward (-w)
     for c in range(3):
         e[3 + c] = ref[3 + c] - m[c]
+    if alt:                         # altitude hold's pitch path: an attitude offset
+        th = row[58] * (ref[8] - m[11])
+        if row[52] > 0.0:
+            th = min(max(th, -row[52]), row[52])
+        I[66] = th
+        e[4] += th
     e[5] = (e[5] + math.pi) % (2.0 * math.pi) - math.pi
     dt_i = C[_C_DT]
     for c in range(6):
@@ -291,7 +322,7 @@ def _update_py(t, qpos, qvel, va, G, bp, table, en, C, ref, ref0, st_t, st_idx, 
     for c in range(6):
         acc = 0.0
         for j in range(6):
-            acc += row[54 + 6 * c + j] * (I[18 + j] - y0[j])
+            acc += row[60 + 6 * c + j] * (I[18 + j] - y0[j])
         I[24 + c] = I[18 + c] + acc + pilot[c]
     I[64] = t
 
@@ -331,6 +362,9 @@ class FlightControlSystem:
         The vehicle to fly (also settable by :meth:`reset`).
     position_hold : bool, optional
         Override the file's station-keeping setting.
+    altitude_hold : bool, optional
+        Override the file's altitude-hold setting (altitude through the heave and pitch
+        loops; see the module notes).
     sample_time : float, optional
         Override the file's update interval, s (0: every call).
 
@@ -351,7 +385,8 @@ class FlightControlSystem:
         / -1 integrator input removed at an upper / lower limit, 0 active),
         ``output_saturated`` (6; +1 / -1 / 0), ``integrator_limited`` (6;
         +1 / -1 / 0), ``velocity_command`` (3, m/s, including the position
-        loops), ``measurement`` (12, :data:`MEASUREMENTS`), ``reference``
+        loops and the altitude hold), ``measurement`` (12, :data:`MEASUREMENTS`),
+        ``altitude_pitch_offset`` (1, rad, the altitude hold's pitch path), ``reference``
         (9), ``airspeed`` (1, m/s), ``time`` (1, s, of the last update).
 
     Examples
@@ -369,13 +404,15 @@ class FlightControlSystem:
 
     def __init__(self, params: FCSParams | str | Path | None = None, ship=None, *,
                  position_hold: bool | None = None, sample_time: float | None = None,
-                 load_feedforward: bool = False):
+                 load_feedforward: bool = False, altitude_hold: bool | None = None):
         if params is None:
             params = load_controller(vehicle=ship.vehicle if ship is not None else None)
         elif isinstance(params, (str, Path)):
             params = load_controller(params)
         if position_hold is not None:
             params = params.with_changes(position_hold=bool(position_hold))
+        if altitude_hold is not None:
+            params = params.with_changes(altitude_hold=bool(altitude_hold))
         if sample_time is not None:
             if not sample_time >= 0.0:
                 raise ParameterError(f"sample_time: expected >= 0 s, got {sample_time!r}")
@@ -395,8 +432,8 @@ class FlightControlSystem:
         self._state = np.zeros(_I_SIZE)
         self.internals: dict[str, np.ndarray] = {k: self._state[a:a + n] for k, (a, n) in _I.items()}
         self.internals["reference"] = self.reference
-        #: position hold, integration interval, reference steps applied (slots _C_*)
-        self._settings = np.zeros(3)
+        #: position hold, integration interval, reference steps applied, altitude hold (_C_*)
+        self._settings = np.zeros(4)
         self._steps_packed = (np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
         self._y0 = np.zeros(6)
         self._t_next = -math.inf
@@ -416,6 +453,7 @@ class FlightControlSystem:
         self._geo = _Geometry(ship, self.params)
         self._dt = float(ship.model.opt.timestep)
         self._settings[_C_HOLD] = float(bool(self.params.position_hold))
+        self._settings[_C_ALT] = float(bool(self.params.altitude_hold))
         self._settings[_C_DT] = max(self.sample_time, self._dt)   # a step longer than the sample
 
     def measure(self, ship=None, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None
@@ -425,7 +463,7 @@ class FlightControlSystem:
         g = self._geo if (ship is self.ship and self._geo is not None) else _Geometry(ship, self.params)
         d = ship.data
         return _measure(g, d.qpos if qpos is None else qpos, d.qvel if qvel is None else qvel,
-                        np.zeros(12))
+                        np.zeros(NM))
 
     def gains(self, airspeed: float) -> dict:
         """Scheduled gains and limits at an airspeed (m/s), SI (see :meth:`FCSParams.at`)."""
@@ -640,11 +678,13 @@ class FlightControlSystem:
             out.append((f"fcs_ref_{r}_{u}", _I_SIZE + i, sc))
         for i, r in enumerate(MEASUREMENTS):
             u, sc = (("deg", deg) if i < 3 else ("deg_s", deg) if i < 6 else ("ft_s", fts) if i < 9
-                     else ("ft", fts))
+                     else ("ft", fts) if i < 12 else ("ft_s", fts))
             out.append((f"fcs_meas_{r}_{u}", _I["measurement"][0] + i, sc))
         out.append(("fcs_airspeed_ft_s", _I["airspeed"][0], fts))
         if self.load_feedforward:
             out.append(("fcs_heave_load_feedforward_deg", _I["load_feedforward"][0], deg))
+        if self.params.altitude_hold:
+            out.append(("fcs_altitude_pitch_offset_deg", _I["altitude_pitch_offset"][0], deg))
         return out
 
     def channels(self) -> dict:
@@ -684,7 +724,8 @@ class FlightControlSystem:
             from hla_mj.simulation.operating_point import apply_operating_point
             apply_operating_point(operating_point, ship)
         psi0, va = self._trim_heading_airspeed(ship)
-        A, B, C, D = controller_matrices(self.params.at(va), self._en, self.params.position_hold, psi0)
+        A, B, C, D = controller_matrices(self.params.at(va), self._en, self.params.position_hold, psi0,
+                                         self.params.altitude_hold)
         return control.ss(A, B, C, D, states=[f"i_{c}" for c in CHANNELS],
                           inputs=[f"m_{n}" for n in MEASUREMENTS] + [f"ref_{n}" for n in REFERENCES]
                           + [f"pilot_{c}" for c in CHANNELS],
@@ -692,13 +733,13 @@ class FlightControlSystem:
 
     def _trim_heading_airspeed(self, ship) -> tuple[float, float]:
         g = _Geometry(ship, self.params)
-        m0 = _measure(g, ship.data.qpos, ship.data.qvel, np.zeros(12))
+        m0 = _measure(g, ship.data.qpos, ship.data.qvel, np.zeros(NM))
         mujoco.mj_forward(ship.model, ship.data)
         return float(m0[2]), float(np.linalg.norm(ship.loads.v_rel_b[0]))
 
 
 def controller_matrices(s: Mapping[str, np.ndarray], enabled: np.ndarray | None = None,
-                        position_hold: bool = False, psi0: float = 0.0):
+                        position_hold: bool = False, psi0: float = 0.0, altitude_hold: bool = False):
     """State-space matrices of the linear controller for scheduled values ``s`` (SI).
 
     Parameters
@@ -709,6 +750,8 @@ def controller_matrices(s: Mapping[str, np.ndarray], enabled: np.ndarray | None 
     position_hold : bool
     psi0 : float
         Trim heading of the attitude sensor, rad (frame of the position errors).
+    altitude_hold : bool
+        The altitude hold's heave and pitch paths (gains ``kh`` of ``s``).
 
     Returns
     -------
@@ -720,11 +763,13 @@ def controller_matrices(s: Mapping[str, np.ndarray], enabled: np.ndarray | None 
     kp, kd, ki, kx = (np.asarray(s[k], dtype=float) * en for k in ("kp", "kd", "ki", "kx"))
     if not position_hold:
         kx = np.zeros(6)
+    if altitude_hold:                        # the altitude hold's paths (limits inactive)
+        kx[2] = float(np.asarray(s["kh"])[2]) * en[2]
     X = np.asarray(s["crossfeed"], dtype=float)
     c, sn = math.cos(psi0), math.sin(psi0)
     H = np.array([[c, sn, 0.0], [-sn, c, 0.0], [0.0, 0.0, -1.0]])   # (north, east, h) -> fwd, right, down
     Er = np.zeros((6, 9))                    # error e = Er ref - Em m
-    Em = np.zeros((6, 12))
+    Em = np.zeros((6, NM))
     for j in range(3):
         Er[j, j] = _VEL_SIGN[j]
         Em[j, 6 + j] = _VEL_SIGN[j]
@@ -732,7 +777,11 @@ def controller_matrices(s: Mapping[str, np.ndarray], enabled: np.ndarray | None 
         Em[j, 9:12] = _VEL_SIGN[j] * kx[j] * H[j]
         Er[3 + j, 3 + j] = 1.0
         Em[3 + j, j] = 1.0
-    Rf = np.zeros((6, 12))                   # body-rate feedback
+    if altitude_hold:                        # e_theta += Kh_pitch (h_ref - h)
+        kh4 = float(np.asarray(s["kh"])[4]) * en[4]
+        Er[4, 8] = kh4
+        Em[4, 11] = kh4
+    Rf = np.zeros((6, NM))                   # body-rate feedback
     Rf[3:6, 3:6] = np.diag(kd[3:6])
     M = np.eye(6) + X
     A = np.zeros((6, 6))

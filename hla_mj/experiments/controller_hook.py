@@ -70,6 +70,7 @@ def _controller_from_table(table: Mapping, provided=None, path: str = "controlle
         return provided                 # a Python controller is used as given (loops too)
     from hla_mj.control.fcs import FlightControlSystem
     hold = get_bool(table, "position_hold", path, default=None) if "position_hold" in table else None
+    alt = get_bool(table, "altitude_hold", path, default=None) if "altitude_hold" in table else None
     ff = get_bool(table, "load_feedforward", path, default=False)
     f = check_file_name(get_str(table, "file", path, default=""), f"{path}.file")
     p = None
@@ -78,13 +79,14 @@ def _controller_from_table(table: Mapping, provided=None, path: str = "controlle
         if not p.is_file():
             raise ParameterError(f"{path}.file: controller file {p} not found")
     if loops is None:
-        return FlightControlSystem(p, position_hold=hold, load_feedforward=ff)
+        return FlightControlSystem(p, position_hold=hold, load_feedforward=ff, altitude_hold=alt)
     from hla_mj.control.controller_file import load_controller
     params = load_controller(p)
     # the loops named closed (those of them the controller file enables); the others held
     # at their trim command, as the flight control system holds a disabled loop
     enabled = np.asarray(params.enabled, dtype=bool) & np.array([c in loops for c in COMMANDS])
-    return FlightControlSystem(params.with_changes(enabled=enabled), position_hold=hold, load_feedforward=ff)
+    return FlightControlSystem(params.with_changes(enabled=enabled), position_hold=hold, load_feedforward=ff,
+                               altitude_hold=alt)
 
 
 #: The name the experiment module has used.

@@ -415,7 +415,8 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     if "gains" in ct:
         raise ParameterError("controller.gains: an experiment does not set gains; they live in the "
                              "controller file (controller.file, default the vehicle's controller.toml)")
-    _check_keys(ct, {"enabled", "file", "position_hold", "load_feedforward", "references", "loops"},
+    _check_keys(ct, {"enabled", "file", "position_hold", "altitude_hold", "load_feedforward", "references",
+                     "loops"},
                 "controller")
     get_bool(ct, "enabled", "controller", default=False)
 
