@@ -121,3 +121,39 @@ def test_observation_states_are_the_linearization_states(envs):
         env.step(rng.uniform(-1, 1, 6).astype(np.float32))
     y = env._paper_states().copy()
     assert np.allclose(y, state_map(env.ship, env.ship.data.qpos, env.ship.data.qvel), rtol=0, atol=1e-12)
+
+
+def test_batched_physics_equals_airship_step():
+    """Independent solution: the vector env's one compiled call for all vehicles
+    (hla_mj.simulation.batch.step_ships) leaves each ship in the state Airship.step leaves it
+    in, bit for bit (placement: ground contact; station keeping: turbulence grown ahead), and
+    the batched vector env's observations equal the Python loop's (batched=False)."""
+    from hla_mj.simulation.batch import step_ships
+    for env_id in IDS:
+        a = [gym.make(env_id).unwrapped for _ in range(2)]
+        b = [gym.make(env_id).unwrapped for _ in range(2)]
+        for i, (ea, eb) in enumerate(zip(a, b)):
+            ea.reset(seed=i)
+            eb.reset(seed=i)
+        for _ in range(3):
+            for ea in a:
+                ea.ship.step(ea.n_sub)
+            assert step_ships([eb.ship for eb in b], b[0].n_sub) == [None, None]
+        for ea, eb in zip(a, b):
+            assert np.array_equal(ea.ship.data.qpos, eb.ship.data.qpos)
+            assert np.array_equal(ea.ship.data.qvel, eb.ship.data.qvel)
+            assert ea.ship.data.time == eb.ship.data.time
+            ea.close()
+            eb.close()
+    v1 = hla_mj.envs.make_vector_env("hla_mj/PayloadPlacement-v0", 2)
+    v0 = hla_mj.envs.make_vector_env("hla_mj/PayloadPlacement-v0", 2, batched=False)
+    assert v1.batched and not v0.batched
+    o1, _ = v1.reset(seed=3)
+    o0, _ = v0.reset(seed=3)
+    act = np.full((2, 6), -0.2, dtype=np.float32)
+    for _ in range(3):
+        o1, r1, *_ = v1.step(act)
+        o0, r0, *_ = v0.step(act)
+    assert np.array_equal(o1, o0) and np.array_equal(r1, r0)
+    v1.close()
+    v0.close()

@@ -218,6 +218,11 @@ class HLAEnv(gym.Env):
             self.ship.step(self.n_sub)
         except SimulationDiverged:
             diverged = True
+        return self._finish_step(a, diverged)
+
+    def _finish_step(self, a: np.ndarray, diverged: bool):
+        """Observation, reward and flags after the agent step's physics (``step``, and the
+        vector environment's batched physics, :func:`hla_mj.simulation.batch.step_ships`)."""
         self.t += self.n_sub * float(self.ship.model.opt.timestep)
         obs = self._obs()
         reward, terminated, info = self._reward(obs, a)

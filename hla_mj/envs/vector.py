@@ -2,11 +2,14 @@
 
 Each sub-environment owns its ship (its own MuJoCo model and data, its own compiled
 force kernel call); one :meth:`AirshipVectorEnv.step` applies every action, advances
-every ship by the agent step and stacks observations, rewards and flags. There is no
-Python between physics steps of one ship (``Airship.step(n)`` runs the n steps), so the
-rate is that of the compiled step (``benchmarks/envs_vs_step.py`` measures it against
-``Airship.step``). An episode that ends is reset at the next call (Gymnasium's
-``next_step`` autoreset): that call returns the reset observation, reward 0.
+every ship by the agent step in ONE compiled call (:func:`hla_mj.simulation.batch.step_ships`:
+all the vehicles' physics steps without Python between them, not a Python loop over
+single environments' ``step``), then computes observations, rewards and flags per
+vehicle. The states are bit for bit those of the single environments (tested);
+``batched=False`` steps each sub-environment by its own ``step`` instead (the reference).
+``benchmarks/envs_vs_step.py`` measures both against ``Airship.step``. An episode that
+ends is reset at the next call (Gymnasium's ``next_step`` autoreset): that call returns
+the reset observation, reward 0.
 """
 from __future__ import annotations
 
@@ -18,11 +21,12 @@ __all__ = ["AirshipVectorEnv"]
 
 
 class AirshipVectorEnv(VectorEnv):
-    """``num_envs`` copies of a registered hla_mj environment (keywords to each)."""
+    """``num_envs`` copies of a registered hla_mj environment (keywords to each; ``batched``:
+    the physics of all of them in one compiled call, default True)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
 
-    def __init__(self, env_id: str, num_envs: int = 4, **kwargs):
+    def __init__(self, env_id: str, num_envs: int = 4, batched: bool = True, **kwargs):
         if num_envs < 1:
             raise ValueError(f"num_envs: expected >= 1, got {num_envs}")
         spec = gym.spec(env_id)
@@ -39,6 +43,8 @@ class AirshipVectorEnv(VectorEnv):
         self.spec = spec
         self._done = np.zeros(num_envs, dtype=bool)
         self._obs = np.zeros((num_envs,) + e0.observation_space.shape, dtype=np.float32)
+        from hla_mj.simulation.batch import compiled_batch_ready
+        self.batched = bool(batched) and all(compiled_batch_ready(e.ship) for e in self.envs)
 
     def reset(self, *, seed=None, options=None):
         if seed is None or isinstance(seed, (int, np.integer)):
@@ -58,11 +64,24 @@ class AirshipVectorEnv(VectorEnv):
         term = np.zeros(self.num_envs, dtype=bool)
         trunc = np.zeros(self.num_envs, dtype=bool)
         infos = {}
+        if not self.batched:
+            for i, e in enumerate(self.envs):
+                if self._done[i]:
+                    self._obs[i], info = e.reset()
+                else:
+                    self._obs[i], rew[i], term[i], trunc[i], info = e.step(actions[i])
+                infos = self._add_info(infos, info, i)
+            self._done = term | trunc
+            return self._obs.copy(), rew, term, trunc, infos
+        from hla_mj.simulation.batch import step_ships
+        live = [i for i in range(self.num_envs) if not self._done[i]]
+        acts = {i: self.envs[i]._apply_action(actions[i]) for i in live}
+        fails = dict(zip(live, step_ships([self.envs[i].ship for i in live], self.envs[0].n_sub)))
         for i, e in enumerate(self.envs):
             if self._done[i]:
                 self._obs[i], info = e.reset()
             else:
-                self._obs[i], rew[i], term[i], trunc[i], info = e.step(actions[i])
+                self._obs[i], rew[i], term[i], trunc[i], info = e._finish_step(acts[i], fails[i] is not None)
             infos = self._add_info(infos, info, i)
         self._done = term | trunc
         return self._obs.copy(), rew, term, trunc, infos
