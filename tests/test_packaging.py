@@ -129,6 +129,8 @@ def test_installed_copy_ships_the_examples_and_runs_from_any_folder(installed):
     copied = user / "mine"
     assert (copied / "experiments" / "fig8_open_loop.toml").is_file()
     assert (copied / "fig8_overlay.py").is_file() and not (copied / "__init__.py").exists()
+    # the reinforcement-learning examples ship too (issue 28): baselines and the PPO training
+    assert (copied / "rl" / "baselines.py").is_file() and (copied / "rl" / "train_ppo.py").is_file()
     camp = tomllib.loads((copied / "campaigns" / "tail_trade.toml").read_text())
     assert (copied / "campaigns" / camp["campaign"]["experiment"]).resolve().is_file()
     again = _run(installed, "-m", "hla_mj.cli", "examples", "copy", "mine", check=False)
