@@ -61,6 +61,7 @@ import numpy as np
 from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.core.validation import ParameterError
+from hla_mj.forces.hull_stations import COMPONENTS
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
 
 __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups", "PartWriter",
@@ -70,6 +71,8 @@ __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_gr
 #: The basic channels, named exactly so.
 BASIC = ("t_s", "u_ft_s", "v_ft_s", "w_ft_s", "p_deg_s", "q_deg_s", "r_deg_s", "phi_deg",
          "theta_deg", "psi_deg", "h_ft", "hdot_ft_s", "airspeed_ft_s")
+#: Catalogue sources the step writes only while asked (``hull_stations.on``, at a sample).
+HULL_STATION_SOURCES = ("hull_stations", "hull_strips")
 #: Names of the component points (rows of ``Airship.points_b``).
 POINT_NAMES = ("hull", "tail_right", "tail_left", "rotor1", "rotor2", "rotor3", "rotor4",
                "prop1", "prop2", "prop3", "prop4", "payload")
@@ -358,6 +361,11 @@ class Catalogue:
                       [f"inertial acceleration of the hull c.v., body {a}" for a in "xyz"]
                       + [f"angular acceleration, body {a}" for a in "xyz"], [_FT] * 3 + [_DEG] * 3)
 
+        # the hull's structural loads at its stations (hla_mj.forces.hull_stations), computed by
+        # the step itself at a sample that records them (Recorder: HULL_STATION_SOURCES)
+        if ship.hull_free:
+            self._add_hull_stations(ship)
+
         # slung payload
         if ship.payload_free:
             cab = list(ship.vehicle.payload.sling.names)
@@ -462,6 +470,58 @@ class Catalogue:
                   + [f"MuJoCo qvel[{i}] (m/s or rad/s, MuJoCo axes)" for i in range(nv)]
                   + [f"MuJoCo qacc[{i}] (of the last force evaluation)" for i in range(nv)], 1.0)
 
+    def _add_hull_stations(self, ship) -> None:
+        from hla_mj.forces.hull_stations import QUANTITIES
+        st = ship._forces.block.hull_stations
+        n = int(st.count)
+        x_nose = [(float(st.half_length) - float(x)) * _FT for x in st.x_cut[:n]]
+        qty = {"axial": ("lb", _LB, "axial force N (forward +)"),
+               "shear_y": ("lb", _LB, "lateral shear force V_y (right +)"),
+               "shear_z": ("lb", _LB, "vertical shear force V_z (down +)"),
+               "torsion": ("ft_lb", _FTLB, "torsion T (about body x)"),
+               "bending_m": ("ft_lb", _FTLB, "vertical-plane bending moment M_y (about body y, nose up +)"),
+               "bending_n": ("ft_lb", _FTLB, "lateral-plane bending moment M_z (about body z, nose right +)")}
+        what = {"total": "every load", "aero": "the hull's aerodynamic loads",
+                "static": "buoyancy and the weights", "inertia": "the inertia (d'Alembert) loads and the "
+                "apparent mass's reaction", "lpu": "the LPUs', tail panels' (and a rigid payload's) loads",
+                "sling": "the sling cables' pulls"}
+        names, desc, scales = [], [], []
+        for ci, comp in enumerate(COMPONENTS):
+            tag = "" if comp == "total" else f"{comp}_"
+            for k in range(n):
+                for q in QUANTITIES:
+                    unit, sc, text = qty[q]
+                    names.append(f"hull_st{k:02d}_{tag}{q}_{unit}")
+                    desc.append(f"hull station {k} ({x_nose[k]:.1f} ft aft of the nose): {text} of {what[comp]} "
+                                "on the hull forward of the station, about the section centre")
+                    scales.append(sc)
+
+        def stations(s):            # (component, station, quantity), as the names
+            return s._forces.out.hull_stations[:, :n, :].ravel()
+        self._add("hull_stations", stations, True, names, desc, scales)
+
+        hp = ship._hull_p
+        ns = int(hp.strip_count)
+        xs = [float(x) * _FT for x in hp.x_stations[:ns]]
+        xb = [float(x) * _FT for x in st.bay_x[1, :n - 1]]
+
+        def strips(s):
+            o = s._forces.out
+            return np.concatenate([o.hull_strips[:ns].ravel(), o.hull_bays[:n - 1].ravel(), o.hull_relief[6:12]])
+        self._add("hull_strips", strips, True,
+                  [f"hull_strip{i:02d}_crossflow_{a}_lb" for i in range(ns) for a in "yz"]
+                  + [f"hull_bay{k:02d}_potential_{a}_lb" for k in range(n - 1) for a in "xyz"]
+                  + [f"apparent_mass_force_{a}_lb" for a in "xyz"]
+                  + [f"apparent_mass_moment_{a}_ft_lb" for a in "lmn"],
+                  [f"hull strip {i} ({xs[i]:+.1f} ft from the c.v.): viscous cross-flow force, body {a}"
+                   for i in range(ns) for a in "yz"]
+                  + [f"hull bay {k} (centroid {xb[k]:+.1f} ft from the c.v.): the hull's aerodynamic load "
+                     f"other than the strips' cross-flow (axial drag, potential flow, Kirchhoff terms) "
+                     f"spread as the section area, body {a}" for k in range(n - 1) for a in "xyz"]
+                  + [f"the apparent mass's reaction -A a on the hull, body {a}" for a in "xyz"]
+                  + [f"the apparent mass's reaction moment about the c.v., body {a}" for a in "lmn"],
+                  [_LB] * (2 * ns + 3 * (n - 1) + 3) + [_FTLB] * 3)
+
     def _add_controller(self, controller) -> None:
         ch = dict(controller.channels())
         names = list(ch)
@@ -488,7 +548,9 @@ class Catalogue:
         Groups (see :func:`channel_groups`): ``"basic"``, ``"state"``,
         ``"longitudinal"``, ``"lateral"``, ``"inputs"``, ``"controls"``,
         ``"rotors"``, ``"propellers"``, ``"points"``, ``"wind"``,
-        ``"payload"``, ``"mooring"``, ``"mujoco"``, ``"all"``. ``t_s`` is always first.
+        ``"payload"``, ``"mooring"``, ``"mujoco"``, ``"hull_stations"`` (the running loads at
+        each station), ``"hull_station_components"`` (and by component), ``"hull_strips"``,
+        ``"all"``. ``t_s`` is always first.
         Unknown names raise :class:`ParameterError` with the closest matches.
         """
         if patterns is None:
@@ -544,6 +606,8 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "payload": src("cables", "cable_geometry", "payload_loads", "payload_state", "sling_state"),
         "mujoco": src("mj"),
         "mooring": src("mooring"),
+        "hull_stations": [n for n in src("hull_stations") if n.split("_")[2] not in COMPONENTS],
+        "hull_station_components": src("hull_stations"), "hull_strips": src("hull_strips"),
         "all": names,
     }
 
@@ -686,6 +750,8 @@ class Recorder:
         self._plan = [(catalogue.sources[s].fn, np.array(d), np.array(i), np.array(k))
                       for s, (d, i, k) in by_src.items()]
         self.needs_forward = any(catalogue.sources[s].needs_forward for s in by_src)
+        #: the hull's station loads wanted: the step computes them at each sample's evaluation
+        self.stations = any(s in HULL_STATION_SOURCES for s in by_src)
         self.recording = Recording(self.names, [c.unit for c in chans],
                                    np.full((max(int(capacity), 1), len(chans)), np.nan),
                                    descriptions={c.name: c.description for c in chans})
@@ -694,7 +760,9 @@ class Recorder:
         """Record one row now; returns it. Grows the array if it is full."""
         ship = ship if ship is not None else self.catalogue.ship
         rec = self.recording
-        if self.needs_forward:
+        if self.stations:
+            ship.hull_station_loads()
+        elif self.needs_forward:
             mujoco.mj_forward(ship.model, ship.data)
         else:
             mujoco.mj_kinematics(ship.model, ship.data)

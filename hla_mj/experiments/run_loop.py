@@ -53,7 +53,7 @@ from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c
 __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 
 #: Bumped with a change of a compiled callee (see the module notes).
-_CALLEES_VERSION = 3
+_CALLEES_VERSION = 4
 
 _fcs_measure, _fcs_update = _fcs_compiled()
 _inside = compiled_inside()
@@ -62,7 +62,7 @@ _inside = compiled_inside()
 COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point_air", "point_force",
                     "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
                     "payload_loads", "payload_state", "sling_state", "mj", "controller", "point_aero",
-                    "load_power", "cable_geometry", "rotor_hub", "prop_hub")
+                    "load_power", "cable_geometry", "rotor_hub", "prop_hub", "hull_stations", "hull_strips")
 # ids of the computed blocks in the offsets array
 (S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
  S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_N) = range(16)
@@ -440,7 +440,8 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
     sample, [4] return after each sample (1/0), [5] the sling attached, [6] the sling taut
     now, [7] the stop condition hit, [8] the turbulence index to extend, [9] a sample needs
-    ``mj_forward`` (else ``mj_kinematics``, as the recorder), [10] the step of the first
+    ``mj_forward`` (else ``mj_kinematics``, as the recorder; 2: with the hull's station loads
+    on, ``B.hull_stations.on``), [10] the step of the first
     row of ``sched`` and ``pilot_tab`` (a block of the schedule: ``k_end`` stays within it). ``W[199]`` receives the time
     before the last step. ``fc``: [0] the FCS's
     next sample time, [1] its sample time, [2] the next commanded event's time.
@@ -526,7 +527,11 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 if math.isnan(clip[1, i]):
                     clip[1, i] = tv[0]
         if (k + 1) % dec == 0:
-            if K[9] != 0:
+            if K[9] == 2:               # the hull's station loads too: the step computes them now
+                B.hull_stations.on = 1.0
+                mj_forward_c(mp_, dp_)
+                B.hull_stations.on = 0.0
+            elif K[9] != 0:
                 mj_forward_c(mp_, dp_)
             else:
                 mj_kinematics_c(mp_, dp_)
@@ -668,6 +673,16 @@ class CompiledLoop:
                    [(_kl.userdata_index(rec, i // 3, "force_b") + i % 3 if rot_on else -1) for i in range(12)]
                    + [(_kl.userdata_index(rec, i // 3, "moment_b") + i % 3 if rot_on else -1) for i in range(12)])
         gather("cables", [ui["cable"] + i for i in range(len(ship.cable_ids))])
+        if ship.hull_free:
+            from hla_mj.forces.hull_stations import COMPONENTS, QUANTITIES
+            st = ship._forces.block.hull_stations
+            n, ns = int(st.count), int(ship._hull_p.strip_count)
+            u0, cuts = _kl.userdata_index("hull_stations"), _kl.OUTPUT.fields["hull_stations"][0].shape[1]
+            gather("hull_stations", [u0 + (c * cuts + k) * 6 + q for c in range(len(COMPONENTS))
+                                     for k in range(n) for q in range(len(QUANTITIES))])
+            gather("hull_strips", [_kl.userdata_index("hull_strips") + i for i in range(2 * ns)]
+                   + [_kl.userdata_index("hull_bays") + i for i in range(3 * (n - 1))]
+                   + [_kl.userdata_index("hull_relief") + 6 + i for i in range(6)])
         gather("payload_loads", [(ui["payload_force"] + i if pay_on else -1) for i in range(3)]
                + [(ui["payload_moment"] + i if pay_on else -1) for i in range(3)])
         self.UI = np.zeros(UI_SIZE, dtype=np.int64)
@@ -737,7 +752,7 @@ class CompiledLoop:
         self.K[2] = ctl is not None
         self.K[3] = n_ctl
         self.K[4] = self.per_sample
-        self.K[9] = recorder.needs_forward
+        self.K[9] = 2 if recorder.stations else recorder.needs_forward
         self.fc = np.array([-math.inf, 0.0, math.inf])
         if ctl is not None:
             self.fargs = ctl.compiled_args()

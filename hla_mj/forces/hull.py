@@ -81,7 +81,7 @@ from hla_mj.core.validation import ParameterError, get_float, get_int, get_str
 from hla_mj.forces.added_mass import lamb_coefficients
 from hla_mj.forces.apparent_mass_shape import HULL_METHODS, profile_hull_added_mass
 
-__all__ = ["HullAeroParams", "HULL", "hull_record", "hull_loads", "potential_weight_at", "hull_forces",
+__all__ = ["HullAeroParams", "HULL", "MAX_STRIPS", "hull_record", "hull_loads", "potential_weight_at", "hull_forces",
            "potential_weight"]
 
 
@@ -283,11 +283,13 @@ def potential_weight_at(h, u, v, w):
 
 
 @jit
-def hull_loads(h, u, v, w, p, q, r, rho, F, M):
+def hull_loads(h, u, v, w, p, q, r, rho, F, M, strips):
     """Viscous hull force ``F`` and moment ``M`` about the c.v. (paper body axes, N and
     N m) of one state: the module's items 1 to 4, term by term. ``h`` a :data:`HULL`
     record; ``(u, v, w)`` the c.v.'s velocity relative to the air, ``(p, q, r)`` the body
-    rates, ``rho`` the air density."""
+    rates, ``rho`` the air density. ``strips`` (:data:`MAX_STRIPS`, 2) receives each
+    strip's viscous cross-flow force (body y, z; N) at its station ``h.x_stations[i]``
+    (item 2, strip by strip: the loads :mod:`hla_mj.forces.hull_stations` integrates)."""
     au = abs(u)
     # 1. Axial drag, -1/2 C_D0 Vol^(2/3) u |u| (per unit density).
     X = -0.5 * h.axial_drag_coefficient * h.volume ** (2.0 / 3.0) * (u * au)
@@ -303,6 +305,8 @@ def hull_loads(h, u, v, w, p, q, r, rho, F, M):
         c = hyp(cy, cz)
         fy = -k_cf * b * c * cy
         fz = -k_cf * b * c * cz
+        strips[i, 0] = fy * rho
+        strips[i, 1] = fz * rho
         Y_cf += fy
         Z_cf += fz
         M_cf -= x * fz
@@ -333,8 +337,9 @@ def hull_loads(h, u, v, w, p, q, r, rho, F, M):
 
 @jit_batch
 def _hull_batch(h, V, W, rho, F, M):
+    strips = np.empty((MAX_STRIPS, 2))
     for j in range(V.shape[0]):
-        hull_loads(h, V[j, 0], V[j, 1], V[j, 2], W[j, 0], W[j, 1], W[j, 2], rho[j], F[j], M[j])
+        hull_loads(h, V[j, 0], V[j, 1], V[j, 2], W[j, 0], W[j, 1], W[j, 2], rho[j], F[j], M[j], strips)
 
 
 @jit_batch

@@ -566,6 +566,33 @@ class Airship(SlingAndGround):
         self.data.eq_active[self._eq_id] = 0
         mujoco.mj_forward(self.model, self.data)
 
+    def hull_station_loads(self) -> np.ndarray:
+        """The hull's running structural loads at the current state (:mod:`hla_mj.forces.hull_stations`):
+        one force evaluation (``mj_forward``) with the station loads on.
+
+        Returns
+        -------
+        ndarray (6, stations, 6)
+            Component (``aero``, ``static``, ``inertia``, ``lpu``, ``sling``, their total) by
+            station (nose to tail) by ``(N, V_y, V_z, T, M_y, M_z)``: N and N m, paper body
+            axes, the loads on the hull forward of the station about the section centre. A
+            view of the outputs (the next evaluation with the station loads on overwrites it).
+
+        Raises
+        ------
+        ValueError
+            The hull has no degree of freedom (``payload-only``).
+        """
+        if not self.hull_free:
+            raise ValueError("hull station loads: the hull is fixed in this configuration")
+        st = self._forces.block.hull_stations
+        st.on = 1.0
+        try:
+            mujoco.mj_forward(self.model, self.data)
+        finally:
+            st.on = 0.0
+        return self._forces.out.hull_stations[:, :int(st.count)]
+
     def mast_force(self) -> np.ndarray:
         """The force the ship puts on the masthead, N, world axes (MuJoCo: x north, y west, z up).
 

@@ -56,9 +56,9 @@ __all__ = ["PATCHED", "hull_block_index", "hull_block_A", "needs_projection"]
 PATCHED = ((0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2), (3, 3), (4, 4), (5, 5))
 
 
-def hull_block_index(m: mujoco.MjModel, dof: int) -> np.ndarray:
-    """Indices in ``mjData.M`` of the :data:`PATCHED` entries of the block of the hull's
-    free joint at ``dof``.
+def hull_block_index(m: mujoco.MjModel, dof: int, pairs=PATCHED) -> np.ndarray:
+    """Indices in ``mjData.M`` of the :data:`PATCHED` entries (or of ``pairs``) of the block
+    of the hull's free joint at ``dof``.
 
     Raises
     ------
@@ -66,7 +66,7 @@ def hull_block_index(m: mujoco.MjModel, dof: int) -> np.ndarray:
         The block is not stored whole (a *simple* body's diagonal storage).
     """
     out = []
-    for i, j in PATCHED:
+    for i, j in pairs:
         r = dof + i
         adr, nnz = int(m.M_rowadr[r]), int(m.M_rownnz[r])
         hit = np.flatnonzero(m.M_colind[adr:adr + nnz] == dof + j)

@@ -41,6 +41,7 @@ from hla_mj.core._native import address_of, as_f64p, as_record_p
 from hla_mj.forces.added_mass import kirchhoff_loads
 from hla_mj.forces.cable import cable_tension_at
 from hla_mj.forces.hull import hull_loads
+from hla_mj.forces.hull_stations import hull_station_loads
 from hla_mj.forces.mixer import mix_at
 from hla_mj.forces.parasite import flat_plate_drag_at
 from hla_mj.forces.payload import payload_loads
@@ -69,13 +70,14 @@ _notice = compile_notice(__file__)
 
 
 @njit(cache=True, error_model="numpy")
-def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, ten_J, Mm):
+def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, ten_J, Mm, bias):
     """Every hla_mj force of one evaluation (see the module notes).
 
     ``B`` the vehicle's :data:`~hla_mj.simulation.kernel_layout.VEHICLE` record, ``U`` its
     :data:`~hla_mj.simulation.kernel_layout.OUTPUT` record (in ``mjData.userdata``), ``S``
     a :data:`~hla_mj.simulation.kernel_layout.SCRATCH` record; then ``mjData``'s arrays
-    (``xmat`` (nbody, 9), ``xpos`` (nbody, 3), ``ten_J`` (ntendon, nv)), ``t`` its time.
+    (``xmat`` (nbody, 9), ``xpos`` (nbody, 3), ``ten_J`` (ntendon, nv), ``bias`` its
+    ``qfrc_bias``), ``t`` its time.
 
     Returns
     -------
@@ -156,7 +158,7 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     aero = B.aero_on != 0.0
     pay_aero = B.payload_aero_on != 0.0
     if aero:
-        hull_loads(B.hull, Vf[0, 0], Vf[0, 1], Vf[0, 2], p, q, r, rho, Fp[0], Mp[0])
+        hull_loads(B.hull, Vf[0, 0], Vf[0, 1], Vf[0, 2], p, q, r, rho, Fp[0], Mp[0], U.hull_strips)
         for i in range(2):
             tail_panel_loads(B.tail, i, Vf[1 + i, 0], Vf[1 + i, 1], Vf[1 + i, 2], rho, Fp[1 + i],
                              Mp[1 + i])
@@ -309,8 +311,101 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
             A[6], A[7], A[8] = am[3], am[4], am[5]
             for k in range(9):
                 Mm[B.M_index[k]] += A[k]
-            return True
-    return False
+            patched = True
+    # ---- 5. the hull's structural loads at its stations, when asked for
+    if B.hull_stations.on != 0.0 and free:
+        hull_structure(B, U, S, qf, bias, Mm, R, w0, w1, w2, ten_J, aero)
+    return patched
+
+
+@njit(cache=True, error_model="numpy")
+def hull_structure(B, U, S, qf, bias, Mm, R, w0, w1, w2, ten_J, aero):
+    """The hull's station loads of this evaluation (:mod:`hla_mj.forces.hull_stations`),
+    with the accelerations of MuJoCo's own equations of motion on the hull's free joint,
+    ``(M + A) qacc = qfrc_passive - qfrc_bias`` (``d.M`` holding the apparent mass), and the
+    apparent mass's reaction ``-A qacc = M_rigid qacc - (qfrc_passive - qfrc_bias)``
+    (``M_rigid`` the hull's bodies' own); every vector in paper body axes."""
+    st = B.hull_stations
+    a = B.hull_dof
+    Mh, x, v = S.st_M, S.st_x, S.st_v
+    k = 0
+    for i in range(6):
+        for j in range(i + 1):
+            Mh[i, j] = Mm[int(st.M_index[k])]
+            k += 1
+    for i in range(6):
+        x[i] = qf[a + i] - bias[a + i]
+        x[6 + i] = x[i]
+    # Cholesky of the symmetric positive definite block (lower triangle), then the solve
+    for j in range(6):
+        d = Mh[j, j]
+        for k in range(j):
+            d -= Mh[j, k] * Mh[j, k]
+        d = d ** 0.5
+        Mh[j, j] = d
+        for i in range(j + 1, 6):
+            e = Mh[i, j]
+            for k in range(j):
+                e -= Mh[i, k] * Mh[j, k]
+            Mh[i, j] = e / d
+    for i in range(6):
+        e = x[6 + i]
+        for k in range(i):
+            e -= Mh[i, k] * x[6 + k]
+        x[6 + i] = e / Mh[i, i]
+    for i in range(5, -1, -1):
+        e = x[6 + i]
+        for k in range(i + 1, 6):
+            e -= Mh[k, i] * x[6 + k]
+        x[6 + i] = e / Mh[i, i]
+    # into paper body axes: world -> hull FLU (R^T), FLU -> FRD (y, z flipped)
+    gw = st.gravity
+    for i in range(3):
+        f = 1.0 if i == 0 else -1.0
+        v[0, i] = f * (R[0, i] * x[6] + R[1, i] * x[7] + R[2, i] * x[8])          # a_cv
+        v[1, i] = f * x[9 + i]                                                   # alpha
+        v[3, i] = f * (R[0, i] * gw[0] + R[1, i] * gw[1] + R[2, i] * gw[2])      # g
+        v[4, i] = f * R[2, i] * (B.static_lift if B.buoyancy_on != 0.0 else 0.0)  # buoyancy
+        v[7, i] = f * (R[0, i] * x[0] + R[1, i] * x[1] + R[2, i] * x[2])          # Q - b, force
+    v[2, 0], v[2, 1], v[2, 2] = w0, -w1, -w2                                     # omega
+    # -A qacc = M_rigid qacc - (Q - b): force m (a + alpha x c), moment I_o alpha + m c x a
+    m, c, Io = st.mass, st.cg, st.inertia_o
+    a0, al = v[0], v[1]
+    v[5, 0] = m * (a0[0] + al[1] * c[2] - al[2] * c[1]) - v[7, 0]
+    v[5, 1] = m * (a0[1] + al[2] * c[0] - al[0] * c[2]) - v[7, 1]
+    v[5, 2] = m * (a0[2] + al[0] * c[1] - al[1] * c[0]) - v[7, 2]
+    for i in range(3):
+        f = 1.0 if i == 0 else -1.0
+        v[6, i] = (Io[i, 0] * al[0] + Io[i, 1] * al[1] + Io[i, 2] * al[2]) - f * x[3 + i]
+    v[6, 0] += m * (c[1] * a0[2] - c[2] * a0[1])
+    v[6, 1] += m * (c[2] * a0[0] - c[0] * a0[2])
+    v[6, 2] += m * (c[0] * a0[1] - c[1] * a0[0])
+    # the cables' forces on the hull (-T J, world) and the points, paper axes
+    ncab = B.n_cables if B.payload_free != 0 else 0
+    cab = S.st_cab
+    for ci in range(ncab):
+        T = U.cable_tension[ci]
+        tid = B.cable_id[ci]
+        for i in range(3):
+            f = 1.0 if i == 0 else -1.0
+            cab[ci, i] = -T * f * (R[0, i] * ten_J[tid, a] + R[1, i] * ten_J[tid, a + 1]
+                                   + R[2, i] * ten_J[tid, a + 2])
+    npts = B.n_points
+    for i in range(npts):
+        S.st_r[i, 0] = B.r_flu[i, 0]
+        S.st_r[i, 1] = -B.r_flu[i, 1]
+        S.st_r[i, 2] = -B.r_flu[i, 2]
+    if not aero:
+        for i in range(U.hull_strips.shape[0]):
+            U.hull_strips[i, 0] = 0.0
+            U.hull_strips[i, 1] = 0.0
+    hull_station_loads(st, B.hull, U.hull_strips, U.force_b, U.moment_b, S.st_r, npts, v[4], cab, ncab,
+                       v[0], v[1], v[2], v[3], v[5], v[6], S.st_J, U.hull_stations, U.hull_bays)
+    for i in range(3):
+        U.hull_relief[i] = v[0, i]
+        U.hull_relief[3 + i] = v[1, i]
+        U.hull_relief[6 + i] = v[5, i]
+        U.hull_relief[9 + i] = v[6, i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -349,6 +444,7 @@ def kernel(m, d):
     qfp = carray(as_f64p(pointer_at(dp, off.qfrc_passive)), nv)
     t = carray(as_f64p(dp + off.time), 1)[0]
     Mm = carray(as_f64p(pointer_at(dp, off.M)), B.nM)
+    bias = carray(as_f64p(pointer_at(dp, off.qfrc_bias)), nv)
     if nten > 0:
         tl = carray(as_f64p(pointer_at(dp, off.ten_length)), nten)
         tv = carray(as_f64p(pointer_at(dp, off.ten_velocity)), nten)
@@ -359,7 +455,7 @@ def kernel(m, d):
         tJ = carray(as_f64p(pointer_at(dp, off.qvel)), (0, nv))
     mj_markStack(d)
     S = carray(as_record_p(address_of(mj_stackAllocNum(d, _SCRATCH_DOUBLES)), SCRATCH_T), 1)[0]
-    if evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, tl, tv, tJ, Mm):
+    if evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, tl, tv, tJ, Mm, bias):
         mj_factorM(m, d)
         if B.M_project != 0:
             mj_projectConstraint(m, d)

@@ -14,7 +14,8 @@ import numpy as np
 from numba import from_dtype
 
 from hla_mj.atmosphere.field import MAX_DISTURBANCES, WIND
-from hla_mj.forces.hull import HULL
+from hla_mj.forces.hull import HULL, MAX_STRIPS
+from hla_mj.forces.hull_stations import HULL_STATIONS, MAX_BAYS, MAX_CUTS
 from hla_mj.forces.mixer import MIXER
 from hla_mj.forces.payload import PAYLOAD
 from hla_mj.forces.propeller import PROPELLER, PROPELLER_OUT
@@ -33,7 +34,7 @@ MAX_NV, MAX_CABLES = 32, 4
 #: The ``mjData`` arrays the step reads, found once per vehicle (byte offsets of their
 #: pointers in the struct; ``time`` the offset of the double itself).
 DATA_FIELDS = ("qvel", "xmat", "xpos", "ctrl", "time", "qfrc_passive", "M", "ten_length",
-               "ten_velocity", "ten_J", "userdata")
+               "ten_velocity", "ten_J", "userdata", "qfrc_bias")
 
 #: One vehicle's parameters: MuJoCo's sizes and indices (set-up), the switches, the
 #: vehicle's own constants and each model's record.
@@ -66,6 +67,7 @@ VEHICLE = np.dtype([
     # the models
     ("hull", HULL), ("tail", TAIL), ("rotor", ROTOR), ("propeller", PROPELLER),
     ("payload", PAYLOAD), ("mixer", MIXER), ("wind", WIND),
+    ("hull_stations", HULL_STATIONS),
 ], align=True)
 
 #: The outputs of one evaluation, in ``mjData.userdata`` (so every ``MjData``, and each
@@ -83,6 +85,12 @@ OUTPUT = np.dtype([
     # the hull's mass-matrix entries as the step last patched them (M + A;
     # hla_mj.simulation.apparent_mass): equal bit for bit, d.M already holds the apparent mass
     ("M_patched", _f8, 9),
+    # the hull's structural loads (hla_mj.forces.hull_stations; while hull_stations.on): each
+    # strip's cross-flow force (y, z), the running loads (component, cut, N V_y V_z T M_y M_z),
+    # the hull's spread aerodynamic rest per bay, and the accelerations and apparent-mass
+    # reaction they used (a_cv, alpha, -A a force, moment)
+    ("hull_strips", _f8, (MAX_STRIPS, 2)), ("hull_stations", _f8, (6, MAX_CUTS, 6)),
+    ("hull_bays", _f8, (MAX_BAYS, 3)), ("hull_relief", _f8, 12),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8
@@ -95,6 +103,8 @@ SCRATCH = np.dtype([
     ("ref", _f8, (4, 3)), ("val", _f8, 3), ("samp", _f8, 4), ("f3", _f8, 3), ("m3", _f8, 3),
     ("R", _f8, (3, 3)), ("Rn", _f8, (3, 3)), ("c", _f8, 3), ("A", _f8, 9),
     ("commands", _f8, 6), ("direct", _f8, 16),
+    ("st_M", _f8, (6, 6)), ("st_x", _f8, 12), ("st_v", _f8, (8, 3)), ("st_cab", _f8, (MAX_CABLES, 3)),
+    ("st_J", _f8, (3, 3)), ("st_r", _f8, (MAX_POINTS, 3)),
 ])
 
 VEHICLE_T, OUTPUT_T, SCRATCH_T = from_dtype(VEHICLE), from_dtype(OUTPUT), from_dtype(SCRATCH)

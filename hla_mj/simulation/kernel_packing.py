@@ -59,7 +59,7 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     order = _header_order()
     base = data._address
     pointers = [f for f in DATA_FIELDS if f != "time"]
-    needed = {"qvel", "xmat", "xpos", "ctrl", "qfrc_passive", "M", "userdata"}
+    needed = {"qvel", "xmat", "xpos", "ctrl", "qfrc_passive", "M", "userdata", "qfrc_bias"}
     if model.ntendon:
         needed |= {"ten_length", "ten_velocity", "ten_J"}
     targets = {f: getattr(data, f).ctypes.data for f in needed}
@@ -170,9 +170,63 @@ def pack_block(ship):
     to_record(ship._rotor_p, ROTOR, B.rotor)
     to_record(ship._prop_p, PROPELLER, B.propeller)
     to_record(ship._payload_p, PAYLOAD, B.payload)
+    if ship.hull_free:
+        from hla_mj.forces.hull_stations import HULL_STATIONS
+        to_record(hull_stations_params(ship), HULL_STATIONS, B.hull_stations)
     set_mixer(B, ship.mixer)
     set_enable(B, ship)
     return B
+
+
+def _pose_in(m, b: int, root: int):
+    """Body ``b``'s frame in body ``root``'s (rotation, position), composed along the tree."""
+    chain = []
+    while b != root:
+        chain.append(b)
+        b = int(m.body_parentid[b])
+    R, p = np.eye(3), np.zeros(3)
+    for c in reversed(chain):
+        Rc = np.zeros(9)
+        mujoco.mju_quat2Mat(Rc, m.body_quat[c])
+        p = p + R @ m.body_pos[c]
+        R = R @ Rc.reshape(3, 3)
+    return R, p
+
+
+def hull_stations_params(ship, count: int = 21):
+    """The hull's stations and structure (:class:`~hla_mj.forces.hull_stations.HullStationsParams`)
+    from the model: every body of the hull's free joint (its mass, c.g. and inertia in hull
+    axes), the hull structure spread as its shell, the lifting gas as its volume, the others
+    at their c.g.; the sling's hull attachments; the hull's block of ``mjData.M``."""
+    from hla_mj.forces.hull_stations import POINT, SHELL, VOLUME, HullStationsParams
+    from hla_mj.simulation.apparent_mass import hull_block_index
+    m = ship.model
+    h = ship.hull_id
+    flip = np.array([1.0, -1.0, -1.0])
+    shapes = {"hull": SHELL, "lifting_gas": VOLUME}
+    bodies = []
+    for b in range(m.nbody):
+        if int(m.body_weldid[b]) != h or m.body_mass[b] <= 0.0:
+            continue
+        R, p = _pose_in(m, b, h)
+        Ri = np.zeros(9)
+        mujoco.mju_quat2Mat(Ri, m.body_iquat[b])
+        Ri = R @ Ri.reshape(3, 3)
+        I = Ri @ np.diag(m.body_inertia[b]) @ Ri.T
+        cg = p + R @ m.body_ipos[b]
+        bodies.append((float(m.body_mass[b]), cg * flip, I * np.outer(flip, flip),
+                       shapes.get(m.body(b).name, POINT)))
+    sites = []
+    if ship.payload_free:
+        for c in ship.vehicle.payload.sling.names:
+            sid = m.site(f"hull_{c}").id
+            R, p = _pose_in(m, int(m.site_bodyid[sid]), h)
+            sites.append((p + R @ m.site_pos[sid]) * flip)
+    hp = ship._hull_p
+    pairs = [(i, j) for i in range(6) for j in range(i + 1)]
+    return HullStationsParams.build(length=hp.length, diameter=hp.diameter, exponent=hp.profile_exponent,
+                                    bodies=bodies, cable_site=sites, gravity=np.array(m.opt.gravity),
+                                    M_index=hull_block_index(m, ship.hull_dof, pairs), count=count)
 
 
 def set_mixer(B, mixer) -> None:
@@ -387,7 +441,7 @@ class NativeForces:
             B.extra_wind_e[sel] = self._extra_eval(d.time, pts[sel])
         nt = m.ntendon
         if evaluate(B, self.out, S, d.qvel, d.xmat, d.xpos, d.ctrl, d.time, d.qfrc_passive,
-                    d.ten_length, d.ten_velocity, d.ten_J.reshape(nt, m.nv), d.M):
+                    d.ten_length, d.ten_velocity, d.ten_J.reshape(nt, m.nv), d.M, d.qfrc_bias):
             mujoco.mj_factorM(m, d)
             if B.M_project:
                 mujoco.mj_projectConstraint(m, d)

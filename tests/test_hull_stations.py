@@ -1,0 +1,200 @@
+"""The hull's running structural loads (hla_mj.forces.hull_stations), written by the step.
+
+Closed forms and independent solutions:
+- the free-free beam in equilibrium: zero shear, moment, axial force and torsion at both
+  ends (nose: nothing forward of it; tail: every load, inertia included), at trim and in a
+  manoeuvre, the accelerations being MuJoCo's own ``qacc`` (its mass matrix with the
+  apparent mass and its bias forces);
+- the rigid bodies' mass matrix of the station model equals MuJoCo's (apparent mass off:
+  no reaction is left over);
+- buoyancy, weight and inertia alone (aerodynamics, rotors, apparent mass off, at rest):
+  the shear and bending moment at every station equal the continuous beam's closed form,
+  integrated here independently (scipy's adaptive quadrature of the hull's meridian);
+- symmetry: in symmetric flight the lateral loads vanish at every station, and a mirrored
+  sideslip mirrors them.
+"""
+import mujoco
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from hla_mj.core import units
+from hla_mj.core.geometry import hull_radius
+from hla_mj.forces.hull_stations import COMPONENTS, QUANTITIES
+from hla_mj.simulation.airship import Airship
+
+FLIP = np.array([1.0, -1.0, -1.0])
+
+
+def _evaluate(ship):
+    """One evaluation with the station loads on; returns (loads (comp, cut, 6), relief)."""
+    L = np.array(ship.hull_station_loads())
+    return L, np.array(ship._forces.out.hull_relief)
+
+
+def _mj_accel(ship):
+    d, a = ship.data, ship.hull_dof
+    R = d.xmat[ship.hull_id].reshape(3, 3)
+    return np.concatenate([(R.T @ d.qacc[a:a + 3]) * FLIP, d.qacc[a + 3:a + 6] * FLIP])
+
+
+@pytest.fixture(scope="module")
+def slung():
+    from hla_mj.analysis.trim import trim
+    ship = Airship(config="slung")
+    trim(ship, speed=44.0 * units.FT)
+    yield ship
+    ship.close()
+
+
+def _closes(L, tol=1e-9):
+    tot = L[-1]
+    assert np.array_equal(tot[0], np.zeros(6))                       # the nose
+    scale = np.abs(tot).max(axis=0)
+    assert np.all(np.abs(tot[-1]) <= tol * np.maximum(scale, 1.0)), (tot[-1], scale)
+    # the components add up to the total at every station
+    assert np.allclose(L[:-1].sum(axis=0), tot, rtol=0.0, atol=1e-9 * scale.max())
+
+
+def test_free_free_ends_at_trim_and_in_a_manoeuvre(slung):
+    """Closed form: the free-free hull in dynamic equilibrium (inertia relief with MuJoCo's
+    own accelerations) carries nothing at its ends; at trim (accelerations ~0) and in a
+    manoeuvre (rates, control steps and a stretched sling: large accelerations, the
+    d'Alembert and apparent-mass loads included); the accelerations used are MuJoCo's
+    ``qacc``."""
+    ship = slung
+    d = ship.data
+    q0, v0, c0 = d.qpos.copy(), d.qvel.copy(), d.ctrl.copy()
+    try:
+        L, rel = _evaluate(ship)
+        _closes(L)
+        assert np.allclose(rel[:6], _mj_accel(ship), rtol=0, atol=1e-9)
+        a = ship.hull_dof
+        d.qvel[a + 3:a + 6] += [0.02, 0.03, -0.025]
+        d.qvel[a:a + 3] += [0.5, -1.0, 0.8]
+        d.ctrl[:6] += [0.05, -0.04, 0.1, 0.03, -0.06, 0.05]
+        d.qpos[ship.payload_dof + 2] -= 0.3                             # the sling stretched
+        mujoco.mj_forward(ship.model, d)
+        L, rel = _evaluate(ship)
+        _closes(L)
+        acc = _mj_accel(ship)
+        assert np.abs(acc).max() > 0.05
+        assert np.allclose(rel[:6], acc, rtol=1e-9, atol=1e-12)
+        # the inertia component is not small here: the ends close because it is there
+        ci = COMPONENTS.index("inertia")
+        assert np.abs(L[ci, :, 4]).max() > 0.1 * np.abs(L[-1, :, 4]).max()
+    finally:
+        d.qpos[:], d.qvel[:], d.ctrl[:] = q0, v0, c0
+        mujoco.mj_forward(ship.model, d)
+
+
+def test_rigid_mass_matrix_is_mujocos():
+    """Independent solution: the station model's rigid-body mass matrix (its bodies' mass,
+    c.g. and inertia) is MuJoCo's, so with the apparent mass off no reaction is left over
+    (the reaction is M_rigid qacc - (qfrc_passive - qfrc_bias))."""
+    ship = Airship(config="slung", added_mass=False)
+    try:
+        d = ship.data
+        a = ship.hull_dof
+        d.qvel[a:a + 6] = [3.0, -1.0, 0.5, 0.02, -0.03, 0.04]
+        _, rel = _evaluate(ship)
+        W = ship._forces.block.hull_stations.mass * 9.81
+        assert np.abs(rel[6:9]).max() <= 1e-9 * W
+        assert np.abs(rel[9:12]).max() <= 1e-9 * W * 36.0
+        assert np.abs(rel[:6]).max() > 1e-3
+    finally:
+        ship.close()
+
+
+def test_buoyancy_weight_and_inertia_closed_form():
+    """Closed form: at rest, with aerodynamics, rotors and apparent mass off, the hull is
+    loaded by its buoyancy (in proportion to the section area), the weights (the structure
+    as its shell, the gas as its volume, the LPUs at their c.g.) and the uniform d'Alembert
+    load of the heaviness' acceleration a = (W - B) / m; the shear V_z(s) and bending M_y(s)
+    at each station are the integrals of these from the nose, computed here with scipy's
+    adaptive quadrature of the meridian."""
+    ship = Airship(config="unloaded", aero=False, rotors=False, added_mass=False)
+    try:
+        L, rel = _evaluate(ship)
+        st = ship._forces.block.hull_stations
+        hp = ship._hull_p
+        Ln, D, ex = hp.length, hp.diameter, hp.profile_exponent
+        g = 9.80665
+        m = st.mass
+        B = ship.static_lift
+        acc = (m * g - B) / m                                   # down
+        assert np.allclose(rel[:6], [0, 0, acc, 0, 0, 0], atol=1e-9 * g)
+        half = 0.5 * Ln
+
+        def r(x):
+            return float(hull_radius(half - x, Ln, D, ex))
+        vol = quad(lambda x: np.pi * r(x) ** 2, -half, half, limit=200)[0]
+        per = quad(lambda x: 2.0 * r(x), -half, half, limit=200)[0]
+        n = int(st.count)
+        # mass per unit length: the shell's and the gas's; the point bodies
+        shell = [b for b in range(int(st.n_bodies)) if st.body_shape[b] == 1.0]
+        gas = [b for b in range(int(st.n_bodies)) if st.body_shape[b] == 2.0]
+        pts = [b for b in range(int(st.n_bodies)) if st.body_shape[b] == 0.0]
+        m_shell = sum(st.body_mass[b] for b in shell)
+        m_gas = sum(st.body_mass[b] for b in gas)
+
+        def q(x):                                               # net load per length, z down
+            return (-B * np.pi * r(x) ** 2 / vol + (g - acc) * (m_shell * 2.0 * r(x) / per
+                                                                + m_gas * np.pi * r(x) ** 2 / vol))
+        for k in range(n):
+            xs = st.x_cut[k]
+            V = quad(q, xs, half, limit=200)[0]
+            M = -quad(lambda x: (x - xs) * q(x), xs, half, limit=200)[0]
+            for b in pts:
+                xb = st.body_cg[b, 0]
+                if xb > xs:
+                    V += st.body_mass[b] * (g - acc)
+                    M -= (xb - xs) * st.body_mass[b] * (g - acc)
+            assert L[-1, k, 2] == pytest.approx(V, abs=2e-6 * B)
+            assert L[-1, k, 4] == pytest.approx(M, abs=2e-6 * B * half)
+        # nothing lateral, no axial force, no torsion
+        assert np.abs(L[-1][:, [0, 1, 3, 5]]).max() <= 1e-9 * B
+    finally:
+        ship.close()
+
+
+def test_symmetry():
+    """Symmetry: in symmetric flight (rotors off, no sideslip, wings level) the lateral
+    loads (V_y, T, M_z) vanish at every station; a sideslip and its mirror give mirrored
+    lateral and equal longitudinal loads."""
+    ship = Airship(config="unloaded", rotors=False)
+    try:
+        d = ship.data
+        a = ship.hull_dof
+        d.qvel[a:a + 6] = [12.0, 0.0, -0.5, 0.0, 0.01, 0.0]
+        L, _ = _evaluate(ship)
+        scale = np.abs(L[-1]).max()
+        lat = [QUANTITIES.index(k) for k in ("shear_y", "torsion", "bending_n")]
+        assert np.abs(L[:, :, lat]).max() <= 1e-9 * scale
+        d.qvel[a:a + 6] = [12.0, 2.0, -0.5, 0.01, 0.01, 0.02]
+        L1, _ = _evaluate(ship)
+        d.qvel[a:a + 6] = [12.0, -2.0, -0.5, -0.01, 0.01, -0.02]
+        L2, _ = _evaluate(ship)
+        lon = [QUANTITIES.index(k) for k in ("axial", "shear_z", "bending_m")]
+        s1 = np.abs(L1).max()
+        assert np.abs(L1[:, :, lat]).max() > 1e-3 * s1
+        assert np.allclose(L1[:, :, lat], -L2[:, :, lat], rtol=0, atol=1e-9 * s1)
+        assert np.allclose(L1[:, :, lon], L2[:, :, lon], rtol=0, atol=1e-9 * s1)
+    finally:
+        ship.close()
+
+
+def test_channels_documented():
+    """Regression: the slung vehicle has over 1000 channels, every one with a unit and a
+    description; the station groups select the running loads."""
+    from hla_mj.experiments.recorder import Catalogue
+    ship = Airship(config="slung")
+    try:
+        cat = Catalogue(ship)
+        assert len(cat) > 1000
+        assert all(c.unit and c.description for c in cat.channels.values())
+        sel = cat.select(["hull_stations"])
+        assert len(sel) == 1 + 21 * 6 and "hull_st10_bending_m_ft_lb" in sel
+        assert "hull_st10_inertia_bending_m_ft_lb" in cat.select(["hull_station_components"])
+    finally:
+        ship.close()
