@@ -2,19 +2,21 @@
 
 Prints figures (not a test)::
 
-    python benchmarks/campaign_throughput.py [--runs 8] [--duration-s 20] [--workers 1,2]
+    python benchmarks/campaign_throughput.py [--runs 8] [--duration-s 20] [--workers 1,2] [--rounds 3]
 
 The campaign: the Fig. 8 open-loop experiment, ``--duration-s`` of flight at
 20 Hz, a Monte Carlo over the gust peak. For each worker count a fresh
-embedded LocalCluster (processes, one thread each) runs it into a new folder;
-the cluster's start is timed apart. Per run:
+embedded LocalCluster (processes, one thread each) runs it ``--rounds`` times, each
+into a new folder; the cluster's start is timed apart. Per run:
 
 * the stepping limit, ``workers x 3600 / (steps of a run x the Airship.step time of one
   step)``, the step time measured in this process (the same vehicle, trim and gust)
-  before and after each campaign, and the campaign's ratio to it (issue 25's goal 0.6);
+  before and after each round (interleaved: the machine's load moves both alike), and
+  the round's ratio to it (issue 25's goal 0.6), per round and the median;
 * per run, from the rows' ``cost_*_s``: ``build`` (a worker reuses its model: near zero
   after its first run), ``trim`` (reused likewise), ``setup`` (wind, schedules,
-  recorder) and ``loop`` (stepping, control and recording);
+  recorder) and ``loop`` (stepping, control and recording), its split ``stepping`` /
+  ``recording`` (the samples' evaluations, channels and rows);
 * ``in-worker rest``: the row's ``wall_s`` less those (parsing the experiment, metrics,
   the lock);
 * ``CPU a run got``: the rows' process CPU time over their wall time (on a
@@ -39,11 +41,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def _campaign(runs: int, duration: float):
+def _campaign(runs: int, duration: float, seed: int = 1):
     from hla_mj.experiments.campaign import campaign_from_dict
     t = {"campaign": {"name": "bench", "experiment": "fig8_open_loop.toml"},
          "set": {"experiment.duration_s": duration, "record.rate_hz": 20.0},
-         "monte_carlo": {"runs": runs, "seed": 1, "draw": {
+         "monte_carlo": {"runs": runs, "seed": seed, "draw": {
              "gusts.0.peak_ft_s": {"dist": "uniform", "low_ft_s": 2.0, "high_ft_s": 8.0}}},
          "outputs": {"peak_pitch_deg": {"kind": "peak", "channel": "theta_deg"},
                      "peak_tail_z_lb": {"kind": "peak", "channel": "tail_right_force_z_lb"}}}
@@ -118,6 +120,8 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=8)
     ap.add_argument("--duration-s", type=float, default=20.0)
     ap.add_argument("--workers", default="1,2")
+    ap.add_argument("--rounds", type=int, default=3, help="campaign rounds, each between two step-time "
+                    "measurements (interleaved ratios)")
     a = ap.parse_args(argv)
     import logging
 
@@ -125,7 +129,6 @@ def main(argv=None) -> int:
     from distributed import Client, LocalCluster
 
     from hla_mj.experiments.campaign import run_campaign
-    camp = _campaign(a.runs, a.duration_s)
     build, trim_s = _build_and_trim()
     print(f"campaign: {a.runs} runs of the Fig. 8 open loop, {a.duration_s:g} s at 20 Hz; "
           f"cores {os.cpu_count()}; load average {os.getloadavg()[0]:.2f} at start")
@@ -133,31 +136,43 @@ def main(argv=None) -> int:
           f"a worker reuses its model and trim)")
     rate, share = {}, {}
     for w in [int(x) for x in a.workers.split(",")]:
-        step0, n_steps = _step_time(a.duration_s)
-        with tempfile.TemporaryDirectory() as d:
+        with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0",
+                          silence_logs=logging.ERROR) as lc, Client(lc) as c:
             t0 = time.perf_counter()
-            with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0",
-                              silence_logs=logging.ERROR) as lc, Client(lc) as c:
-                c.run(_warm)      # the workers import what a run needs before the clock starts
-                t_start = time.perf_counter() - t0
-                t1 = time.perf_counter()
-                rep = run_campaign(camp, d, client=c, progress=False, summary=False)
-                wall = time.perf_counter() - t1
-            df = pd.read_parquet(Path(d) / "runs.parquet")
-        step1, _ = _step_time(a.duration_s)
-        step = statistics.median([step0, step1])
-        limit = w * 3600.0 / (n_steps * step)
-        assert rep["ran"] == a.runs and (df["status"] == "ok").all(), rep
+            c.run(_warm)      # the workers import what a run needs before the clock starts
+            t_start = time.perf_counter() - t0
+            # interleaved: the stepping limit measured before and after each round of the campaign
+            walls, ratios, frames, n_steps = [], [], [], 0
+            step_a, n_steps = _step_time(a.duration_s)
+            for r in range(a.rounds):
+                with tempfile.TemporaryDirectory() as d:
+                    t1 = time.perf_counter()
+                    rep = run_campaign(_campaign(a.runs, a.duration_s, seed=1 + r), d, client=c, progress=False,
+                                       summary=False)
+                    wall = time.perf_counter() - t1
+                    df = pd.read_parquet(Path(d) / "runs.parquet")
+                assert rep["ran"] == a.runs and (df["status"] == "ok").all(), rep
+                step_b, _ = _step_time(a.duration_s)
+                limit = w * 3600.0 / (n_steps * 0.5 * (step_a + step_b))
+                ratios.append(a.runs / wall * 3600 / limit)
+                walls.append(wall)
+                frames.append(df)
+                step_a = step_b
+        df = pd.concat(frames)
+        wall = statistics.median(walls)
         costs = {k: df[f"cost_{k}_s"].mean() for k in ("build", "trim", "setup", "loop")}
+        split = {k: df[f"cost_{k}_s"].mean() for k in ("stepping", "recording")}
         rest = (df["wall_s"] - sum(df[f"cost_{k}_s"] for k in costs)).mean()
         slot = wall * w / a.runs - df["wall_s"].mean()
         rate[w] = a.runs / wall * 3600
         share[w] = df["cpu_s"].sum() / df["wall_s"].sum()
-        print(f"\n{w} worker(s): cluster start {t_start:.1f} s; campaign {wall:.1f} s -> "
-              f"{rate[w]:.0f} runs/hour; stepping limit {limit:.0f} runs/hour "
-              f"({w} x 3600 / ({n_steps} steps x {1e6 * step:.1f} us, Airship.step here, before and after)); "
-              f"ratio {rate[w] / limit:.2f} (goal >= 0.6)")
+        print(f"\n{w} worker(s): cluster start {t_start:.1f} s; {a.rounds} rounds of {a.runs} runs, each between "
+              f"two Airship.step measurements ({n_steps} steps); median round {wall:.1f} s -> "
+              f"{rate[w]:.0f} runs/hour; ratio to the stepping limit ({w} x 3600 / (steps x the step time "
+              f"around the round)) per round {', '.join(f'{x:.2f}' for x in ratios)}, median "
+              f"{statistics.median(ratios):.2f} (goal >= 0.6)")
         print("  per run: " + ", ".join(f"{k} {1e3 * v:.1f} ms" for k, v in costs.items())
+              + f" (of it stepping {1e3 * split['stepping']:.1f} ms, recording {1e3 * split['recording']:.1f} ms)"
               + f", in-worker rest {1e3 * rest:.1f} ms, scheduling + writing {1e3 * slot:.1f} ms")
         print(f"  CPU a run got: {share[w]:.2f} of a core (below 1: the machine's cores were shared with "
               f"other work)")

@@ -12,7 +12,10 @@ Two ratios are printed: ``loop`` (the experiment's stepping and recording, from 
 trimmed start to the last sample: ``summary["cost_s"]["loop"]`` where the runner reports
 it, else the run's wall time less build and trim measured here) and ``whole`` (the whole
 ``run_experiment`` call, model build and trim included, against build + trim +
-stepping of the peer).
+stepping of the peer). Stepping and recording apart: ``step ratio`` is the loop without its
+recording (``cost_s["stepping"]``: stepping, control, events, progress, streaming) against
+``Airship.step``, ``rec share`` the loop's fraction spent recording (``cost_s["recording"]``:
+each sample's force evaluation, channels and row; timed inside the compiled loop).
 
     python benchmarks/experiment_cost.py [--rounds 3] [--only fig8_open_loop,...] [--all-channels]
 
@@ -90,7 +93,8 @@ def _run(exp):
     res = run_experiment(exp, progress=False)
     whole = time.perf_counter() - t0
     cost = res.summary.get("cost_s") or {}
-    return whole, cost.get("loop"), res.summary["steps"], res.summary["t_end_s"], len(res.recording.names)
+    return (whole, cost.get("loop"), res.summary["steps"], res.summary["t_end_s"], len(res.recording.names),
+            cost.get("recording", 0.0))
 
 
 def main(argv=None) -> int:
@@ -122,12 +126,12 @@ def main(argv=None) -> int:
         _run(exp)
         _peer(exp)
     print(f"{'experiment':>28} {'steps':>6} {'chan':>5} {'exp sim-s/s':>12} {'step sim-s/s':>13} "
-          f"{'loop ratio':>10} {'whole ratio':>11}")
+          f"{'loop ratio':>10} {'whole ratio':>11} {'step ratio':>10} {'rec share':>9}")
     for label, n, ch in cases:
-        loop_r, whole_r, es, ps = [], [], [], []
+        loop_r, whole_r, es, ps, step_r, rec_f = [], [], [], [], [], []
         for _ in range(a.rounds):
             exp = _experiment(n, ch)
-            whole, loop, steps, t_end, nch = _run(exp)
+            whole, loop, steps, t_end, nch, rec = _run(exp)
             setup, stepping, n_peer, dt = _peer(_experiment(n, ch))
             if loop is None:
                 loop = whole - setup
@@ -136,9 +140,12 @@ def main(argv=None) -> int:
             es.append(rate)
             ps.append(peer_rate)
             loop_r.append(rate / peer_rate)
+            step_r.append(t_end / (loop - rec) / peer_rate)
+            rec_f.append(rec / loop)
             whole_r.append((setup + stepping) / whole * steps / n_peer)
         print(f"{label:>28} {steps:6d} {nch:5d} {statistics.median(es):12.0f} {statistics.median(ps):13.0f} "
-              f"{statistics.median(loop_r):10.2f} {statistics.median(whole_r):11.2f}", flush=True)
+              f"{statistics.median(loop_r):10.2f} {statistics.median(whole_r):11.2f} "
+              f"{statistics.median(step_r):10.2f} {statistics.median(rec_f):9.2f}", flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -51,6 +51,7 @@ import fnmatch
 import json
 import math
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
@@ -752,6 +753,8 @@ class Recorder:
         self.needs_forward = any(catalogue.sources[s].needs_forward for s in by_src)
         #: the hull's station loads wanted: the step computes them at each sample's evaluation
         self.stations = any(s in HULL_STATION_SOURCES for s in by_src)
+        #: wall time spent in :meth:`sample`, s
+        self.cost_s = 0.0
         self.recording = Recording(self.names, [c.unit for c in chans],
                                    np.full((max(int(capacity), 1), len(chans)), np.nan),
                                    descriptions={c.name: c.description for c in chans})
@@ -759,6 +762,7 @@ class Recorder:
     def sample(self, ship=None) -> np.ndarray:
         """Record one row now; returns it. Grows the array if it is full."""
         ship = ship if ship is not None else self.catalogue.ship
+        t0 = time.perf_counter()
         rec = self.recording
         if self.stations:
             ship.hull_station_loads()
@@ -772,6 +776,7 @@ class Recorder:
         for fn, dst, idx, sc in self._plan:
             row[dst] = np.asarray(fn(ship), dtype=float)[idx] * sc
         rec.n += 1
+        self.cost_s += time.perf_counter() - t0
         return row
 
     def index(self, name: str) -> int:

@@ -38,6 +38,7 @@ sources, :mod:`hla_mj.core.compiled`): a change in fcs or limits must come with 
 from __future__ import annotations
 
 import math
+import time
 
 import mujoco
 import numpy as np
@@ -48,7 +49,7 @@ from hla_mj.control.fcs import _compiled as _fcs_compiled
 from hla_mj.core import units
 from hla_mj.simulation import kernel_layout as _kl
 from hla_mj.simulation.limits import compiled_inside, layout
-from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c, mj_step_c, time_view
+from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c, mj_step_c, monotonic_s, time_view
 
 __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 
@@ -434,7 +435,7 @@ def _ref_schedules(t, rs, rcols, ref, ref0):
 @njit(cache=True, error_model="numpy")
 def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpos, qvel, qacc, xpos,
                xmat, ctrl, ten_len, U, warn, lay, clip, rows, nrow, cidx, cscale, stops, row0,
-               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos):
+               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos, ts):
     """Step from ``K[0]`` up to ``k_end``; returns an exit code (``DONE`` ...).
 
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
@@ -443,7 +444,8 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     ``mj_forward`` (else ``mj_kinematics``, as the recorder; 2: with the hull's station loads
     on, ``B.hull_stations.on``), [10] the step of the first
     row of ``sched`` and ``pilot_tab`` (a block of the schedule: ``k_end`` stays within it). ``W[199]`` receives the time
-    before the last step. ``fc``: [0] the FCS's
+    before the last step, ``W[198]`` adds the time spent recording (s: each sample's evaluation,
+    channels and row; ``ts`` the clock's scratch). ``fc``: [0] the FCS's
     next sample time, [1] its sample time, [2] the next commanded event's time.
     ``rows[nrow[0]:]`` receive samples up to ``rows.shape[0]``.
     """
@@ -527,6 +529,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 if math.isnan(clip[1, i]):
                     clip[1, i] = tv[0]
         if (k + 1) % dec == 0:
+            t_rec = monotonic_s(ts)
             if K[9] == 2:               # the hull's station loads too: the step computes them now
                 B.hull_stations.on = 1.0
                 mj_forward_c(mp_, dp_)
@@ -542,6 +545,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
             for j in range(cidx.size):
                 row[j] = src[cidx[j]] * cscale[j]
             nrow[0] = r + 1
+            W[198] += monotonic_s(ts) - t_rec
             for i in range(stops.shape[0]):
                 j = int(stops[i, 0])
                 x = abs(row[j]) if stops[i, 2] == 0.0 else abs(row[j] - row0[j])
@@ -747,6 +751,7 @@ class CompiledLoop:
         P[P_NQ], P[P_NV] = m.nq, m.nv
         self.P = P
         self.W = np.zeros(200)
+        self._ts = np.zeros(2, dtype=np.int64)
         self.K = np.zeros(11, dtype=np.int64)
         self.K[1] = dec
         self.K[2] = ctl is not None
@@ -804,7 +809,7 @@ class CompiledLoop:
                           d.xpos.reshape(-1), d.xmat.reshape(-1), d.ctrl, d.ten_length, d.userdata,
                           self.warn, self.lay, self.clip, rows, nrow, self.cidx, self.cscale, self.stops,
                           row0, self.off, self.gdst, self.gsrc, self.P, self.UI, s._native.block, self.src, self.W,
-                          self.ev, self.grid, d.ten_velocity, d.site_xpos.reshape(-1))
+                          self.ev, self.grid, d.ten_velocity, d.site_xpos.reshape(-1), self._ts)
         if self.ctl is not None:
             self.ctl._t_next = float(self.fc[0])
         n = int(self.ev[0, 0])
@@ -822,8 +827,15 @@ class CompiledLoop:
 
     def fill_python(self, row: np.ndarray) -> None:
         """The Python sources' columns of the sample just taken."""
+        t0 = time.perf_counter()
         for fn, dst, idx, sc in self.py_cols:
             row[dst] = np.asarray(fn(self.ship), dtype=float)[idx] * sc
+        self.W[198] += time.perf_counter() - t0
+
+    @property
+    def recording_s(self) -> float:
+        """Wall time spent recording so far, s (samples' evaluations, channels, rows)."""
+        return float(self.W[198])
 
     @property
     def t_before_failure(self) -> float:

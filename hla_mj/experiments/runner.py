@@ -407,6 +407,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 raise ParameterError(f"loop: the compiled run loop cannot run this experiment ({why})")
         meta["run_loop"] = "compiled" if fast is not None else "python"
         t_loop0 = time.perf_counter()
+        rec0 = recorder.cost_s
         try:
             if fast is not None:
                 k, t_good = _run_compiled(fast, n_steps, recording, recorder, chunk, writer, flushed, flush,
@@ -460,8 +461,12 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         #: where the run's time went, s: model build, trim, the set-up between them and the
         #: loop (wind, schedules, recorder, controller), the loop (stepping, control and
         #: recording), the products (written below, in "write")
+        #: the loop's recording (each sample's evaluation, channels, row) and the rest of it
+        #: (stepping, control, events, progress, streaming)
+        t_rec = recorder.cost_s - rec0 + (fast.recording_s if fast is not None else 0.0)
         summary["cost_s"] = {"build": t_built - wall0, "trim": t_trimmed - t_built,
-                             "setup": t_loop0 - t_trimmed, "loop": t_loop}
+                             "setup": t_loop0 - t_trimmed, "loop": t_loop,
+                             "recording": t_rec, "stepping": t_loop - t_rec}
         if ship.mooring is not None:
             summary["mooring"] = moor.summary()
         if divergence is not None:

@@ -18,16 +18,20 @@ import ctypes
 
 import numpy as np
 from llvmlite import ir
-from numba import types
+from numba import njit, types
 from numba.extending import intrinsic
 
 import hla_mj.simulation.kernel_native  # noqa: F401  (loads MuJoCo's library for the linker)
 
-__all__ = ["mj_step_c", "mj_forward_c", "mj_kinematics_c", "as_voidptr", "time_view", "compiled_ready"]
+__all__ = ["mj_step_c", "mj_forward_c", "mj_kinematics_c", "as_voidptr", "time_view", "compiled_ready",
+           "monotonic_s"]
 
 mj_step_c = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
 mj_forward_c = types.ExternalFunction("mj_forward", types.void(types.voidptr, types.voidptr))
 mj_kinematics_c = types.ExternalFunction("mj_kinematics", types.void(types.voidptr, types.voidptr))
+#: POSIX clock_gettime (libc), for the loop's own cost accounting
+_clock_gettime_c = types.ExternalFunction("clock_gettime", types.int32(types.int32, types.voidptr))
+_CLOCK_MONOTONIC = 1                       # Linux's <time.h>
 
 
 @intrinsic
@@ -36,6 +40,14 @@ def as_voidptr(typingctx, a):
     def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], ir.IntType(8).as_pointer())
     return types.voidptr(a), codegen
+
+
+@njit(cache=True)
+def monotonic_s(ts):
+    """The monotonic clock (``time.monotonic``'s, s) from compiled code; ``ts`` an int64
+    array of two (a ``struct timespec``)."""
+    _clock_gettime_c(_CLOCK_MONOTONIC, as_voidptr(ts.ctypes.data))
+    return ts[0] + 1e-9 * ts[1]
 
 
 def time_view(data) -> np.ndarray:
