@@ -6,7 +6,8 @@ One process, interleaved rounds (the load of a shared machine cancels in the rat
 the observation and the reward; turbulence on); (c) the vector env stepping
 ``--vehicles`` ships by a Python loop over the single environments' ``step``
 (``batched=False``) and (d) by one compiled call for all the vehicles' physics
-(``hla_mj.simulation.batch.step_ships``, the default), per vehicle. Figures are medians
+(``hla_mj.simulation.batch.step_ships``, the default), and (e) the same on two threads,
+per vehicle. Figures are medians
 over the rounds; ratios are each round's against the same round's ``Airship.step``.
 
     python benchmarks/envs_vs_step.py [--rounds 5] [--steps 200] [--vehicles 8]
@@ -39,12 +40,14 @@ def main() -> int:
     n_sub = env.n_sub
     venv = hla_mj.envs.make_vector_env("hla_mj/StationKeeping-v0", args.vehicles)
     venv.reset(seed=0)
+    vthr = hla_mj.envs.make_vector_env("hla_mj/StationKeeping-v0", args.vehicles, threads=2)
+    vthr.reset(seed=0)
     vloop = hla_mj.envs.make_vector_env("hla_mj/StationKeeping-v0", args.vehicles, batched=False)
     vloop.reset(seed=0)
     assert venv.batched and not vloop.batched
     zero = np.zeros(6, dtype=np.float32)
     zv = np.zeros((args.vehicles, 6), dtype=np.float32)
-    raw, one, vec, loop = [], [], [], []
+    raw, one, vec, loop, thr = [], [], [], [], []
     for _ in range(args.rounds):
         env.reset(seed=1)
         t0 = time.perf_counter()
@@ -66,6 +69,13 @@ def main() -> int:
         for _ in range(args.steps):
             venv.step(zv)
         vec.append(args.steps * args.vehicles / (time.perf_counter() - t0))
+        vthr.reset(seed=1)
+        t0 = time.perf_counter()
+        for _ in range(args.steps):
+            vthr.step(zv)
+        thr.append(args.steps * args.vehicles / (time.perf_counter() - t0))
+    th = statistics.median(thr)
+    ratio_t = statistics.median(a / b for a, b in zip(thr, raw))
     r, o, lp, v = (statistics.median(x) for x in (raw, one, loop, vec))
     ratio_o = statistics.median(a / b for a, b in zip(one, raw))
     ratio_l = statistics.median(a / b for a, b in zip(loop, raw))
@@ -80,6 +90,9 @@ def main() -> int:
           f"ratio {ratio_l:.2f}")
     print(f"vector env, {args.vehicles} vehicles, batched,     per vehicle {v:8.0f} agent steps/s  "
           f"ratio {ratio_v:.2f}  (to the Python loop {ratio_vl:.2f})")
+    print(f"vector env, {args.vehicles} vehicles, batched, 2 threads, per vehicle {th:8.0f} agent steps/s  "
+          f"ratio {ratio_t:.2f}")
+    vthr.close()
     vloop.close()
     venv.close()
     env.close()

@@ -125,8 +125,9 @@ def test_observation_states_are_the_linearization_states(envs):
 
 def test_batched_physics_equals_airship_step():
     """Independent solution: the vector env's one compiled call for all vehicles
-    (hla_mj.simulation.batch.step_ships) leaves each ship in the state Airship.step leaves it
-    in, bit for bit (placement: ground contact; station keeping: turbulence grown ahead), and
+    (hla_mj.simulation.batch.step_ships, here on two threads) leaves each ship in the state
+    Airship.step leaves it in, bit for bit (placement: ground contact; station keeping:
+    turbulence grown ahead), and
     the batched vector env's observations equal the Python loop's (batched=False)."""
     from hla_mj.simulation.batch import step_ships
     for env_id in IDS:
@@ -138,7 +139,7 @@ def test_batched_physics_equals_airship_step():
         for _ in range(3):
             for ea in a:
                 ea.ship.step(ea.n_sub)
-            assert step_ships([eb.ship for eb in b], b[0].n_sub) == [None, None]
+            assert step_ships([eb.ship for eb in b], b[0].n_sub, threads=2) == [None, None]
         for ea, eb in zip(a, b):
             assert np.array_equal(ea.ship.data.qpos, eb.ship.data.qpos)
             assert np.array_equal(ea.ship.data.qvel, eb.ship.data.qvel)

@@ -6,7 +6,8 @@
 Not run in CI (minutes to hours). Trains on hla_mj's vector environment (the vehicles'
 physics in one compiled call, hla_mj.envs.make_vector_env) through a small adapter to
 Stable-Baselines3's VecEnv API, with a stated budget of agent steps (``--steps``; each 0.1 s
-of flight). Writes to ``--out``: the model (``model.zip``), the learning curve (every
+of flight). Writes to ``--out``: the model (``model.zip``, with the observation normalisation
+``vec_normalize.pkl``), the learning curve (every
 finished training episode's return and length against the agent steps so far,
 ``learning_curve.csv`` and ``learning_curve.png``) and ``scores.json``: the learned policy
 scored as examples/rl/baselines.py scores the FCS baseline and a random policy (mean
@@ -91,14 +92,18 @@ def main() -> int:
         import torch
         from stable_baselines3 import PPO
         from stable_baselines3.common.callbacks import BaseCallback
-        from stable_baselines3.common.vec_env import VecMonitor
+        from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
     except ImportError:
         print("stable-baselines3 is not installed: pip install stable-baselines3", file=sys.stderr)
         return 1
     torch.set_num_threads(1)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    venv = VecMonitor(sb3_vec_env(hla_mj.envs.make_vector_env("hla_mj/StationKeeping-v0", args.envs)))
+    # returns recorded before normalisation (VecMonitor inside); observations and rewards
+    # normalised by running statistics (the station-keeping reward falls quadratically with the
+    # drift: a random start costs hundreds a step, which PPO's value function cannot follow raw)
+    venv = VecNormalize(VecMonitor(sb3_vec_env(hla_mj.envs.make_vector_env("hla_mj/StationKeeping-v0", args.envs))),
+                        gamma=0.995)
     curve = []
 
     class Curve(BaseCallback):
@@ -109,12 +114,15 @@ def main() -> int:
                     curve.append((self.num_timesteps, float(ep["r"]), float(ep["l"]), time.perf_counter() - t0))
             return True
 
+    # a gentle initial policy (action std e^-1.5 = 0.22 of the range about the trim commands)
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=256, gamma=0.995, learning_rate=3e-4,
-                seed=args.seed, device="cpu", verbose=0)
+                policy_kwargs={"log_std_init": -1.5}, seed=args.seed, device="cpu", verbose=0)
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.steps, callback=Curve())
     wall = time.perf_counter() - t0
     model.save(out / "model.zip")
+    venv.save(str(out / "vec_normalize.pkl"))
+    venv.training = False
     with open(out / "learning_curve.csv", "w") as fh:
         fh.write("agent_steps,episode_return,episode_length_steps,wall_s\n")
         for row in curve:
@@ -126,7 +134,7 @@ def main() -> int:
             pass
 
         def __call__(self, obs):
-            return np.asarray(model.predict(obs, deterministic=True)[0], dtype=np.float32)
+            return np.asarray(model.predict(venv.normalize_obs(obs), deterministic=True)[0], dtype=np.float32)
     scores = {"budget_agent_steps": args.steps, "vehicles": args.envs, "train_wall_s": wall,
               "training_episodes": len(curve)}
     for name, pol in (("learned", Learned()), ("FCS", FCSPolicy(env)), ("random", RandomPolicy(env, seed=0))):

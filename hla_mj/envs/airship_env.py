@@ -2,7 +2,7 @@
 
 Both fly the BQR with the 20-ton container on its four cables (``config = "slung"``),
 the full nonlinear model (hla_mj.simulation.Airship: the compiled force kernel,
-MuJoCo's RK4 at 0.01 s). The agent acts every :attr:`HLAEnv.control_dt` (0.1 s, 10 Hz).
+MuJoCo's RK4 at the vehicle's step, 0.025 s for the BQR). The agent acts every :attr:`HLAEnv.control_dt` (0.1 s, 10 Hz).
 
 Actions (``action_type``)
 -------------------------
@@ -110,7 +110,7 @@ class HLAEnv(gym.Env):
     """Shared machinery: one slung ship, trimmed once, reset from the trim by the seed."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
-    #: Agent step, s (10 physics steps of 0.01 s).
+    #: Agent step, s (4 physics steps of the BQR's 0.025 s).
     control_dt = 0.1
     episode_s = 120.0
     wind_ft_s = 10.0

@@ -22,11 +22,12 @@ __all__ = ["AirshipVectorEnv"]
 
 class AirshipVectorEnv(VectorEnv):
     """``num_envs`` copies of a registered hla_mj environment (keywords to each; ``batched``:
-    the physics of all of them in one compiled call, default True)."""
+    the physics of all of them in one compiled call, default True; ``threads``: shared
+    among that many threads, default 1)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
 
-    def __init__(self, env_id: str, num_envs: int = 4, batched: bool = True, **kwargs):
+    def __init__(self, env_id: str, num_envs: int = 4, batched: bool = True, threads: int = 1, **kwargs):
         if num_envs < 1:
             raise ValueError(f"num_envs: expected >= 1, got {num_envs}")
         spec = gym.spec(env_id)
@@ -45,6 +46,9 @@ class AirshipVectorEnv(VectorEnv):
         self._obs = np.zeros((num_envs,) + e0.observation_space.shape, dtype=np.float32)
         from hla_mj.simulation.batch import compiled_batch_ready
         self.batched = bool(batched) and all(compiled_batch_ready(e.ship) for e in self.envs)
+        if threads < 1:
+            raise ValueError(f"threads: expected >= 1, got {threads}")
+        self.threads = int(threads)
 
     def reset(self, *, seed=None, options=None):
         if seed is None or isinstance(seed, (int, np.integer)):
@@ -76,7 +80,7 @@ class AirshipVectorEnv(VectorEnv):
         from hla_mj.simulation.batch import step_ships
         live = [i for i in range(self.num_envs) if not self._done[i]]
         acts = {i: self.envs[i]._apply_action(actions[i]) for i in live}
-        fails = dict(zip(live, step_ships([self.envs[i].ship for i in live], self.envs[0].n_sub)))
+        fails = dict(zip(live, step_ships([self.envs[i].ship for i in live], self.envs[0].n_sub, self.threads)))
         for i, e in enumerate(self.envs):
             if self._done[i]:
                 self._obs[i], info = e.reset()

@@ -13,7 +13,10 @@ ahead (:meth:`~hla_mj.simulation.kernel_packing.NativeForces.after_step`; its ma
 reported, not raised: the caller (a vector environment) ends that vehicle's episode.
 
 The states are bit for bit those of ``Airship.step(n)`` on each vehicle in turn (tested):
-the same MuJoCo calls in the same order on the same data.
+the same MuJoCo calls in the same order on the same data. With ``threads`` > 1 the vehicles
+are split among that many threads (the compiled call releases the GIL; the kernel routes
+each ``mjData`` by its model, as for ``mujoco.rollout``), each vehicle still on one thread,
+so the states are the same.
 """
 from __future__ import annotations
 
@@ -43,7 +46,17 @@ def compiled_batch_ready(ship) -> bool:
     return compiled_ready(ship) and not (ship._eq_id >= 0 and ship.weak_link)
 
 
-def step_ships(ships, n: int) -> list[str | None]:
+_POOL: dict = {}
+
+
+def _pool(threads: int):
+    if threads not in _POOL:
+        from concurrent.futures import ThreadPoolExecutor
+        _POOL[threads] = ThreadPoolExecutor(threads, thread_name_prefix="hla_mj-step")
+    return _POOL[threads]
+
+
+def step_ships(ships, n: int, threads: int = 1) -> list[str | None]:
     """Advance every ship ``n`` physics steps; returns per ship None, or why it failed.
 
     Parameters
@@ -52,6 +65,8 @@ def step_ships(ships, n: int) -> list[str | None]:
         Kernel-mode vehicles (:func:`compiled_batch_ready`); each keeps its own model.
     n : int
         Physics steps (each ship's own ``opt.timestep``).
+    threads : int
+        Threads to share the vehicles among (1: the calling thread).
 
     Returns
     -------
@@ -75,8 +90,15 @@ def step_ships(ships, n: int) -> list[str | None]:
         nat.check_ready(s.data.time)
         t0.append((s.data.time, s.model.opt.timestep))
         before.append(s.data.warning.number.copy())
-    _step_all(np.array([s.model._address for s in ships], dtype=np.int64),
-              np.array([s.data._address for s in ships], dtype=np.int64), int(n))
+    ma = np.array([s.model._address for s in ships], dtype=np.int64)
+    da = np.array([s.data._address for s in ships], dtype=np.int64)
+    k = max(1, min(int(threads), len(ships)))
+    if k == 1:
+        _step_all(ma, da, int(n))
+    else:
+        parts = np.array_split(np.arange(len(ships)), k)
+        for f in [_pool(k).submit(_step_all, ma[p], da[p], int(n)) for p in parts]:
+            f.result()
     out: list[str | None] = []
     for s, (t, dt), b in zip(ships, t0, before):
         d = s.data
