@@ -118,3 +118,21 @@ def test_acceleration_experiment_holds_altitude(tmp_path):
     assert r["altitude_excursion_ft"] <= 5.0
     assert r["attitude_excursion_deg"]["theta"] <= 1.0
     assert math.isfinite(r["payload_swing"]["angle_deg"])
+
+
+def test_cli_altitude_hold_flags(capsys):
+    """The command line: ``hla-mj modes --closed-loop --altitude-hold`` and ``margins
+    --altitude-hold`` close the hold (the closed loop gains the altitude state h), and
+    ``--altitude-hold`` without ``--closed-loop`` is refused, not ignored (exit 2)."""
+    from hla_mj.cli import main
+    assert main(["modes", "--closed-loop", "--altitude-hold", "--config", "unloaded", "--speed", "44",
+                 "--json"]) == 0
+    on = json.loads(capsys.readouterr().out)
+    assert main(["modes", "--closed-loop", "--config", "unloaded", "--speed", "44", "--json"]) == 0
+    off = json.loads(capsys.readouterr().out)
+    assert on["stable"] and "h" in on["states"] and "h" not in off["states"]
+    assert len(on["states"]) == len(off["states"]) + 1
+    assert main(["modes", "--altitude-hold", "--config", "unloaded"]) == 2
+    assert "--altitude-hold" in capsys.readouterr().err
+    assert main(["margins", "--config", "unloaded", "--speed", "44", "--altitude-hold", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["closed_loop_stable"]

@@ -375,7 +375,7 @@ def closed_loop_system(operating_point, ship, fcs: FlightControlSystem | None = 
 
 # ----------------------------------------------------------------------------- named closed-loop modes
 def _scaled(s: Mapping[str, np.ndarray], k: float) -> dict:
-    out = {key: np.asarray(s[key], dtype=float) * k for key in ("kp", "kd", "ki", "kx")}
+    out = {key: np.asarray(s[key], dtype=float) * k for key in ("kp", "kd", "ki", "kx", "kh") if key in s}
     out["crossfeed"] = np.asarray(s["crossfeed"], dtype=float)
     return out
 

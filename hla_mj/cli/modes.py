@@ -58,6 +58,11 @@ def _cmd_modes(args) -> int:
                                  "(the closed-loop sweep prints, or --json)")
     if args.controller is not None and not args.closed_loop:
         raise ParameterError("--controller: only with --closed-loop")
+    if args.altitude_hold and not args.closed_loop:
+        raise ParameterError("--altitude-hold: only with --closed-loop")
+    if args.altitude_hold:
+        from hla_mj.control.controller_file import load_controller
+        args.controller = load_controller(args.controller, vehicle=vehicle).with_changes(altitude_hold=True)
     if args.closed_loop and args.sweep:
         from hla_mj.analysis.loops import closed_loop_sweep
         from hla_mj.cli.linear import closed_loop_sweep_text
@@ -195,6 +200,8 @@ def register_cli(sub) -> None:
                    help="roots with the flight control system closed (hla_mj.control.fcs), same JSON")
     p.add_argument("--controller", default=None, metavar="FILE",
                    help="with --closed-loop: controller TOML (default: the vehicle's controller.toml)")
+    p.add_argument("--altitude-hold", action="store_true",
+                   help="with --closed-loop: the altitude hold closed (altitude into the heave and pitch loops)")
     p.add_argument("--wind-ft-s", type=float, default=None,
                    help="--config moored: steady wind speed, ft/s (--sweep: wind speeds)")
     p.add_argument("--wind-from-deg", type=float, default=0.0, help="--config moored: wind direction FROM, deg")
