@@ -11,7 +11,8 @@ Closed forms and independent solutions:
   the shear and bending moment at every station equal the continuous beam's closed form,
   integrated here independently (scipy's adaptive quadrature of the hull's meridian);
 - symmetry: in symmetric flight the lateral loads vanish at every station, and a mirrored
-  sideslip mirrors them.
+  sideslip mirrors them;
+- the mechanical energy by component against Airship.mechanical_energy and closed forms.
 """
 import mujoco
 import numpy as np
@@ -198,3 +199,39 @@ def test_channels_documented():
         assert "hull_st10_inertia_bending_m_ft_lb" in cat.select(["hull_station_components"])
     finally:
         ship.close()
+
+
+def test_energy_by_component(slung):
+    """Independent solution: the energy channels' kinetic and potential parts sum to
+    Airship.mechanical_energy (0.5 qvel^T (M + A) qvel + sum m g z - B z_cv, from MuJoCo's full
+    mass matrix), the sling's elastic energy is sum k (L - L0)^2 / 2 of the stretched cables
+    (closed form), and the apparent mass's kinetic energy vanishes with the apparent mass off."""
+    ship = slung
+    d = ship.data
+    q0, v0 = d.qpos.copy(), d.qvel.copy()
+    try:
+        a = ship.hull_dof
+        d.qvel[a:a + 6] += [1.0, -0.5, 0.3, 0.01, -0.02, 0.015]
+        d.qvel[ship.payload_dof:ship.payload_dof + 3] += [0.2, 0.1, -0.3]
+        d.qpos[ship.payload_dof + 2] -= 0.2
+        ship.hull_station_loads()
+        E = np.array(ship._forces.out.energy)
+        assert E[8] == pytest.approx(E[:8].sum(), rel=1e-12)
+        ref = ship.mechanical_energy()
+        assert E[8] - E[6] - E[7] == pytest.approx(ref, rel=1e-9, abs=1e-6 * abs(E[2]))
+        sl = ship.vehicle.payload.sling
+        s = d.ten_length[ship.cable_ids] - np.broadcast_to(sl.rest_length, len(ship.cable_ids))
+        k = np.broadcast_to(sl.stiffness, len(ship.cable_ids))
+        assert E[7] == pytest.approx(float(np.sum(0.5 * k * np.clip(s, 0.0, None) ** 2)), rel=1e-12)
+        assert E[7] > 0.0 and E[1] > 0.0 and E[0] > 0.0 and E[4] > 0.0
+    finally:
+        d.qpos[:], d.qvel[:] = q0, v0
+        mujoco.mj_forward(ship.model, d)
+    other = Airship(config="slung", added_mass=False)
+    try:
+        other.data.qvel[other.hull_dof:other.hull_dof + 6] = [3.0, -1.0, 0.5, 0.02, -0.03, 0.04]
+        other.hull_station_loads()
+        E = np.array(other._forces.out.energy)
+        assert abs(E[1]) <= 1e-9 * E[0]
+    finally:
+        other.close()

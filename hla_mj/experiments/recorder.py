@@ -73,7 +73,7 @@ __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_gr
 BASIC = ("t_s", "u_ft_s", "v_ft_s", "w_ft_s", "p_deg_s", "q_deg_s", "r_deg_s", "phi_deg",
          "theta_deg", "psi_deg", "h_ft", "hdot_ft_s", "airspeed_ft_s")
 #: Catalogue sources the step writes only while asked (``hull_stations.on``, at a sample).
-HULL_STATION_SOURCES = ("hull_stations", "hull_strips")
+HULL_STATION_SOURCES = ("hull_stations", "hull_strips", "energy_state")
 #: Names of the component points (rows of ``Airship.points_b``).
 POINT_NAMES = ("hull", "tail_right", "tail_left", "rotor1", "rotor2", "rotor3", "rotor4",
                "prop1", "prop2", "prop3", "prop4", "payload")
@@ -509,6 +509,18 @@ class Catalogue:
         def strips(s):
             o = s._forces.out
             return np.concatenate([o.hull_strips[:ns].ravel(), o.hull_bays[:n - 1].ravel(), o.hull_relief[6:12]])
+        parts = ("hull_kinetic", "apparent_mass_kinetic", "hull_weight_potential", "hull_buoyancy_potential",
+                 "payload_kinetic", "payload_weight_potential", "payload_buoyancy_potential", "sling_elastic",
+                 "mechanical")
+        text = ("kinetic energy of the hull and the bodies it carries (rigid)",
+                "kinetic energy of the apparent mass (the air moved with the hull)",
+                "potential energy of the hull's weights (m g z of their c.g.)",
+                "potential energy of the hull's buoyancy (-B z of the c.v.)",
+                "kinetic energy of the slung payload", "potential energy of the payload's weight",
+                "potential energy of the payload's buoyancy", "elastic energy stored in the sling cables",
+                "total mechanical energy (the sum of the energy channels)")
+        self._add("energy_state", lambda s: s._forces.out.energy, True,
+                  [f"energy_{p}_ft_lb" for p in parts], list(text), _FTLB)
         self._add("hull_strips", strips, True,
                   [f"hull_strip{i:02d}_crossflow_{a}_lb" for i in range(ns) for a in "yz"]
                   + [f"hull_bay{k:02d}_potential_{a}_lb" for k in range(n - 1) for a in "xyz"]
@@ -603,7 +615,7 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "inputs": src("ctrl"), "controls": src("controls", "clipped"),
         "rotors": src("rotor", "rotor_hub"), "propellers": src("prop", "prop_hub"), "power": src("power"),
         "points": src("point_air", "point_force", "point_moment", "point_aero"), "wind": src("point_wind"),
-        "energy": src("load_power"),
+        "energy": src("load_power", "energy_state"),
         "payload": src("cables", "cable_geometry", "payload_loads", "payload_state", "sling_state"),
         "mujoco": src("mj"),
         "mooring": src("mooring"),

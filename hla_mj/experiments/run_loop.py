@@ -54,7 +54,7 @@ from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c
 __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 
 #: Bumped with a change of a compiled callee (see the module notes).
-_CALLEES_VERSION = 4
+_CALLEES_VERSION = 5
 
 _fcs_measure, _fcs_update = _fcs_compiled()
 _inside = compiled_inside()
@@ -63,7 +63,8 @@ _inside = compiled_inside()
 COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point_air", "point_force",
                     "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
                     "payload_loads", "payload_state", "sling_state", "mj", "controller", "point_aero",
-                    "load_power", "cable_geometry", "rotor_hub", "prop_hub", "hull_stations", "hull_strips")
+                    "load_power", "cable_geometry", "rotor_hub", "prop_hub", "hull_stations", "hull_strips",
+                    "energy_state")
 # ids of the computed blocks in the offsets array
 (S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
  S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_N) = range(16)
@@ -687,6 +688,7 @@ class CompiledLoop:
             gather("hull_strips", [_kl.userdata_index("hull_strips") + i for i in range(2 * ns)]
                    + [_kl.userdata_index("hull_bays") + i for i in range(3 * (n - 1))]
                    + [_kl.userdata_index("hull_relief") + 6 + i for i in range(6)])
+            gather("energy_state", [_kl.userdata_index("energy") + i for i in range(9)])
         gather("payload_loads", [(ui["payload_force"] + i if pay_on else -1) for i in range(3)]
                + [(ui["payload_moment"] + i if pay_on else -1) for i in range(3)])
         self.UI = np.zeros(UI_SIZE, dtype=np.int64)

@@ -18,6 +18,14 @@ def cable_tension_at(length, rate, rest_length, stiffness, damping):
     return max(t, 0.0) if stretch > 0.0 else 0.0
 
 
+@jit
+def cable_elastic_energy_at(length, rest_length, stiffness):
+    """Elastic energy stored in one cable, ``k (L - L0)^2 / 2`` while ``L > L0``, else 0
+    (the spring of :func:`cable_tension_at`), J."""
+    stretch = length - rest_length
+    return 0.5 * stiffness * stretch * stretch if stretch > 0.0 else 0.0
+
+
 @jit_batch
 def _tension_batch(L, R, L0, K, C, out):
     for j in range(L.shape[0]):

@@ -142,6 +142,12 @@ class HullStationsParams:
     M_index : ndarray (21,)
         Indices in ``mjData.M`` of the lower triangle of the hull's 6 x 6 block, rows
         ``(i, j <= i)`` in order.
+    payload_M_index : ndarray (21,)
+        The same for a slung payload's free joint (its kinetic energy).
+    payload_mass : float
+        A slung payload's mass, kg.
+    payload_cg : ndarray (3,)
+        Its c.g. in its body frame (MuJoCo axes), m.
     on : float
         1: the step computes the station loads (while a recording asks for them).
     """
@@ -167,11 +173,15 @@ class HullStationsParams:
     cable_site: np.ndarray = field(repr=False)
     gravity: np.ndarray = field(repr=False)
     M_index: np.ndarray = field(repr=False)
+    payload_M_index: np.ndarray = field(repr=False)
+    payload_mass: float
+    payload_cg: np.ndarray = field(repr=False)
     on: float = 0.0
 
     @classmethod
     def build(cls, *, length: float, diameter: float, exponent: float, bodies, cable_site=(),
-              gravity=(0.0, 0.0, -9.80665), M_index=(), count: int = 21,
+              gravity=(0.0, 0.0, -9.80665), M_index=(), payload_M_index=(), payload_mass: float = 0.0,
+              payload_cg=(0.0, 0.0, 0.0), count: int = 21,
               fine_per_bay: int = 2000) -> "HullStationsParams":
         """The stations of a hull of revolution (the meridian of
         :func:`hla_mj.core.geometry.hull_radius`) and its bodies.
@@ -236,7 +246,9 @@ class HullStationsParams:
                    body_shape=_pad(shp, MAX_BODIES), body_shift=_pad(shift, MAX_BODIES),
                    mass=M, cg=cg, inertia_o=Io,
                    cable_site=_pad(np.reshape(np.asarray(cable_site, dtype=float), (-1, 3)), 4, (3,)),
-                   gravity=np.asarray(gravity, dtype=float), M_index=_pad(M_index, 21))
+                   gravity=np.asarray(gravity, dtype=float), M_index=_pad(M_index, 21),
+                   payload_M_index=_pad(payload_M_index, 21), payload_mass=float(payload_mass),
+                   payload_cg=np.asarray(payload_cg, dtype=float))
 
     def station_x(self) -> np.ndarray:
         """The cuts, m forward of the c.v."""
@@ -248,7 +260,8 @@ HULL_STATIONS = params_dtype(HullStationsParams, {
     "x_cut": MAX_CUTS, "bay_w": (2, MAX_BAYS), "bay_x": (2, MAX_BAYS), "bay_j": (2, MAX_BAYS),
     "bay_x1": 2, "bay_x2": 2, "body_mass": MAX_BODIES, "body_cg": (MAX_BODIES, 3),
     "body_inertia": (MAX_BODIES, 3, 3), "body_shape": MAX_BODIES, "body_shift": MAX_BODIES,
-    "cg": 3, "inertia_o": (3, 3), "cable_site": (4, 3), "gravity": 3, "M_index": 21})
+    "cg": 3, "inertia_o": (3, 3), "cable_site": (4, 3), "gravity": 3, "M_index": 21, "payload_M_index": 21,
+    "payload_cg": 3})
 
 
 @jit

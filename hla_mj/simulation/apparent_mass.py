@@ -56,9 +56,10 @@ __all__ = ["PATCHED", "hull_block_index", "hull_block_A", "needs_projection"]
 PATCHED = ((0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2), (3, 3), (4, 4), (5, 5))
 
 
-def hull_block_index(m: mujoco.MjModel, dof: int, pairs=PATCHED) -> np.ndarray:
+def hull_block_index(m: mujoco.MjModel, dof: int, pairs=PATCHED, missing: int | None = None) -> np.ndarray:
     """Indices in ``mjData.M`` of the :data:`PATCHED` entries (or of ``pairs``) of the block
-    of the hull's free joint at ``dof``.
+    of the hull's free joint at ``dof`` (``missing``, if given, for an entry not stored:
+    zero by MuJoCo's simple-body storage).
 
     Raises
     ------
@@ -70,6 +71,9 @@ def hull_block_index(m: mujoco.MjModel, dof: int, pairs=PATCHED) -> np.ndarray:
         r = dof + i
         adr, nnz = int(m.M_rowadr[r]), int(m.M_rownnz[r])
         hit = np.flatnonzero(m.M_colind[adr:adr + nnz] == dof + j)
+        if hit.size != 1 and missing is not None:
+            out.append(missing)
+            continue
         if hit.size != 1:
             raise ValueError("the hull's mass-matrix block is not stored whole (MuJoCo's simple-body "
                              "optimization): compile the hull body with simple=\"false\"")

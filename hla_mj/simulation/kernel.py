@@ -39,7 +39,7 @@ from numba import carray, cfunc, njit, types
 from hla_mj.atmosphere.field import wind_at
 from hla_mj.core._native import address_of, as_f64p, as_record_p
 from hla_mj.forces.added_mass import kirchhoff_loads
-from hla_mj.forces.cable import cable_tension_at
+from hla_mj.forces.cable import cable_elastic_energy_at, cable_tension_at
 from hla_mj.forces.hull import hull_loads
 from hla_mj.forces.hull_stations import hull_station_loads
 from hla_mj.forces.mixer import mix_at
@@ -315,7 +315,81 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     # ---- 5. the hull's structural loads at its stations, when asked for
     if B.hull_stations.on != 0.0 and free:
         hull_structure(B, U, S, qf, bias, Mm, R, w0, w1, w2, ten_J, aero)
+        mechanical_energies(B, U, qvel, xpos, xmat, Mm, ten_length, R)
     return patched
+
+
+@njit(cache=True, error_model="numpy")
+def _block_energy(Mm, idx, v, a):
+    """``v^T M v / 2`` of the 6 x 6 block of ``d.M`` at the lower-triangle indices ``idx``,
+    for the free joint at dof ``a`` (an index < 0: an entry MuJoCo does not store, zero)."""
+    e = 0.0
+    k = 0
+    for i in range(6):
+        for j in range(i + 1):
+            n = int(idx[k])
+            k += 1
+            if n < 0:
+                continue
+            e += (0.5 if i == j else 1.0) * Mm[n] * v[a + i] * v[a + j]
+    return e
+
+
+@njit(cache=True, error_model="numpy")
+def mechanical_energies(B, U, qvel, xpos, xmat, Mm, ten_length, R):
+    """The mechanical energy by component into ``U.energy`` (J): [0] the hull's bodies' kinetic
+    energy (rigid), [1] the apparent mass's (``qvel^T (M + A) qvel / 2`` of the hull's block of
+    ``d.M`` less [0]), [2] the hull's weights' potential, [3] its buoyancy's, [4] the slung
+    payload's kinetic, [5] its weight's and [6] its buoyancy's potential, [7] the sling's
+    elastic energy (:func:`~hla_mj.forces.cable.cable_elastic_energy_at`), [8] their sum.
+    Potentials from the world origin, along gravity (``m g z``; ``-B z`` for a lift B)."""
+    st = B.hull_stations
+    E = U.energy
+    a = B.hull_dof
+    gw = st.gravity
+    g = (gw[0] * gw[0] + gw[1] * gw[1] + gw[2] * gw[2]) ** 0.5
+    total = _block_energy(Mm, st.M_index, qvel, a)
+    # rigid: m |v|^2 / 2 + m v.(w x c) + w.I_o w / 2, body axes (paper: cg, I_o; v, w flipped)
+    v0 = qvel[a] * R[0, 0] + qvel[a + 1] * R[1, 0] + qvel[a + 2] * R[2, 0]
+    v1 = -(qvel[a] * R[0, 1] + qvel[a + 1] * R[1, 1] + qvel[a + 2] * R[2, 1])
+    v2 = -(qvel[a] * R[0, 2] + qvel[a + 1] * R[1, 2] + qvel[a + 2] * R[2, 2])
+    w0, w1, w2 = qvel[a + 3], -qvel[a + 4], -qvel[a + 5]
+    c, I, m = st.cg, st.inertia_o, st.mass
+    wc0 = w1 * c[2] - w2 * c[1]
+    wc1 = w2 * c[0] - w0 * c[2]
+    wc2 = w0 * c[1] - w1 * c[0]
+    Iw0 = I[0, 0] * w0 + I[0, 1] * w1 + I[0, 2] * w2
+    Iw1 = I[1, 0] * w0 + I[1, 1] * w1 + I[1, 2] * w2
+    Iw2 = I[2, 0] * w0 + I[2, 1] * w1 + I[2, 2] * w2
+    E[0] = (0.5 * m * (v0 * v0 + v1 * v1 + v2 * v2) + m * (v0 * wc0 + v1 * wc1 + v2 * wc2)
+            + 0.5 * (w0 * Iw0 + w1 * Iw1 + w2 * Iw2))
+    E[1] = total - E[0]
+    h = B.hull_id
+    zc = zo = 0.0
+    for k in range(3):
+        ck = xpos[h, k] + (R[k, 0] * c[0] - R[k, 1] * c[1] - R[k, 2] * c[2])   # c.g. (c flipped to FLU)
+        zc -= gw[k] * ck / g
+        zo -= gw[k] * xpos[h, k] / g
+    E[2] = m * g * zc
+    E[3] = -(B.static_lift if B.buoyancy_on != 0.0 else 0.0) * zo
+    E[4] = E[5] = E[6] = E[7] = 0.0
+    if B.payload_free != 0:
+        b = B.payload_dof
+        p = B.payload_id
+        E[4] = _block_energy(Mm, st.payload_M_index, qvel, b)
+        zc = zo = 0.0
+        pc = st.payload_cg
+        for k in range(3):
+            ck = xpos[p, k] + (xmat[p, 3 * k] * pc[0] + xmat[p, 3 * k + 1] * pc[1] + xmat[p, 3 * k + 2] * pc[2])
+            zc -= gw[k] * ck / g
+            zo -= gw[k] * xpos[p, k] / g
+        E[5] = st.payload_mass * g * zc
+        E[6] = -(B.payload_static_lift if B.buoyancy_on != 0.0 else 0.0) * zo
+        if B.sling_attached != 0.0:
+            for ci in range(B.n_cables):
+                E[7] += cable_elastic_energy_at(ten_length[B.cable_id[ci]], B.cable_rest_length[ci],
+                                                B.cable_stiffness[ci])
+    E[8] = E[0] + E[1] + E[2] + E[3] + E[4] + E[5] + E[6] + E[7]
 
 
 @njit(cache=True, error_model="numpy")

@@ -91,6 +91,8 @@ OUTPUT = np.dtype([
     # reaction they used (a_cv, alpha, -A a force, moment)
     ("hull_strips", _f8, (MAX_STRIPS, 2)), ("hull_stations", _f8, (6, MAX_CUTS, 6)),
     ("hull_bays", _f8, (MAX_BAYS, 3)), ("hull_relief", _f8, 12),
+    # the mechanical energy by component, J (kernel.mechanical_energies; with the station loads)
+    ("energy", _f8, 9),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8

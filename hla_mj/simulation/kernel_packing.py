@@ -224,9 +224,14 @@ def hull_stations_params(ship, count: int = 21):
             sites.append((p + R @ m.site_pos[sid]) * flip)
     hp = ship._hull_p
     pairs = [(i, j) for i in range(6) for j in range(i + 1)]
+    pay = {}
+    if ship.payload_free:
+        p = ship.payload_id
+        pay = dict(payload_M_index=hull_block_index(m, ship.payload_dof, pairs, missing=-1),
+                   payload_mass=float(m.body_mass[p]), payload_cg=np.array(m.body_ipos[p]))
     return HullStationsParams.build(length=hp.length, diameter=hp.diameter, exponent=hp.profile_exponent,
                                     bodies=bodies, cable_site=sites, gravity=np.array(m.opt.gravity),
-                                    M_index=hull_block_index(m, ship.hull_dof, pairs), count=count)
+                                    M_index=hull_block_index(m, ship.hull_dof, pairs), count=count, **pay)
 
 
 def set_mixer(B, mixer) -> None:
