@@ -25,7 +25,7 @@ import numpy as np
 from hla_mj.core import units
 from hla_mj.core.geometry import hull_radius
 from hla_mj.forces import rotor_wake as rw
-from hla_mj.forces.hull_flow import influence_matrices, solve_hull_flow
+from hla_mj.forces.hull_flow import hull_flow_of_profile, influence_matrices
 from hla_mj.forces.rotor import rotor_forces, trim_collective
 
 __all__ = ["InterferencePoint", "hull_flow_of", "survey", "survey_table", "tail_passage", "LPU_PLAN",
@@ -41,9 +41,8 @@ LPU_PLAN = {"nacelle_length_ft": 20.0, "nacelle_width_ft": 6.0, "strut_width_ft"
 
 
 def hull_flow_of(vehicle):
-    """The solved potential flow of the vehicle's hull profile (:func:`solve_hull_flow`)."""
-    L, D, n = vehicle.hull_length, vehicle.hull_diameter, vehicle.hull_profile_exponent
-    return solve_hull_flow(lambda x: hull_radius(0.5 * L - np.asarray(x), L, D, n), L)
+    """The solved potential flow of the vehicle's hull profile (cached per profile)."""
+    return hull_flow_of_profile(vehicle.hull_length, vehicle.hull_diameter, vehicle.hull_profile_exponent)
 
 
 @dataclass

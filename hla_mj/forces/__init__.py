@@ -48,10 +48,11 @@ def components_from_toml(raw: Mapping[str, Any]) -> dict:
     """Parse every force-model table of a vehicle TOML with its own reader.
 
     Returns a dict with keys ``hull``, ``tail``, ``rotor``, ``propeller``,
-    ``payload``: the models' frozen parameter objects (SI).
+    ``payload``, ``interference``: the models' frozen parameter objects (SI).
     """
     from hla_mj.core.validation import get_table
     from hla_mj.forces.hull import HullAeroParams
+    from hla_mj.forces.interference import InterferenceParams
     from hla_mj.forces.payload import PayloadAeroParams
     from hla_mj.forces.propeller import PropellerParams
     from hla_mj.forces.rotor import RotorParams
@@ -65,4 +66,6 @@ def components_from_toml(raw: Mapping[str, Any]) -> dict:
         "rotor": RotorParams.from_toml(get_table(raw, "rotor", "")),
         "propeller": PropellerParams.from_toml(get_table(raw, "propeller", "")),
         "payload": PayloadAeroParams.from_toml(get_table(raw, "payload", "")),
+        "interference": InterferenceParams.from_toml(
+            get_table(raw, "interference", "") if "interference" in raw else None),
     }

@@ -47,12 +47,13 @@ the air becomes ``v_rel_point - G W = v_rel_point + G v_rel_cv``
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numba import njit
 
-__all__ = ["SEGMENTS", "END_INSET", "COLLOCATION_FACTOR", "HullFlow", "solve_hull_flow",
+__all__ = ["SEGMENTS", "END_INSET", "COLLOCATION_FACTOR", "HullFlow", "solve_hull_flow", "hull_flow_of_profile",
            "perturbation_velocity", "influence_matrices", "perturbed_velocity",
            "spheroid_perturbation_velocity"]
 
@@ -195,6 +196,15 @@ def solve_hull_flow(radius_fn, length, segments=SEGMENTS, inset=END_INSET,
     m = np.linalg.lstsq(Bm / nrm[:, None], -np.ones(nc) / nrm, rcond=None)[0]
     res = max(np.max(np.abs(A @ q - drdx) / nrm), np.max(np.abs(Bm @ m + 1.0) / nrm))
     return HullFlow(edges, q, m, float(res))
+
+
+@functools.lru_cache(maxsize=16)
+def hull_flow_of_profile(length: float, diameter: float, exponent: float) -> HullFlow:
+    """The solved flow of the hull profile ``r = R (1 - |2 s / L - 1|^n)^(1/n)``
+    (:func:`hla_mj.core.geometry.hull_radius`), cached by its three numbers (set-up)."""
+    from hla_mj.core.geometry import hull_radius
+    L = float(length)
+    return solve_hull_flow(lambda x: hull_radius(0.5 * L - np.asarray(x), L, diameter, exponent), L)
 
 
 def influence_matrices(flow: HullFlow, points_b) -> np.ndarray:

@@ -152,6 +152,14 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         c0 = 25 if (i == 1 or i == 2) else 22
         for k in range(3):
             Vf[i, k] -= ctrl[c0 + k]
+    # interference: the hull's potential flow at the tail panels and the hubs, G v_rel_cv
+    # (hla_mj.forces.hull_flow; [interference] hull_flow)
+    if B.hull_flow_on != 0.0:
+        c0, c1, c2 = Vf[0, 0], Vf[0, 1], Vf[0, 2]
+        for i in range(1, min(npts, 11)):
+            G = B.hull_flow_G[i]
+            for k in range(3):
+                Vf[i, k] += G[k, 0] * c0 + G[k, 1] * c1 + G[k, 2] * c2
     p, q, r = w0, -w1, -w2                      # paper body rates
 
     # ---- 2. force models, paper axes

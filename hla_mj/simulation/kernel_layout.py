@@ -64,6 +64,9 @@ VEHICLE = np.dtype([
     ("cable_damping", _f8, MAX_CABLES),
     # wind at the points from disturbances evaluated in Python (the Python route only)
     ("extra_wind_on", _f8), ("extra_wind_e", _f8, (MAX_POINTS, 3)),
+    # interference ([interference] hull_flow): the hull's potential flow at each point, the
+    # 3x3 matrix G (paper axes) adding G v_rel_cv to the point's velocity relative to the air
+    ("hull_flow_on", _f8), ("hull_flow_G", _f8, (MAX_POINTS, 3, 3)),
     # the models
     ("hull", HULL), ("tail", TAIL), ("rotor", ROTOR), ("propeller", PROPELLER),
     ("payload", PAYLOAD), ("mixer", MIXER), ("wind", WIND),

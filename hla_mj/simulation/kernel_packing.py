@@ -175,6 +175,7 @@ def pack_block(ship):
         to_record(hull_stations_params(ship), HULL_STATIONS, B.hull_stations)
     set_mixer(B, ship.mixer)
     set_enable(B, ship)
+    set_interference(B, ship)
     return B
 
 
@@ -232,6 +233,23 @@ def hull_stations_params(ship, count: int = 21):
     return HullStationsParams.build(length=hp.length, diameter=hp.diameter, exponent=hp.profile_exponent,
                                     bodies=bodies, cable_site=sites, gravity=np.array(m.opt.gravity),
                                     M_index=hull_block_index(m, ship.hull_dof, pairs), count=count, **pay)
+
+
+def set_interference(B, ship) -> None:
+    """The interference models' switches and set-up ([interference]; hla_mj.forces.interference):
+    the hull's potential flow at the tail panels' a.c. and the rotor and propeller hubs
+    (points 1 to 10; the hull's own point and a rigid payload's see none)."""
+    v = ship.vehicle
+    itf = v.components.get("interference")
+    B.hull_flow_on = 0.0
+    B.hull_flow_G[:] = 0.0
+    if itf is None or not itf.hull_flow:
+        return
+    from hla_mj.forces.hull_flow import hull_flow_of_profile, influence_matrices
+    flow = hull_flow_of_profile(v.hull_length, v.hull_diameter, v.hull_profile_exponent)
+    n = min(len(ship.points_b), 11)
+    B.hull_flow_G[1:n] = influence_matrices(flow, ship.points_b[1:n])
+    B.hull_flow_on = 1.0
 
 
 def set_mixer(B, mixer) -> None:
