@@ -2,14 +2,20 @@
 trims, and the control-mixing selection study (margins of the 16-control mixer over the
 speed range, with the fins' moment authority at speed).
 
-The paper's own tables and figures keep its noninterference models: nothing here
-changes the simulation; the interference figures are the models of
-:mod:`hla_mj.forces.rotor_wake` and :mod:`hla_mj.forces.hull_flow` evaluated at the
-noninterference trims (:mod:`hla_mj.analysis.interference`).
+The paper's own tables and figures keep its noninterference models (the vehicle file's
+``[interference] enabled = false``). Here: the survey of the models of
+:mod:`hla_mj.forces.rotor_wake` and :mod:`hla_mj.forces.hull_flow` at the noninterference
+trims (:mod:`hla_mj.analysis.interference`), and Fig. 4's power, Table 2 line a and
+Fig. 8 recomputed with the interference models in the step (``INTERFERENCE_ON``) beside
+the same functions' results without.
 """
 from __future__ import annotations
 
 import math
+
+import numpy as np
+
+from hla_mj.core import units
 
 __all__ = ["stage_interference_mixing", "markdown_interference_mixing"]
 
@@ -39,7 +45,48 @@ def stage_interference_mixing(out: str, vpath, st: dict) -> dict:
                 res["failed"][f"{cfg} {s:g} ft/s"] = str(e)
         res["interference"][cfg] = survey_table(ip)
         res["mixing"][cfg] = mixing_table(mp_)
+    res["with_without"] = _with_without(v, st)
     return res
+
+
+#: The vehicle override that turns every interference model in the step on.
+INTERFERENCE_ON = {"interference": {"enabled": True}}
+
+
+def _with_without(v, st: dict) -> dict:
+    """Fig. 4 power, Table 2 line a and Fig. 8 with the interference models in the step
+    against without (the paper's): each computed by the same function on both vehicles."""
+    from hla_mj.analysis.performance import power_curve
+    from hla_mj.experiments.runner import run_experiment
+    from hla_mj.paper.fig8 import fig8_table
+    from hla_mj.paper.table2 import compare_table2
+    quick = st.get("quick", False)
+    von = v.with_overrides(INTERFERENCE_ON)
+    speeds = (0.0, 44.0, 100.0) if quick else tuple(float(x) for x in range(0, 161, 10))
+    out = {"fig4": {}, "table2_a": [], "fig8": {}}
+    hp = 1.0 / units.HP
+    for cfg in ("unloaded", "loaded"):
+        rows = {}
+        for tag, veh in (("without", v), ("with", von)):
+            pc = power_curve(veh, cfg, speeds, show_progress=False)
+            rows[tag] = {"power_hp": [None if not math.isfinite(x) else float(x * hp) for x in pc.power],
+                         "max_speed_ft_s": pc.summary().get("max_speed_ft_s")}
+        out["fig4"][cfg] = {"speeds_ft_s": list(speeds), **rows}
+    a0 = compare_table2("a", vehicle=v).rows
+    a1 = compare_table2("a", vehicle=von).rows
+    for r0, r1 in zip(a0, a1):
+        if r0["quantity"] in ("zeta", "omega_rad_s", "1/T_1_s"):
+            out["table2_a"].append({"mode": r0["mode"], "quantity": r0["quantity"], "paper": r0["paper"],
+                                    "without": r0["model"], "with": r1["model"]})
+    dur = 12.0 if quick else 60.0
+    for tag, ov in (("without", {}), ("with", INTERFERENCE_ON)):
+        t = fig8_table(False, dur)
+        if ov:
+            t["vehicle"]["overrides"] = ov
+        rec = run_experiment(t, progress=False).recording
+        out["fig8"][tag] = {c: float(np.max(np.abs(rec[c] - rec[c][0])))
+                            for c in ("theta_deg", "q_deg_s", "airspeed_ft_s", "hdot_ft_s", "alpha_deg")}
+    return out
 
 
 def _f(x, fmt=".3g"):
@@ -105,6 +152,26 @@ def markdown_interference_mixing(r: dict, a, table) -> None:
                  + [f"{x['pitch_moment_rotors_ft_lb']:,} / {x['pitch_moment_fins_ft_lb']:,}",
                     f"{x['yaw_moment_rotors_ft_lb']:,} / {x['yaw_moment_fins_ft_lb']:,}"]
                  for x in rows]))
+        a("")
+    ww = p.get("with_without")
+    if ww:
+        a("**With the interference models in the step against without** (the vehicle override "
+          "`[interference] enabled = true`: the hull's potential flow at the tail panels and the "
+          "hubs; every other number of this report is without).")
+        a("")
+        for cfg, d in ww["fig4"].items():
+            a(table(["Fig. 4, " + cfg, *[f"{s:g} ft/s" for s in d["speeds_ft_s"]], "max speed, ft/s"],
+                    [[tag + ", hp", *[_f(x, ".0f") for x in d[tag]["power_hp"]], _f(d[tag]["max_speed_ft_s"], ".1f")]
+                     for tag in ("without", "with")]))
+            a("")
+        a(table(["Table 2 line a", "quantity", "paper", "without", "with", "change"],
+                [[x["mode"], x["quantity"], _f(x["paper"]), _f(x["without"]), _f(x["with"]),
+                  _f(None if x["with"] is None or x["without"] is None else x["with"] - x["without"], "+.3g")]
+                 for x in ww["table2_a"]]))
+        a("")
+        chans = list(ww["fig8"]["without"])
+        a(table(["Fig. 8 open loop, peak change", *chans],
+                [[tag, *[_f(ww["fig8"][tag][c], ".4g") for c in chans]] for tag in ("without", "with")]))
         a("")
     if p.get("failed"):
         a("Trims that failed: " + "; ".join(f"{k}: {v.splitlines()[0]}" for k, v in p["failed"].items()))
