@@ -1,4 +1,4 @@
-"""The hull's potential flow in the compiled step ([interference] hull_flow, issue 27).
+"""The interference models in the compiled step ([interference] hull_flow, rotor_wake; issue 27).
 
 Checks: with interference off (the default) the step is today's (the same accelerations
 as a vehicle with no [interference] table; the kernel snapshot test holds the rest); on,
@@ -20,7 +20,7 @@ from hla_mj.vehicle.definition import load_vehicle
 @pytest.fixture(scope="module")
 def vehicles():
     v = load_vehicle()
-    return v, v.with_overrides({"interference": {"enabled": True}})
+    return v, v.with_overrides({"interference": {"hull_flow": True}})
 
 
 def _state_at(ship, op):
@@ -34,6 +34,9 @@ def test_default_is_off_and_unchanged(vehicles):
     the table (the same accelerations, bit for bit)."""
     v, _ = vehicles
     assert not v.components["interference"].hull_flow
+    assert not v.components["interference"].rotor_wake
+    on = v.with_overrides({"interference": {"enabled": True}}).components["interference"]
+    assert on.hull_flow and on.rotor_wake
     raw = {k: val for k, val in v.toml.items() if k != "interference"}
     from hla_mj.vehicle.definition import vehicle_from_dict
     bare = vehicle_from_dict(raw, v.path)
@@ -70,6 +73,48 @@ def test_hull_flow_adds_G_v_rel_at_the_points(vehicles, speed_ft_s):
             # the hull speeds the air up at the hubs and draws it inward at the tail
             assert np.all(vb[3:11, 0] > va[3:11, 0])
             assert abs(vb[1, 1]) > 0.1 * speed_ft_s * units.FT
+    finally:
+        a.close()
+        b.close()
+
+
+@pytest.mark.parametrize("config,speed_ft_s", [("slung", 0.0), ("slung", 44.0), ("unloaded", 0.0)])
+def test_rotor_wake_in_the_step(vehicles, config, speed_ft_s):
+    """Independent solution: with [interference] rotor_wake on, each rotor's download in the
+    step (sorted elements, one centreline per depth) equals the survey's
+    (hla_mj.analysis.interference.survey: element by element with wake_velocity_at, itself
+    checked against the wake-area-fraction estimate in tests/test_interference.py), to 1e-9;
+    the air at the propeller hubs and the tail panels moves down by the sum of the wakes'
+    velocities there (wake_velocity_at), the load at the c.v. adds the download and its
+    moment; no other point's velocity changes."""
+    from hla_mj.analysis.interference import survey
+    from hla_mj.forces import rotor_wake as rw
+    v, _ = vehicles
+    vw = v.with_overrides({"interference": {"rotor_wake": True}})
+    a, b = Airship(v, config), Airship(vw, config)
+    try:
+        op = trim(a, speed=speed_ft_s * units.FT)
+        va, _ = _state_at(a, op)
+        vb, _ = _state_at(b, op)
+        U = b._forces.out
+        sv = survey(v, op)
+        expect = sv.lpu_download + sv.hull_download
+        assert np.allclose(U.wake_download, expect, rtol=1e-9, atol=1e-9)
+        if speed_ft_s == 0.0:
+            # in hover each LPU's nacelle and strut sit in its own wake: 3-4 % of the thrust
+            assert np.all(U.wake_download > 0.02 * op.rotor_thrust)
+        hubs = a.points_b[3:7]
+        vi = np.array([U.rotor[i].induced_inflow_ratio for i in range(4)]) * v.components["rotor"].tip_speed
+        R = v.components["rotor"].radius
+        for k in (1, 2, 7, 8, 9, 10):
+            w = sum(rw.wake_velocity_at(*a.points_b[k], *hubs[i], *va[3 + i], vi[i], R) for i in range(4))
+            assert vb[k, 2] == pytest.approx(va[k, 2] - w, abs=1e-9)
+            assert np.array_equal(vb[k, :2], va[k, :2])
+        assert np.array_equal(vb[[0, 3, 4, 5, 6]], va[[0, 3, 4, 5, 6]])
+        if speed_ft_s == 0.0:
+            assert np.all(U.wake_velocity[7:11] > 5.0)     # the propellers sit in the wakes
+        F0a, F0b = np.array(a._forces.out.force_b[0]), np.array(U.force_b[0])
+        assert F0b[2] - F0a[2] == pytest.approx(U.wake_download.sum(), rel=1e-9)
     finally:
         a.close()
         b.close()

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from hla_mj.core import units
-from hla_mj.core.geometry import hull_radius
 from hla_mj.forces import rotor_wake as rw
 from hla_mj.forces.hull_flow import hull_flow_of_profile, influence_matrices
 from hla_mj.forces.rotor import rotor_forces, trim_collective
@@ -31,13 +30,9 @@ from hla_mj.forces.rotor import rotor_forces, trim_collective
 __all__ = ["InterferencePoint", "hull_flow_of", "survey", "survey_table", "tail_passage", "LPU_PLAN",
            "lpu_plan_elements"]
 
-#: Plan view of each LPU's own structure under its rotor (the vehicle file has no such
-#: geometry; assumed, heavy-lift helicopter practice): a nacelle 20 x 6 ft centred under
-#: the hub at the LPU c.g. height (engine, gearbox, propeller shaft: the 9,000 lb unit),
-#: and an outrigger strut 3 ft wide from the hull's side to the nacelle at the same height.
-#: Drag coefficient normal to the wake 1.0 (Hoerner, Fluid-Dynamic Drag ch. 3: rounded
-#: boxes 0.8 to 1.2), as the helicopter fuselage-download estimates use.
-LPU_PLAN = {"nacelle_length_ft": 20.0, "nacelle_width_ft": 6.0, "strut_width_ft": 3.0, "cd": 1.0}
+# LPU_PLAN and lpu_plan_elements live with the wake model (hla_mj.forces.rotor_wake), which
+# the compiled step's download uses too; re-exported here.
+LPU_PLAN, lpu_plan_elements = rw.LPU_PLAN, rw.lpu_plan_elements
 
 
 def hull_flow_of(vehicle):
@@ -78,28 +73,6 @@ def tail_passage(hub, v_rel, v_i, radius, x_tail, max_depth=400.0):
         else:
             lo = mid
     return 0.5 * (lo + hi)
-
-
-def lpu_plan_elements(vehicle, i, n=24):
-    """Plan elements ``(x, y, z, area)`` (m, m^2; body axes from the c.v.) of LPU ``i``'s nacelle
-    and outrigger strut (:data:`LPU_PLAN`), ``n`` along each."""
-    ft = units.FT
-    c = vehicle.lpu.cg_b[i]
-    Ln, Wn, Ws = (LPU_PLAN[k] * ft for k in ("nacelle_length_ft", "nacelle_width_ft", "strut_width_ft"))
-    u = (np.arange(n) + 0.5) / n - 0.5
-    xs, ys = c[0] + u * Ln, np.full(n, c[1])
-    an = np.full(n, Ln * Wn / n)
-    # the strut: from the hull's side at the LPU's height to the nacelle's inner side
-    L, D, e = vehicle.hull_length, vehicle.hull_diameter, vehicle.hull_profile_exponent
-    r = float(hull_radius(0.5 * L - c[0], L, D, e))
-    y_in = math.sqrt(max(r * r - c[2] * c[2], 0.0)) * math.copysign(1.0, c[1])
-    y_out = c[1] - math.copysign(0.5 * Wn, c[1])
-    yt = y_in + (np.arange(n) + 0.5) / n * (y_out - y_in)
-    at = np.full(n, abs(y_out - y_in) * Ws / n)
-    X = np.concatenate([xs, np.full(n, c[0])])
-    Y = np.concatenate([ys, yt])
-    Z = np.full(2 * n, c[2])
-    return X, Y, Z, np.concatenate([an, at])
 
 
 def survey(vehicle, op, flow=None, download_cd=None) -> InterferencePoint:

@@ -9,12 +9,16 @@ key            model                                                         in 
 =============  ============================================================  ==========
 hull_flow      the hull's potential flow (:mod:`hla_mj.forces.hull_flow`) at  yes
                the tail panels' a.c. and the rotor and propeller hubs
+rotor_wake     each rotor's prescribed momentum wake                          yes
+               (:mod:`hla_mj.forces.rotor_wake`): the download on the hull's
+               top and on each LPU's nacelle and strut, the wake's velocity
+               at the tail panels' a.c. and the propeller hubs
 =============  ============================================================  ==========
 
-The rotor wakes (:mod:`hla_mj.forces.rotor_wake`) are evaluated at the trims by
-:mod:`hla_mj.analysis.interference`; for the example vehicle they reach neither the
-hull, the tail, the container nor the other rotors (its rotors sit below the hull's
-widest section and outboard of it), so they are not in the step yet.
+Not in the step: the wake on the slung container (it hangs 77 ft below the example's
+hull between the four wakes, 0 lb in :mod:`hla_mj.analysis.interference`'s survey at
+every speed) and rotor-on-rotor (the hubs share one height, and a wake only acts below
+its disc).
 
 Default ``enabled = false``: the calibration (``scripts/calibrate.py``) fitted the
 vehicle's free parameters against the paper's results, which the paper computed without
@@ -43,12 +47,17 @@ class InterferenceParams:
         The default of every model's own switch.
     hull_flow : bool
         The hull's potential flow at the tail panels and the LPU hubs.
+    rotor_wake : bool
+        The rotor wakes' download (hull top, LPU structure) and their velocity at the
+        tail panels and the propeller hubs.
     """
     enabled: bool = False
     hull_flow: bool = False
+    rotor_wake: bool = False
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any] | None, path: str = "interference") -> "InterferenceParams":
         s = section if section is not None else {}
         on = get_bool(s, "enabled", path, default=False)
-        return cls(enabled=on, hull_flow=get_bool(s, "hull_flow", path, default=on))
+        return cls(enabled=on, hull_flow=get_bool(s, "hull_flow", path, default=on),
+                   rotor_wake=get_bool(s, "rotor_wake", path, default=on))

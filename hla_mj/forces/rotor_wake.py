@@ -75,8 +75,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["CENTRELINE_STEPS", "EDGE_FRACTION", "wake_development", "wake_centre",
-           "wake_velocity_at", "download_on_elements", "download_fraction_estimate",
+__all__ = ["CENTRELINE_STEPS", "EDGE_FRACTION", "MAX_WAKE_ELEMENTS", "WAKE", "LPU_PLAN",
+           "wake_development", "wake_centre", "wake_velocity_about", "wake_velocity_at",
+           "wake_download_loads", "wake_elements", "lpu_plan_elements", "download_on_elements", "download_fraction_estimate",
            "hover_induced_velocity", "wake_skew_at_disc"]
 
 #: Midpoint steps of the centreline integral (to any depth). 32 reach 1e-4 of
@@ -90,6 +91,23 @@ EDGE_FRACTION = 0.1
 _MIN_DESCENT = 1e-6
 
 _jit = njit(cache=True, error_model="numpy")
+
+#: Download elements the compiled step's wake model carries at most (the hull's top,
+#: 40 x 12, and each LPU's nacelle and strut, 2 x 24).
+MAX_WAKE_ELEMENTS = 768
+#: The step's download elements (:func:`wake_elements`): centres (paper body axes from the
+#: c.v., m), sorted by depth ``z`` so that elements at one depth share one centreline, and
+#: each element's ``C_d`` times plan area (m^2).
+WAKE = np.dtype([("n", np.int64), ("element_b", np.float64, (MAX_WAKE_ELEMENTS, 3)),
+                 ("cda", np.float64, MAX_WAKE_ELEMENTS)], align=True)
+
+#: Plan view of each LPU's own structure under its rotor (the vehicle file has no such
+#: geometry; assumed, heavy-lift helicopter practice): a nacelle 20 x 6 ft centred under
+#: the hub at the LPU c.g. height (engine, gearbox, propeller shaft: the 9,000 lb unit),
+#: and an outrigger strut 3 ft wide from the hull's side to the nacelle at the same height.
+#: Drag coefficient normal to the wake 1.0 (Hoerner, Fluid-Dynamic Drag ch. 3: rounded
+#: boxes 0.8 to 1.2), as the helicopter fuselage-download estimates use.
+LPU_PLAN = {"nacelle_length_ft": 20.0, "nacelle_width_ft": 6.0, "strut_width_ft": 3.0, "cd": 1.0}
 
 
 @_jit
@@ -152,6 +170,28 @@ def wake_centre(depth, v_rel_x, v_rel_y, v_rel_z, v_i, radius):
 
 
 @_jit
+def wake_velocity_about(px, py, cx, cy, s, v_i, radius):
+    """Downward wake velocity (m/s) at the point ``(px, py)`` of a wake section whose centre
+    is ``(cx, cy)`` (m, body axes) at the distance ``s`` (m) along the centreline from the
+    disc (:func:`wake_centre`): ``v_i g(s)`` inside the contracted radius, 0 outside, the
+    edge smoothed over :data:`EDGE_FRACTION` of the local radius."""
+    g = 1.0 + s / math.sqrt(s * s + radius * radius)
+    rw = radius / math.sqrt(g)
+    ex = px - cx
+    ey = py - cy
+    d = math.sqrt(ex * ex + ey * ey)
+    edge = EDGE_FRACTION * rw
+    t = (d - (rw - 0.5 * edge)) / edge
+    if t <= 0.0:
+        w = 1.0
+    elif t >= 1.0:
+        return 0.0
+    else:
+        w = 1.0 - t * t * (3.0 - 2.0 * t)
+    return w * v_i * g
+
+
+@_jit
 def wake_velocity_at(px, py, pz, hx, hy, hz, v_rel_x, v_rel_y, v_rel_z, v_i, radius):
     """Downward wake velocity (m/s, along body +z) at the point ``p`` from the rotor at ``h``.
 
@@ -164,20 +204,7 @@ def wake_velocity_at(px, py, pz, hx, hy, hz, v_rel_x, v_rel_y, v_rel_z, v_i, rad
     if depth <= 0.0 or v_i <= 0.0:
         return 0.0
     dx, dy, s = wake_centre(depth, v_rel_x, v_rel_y, v_rel_z, v_i, radius)
-    g = 1.0 + s / math.sqrt(s * s + radius * radius)
-    rw = radius / math.sqrt(g)
-    ex = px - (hx + dx)
-    ey = py - (hy + dy)
-    d = math.sqrt(ex * ex + ey * ey)
-    edge = EDGE_FRACTION * rw
-    t = (d - (rw - 0.5 * edge)) / edge
-    if t <= 0.0:
-        w = 1.0
-    elif t >= 1.0:
-        return 0.0
-    else:
-        w = 1.0 - t * t * (3.0 - 2.0 * t)
-    return w * v_i * g
+    return wake_velocity_about(px, py, hx + dx, hy + dy, s, v_i, radius)
 
 
 @_jit
@@ -213,6 +240,84 @@ def download_on_elements(ex, ey, ez, area, cd, rho, hx, hy, hz, v_rel_x, v_rel_y
         out[k] = f
         total += f
     return total
+
+
+@_jit
+def wake_download_loads(W, rho, hx, hy, hz, v_rel_x, v_rel_y, v_rel_z, v_i, radius, F, M):
+    """The download of one rotor's wake on the elements of ``W`` (a :data:`WAKE` record),
+    added to the force ``F`` (N, along +z, down) and its moment ``M`` (N m) about the
+    origin of the elements' axes (the c.v.), paper body axes; returns the total (N).
+
+    Each element takes ``1/2 rho C_d v^2 dA`` (the module notes), the wake as in
+    :func:`wake_velocity_at` (hub ``h`` and its velocity relative to the air ``v_rel``, m
+    and m/s; ``v_i`` the rotor's induced velocity, m/s; ``radius`` m). The elements are
+    sorted by depth: one centreline per depth (the same sum as :func:`download_on_elements`).
+    """
+    total = 0.0
+    if v_i <= 0.0:
+        return total
+    z_prev = math.nan
+    cx = cy = s = 0.0
+    for k in range(W.n):
+        ex, ey, ez = W.element_b[k, 0], W.element_b[k, 1], W.element_b[k, 2]
+        depth = ez - hz
+        if depth <= 0.0:
+            continue
+        if ez != z_prev:
+            dx, dy, s = wake_centre(depth, v_rel_x, v_rel_y, v_rel_z, v_i, radius)
+            cx, cy = hx + dx, hy + dy
+            z_prev = ez
+        v = wake_velocity_about(ex, ey, cx, cy, s, v_i, radius)
+        if v == 0.0:
+            continue
+        f = 0.5 * rho * W.cda[k] * v * v
+        F[2] += f
+        M[0] += ey * f                                 # r x (0, 0, f)
+        M[1] -= ex * f
+        total += f
+    return total
+
+
+def wake_elements(X, Y, Z, cda, out=None):
+    """The :data:`WAKE` record of the elements ``(X, Y, Z)`` (m, paper body axes from the
+    c.v.) with ``C_d dA`` ``cda`` (m^2), sorted by depth (set-up)."""
+    X, Y, Z, cda = (np.asarray(a, dtype=float).ravel() for a in (X, Y, Z, cda))
+    n = X.size
+    if n > MAX_WAKE_ELEMENTS:
+        raise ValueError(f"wake download elements: {n}, at most {MAX_WAKE_ELEMENTS}")
+    rec = np.zeros((), WAKE) if out is None else out
+    order = np.argsort(Z, kind="stable")
+    rec["n"] = n
+    rec["element_b"][:] = 0.0
+    rec["cda"][:] = 0.0
+    rec["element_b"][:n] = np.stack([X, Y, Z], axis=1)[order]
+    rec["cda"][:n] = cda[order]
+    return rec
+
+
+def lpu_plan_elements(vehicle, i, n=24):
+    """Plan elements ``(x, y, z, area)`` (m, m^2; body axes from the c.v.) of LPU ``i``'s nacelle
+    and outrigger strut (:data:`LPU_PLAN`), ``n`` along each (``vehicle`` a
+    :class:`~hla_mj.vehicle.definition.Vehicle`)."""
+    from hla_mj.core import units
+    from hla_mj.core.geometry import hull_radius
+    ft = units.FT
+    c = vehicle.lpu.cg_b[i]
+    Ln, Wn, Ws = (LPU_PLAN[k] * ft for k in ("nacelle_length_ft", "nacelle_width_ft", "strut_width_ft"))
+    u = (np.arange(n) + 0.5) / n - 0.5
+    xs, ys = c[0] + u * Ln, np.full(n, c[1])
+    an = np.full(n, Ln * Wn / n)
+    # the strut: from the hull's side at the LPU's height to the nacelle's inner side
+    L, D, e = vehicle.hull_length, vehicle.hull_diameter, vehicle.hull_profile_exponent
+    r = float(hull_radius(0.5 * L - c[0], L, D, e))
+    y_in = math.sqrt(max(r * r - c[2] * c[2], 0.0)) * math.copysign(1.0, c[1])
+    y_out = c[1] - math.copysign(0.5 * Wn, c[1])
+    yt = y_in + (np.arange(n) + 0.5) / n * (y_out - y_in)
+    at = np.full(n, abs(y_out - y_in) * Ws / n)
+    X = np.concatenate([xs, np.full(n, c[0])])
+    Y = np.concatenate([ys, yt])
+    Z = np.full(2 * n, c[2])
+    return X, Y, Z, np.concatenate([an, at])
 
 
 def download_fraction_estimate(cd, blocked_fraction, velocity_ratio):

@@ -17,7 +17,8 @@ import numpy as np
 
 from hla_mj.core import units
 
-__all__ = ["stage_interference_mixing", "markdown_interference_mixing"]
+__all__ = ["stage_interference_mixing", "markdown_interference_mixing", "with_without",
+           "INTERFERENCE_ON", "INTERFERENCE_CASES"]
 
 _SPEEDS = (0.0, 20.0, 44.0, 80.0, 110.0, 140.0)
 _QUICK_SPEEDS = (0.0, 44.0)
@@ -53,33 +54,47 @@ def stage_interference_mixing(out: str, vpath, st: dict) -> dict:
 INTERFERENCE_ON = {"interference": {"enabled": True}}
 
 
+#: Each model alone (for :func:`with_without`'s ``cases``; scripts/interference_effects.py).
+INTERFERENCE_CASES = {"without": {}, "hull flow": {"interference": {"hull_flow": True}},
+                      "rotor wake": {"interference": {"rotor_wake": True}}, "with": INTERFERENCE_ON}
+
+
 def _with_without(v, st: dict) -> dict:
     """Fig. 4 power, Table 2 line a and Fig. 8 with the interference models in the step
     against without (the paper's): each computed by the same function on both vehicles."""
+    return with_without(v, quick=st.get("quick", False))
+
+
+def with_without(v, quick: bool = False, cases=None, speeds=None) -> dict:
+    """Fig. 4 power, Table 2 line a and Fig. 8 for each case of ``cases`` (tag -> vehicle
+    override; default ``without`` and ``with`` = :data:`INTERFERENCE_ON`), each by the same
+    function on each vehicle; ``speeds`` (ft/s) Fig. 4's (default 0 to 160 by 10, quick 0,
+    44, 100)."""
     from hla_mj.analysis.performance import power_curve
     from hla_mj.experiments.runner import run_experiment
     from hla_mj.paper.fig8 import fig8_table
     from hla_mj.paper.table2 import compare_table2
-    quick = st.get("quick", False)
-    von = v.with_overrides(INTERFERENCE_ON)
-    speeds = (0.0, 44.0, 100.0) if quick else tuple(float(x) for x in range(0, 161, 10))
+    cases = cases if cases is not None else {"without": {}, "with": INTERFERENCE_ON}
+    if speeds is None:
+        speeds = (0.0, 44.0, 100.0) if quick else tuple(float(x) for x in range(0, 161, 10))
+    vehicles = {tag: (v.with_overrides(ov) if ov else v) for tag, ov in cases.items()}
     out = {"fig4": {}, "table2_a": [], "fig8": {}}
     hp = 1.0 / units.HP
     for cfg in ("unloaded", "loaded"):
         rows = {}
-        for tag, veh in (("without", v), ("with", von)):
+        for tag, veh in vehicles.items():
             pc = power_curve(veh, cfg, speeds, show_progress=False)
             rows[tag] = {"power_hp": [None if not math.isfinite(x) else float(x * hp) for x in pc.power],
                          "max_speed_ft_s": pc.summary().get("max_speed_ft_s")}
         out["fig4"][cfg] = {"speeds_ft_s": list(speeds), **rows}
-    a0 = compare_table2("a", vehicle=v).rows
-    a1 = compare_table2("a", vehicle=von).rows
-    for r0, r1 in zip(a0, a1):
+    t2 = {tag: compare_table2("a", vehicle=veh).rows for tag, veh in vehicles.items()}
+    first = next(iter(t2))
+    for k, r0 in enumerate(t2[first]):
         if r0["quantity"] in ("zeta", "omega_rad_s", "1/T_1_s"):
             out["table2_a"].append({"mode": r0["mode"], "quantity": r0["quantity"], "paper": r0["paper"],
-                                    "without": r0["model"], "with": r1["model"]})
+                                    **{tag: rows[k]["model"] for tag, rows in t2.items()}})
     dur = 12.0 if quick else 60.0
-    for tag, ov in (("without", {}), ("with", INTERFERENCE_ON)):
+    for tag, ov in cases.items():
         t = fig8_table(False, dur)
         if ov:
             t["vehicle"]["overrides"] = ov
@@ -157,7 +172,9 @@ def markdown_interference_mixing(r: dict, a, table) -> None:
     if ww:
         a("**With the interference models in the step against without** (the vehicle override "
           "`[interference] enabled = true`: the hull's potential flow at the tail panels and the "
-          "hubs; every other number of this report is without).")
+          "hubs, and the rotor wakes' download on the hull's top and the LPUs' structure and their "
+          "velocity at the tail panels and the propellers; every other number of this report is "
+          "without).")
         a("")
         for cfg, d in ww["fig4"].items():
             a(table(["Fig. 4, " + cfg, *[f"{s:g} ft/s" for s in d["speeds_ft_s"]], "max speed, ft/s"],

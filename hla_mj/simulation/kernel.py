@@ -47,6 +47,7 @@ from hla_mj.forces.parasite import flat_plate_drag_at
 from hla_mj.forces.payload import payload_loads
 from hla_mj.forces.propeller import propeller_loads
 from hla_mj.forces.rotor import rotor_loads
+from hla_mj.forces.rotor_wake import wake_download_loads, wake_velocity_at
 from hla_mj.forces.tail import tail_panel_loads
 from hla_mj.simulation.kernel_layout import OUTPUT_T, SCRATCH, SCRATCH_T, VEHICLE_T
 from hla_mj.simulation.kernel_native import (
@@ -167,9 +168,6 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     pay_aero = B.payload_aero_on != 0.0
     if aero:
         hull_loads(B.hull, Vf[0, 0], Vf[0, 1], Vf[0, 2], p, q, r, rho, Fp[0], Mp[0], U.hull_strips)
-        for i in range(2):
-            tail_panel_loads(B.tail, i, Vf[1 + i, 0], Vf[1 + i, 1], Vf[1 + i, 2], rho, Fp[1 + i],
-                             Mp[1 + i])
         for i in range(7, 11):
             flat_plate_drag_at(B.lpu_drag_area, Vf[i, 0], Vf[i, 1], Vf[i, 2], rho, Fp[i])
         if B.rigid_payload != 0 and pay_aero:
@@ -202,6 +200,14 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
+        if B.rotor_wake_on != 0.0:
+            rotor_wake_interference(B, U, Vf, Fp[0], Mp[0], rho)
+    # the tail panels (after the rotors: their wakes may reach the panels)
+    if aero:
+        for i in range(2):
+            tail_panel_loads(B.tail, i, Vf[1 + i, 0], Vf[1 + i, 1], Vf[1 + i, 2], rho, Fp[1 + i],
+                             Mp[1 + i])
+    if B.rotors_on != 0.0:
         for i in range(4):
             j = 7 + i
             out = U.propeller[i]
@@ -488,6 +494,29 @@ def hull_structure(B, U, S, qf, bias, Mm, R, w0, w1, w2, ten_J, aero):
         U.hull_relief[3 + i] = v[1, i]
         U.hull_relief[6 + i] = v[5, i]
         U.hull_relief[9 + i] = v[6, i]
+
+
+@njit(cache=True, error_model="numpy")
+def rotor_wake_interference(B, U, Vf, F0, M0, rho):
+    """[interference] rotor_wake (:mod:`hla_mj.forces.rotor_wake`): each rotor's wake,
+    from its induced velocity of this evaluation, as the download on the hull's top and
+    the LPUs' structure (added to the c.v.'s load ``F0``, ``M0``) and as the downward
+    velocity of the air at the tail panels' a.c. and the propeller hubs (in ``Vf``).
+    The rotor hubs (one height) never lie below another disc: no rotor-on-rotor term."""
+    Rr = B.rotor.radius
+    for k in range(12):
+        U.wake_velocity[k] = 0.0
+    for i in range(4):
+        j = 3 + i
+        vi = U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed
+        hx, hy, hz = B.r_flu[j, 0], -B.r_flu[j, 1], -B.r_flu[j, 2]
+        vx, vy, vz = Vf[j, 0], Vf[j, 1], Vf[j, 2]
+        U.wake_download[i] = wake_download_loads(B.wake, rho, hx, hy, hz, vx, vy, vz, vi, Rr, F0, M0)
+        for k in (1, 2, 7, 8, 9, 10):
+            w = wake_velocity_at(B.r_flu[k, 0], -B.r_flu[k, 1], -B.r_flu[k, 2], hx, hy, hz, vx, vy,
+                                 vz, vi, Rr)
+            U.wake_velocity[k] += w
+            Vf[k, 2] -= w                      # the air moves down at w: the point's v_rel up
 
 
 @njit(cache=True, error_model="numpy")

@@ -20,6 +20,7 @@ from hla_mj.forces.mixer import MIXER
 from hla_mj.forces.payload import PAYLOAD
 from hla_mj.forces.propeller import PROPELLER, PROPELLER_OUT
 from hla_mj.forces.rotor import ROTOR, ROTOR_OUT
+from hla_mj.forces.rotor_wake import WAKE
 from hla_mj.forces.tail import TAIL
 
 __all__ = ["VEHICLE", "OUTPUT", "SCRATCH", "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES",
@@ -67,6 +68,9 @@ VEHICLE = np.dtype([
     # interference ([interference] hull_flow): the hull's potential flow at each point, the
     # 3x3 matrix G (paper axes) adding G v_rel_cv to the point's velocity relative to the air
     ("hull_flow_on", _f8), ("hull_flow_G", _f8, (MAX_POINTS, 3, 3)),
+    # interference ([interference] rotor_wake): the rotor wakes' download elements
+    # (hla_mj.forces.rotor_wake.WAKE) and the switch
+    ("rotor_wake_on", _f8), ("wake", WAKE),
     # the models
     ("hull", HULL), ("tail", TAIL), ("rotor", ROTOR), ("propeller", PROPELLER),
     ("payload", PAYLOAD), ("mixer", MIXER), ("wind", WIND),
@@ -96,6 +100,9 @@ OUTPUT = np.dtype([
     ("hull_bays", _f8, (MAX_BAYS, 3)), ("hull_relief", _f8, 12),
     # the mechanical energy by component, J (kernel.mechanical_energies; with the station loads)
     ("energy", _f8, 9),
+    # [interference] rotor_wake: each rotor's wake download on the hull's top and the LPUs'
+    # structure, N (down), and the wake velocity (down, m/s) at each point it reaches
+    ("wake_download", _f8, 4), ("wake_velocity", _f8, 12),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8

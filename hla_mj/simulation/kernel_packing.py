@@ -238,18 +238,35 @@ def hull_stations_params(ship, count: int = 21):
 def set_interference(B, ship) -> None:
     """The interference models' switches and set-up ([interference]; hla_mj.forces.interference):
     the hull's potential flow at the tail panels' a.c. and the rotor and propeller hubs
-    (points 1 to 10; the hull's own point and a rigid payload's see none)."""
+    (points 1 to 10; the hull's own point and a rigid payload's see none); the rotor wakes'
+    download elements (the hull's top, C_d its cross-flow eta C_dc; each LPU's nacelle and
+    strut, hla_mj.forces.rotor_wake.LPU_PLAN)."""
     v = ship.vehicle
     itf = v.components.get("interference")
     B.hull_flow_on = 0.0
     B.hull_flow_G[:] = 0.0
-    if itf is None or not itf.hull_flow:
+    B.rotor_wake_on = 0.0
+    if itf is None:
         return
-    from hla_mj.forces.hull_flow import hull_flow_of_profile, influence_matrices
-    flow = hull_flow_of_profile(v.hull_length, v.hull_diameter, v.hull_profile_exponent)
-    n = min(len(ship.points_b), 11)
-    B.hull_flow_G[1:n] = influence_matrices(flow, ship.points_b[1:n])
-    B.hull_flow_on = 1.0
+    if itf.hull_flow:
+        from hla_mj.forces.hull_flow import hull_flow_of_profile, influence_matrices
+        flow = hull_flow_of_profile(v.hull_length, v.hull_diameter, v.hull_profile_exponent)
+        n = min(len(ship.points_b), 11)
+        B.hull_flow_G[1:n] = influence_matrices(flow, ship.points_b[1:n])
+        B.hull_flow_on = 1.0
+    if itf.rotor_wake:
+        from hla_mj.forces import rotor_wake as rw
+        hp = ship._hull_p
+        X, Y, Z, A = rw.hull_top_elements(v.hull_length, v.hull_diameter, v.hull_profile_exponent)
+        cda = [A * hp.crossflow_drag_coefficient * hp.crossflow_efficiency]
+        parts = [(X, Y, Z)]
+        for i in range(4):
+            x, y, z, a = rw.lpu_plan_elements(v, i)
+            parts.append((x, y, z))
+            cda.append(a * rw.LPU_PLAN["cd"])
+        rw.wake_elements(*(np.concatenate([p_[k] for p_ in parts]) for k in range(3)),
+                         np.concatenate(cda), out=B.wake)
+        B.rotor_wake_on = 1.0
 
 
 def set_mixer(B, mixer) -> None:
