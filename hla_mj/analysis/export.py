@@ -95,15 +95,16 @@ def linear_model_record(config: str = "unloaded", speed_ft_s: float = 44.0, *, c
         from hla_mj.analysis.linearize import linearize
         lin = linearize(op, ship, states="all")
         st = list(lin.all_states)
-        inp = list(CTRL_NAMES[:22])
+        inp = list(CTRL_NAMES[:22]) + list(CTRL_NAMES[28:])
         gust = list(CTRL_NAMES[22:28])
         A = lin.A_full.copy()
-        B = lin.B_full[:, :22].copy()
+        B = np.hstack([lin.B_full[:, :22], lin.B_full[:, 28:]])
         G = lin.B_full[:, 22:28].copy()
         C = np.eye(len(st))
         D = np.zeros((len(st), len(inp)))
         rec = _record(A, B, C, D, G, st, inp, st, gust, "open loop: the plant; inputs the mixer commands and "
-                      "the 16 LPU controls (both drive the same actuators: use one set)")
+                      "the 16 LPU controls (both drive the same actuators: use one set), the fin commands "
+                      "and the rotor and propeller speeds (issue 27)")
         rec["operating_point"] = _op_record(op, ship, {
             "airspeed_m_s": float(lin.airspeed), "cg_b_m": np.asarray(lin.cg_b, dtype=float),
             "ref_length_m": float(lin.ref_length), "payload_ref_length_m": float(lin.payload_ref_length)})
@@ -115,12 +116,13 @@ def linear_model_from_record(record: dict):
     for :func:`hla_mj.analysis.modes.modes` and the rest of the Python API."""
     import hla_mj.analysis.linearize  # noqa: F401  (completes STATE_UNITS with the payload's z_p)
     from hla_mj.analysis.linear_model import LinearModel
-    if list(record["input_names"]) + list(record["gust_names"]) != list(CTRL_NAMES):
+    names = tuple(record["input_names"]) + tuple(record["gust_names"])
+    if sorted(names) != sorted(CTRL_NAMES):
         raise ParameterError("linear model record: not an open-loop record (its inputs are not the ctrl channels)")
     op = record["operating_point"]
     st = tuple(record["state_names"])
     return LinearModel(np.asarray(record["A"], float), np.hstack([record["B"], record["G"]]), st, st,
-                       tuple(CTRL_NAMES), str(op["config"]), float(op["airspeed_m_s"]),
+                       names, str(op["config"]), float(op["airspeed_m_s"]),
                        np.asarray(op["cg_b_m"], float), timestep=float(op["timestep_s"]),
                        ref_length=float(op["ref_length_m"]), payload_ref_length=float(op["payload_ref_length_m"]))
 

@@ -45,8 +45,11 @@ PAYLOAD_LATERAL_STATES = ("v_p", "p_p", "r_p", "phi_p", "psi_p", "y_p")
 
 
 #: Input groups (names of ``ctrl`` channels).
+#: ``control_points``: the paper's 27 (the 16 mixed LPU controls, the three fin commands,
+#: each LPU's rotor and propeller speed; issue 27).
 INPUT_GROUPS = {"commands": CTRL_NAMES[0:6], "controls": CTRL_NAMES[6:22],
-                "gusts": CTRL_NAMES[22:28], "all": CTRL_NAMES}
+                "gusts": CTRL_NAMES[22:28], "control_points": CTRL_NAMES[6:22] + CTRL_NAMES[28:39],
+                "all": CTRL_NAMES}
 
 
 _KIND = {"u": "vel", "v": "vel", "w": "vel", "p": "rate", "q": "rate", "r": "rate",

@@ -294,7 +294,8 @@ def linearize(operating_point=None, ship=None, *, states="all", inputs="all", ep
         depends on position in calm or uniform air); or names (a subset is a
         truncation).
     inputs : str or sequence of str
-        Input group(s) or ``ctrl`` channel names (default all 28).
+        Input group(s) or ``ctrl`` channel names (default all 39: the 27 control points of
+        ``INPUT_GROUPS["control_points"]``, the 6 commands and the 6 gust channels).
     eps : float
         Finite-difference perturbation of MuJoCo's FD (rad, m, m/s).
     dt : float, optional

@@ -63,7 +63,7 @@ from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.core.validation import ParameterError
 from hla_mj.forces.hull_stations import COMPONENTS
-from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEED_CONTROL_NAMES
 
 __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups", "PartWriter",
            "RunningStats", "memory_budget",
@@ -204,11 +204,16 @@ class Catalogue:
         cmd = [f"cmd_{c}_deg" for c in COMMANDS]
         ctl = [f"ctl_{c}_deg" for c in CONTROL_NAMES]
         gst = [f"gust_{g}_{a}_ft_s" for g in ("hull", "tail") for a in "uvw"]
-        self._add("ctrl", lambda s: s.data.ctrl, False, cmd + ctl + gst,
+        # the paper's other control points (issue 27): fin commands, rotor and propeller speeds
+        fin = [f"ctl_{c}_deg" for c in FIN_CONTROL_NAMES]
+        spd = [f"ctl_{c}_rpm" for c in SPEED_CONTROL_NAMES]
+        self._add("ctrl", lambda s: s.data.ctrl, False, cmd + ctl + gst + fin + spd,
                   [f"mixer command {c}" for c in COMMANDS]
                   + [f"direct addition to {c}" for c in CONTROL_NAMES]
-                  + [f"gust input channel at the {g}, body {a}" for g in ("hull", "tail") for a in "uvw"],
-                  [_DEG] * 22 + [_FT] * 6)
+                  + [f"gust input channel at the {g}, body {a}" for g in ("hull", "tail") for a in "uvw"]
+                  + [f"fin command {c[4:]} (onto the tail panels' surfaces)" for c in FIN_CONTROL_NAMES]
+                  + [f"{c[:4]} {c[5:-6]} speed above its rated speed" for c in SPEED_CONTROL_NAMES],
+                  [_DEG] * 22 + [_FT] * 6 + [_DEG] * 3 + [1.0 / units.RPM] * 8)
 
         # applied controls and limit flags
         self._add("controls", lambda s: s.loads.controls, True, [f"{c}_deg" for c in CONTROL_NAMES],

@@ -233,7 +233,7 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
         src[o + 6] = math.hypot(src[o + 3], src[o + 4])
     o = off[S_CTRL]
     if o >= 0:
-        for i in range(28):
+        for i in range(ctrl.shape[0]):
             src[o + i] = ctrl[i]
     npt = int(P[P_NPTS])
     o = off[S_AIR]
@@ -471,7 +471,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
         if ctl_on:
             if rcols.size:
                 _ref_schedules(t, rs, rcols, fargs[5], fargs[6])
-            for i in range(6, 28):
+            for i in range(6, ctrl.shape[0]):
                 ctrl[i] = sched[k - k_off, i]
             if k % n_ctl == 0:
                 if t + 1e-9 >= fc[0]:
@@ -491,7 +491,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 for i in range(6):
                     ctrl[i] = fargs[11][24 + i]
         else:
-            for i in range(28):
+            for i in range(ctrl.shape[0]):
                 ctrl[i] = sched[k - k_off, i]
         for i in range(nw):
             wbefore[i] = warn[i]

@@ -50,7 +50,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["FIN_COMMANDS", "flap_effectiveness", "flap_incidence", "fin_mixing_matrix",
-           "mix_fins"]
+           "fin_deflection", "mix_fins"]
 
 FIN_COMMANDS = ("elevator", "rudder", "aileron")
 
@@ -100,8 +100,14 @@ def fin_mixing_matrix(normals_b, ac_b) -> np.ndarray:
 
 
 @_jit
+def fin_deflection(K, i, elevator, rudder, aileron, limit):
+    """Panel ``i``'s surface deflection ``clip(K[i] . (de, dr, da), -limit, limit)``, rad."""
+    d = K[i, 0] * elevator + K[i, 1] * rudder + K[i, 2] * aileron
+    return min(max(d, -limit), limit)
+
+
+@_jit
 def mix_fins(K, elevator, rudder, aileron, limit, out):
     """Surface deflections ``out[i] = clip(K[i] . (de, dr, da), -limit, limit)``, rad."""
     for i in range(K.shape[0]):
-        d = K[i, 0] * elevator + K[i, 1] * rudder + K[i, 2] * aileron
-        out[i] = min(max(d, -limit), limit)
+        out[i] = fin_deflection(K, i, elevator, rudder, aileron, limit)

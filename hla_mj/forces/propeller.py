@@ -61,7 +61,7 @@ from hla_mj.core.compiled import batch, cached_record, jit, jit_batch, loads_dty
 from hla_mj.core.validation import get_float, get_int
 from hla_mj.forces.rotor import glauert_inflow_at
 
-__all__ = ["PropellerParams", "PropellerLoads", "PROPELLER", "PROPELLER_OUT", "propeller_record",
+__all__ = ["propeller_loads_at_speed", "PropellerParams", "PropellerLoads", "PROPELLER", "PROPELLER_OUT", "propeller_record",
            "propeller_loads", "propeller_forces", "zero_thrust_collective",
            "propeller_static_power"]
 
@@ -219,6 +219,28 @@ def propeller_loads(P_, vx, vy, vz, collective, direction, rho, out):
     out.induced_inflow_ratio = lam_i
     out.advance_ratio = wz * (-math.pi)
     out.thrust_coefficient = ct2 * (0.25 * sa)
+
+
+@jit
+def propeller_loads_at_speed(P_, speed_ratio, vx, vy, vz, collective, direction, rho, out):
+    """:func:`propeller_loads` of the propeller turning at ``speed_ratio`` times its rated
+    speed (the propeller-rpm control point, issue 27), by dynamic similarity as
+    :func:`hla_mj.forces.rotor.rotor_loads_at_speed`: the ratios at ``v / s``, forces,
+    moments, thrust and torque times ``s^2``, powers times ``s^3``."""
+    si = 1.0 / speed_ratio
+    propeller_loads(P_, vx * si, vy * si, vz * si, collective, direction, rho, out)
+    if speed_ratio != 1.0:
+        s2 = speed_ratio * speed_ratio
+        s3 = s2 * speed_ratio
+        for k in range(3):
+            out.force_b[k] *= s2
+            out.moment_b[k] *= s2
+        out.thrust *= s2
+        out.torque *= s2
+        out.power *= s3
+        out.power_induced *= s3
+        out.power_profile *= s3
+        out.power_parasite *= s3
 
 
 @jit_batch

@@ -200,7 +200,7 @@ from hla_mj.core.compiled import (
 )
 from hla_mj.core.validation import get_bool, get_float, get_int
 
-__all__ = ["RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
+__all__ = ["rotor_loads_at_speed", "RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
            "glauert_inflow_at", "glauert_inflow_ground_at", "ground_effect_at", "rotor_forces", "glauert_inflow", "hover_collective",
            "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
 
@@ -517,6 +517,34 @@ def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, directi
     out.flap_lat = ty
     out.thrust_coefficient = ct2 * (0.25 * sa)
     out.ground_effect = k_ge
+
+
+@jit
+def rotor_loads_at_speed(R, speed_ratio, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic,
+                         direction, rho, height, out):
+    """:func:`rotor_loads` of the rotor turning at ``speed_ratio`` times its rated speed
+    (the rotor-rpm control point, issue 27), by dynamic similarity: every term of the
+    model is a function of the velocities and rates over ``Omega R`` and ``Omega`` (``mu``,
+    ``lambda``, ``p / Omega``; the hub stiffness ``K_h ~ Omega^2``, the Lock number and the
+    ground effect's ``z / R`` do not depend on it), so at ``s Omega`` the ratios are those
+    at ``Omega`` for ``v / s`` and ``(p, q) / s``, and forces, moments, thrust and torque
+    scale by ``s^2``, the powers by ``s^3``. ``speed_ratio = 1`` is :func:`rotor_loads`
+    exactly (checked against the model rebuilt at the new tip speed in the tests)."""
+    si = 1.0 / speed_ratio
+    rotor_loads(R, vx * si, vy * si, vz * si, p * si, q * si, collective, lat_cyclic, lon_cyclic,
+                direction, rho, height, out)
+    if speed_ratio != 1.0:
+        s2 = speed_ratio * speed_ratio
+        s3 = s2 * speed_ratio
+        for k in range(3):
+            out.force_b[k] *= s2
+            out.moment_b[k] *= s2
+        out.thrust *= s2
+        out.torque *= s2
+        out.power *= s3
+        out.power_induced *= s3
+        out.power_profile *= s3
+        out.power_parasite *= s3
 
 
 @jit_batch

@@ -50,8 +50,9 @@ import numpy as np
 from hla_mj.core.compiled import cached_record, jit, jit_batch, params_dtype, ramp
 from hla_mj.core.units import DEG, FT, FT2
 from hla_mj.core.validation import ParameterError, get_float, get_str
+from hla_mj.forces.fin_flap import fin_deflection, fin_mixing_matrix, flap_effectiveness, flap_incidence
 
-__all__ = ["TailParams", "TAIL", "tail_record", "tail_panel_loads", "tail_forces", "tail_panel_geometry", "tail_loads_about_cv",
+__all__ = ["TailParams", "TAIL", "tail_record", "tail_panel_loads", "flap_incidence_at", "tail_forces", "tail_panel_geometry", "tail_loads_about_cv",
            "helmbold_lift_slope"]
 
 
@@ -131,13 +132,23 @@ class TailParams:
     span_direction_b: np.ndarray = field(repr=False)
     kinematics: str = "panel"
     velocity_point_b: np.ndarray = field(default=None, repr=False)
+    #: Trailing-edge surfaces (the paper's fin control points, issue 27;
+    #: hla_mj.forces.fin_flap): chord fraction ``c_f / c``, the correction ``eta_delta`` to
+    #: thin-airfoil theory, the deflection limit (rad), the effectiveness ``tau`` (derived),
+    #: and the fin mixer (2, 3) from (elevator, rudder, aileron) to each panel's deflection.
+    flap_chord_fraction: float = 0.30
+    flap_correction: float = 0.80
+    flap_limit: float = 25.0 * DEG
+    flap_effectiveness: float = 0.0
+    fin_mixer: np.ndarray = field(default=None, repr=False)
 
     @classmethod
     def build(cls, *, total_area: float, dihedral: float, aspect_ratio: float,
               end_plate_factor: float, efficiency: float, span_efficiency: float,
               normal_force_coefficient_90: float, profile_drag_coefficient: float,
               alpha_1: float, alpha_2: float, ac_x: float, ac_radius: float,
-              kinematics: str = "panel") -> "TailParams":
+              kinematics: str = "panel", flap_chord_fraction: float = 0.30,
+              flap_correction: float = 0.80, flap_limit: float = 25.0 * DEG) -> "TailParams":
         """Derive the panel geometry and coefficients from SI inputs (angles in rad)."""
         s_p = 0.5 * total_area
         cg, sg = math.cos(dihedral), math.sin(dihedral)
@@ -159,7 +170,10 @@ class TailParams:
                    alpha_1=alpha_1, alpha_2=alpha_2, alpha_1_panel=a1p, alpha_2_panel=a2p,
                    ac_x=ac_x, ac_radius=ac_radius, span=math.sqrt(aspect_ratio * s_p),
                    chord=math.sqrt(s_p / aspect_ratio), position_b=pos, normal_b=normal,
-                   span_direction_b=span_dir, kinematics=kinematics, velocity_point_b=vel_pt)
+                   span_direction_b=span_dir, kinematics=kinematics, velocity_point_b=vel_pt,
+                   flap_chord_fraction=flap_chord_fraction, flap_correction=flap_correction,
+                   flap_limit=flap_limit, flap_effectiveness=float(flap_effectiveness(flap_chord_fraction)),
+                   fin_mixer=fin_mixing_matrix(normal, pos))
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], hull_section: Mapping[str, Any] | None = None,
@@ -210,7 +224,13 @@ class TailParams:
                 raise ParameterError(f"{path}.ac_radius_ft: {r_ac:g} must exceed the hull "
                                      f"radius {r_h:.1f} ft at ac_x_ft")
         kin = get_str(s, "kinematics", path, ("panel", "station"), default="panel")
-        return cls.build(total_area=area, dihedral=gam * DEG, aspect_ratio=ar,
+        # the fins' trailing-edge surfaces (defaults: 30 % chord, typical airship elevators
+        # and rudders 25-35 %; DATCOM 6.1.1.1's 0.8; 25 deg)
+        ef = get_float(s, "flap_chord_fraction", path, 0.0, 1.0, default=0.30)
+        ec = get_float(s, "flap_correction", path, 0.0, 1.0, default=0.80)
+        el = get_float(s, "flap_limit_deg", path, 0.0, 40.0, unit="deg", default=25.0)
+        return cls.build(flap_chord_fraction=ef, flap_correction=ec, flap_limit=el * DEG,
+                         total_area=area, dihedral=gam * DEG, aspect_ratio=ar,
                          end_plate_factor=kep, efficiency=eff, span_efficiency=e,
                          normal_force_coefficient_90=cn90, profile_drag_coefficient=cd0,
                          alpha_1=a1 * DEG, alpha_2=a2 * DEG, ac_x=x_ac * FT, ac_radius=r_ac * FT,
@@ -237,7 +257,7 @@ def tail_panel_geometry(p: TailParams) -> dict:
 
 #: The tail's compiled parameters, by the names of :class:`TailParams` (``normal_b`` the
 #: two panels' normals, row 0 right, 1 left).
-TAIL = params_dtype(TailParams, {"normal_b": (2, 3)})
+TAIL = params_dtype(TailParams, {"normal_b": (2, 3), "fin_mixer": (2, 3)})
 
 
 def tail_record(p: TailParams):
@@ -246,10 +266,11 @@ def tail_record(p: TailParams):
 
 
 @jit
-def tail_panel_loads(t, i, vx, vy, vz, rho, F, M):
+def tail_panel_loads(t, i, vx, vy, vz, rho, F, M, flap=0.0):
     """Force ``F`` at panel ``i``'s a.c. and its moment ``M`` about it (paper body axes,
     N and N m) for the panel's velocity ``(vx, vy, vz)`` relative to the air: the module's
-    model, term by term. ``t`` a :data:`TAIL` record."""
+    model, term by term. ``t`` a :data:`TAIL` record; ``flap`` the incidence change of the
+    panel's trailing-edge surface, rad (:func:`flap_incidence_at`)."""
     nx, ny, nz = t.normal_b[i, 0], t.normal_b[i, 1], t.normal_b[i, 2]
     # Independence principle: only the chord-plane velocity (u_p, w_p) = (V.x, V.n) acts.
     u = vx
@@ -266,6 +287,10 @@ def tail_panel_loads(t, i, vx, vy, vz, rho, F, M):
     # Attached flow: C_L = a sin(alpha_p) cos(alpha_p) = a u_p w_p / V_p^2 (Helmbold /
     # DATCOM 4.1.3.2 slope); C_D = C_D0 + C_L^2 / (pi A_e e), A_e = k_ep A.
     cl = (t.lift_slope * u) * wn / v2sq
+    if flap != 0.0:
+        # the surface raises the attached-flow incidence by eta_delta tau delta
+        # (hla_mj.forces.fin_flap): C_L = a (sin a_p cos a_p + delta_alpha cos^2 a_p)
+        cl += t.lift_slope * flap * (u * u) / v2sq
     cd = t.profile_drag_coefficient + cl * cl / (math.pi * t.end_plate_factor * t.aspect_ratio
                                                  * t.span_efficiency)
     # Lift normal to the panel's velocity, drag against it, per unit 1/2 rho S:
@@ -289,6 +314,16 @@ def tail_panel_loads(t, i, vx, vy, vz, rho, F, M):
     M[0] = 0.0
     M[1] = dx * fn * nz
     M[2] = -dx * fn * ny
+
+
+@jit
+def flap_incidence_at(t, i, elevator, rudder, aileron):
+    """Panel ``i``'s incidence change (rad) for the fin commands (elevator, rudder,
+    aileron; rad): its deflection ``clip(K_i . (de, dr, da), -limit, limit)`` through the fin
+    mixer ``K`` (:func:`hla_mj.forces.fin_flap.fin_mixing_matrix`) times ``eta_delta tau``
+    (:func:`hla_mj.forces.fin_flap.flap_effectiveness`, thin-airfoil theory, Glauert)."""
+    d = fin_deflection(t.fin_mixer, i, elevator, rudder, aileron, t.flap_limit)
+    return flap_incidence(d, t.flap_effectiveness, t.flap_correction)
 
 
 @jit_batch

@@ -42,14 +42,21 @@ from hla_mj.forces.added_mass import kirchhoff_loads
 from hla_mj.forces.cable import cable_elastic_energy_at, cable_tension_at
 from hla_mj.forces.hull import hull_loads
 from hla_mj.forces.hull_stations import hull_station_loads
-from hla_mj.forces.mixer import mix_at
+from hla_mj.forces.mixer import mix_at, mix_extra_at
 from hla_mj.forces.parasite import flat_plate_drag_at
 from hla_mj.forces.payload import payload_loads
-from hla_mj.forces.propeller import propeller_loads
-from hla_mj.forces.rotor import rotor_loads
+from hla_mj.forces.propeller import propeller_loads_at_speed
+from hla_mj.forces.rotor import rotor_loads_at_speed
 from hla_mj.forces.rotor_wake import wake_download_loads, wake_velocity_at
-from hla_mj.forces.tail import tail_panel_loads
-from hla_mj.simulation.kernel_layout import OUTPUT_T, SCRATCH, SCRATCH_T, VEHICLE_T
+from hla_mj.forces.tail import flap_incidence_at, tail_panel_loads
+from hla_mj.simulation.kernel_layout import (
+    CTRL_FIN,
+    N_CTRL,
+    OUTPUT_T,
+    SCRATCH,
+    SCRATCH_T,
+    VEHICLE_T,
+)
 from hla_mj.simulation.kernel_native import (
     lookup,
     mj_factorM,
@@ -188,15 +195,19 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     for k in range(16):
         S.direct[k] = ctrl[6 + k]
     mix_at(B.mixer, S.commands, S.direct, U.controls, U.clipped)
+    # the other 11 control points (fins, rotor and propeller speeds): direct + mixed
+    mix_extra_at(B.mixer, S.commands, ctrl, CTRL_FIN, U.extra_controls)
     if B.rotors_on != 0.0:
         for i in range(4):
             j = 3 + i
             out = U.rotor[i]
             # the hub's height above the ground plane (world z = 0): xpos + R r_flu, up
             height = hz + (R[2, 0] * B.r_flu[j, 0] + R[2, 1] * B.r_flu[j, 1] + R[2, 2] * B.r_flu[j, 2])
-            rotor_loads(B.rotor, Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
-                        U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i], rho,
-                        height, out)
+            # the rotor-speed control point: rated speed + ctrl (rad/s)
+            sr = 1.0 + U.extra_controls[3 + i] / B.rotor.omega
+            rotor_loads_at_speed(B.rotor, sr, Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
+                                 U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i],
+                                 rho, height, out)
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
@@ -205,14 +216,18 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     # the tail panels (after the rotors: their wakes may reach the panels)
     if aero:
         for i in range(2):
+            # the fin control points: each panel's trailing-edge surface
+            fl = flap_incidence_at(B.tail, i, U.extra_controls[0], U.extra_controls[1],
+                                   U.extra_controls[2])
             tail_panel_loads(B.tail, i, Vf[1 + i, 0], Vf[1 + i, 1], Vf[1 + i, 2], rho, Fp[1 + i],
-                             Mp[1 + i])
+                             Mp[1 + i], fl)
     if B.rotors_on != 0.0:
         for i in range(4):
             j = 7 + i
             out = U.propeller[i]
-            propeller_loads(B.propeller, Vf[j, 0], Vf[j, 1], Vf[j, 2], U.controls[4 * i + 3],
-                            B.propeller_direction[i], rho, out)
+            sp = 1.0 + U.extra_controls[7 + i] / B.propeller.omega
+            propeller_loads_at_speed(B.propeller, sp, Vf[j, 0], Vf[j, 1], Vf[j, 2],
+                                     U.controls[4 * i + 3], B.propeller_direction[i], rho, out)
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
@@ -508,7 +523,8 @@ def rotor_wake_interference(B, U, Vf, F0, M0, rho):
         U.wake_velocity[k] = 0.0
     for i in range(4):
         j = 3 + i
-        vi = U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed
+        vi = U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed * (
+            1.0 + U.extra_controls[3 + i] / B.rotor.omega)
         hx, hy, hz = B.r_flu[j, 0], -B.r_flu[j, 1], -B.r_flu[j, 2]
         vx, vy, vz = Vf[j, 0], Vf[j, 1], Vf[j, 2]
         U.wake_download[i] = wake_download_loads(B.wake, rho, hx, hy, hz, vx, vy, vz, vi, Rr, F0, M0)
@@ -551,7 +567,7 @@ def kernel(m, d):
     qvel = carray(as_f64p(pointer_at(dp, off.qvel)), nv)
     xmat = carray(as_f64p(pointer_at(dp, off.xmat)), (nbody, 9))
     xpos = carray(as_f64p(pointer_at(dp, off.xpos)), (nbody, 3))
-    ctrl = carray(as_f64p(pointer_at(dp, off.ctrl)), 28)
+    ctrl = carray(as_f64p(pointer_at(dp, off.ctrl)), N_CTRL)
     qfp = carray(as_f64p(pointer_at(dp, off.qfrc_passive)), nv)
     t = carray(as_f64p(dp + off.time), 1)[0]
     Mm = carray(as_f64p(pointer_at(dp, off.M)), B.nM)

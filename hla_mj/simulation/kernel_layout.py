@@ -23,10 +23,14 @@ from hla_mj.forces.rotor import ROTOR, ROTOR_OUT
 from hla_mj.forces.rotor_wake import WAKE
 from hla_mj.forces.tail import TAIL
 
-__all__ = ["VEHICLE", "OUTPUT", "SCRATCH", "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES",
+__all__ = ["N_CTRL", "CTRL_FIN", "CTRL_ROTOR_SPEED", "CTRL_PROPELLER_SPEED", "VEHICLE", "OUTPUT", "SCRATCH", "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES",
            "DATA_FIELDS", "VEHICLE_T", "OUTPUT_T", "SCRATCH_T"]
 
 _f8, _i8 = np.float64, np.int64
+#: ``ctrl`` channels (hla_mj.vehicle.mjcf.CTRL_NAMES): 6 commands, 16 direct controls, 6
+#: gusts, then the fin commands (from CTRL_FIN) and the rotor and propeller speeds above
+#: rated (from CTRL_ROTOR_SPEED, CTRL_PROPELLER_SPEED; issue 27).
+N_CTRL, CTRL_FIN, CTRL_ROTOR_SPEED, CTRL_PROPELLER_SPEED = 39, 28, 31, 35
 #: Component points at most: hull c.v., two tail panels, four rotor and four propeller
 #: hubs, the rigid payload (hla_mj.simulation.points), and the slung payload's c.g.
 MAX_POINTS = 13
@@ -103,6 +107,9 @@ OUTPUT = np.dtype([
     # [interference] rotor_wake: each rotor's wake download on the hull's top and the LPUs'
     # structure, N (down), and the wake velocity (down, m/s) at each point it reaches
     ("wake_download", _f8, 4), ("wake_velocity", _f8, 12),
+    # the other 11 control points as applied (direct + mixed; issue 27): fin commands
+    # (rad), rotor speeds, propeller speeds above rated (rad/s) (forces.mixer.mix_extra_at)
+    ("extra_controls", _f8, 11),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8

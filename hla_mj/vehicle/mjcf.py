@@ -43,10 +43,10 @@ import numpy as np
 from hla_mj.core.frames import S, flip_yz
 from hla_mj.core.geometry import hull_radius
 from hla_mj.core.validation import ParameterError
-from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES
+from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEED_CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
-__all__ = ["CTRL_NAMES", "GUST_NAMES", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
+__all__ = ["CTRL_NAMES", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
            "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M", "add_mast", "MOORING_EQUALITY"]
 
 #: Name of the nose coupling's equality constraint in the moored model.
@@ -75,8 +75,14 @@ MOORING_SOLVER_TOLERANCE = 1e-12
 #: Gust input channels, m/s, body axes (x fwd, y right, z down) at the hull
 #: (hull, rotors and propellers) and at the tail panels.
 GUST_NAMES = ("gust_hull_u", "gust_hull_v", "gust_hull_w", "gust_tail_u", "gust_tail_v", "gust_tail_w")
-#: All ``ctrl`` channels in order: commands (rad), direct controls (rad), gusts (m/s).
-CTRL_NAMES = tuple(f"cmd_{c}" for c in COMMANDS) + tuple(f"ctl_{c}" for c in CONTROL_NAMES) + GUST_NAMES
+#: All ``ctrl`` channels in order: commands (rad), direct controls (rad), gusts (m/s), then
+#: the paper's other control points (issue 27): fin commands (rad) and each LPU's rotor and
+#: propeller speed above rated (rad/s), 0 by default (:data:`EXTRA_CTRL`).
+CTRL_NAMES = (tuple(f"cmd_{c}" for c in COMMANDS) + tuple(f"ctl_{c}" for c in CONTROL_NAMES) + GUST_NAMES
+              + tuple(f"ctl_{c}" for c in FIN_CONTROL_NAMES + SPEED_CONTROL_NAMES))
+#: The ``ctrl`` index of the first fin command (then rudder, aileron, the four rotor speeds,
+#: the four propeller speeds).
+EXTRA_CTRL = 28
 
 #: Height of the hull c.v. above the ground plane at start, m (1000 ft).
 INITIAL_ALTITUDE_M = 304.8
