@@ -96,7 +96,10 @@ def _set(ship, qpos, qvel, ctrl, t) -> None:
     d = ship.data
     d.qpos[:] = qpos
     d.qvel[:] = qvel
-    d.ctrl[:] = ctrl
+    # the snapshot's states hold the 28 channels of before issue 27's control points; the
+    # other 11 (fins, rotor and propeller speeds) at their neutral 0
+    d.ctrl[:] = 0.0
+    d.ctrl[:len(ctrl)] = ctrl
     d.time = t
     mujoco.mj_forward(ship.model, d)
 

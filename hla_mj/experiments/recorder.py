@@ -95,7 +95,7 @@ _ROTOR_FIELDS = {
 }
 _UNIT_TEXT = {"s": "s", "ft_s": "ft/s", "deg_s": "deg/s", "deg": "deg", "ft": "ft", "lb": "lb",
               "ft_lb": "ft lb", "hp": "hp", "nd": "-", "si": "SI", "ft_s2": "ft/s^2",
-              "deg_s2": "deg/s^2", "lb_ft2": "lb/ft^2"}
+              "deg_s2": "deg/s^2", "lb_ft2": "lb/ft^2", "rpm": "rpm"}
 _PSF = units.FT ** 2 / units.LBF        # Pa -> lb/ft^2
 
 
