@@ -179,7 +179,7 @@ def test_mixer_subsets_and_fins_in_the_mixer():
     assert m.extra_matrix[1, COMMANDS.index("yaw")] == -1.5
     assert np.allclose(m.extra_matrix[3:7, COMMANDS.index("heave")], units.RPM / units.DEG)
     with pytest.raises(ParameterError, match="mixer.controls"):
-        v.with_overrides({"mixer": {"controls": ["lpu9_rotor_collective"]}}).mixer
+        _ = v.with_overrides({"mixer": {"controls": ["lpu9_rotor_collective"]}}).mixer
     ship = Airship(vs, "unloaded")
     try:
         ship.data.ctrl[:] = 0.0

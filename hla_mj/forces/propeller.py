@@ -59,7 +59,7 @@ import numpy as np
 from hla_mj.core import units
 from hla_mj.core.compiled import batch, cached_record, jit, jit_batch, loads_dtype, loads_from, new_record, params_dtype
 from hla_mj.core.validation import get_float, get_int
-from hla_mj.forces.rotor import glauert_inflow_at
+from hla_mj.forces.rotor import glauert_inflow_at, scale_to_speed
 
 __all__ = ["propeller_loads_at_speed", "PropellerParams", "PropellerLoads", "PROPELLER", "PROPELLER_OUT", "propeller_record",
            "propeller_loads", "propeller_forces", "zero_thrust_collective",
@@ -229,18 +229,7 @@ def propeller_loads_at_speed(P_, speed_ratio, vx, vy, vz, collective, direction,
     moments, thrust and torque times ``s^2``, powers times ``s^3``."""
     si = 1.0 / speed_ratio
     propeller_loads(P_, vx * si, vy * si, vz * si, collective, direction, rho, out)
-    if speed_ratio != 1.0:
-        s2 = speed_ratio * speed_ratio
-        s3 = s2 * speed_ratio
-        for k in range(3):
-            out.force_b[k] *= s2
-            out.moment_b[k] *= s2
-        out.thrust *= s2
-        out.torque *= s2
-        out.power *= s3
-        out.power_induced *= s3
-        out.power_profile *= s3
-        out.power_parasite *= s3
+    scale_to_speed(out, speed_ratio)
 
 
 @jit_batch

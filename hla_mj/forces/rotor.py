@@ -200,7 +200,7 @@ from hla_mj.core.compiled import (
 )
 from hla_mj.core.validation import get_bool, get_float, get_int
 
-__all__ = ["rotor_loads_at_speed", "RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
+__all__ = ["rotor_loads_at_speed", "scale_to_speed", "RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
            "glauert_inflow_at", "glauert_inflow_ground_at", "ground_effect_at", "rotor_forces", "glauert_inflow", "hover_collective",
            "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
 
@@ -533,6 +533,15 @@ def rotor_loads_at_speed(R, speed_ratio, vx, vy, vz, p, q, collective, lat_cycli
     si = 1.0 / speed_ratio
     rotor_loads(R, vx * si, vy * si, vz * si, p * si, q * si, collective, lat_cyclic, lon_cyclic,
                 direction, rho, height, out)
+    scale_to_speed(out, speed_ratio)
+
+
+@jit
+def scale_to_speed(out, speed_ratio):
+    """Scale a rotor's or propeller's output record (:data:`ROTOR_OUT`,
+    :data:`~hla_mj.forces.propeller.PROPELLER_OUT`) computed at ``v / s`` to the speed
+    ratio ``s``: forces, moments, thrust and torque by ``s^2``, the powers by ``s^3``
+    (dynamic similarity, :func:`rotor_loads_at_speed`); nothing at ``s = 1``."""
     if speed_ratio != 1.0:
         s2 = speed_ratio * speed_ratio
         s3 = s2 * speed_ratio
