@@ -192,3 +192,23 @@ def test_mixer_subsets_and_fins_in_the_mixer():
         assert np.allclose(e[3:7], 0.02 * units.RPM / units.DEG) and np.all(e[7:] == 0.0)
     finally:
         ship.close()
+
+
+def test_speed_and_fin_channels_in_an_experiment_file():
+    """An experiment file drives the new channels: a rotor-speed step's amplitude in rpm
+    (amplitude_rpm, converted once at load), a fin step in deg; the recorder's ctrl group
+    shows them in rpm and deg (regression of the units: each recorded value equals the input)."""
+    from hla_mj.experiments.experiment import experiment_from_dict
+    from hla_mj.experiments.runner import run_experiment
+    t = {"experiment": {"name": "speed_step", "duration_s": 0.5},
+         "vehicle": {"config": "unloaded"}, "trim": {"speed_ft_s": 44.0},
+         "inputs": [{"type": "step", "channel": "lpu1_rotor_speed", "start_s": 0.1, "amplitude_rpm": 5.0},
+                    {"type": "step", "channel": "fin_elevator", "start_s": 0.1, "amplitude_deg": 2.0}],
+         "record": {"rate_hz": 20.0, "channels": ["inputs"]}}
+    exp = experiment_from_dict(t)
+    assert exp.inputs[0].amplitude == pytest.approx(5.0 * units.RPM)
+    assert exp.inputs[1].amplitude == pytest.approx(2.0 * units.DEG)
+    rec = run_experiment(t, progress=False).recording
+    assert rec["ctl_lpu1_rotor_speed_rpm"][-1] == pytest.approx(5.0)
+    assert rec["ctl_fin_elevator_deg"][-1] == pytest.approx(2.0)
+    assert rec["ctl_lpu1_rotor_speed_rpm"][0] == 0.0

@@ -140,7 +140,7 @@ from hla_mj.core.validation import (
     read_toml,
 )
 from hla_mj.experiments.controller_hook import Controller, _controller_from_table
-from hla_mj.experiments.signals import SIGNAL_TYPES, Signal, _is_gust_channel, resolve_channel
+from hla_mj.experiments.signals import SIGNAL_TYPES, Signal, _is_gust_channel, _is_speed_channel, resolve_channel
 from hla_mj.vehicle.definition import CONFIGURATIONS
 
 __all__ = ["Experiment", "Signal", "Controller", "load_experiment", "experiment_from_dict", "resolve_channel", "SIGNAL_TYPES"]
@@ -423,13 +423,15 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
     inputs = []
     for i, t in enumerate(_tables(d, "inputs")):
         p = f"inputs[{i}]"
-        _check_keys(t, {"type", "channel", "start_s", "amplitude_deg", "amplitude_ft_s", "duration_s",
-                        "width_s", "frequency_hz"}, p)
+        _check_keys(t, {"type", "channel", "start_s", "amplitude_deg", "amplitude_ft_s", "amplitude_rpm",
+                        "duration_s", "width_s", "frequency_hz"}, p)
         typ = get_str(t, "type", p, SIGNAL_TYPES)
         ch = get_str(t, "channel", p)
         idx = resolve_channel(ch, f"{p}.channel")
         if _is_gust_channel(idx):
             amp = get_float(t, "amplitude_ft_s", p, -200.0, 200.0, unit="ft/s") * units.FT
+        elif _is_speed_channel(idx):            # a rotor's or propeller's speed (issue 27)
+            amp = get_float(t, "amplitude_rpm", p, -1000.0, 1000.0, unit="rpm") * units.RPM
         else:
             amp = get_float(t, "amplitude_deg", p, -90.0, 90.0, unit="deg") * units.DEG
         needs_dur = typ in ("pulse", "ramp", "sine", "one_minus_cosine")

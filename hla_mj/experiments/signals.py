@@ -39,6 +39,11 @@ def _is_gust_channel(i: int) -> bool:
     return CTRL_NAMES[i].startswith("gust_")
 
 
+def _is_speed_channel(i: int) -> bool:
+    """A rotor's or propeller's speed channel (rad/s; amplitudes in rpm in files)."""
+    return CTRL_NAMES[i].endswith("_speed")
+
+
 @dataclass
 class Signal:
     """A time signal added to one ``ctrl`` channel's trim value (SI).
@@ -55,7 +60,8 @@ class Signal:
     channel : str
         See :func:`resolve_channel`.
     amplitude : float
-        rad for commands and controls, m/s for the gust channels.
+        rad for commands and controls, m/s for the gust channels, rad/s for the rotor and
+        propeller speed channels (``amplitude_rpm`` in files).
     start, duration, width : float
         s.
     frequency : float
@@ -102,7 +108,10 @@ class Signal:
     def describe(self) -> dict:
         gust = _is_gust_channel(self.index)
         d = {"type": self.type, "channel": CTRL_NAMES[self.index], "start_s": self.start}
-        d["amplitude_ft_s" if gust else "amplitude_deg"] = self.amplitude / (units.FT if gust else units.DEG)
+        if _is_speed_channel(self.index):
+            d["amplitude_rpm"] = self.amplitude / units.RPM
+        else:
+            d["amplitude_ft_s" if gust else "amplitude_deg"] = self.amplitude / (units.FT if gust else units.DEG)
         if math.isfinite(self.duration):
             d["duration_s"] = self.duration
         if self.type == "doublet":

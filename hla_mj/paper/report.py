@@ -19,9 +19,12 @@ NOT_MODELLED = [
     ("Aerodynamic interference (rotor wash on hull and tail, hull on tail, hull on payload)",
      "The paper's results use its \"basic (noninterference) aerodynamic models\"; interference "
      "models (its ref. 13) are named for future turbulence studies.",
-     "Not in the simulation's step: every component sees the free stream plus the gust field at "
-     "its own point. The rotor-wake and hull-flow models exist (issue 27) and are evaluated at the "
-     "trims in the section beyond the paper (download, hull flow at the hubs and the tail, power)."),
+     "Off in this report's tables and figures, as the paper's: every component sees the free stream "
+     "plus the gust field at its own point. In the step behind `[interference]` (issue 27, off by "
+     "default): the hull's potential flow at the tail panels and the hubs, the rotor wakes' download "
+     "on the hull's top and the LPUs' structure and their velocity at the tail and the propellers; "
+     "their effect on Fig. 4, Table 2 line a and Fig. 8 in the section beyond the paper. Not "
+     "modelled: the wakes on the slung container, rotor-on-rotor."),
     ("Unsteady aerodynamics",
      "Its payload model \"neglects ... unsteady aerodynamics known to be significant for detailed "
      "assessment of stability boundaries\"; hull and tail are quasi-steady too.",
@@ -34,7 +37,8 @@ NOT_MODELLED = [
      "The paper's rotors have flapping dynamics (the surge/sway/heave coupling it attributes to "
      "\"rotor flapping dynamics\"; coning and flapping of the loaded rotors).",
      "Quasi-static flapping (first harmonic, no flap or lag states), momentum inflow with the "
-     "skewed wake's linear fore-aft gradient (Pitt-Peters), no rpm dynamics, no tip loss (in "
+     "skewed wake's linear fore-aft gradient (Pitt-Peters), no rpm dynamics (the speed is a "
+     "control, set directly), no tip loss (in "
      "kappa), no stall or compressibility."),
     ("The mooring program's lines and ground handling",
      "One of the four NASA/STI programs (vehicle, payload, vehicle/payload, mooring); it "
@@ -46,9 +50,12 @@ NOT_MODELLED = [
      "Neglected by the paper as well.", "Massless elastic cables, no air loads."),
     ("Fin deflections, rotor and propeller rpm as controls",
      "27 control points, 16 active; fins fixed at zero, rpms fixed.",
-     "The same 16 active controls; fins and rpm are not controls of the simulation. The flap "
-     "effectiveness, the fin mixer and the rpm dynamics (governor, engine limit) exist as models "
-     "(issue 27); the mixing study gives the fins' moment authority at speed."),
+     "All 27 are ctrl channels (issue 27): the 16 the mixer drives, the three fin commands onto "
+     "the ruddervators' surfaces (thin-airfoil flap theory) and each LPU's rotor and propeller "
+     "speed (the rotor model at that speed); linearize names a B column for each. The mixer "
+     "takes a subset and can mix fins and rotor speed in ([mixer]); the example's 16-control "
+     "mixer, fins at zero and rated rpm stay the default. The speeds are set directly: the "
+     "drive-train dynamics (governor, engine limit) exist as a model, not yet in the step."),
     ("Structural flexibility, ballonets and gas dynamics",
      "Not discussed (rigid hull; payload high-frequency modes noted for structural excitation).",
      "Rigid hull, fixed gas mass at 100 % fill; no superheat or ballonet air."),
