@@ -588,7 +588,7 @@ class CompiledLoop:
     ----------
     ship : Airship
     recorder : hla_mj.experiments.recorder.Recorder
-    sched : InputSchedule or ndarray (n_steps, 28)
+    sched : InputSchedule or ndarray (n_steps, nu)
         ``ctrl`` a step: an :class:`~hla_mj.experiments.signals.InputSchedule` gives it a
         block at a time (the loop stops at each block's end for the next).
     pilot : ndarray (n_steps, 6) or None
@@ -611,7 +611,7 @@ class CompiledLoop:
         cat = recorder.catalogue
         if pilot is None:               # an InputSchedule: one block at a time
             self.inputs = sched
-            self.sched = np.zeros((0, 28))
+            self.sched = np.zeros((0, m.nu))
             self.pilot = np.zeros((0, 6))
         else:
             self.inputs = None
