@@ -142,3 +142,36 @@ def test_kirchhoff_6x6_reduces_to_the_diagonal_form_and_does_no_work():
     M = A @ A.T
     f6, m6 = kirchhoff_velocity_terms_6x6(M, v, w)
     assert abs(v @ f6 + w @ m6) < 1e-12 * np.abs(M).max() * (v @ v + w @ w)
+
+
+def test_a_meridian_given_as_points_in_the_vehicle_file(vehicle):
+    """Independent input, same body: the example hull's meridian written as 401 points in
+    ``[added_mass] meridian_x_ft / meridian_r_ft`` gives the profile exponent's matrix within
+    1e-4 and the same Munk factor for hull_aero; the method names the points. A fuller
+    meridian (the same ends, radii 5 % up: 10 % more volume) moves m33 by about that; bad
+    points are refused naming the field."""
+    from hla_mj import units
+    from hla_mj.core.validation import ParameterError
+    from hla_mj.forces.apparent_mass_shape import meridian_from_profile
+    L, D = vehicle.hull_length / units.FT, vehicle.hull_diameter / units.FT
+    x, r = meridian_from_profile(L, D, vehicle.hull_profile_exponent, n=401)
+    given = vehicle.with_overrides({"added_mass": {"meridian_x_ft": x.tolist(), "meridian_r_ft": r.tolist()}})
+    a, b = vehicle.components["apparent_mass"], given.components["apparent_mass"]
+    np.testing.assert_allclose(b.hull, a.hull, rtol=0, atol=1e-4 * np.abs(a.hull).max())
+    assert "401 points" in b.method
+    assert given.components["hull"].munk_factor == pytest.approx(vehicle.components["hull"].munk_factor, rel=1e-4)
+    fuller = vehicle.with_overrides({"added_mass": {"meridian_x_ft": x.tolist(),
+                                                    "meridian_r_ft": (1.045 * r).tolist()}})
+    ratio = fuller.components["apparent_mass"].hull[2, 2] / a.hull[2, 2]
+    assert 1.05 < ratio < 1.15
+    bad = {"meridian_x_ft": x.tolist()}
+    with pytest.raises(ParameterError, match="added_mass.meridian_r_ft"):
+        vehicle.with_overrides({"added_mass": bad})
+    with pytest.raises(ParameterError, match="added_mass.meridian_x_ft: must run monotonically"):
+        vehicle.with_overrides({"added_mass": {"meridian_x_ft": x[::-1].tolist()[:200] + x.tolist()[200:],
+                                               "meridian_r_ft": r.tolist()}})
+    with pytest.raises(ParameterError, match="not within 10 %"):
+        vehicle.with_overrides({"added_mass": {"meridian_x_ft": x.tolist(), "meridian_r_ft": (1.2 * r).tolist()}})
+    with pytest.raises(ParameterError, match="needs method"):
+        vehicle.with_overrides({"added_mass": {"method": "spheroid", "meridian_x_ft": x.tolist(),
+                                               "meridian_r_ft": r.tolist()}})

@@ -61,17 +61,26 @@ def snapshot():
     return np.load(SNAPSHOT)
 
 
+@pytest.fixture(scope="module")
+def diagonal_vehicle(vehicle):
+    """The example vehicle with ``[added_mass] coupling = "diagonal"``: the physics the
+    snapshot was taken at (the step carried the diagonal of the total apparent mass before
+    issue 26's coupled patch)."""
+    return vehicle.with_overrides({"added_mass": {"coupling": "diagonal"}})
+
+
 @pytest.mark.parametrize("config", CONFIGS)
-def test_one_implementation_reproduces_the_snapshot(snapshot, config):
+def test_one_implementation_reproduces_the_snapshot(snapshot, diagonal_vehicle, config):
     """Regression snapshot: at the 1000 random states per configuration of the old
     equivalence test (cruise, reverse flow, stall, hover, sideways, extreme rates with the
     controls past their limits; slack and taut cables; half in calm air, half with a
     steady wind, every gust type and spatial mode and two wind shifts), every load vector
     the evaluation writes equals both former implementations' (the compiled kernel's and
     the numpy reference's) to 1e-12 of its norm (floored), MuJoCo's solved accelerations
-    and mast load to 1e-11."""
+    and mast load to 1e-11. With ``[added_mass] coupling = "diagonal"``, the physics of
+    the snapshot (the full coupling's effect is checked in test_apparent_mass_vehicle)."""
     z = snapshot
-    ship = Airship(config=config)
+    ship = Airship(diagonal_vehicle, config)
     assert ship.kernel == "native"
     gusty = z[f"{config}|gusty"]
     qpos, qvel, ctrl, time = (z[f"{config}|{k}"] for k in ("qpos", "qvel", "ctrl", "time"))

@@ -7,6 +7,7 @@ from hla_mj.analysis.linear_model import FLIGHT_STATES, LinearModel
 from hla_mj.analysis.linearize import component_jacobians, linearize
 from hla_mj.analysis.modes import modes
 from hla_mj.analysis.trim import trim
+from mass_matrix import rigid_body_matrix
 
 V44 = 44.0 * units.FT
 
@@ -80,19 +81,18 @@ def test_roll_closed_form_buoyant_hull(vehicle):
         assert np.max(np.abs(ship.data.qacc)) < 1e-9          # an equilibrium
         lin = linearize(None, ship, states="flight")
         roll = modes(lin)["roll"]
-        r = np.asarray(mp["cg_b"], float)
-        rx = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-        M = np.zeros((6, 6))
-        M[:3, :3] = m * np.eye(3)
-        M[:3, 3:] = -m * rx
-        M[3:, :3] = m * rx
-        M[3:, 3:] = mp["inertia_b"] - m * rx @ rx
-        M += ship.apparent_mass_matrix()
+        M = rigid_body_matrix(mp)
+        MA = ship.apparent_mass_matrix()
         lat = [1, 3, 5]                                  # v, p, r
-        Mi = np.linalg.inv(M[np.ix_(lat, lat)])
         Ix = mp["inertia_b"][0, 0]
+        Mi = np.linalg.inv((M + MA)[np.ix_(lat, lat)])
         omega = np.sqrt(B * h * Mi[1, 1])
         assert roll.omega == pytest.approx(omega, rel=1e-5)
+        # the linearization sees the coupling of the bodies off the c.v. (the tail's m24,
+        # m46, the rotor discs'): the diagonal of M_A alone predicts another frequency
+        assert np.abs(MA[np.ix_(lat, lat)] - np.diag(np.diag(MA)[lat])).max() > 0.0
+        omega_diag = np.sqrt(B * h * np.linalg.inv((M + np.diag(np.diag(MA)))[np.ix_(lat, lat)])[1, 1])
+        assert abs(omega_diag / omega - 1.0) > 1e-3
         assert abs(roll.zeta) < 1e-6
         centre_ft = Mi[0, 1] / Mi[1, 1] / units.FT
         assert roll.modal_ratios["roll_center_below_cv_ft"] == pytest.approx(centre_ft, rel=1e-4)

@@ -9,6 +9,7 @@ from hla_mj.analysis.linear_model import LinearModel
 from hla_mj.analysis.modes import PAYLOAD_MODE_NAMES, VEHICLE_MODE_NAMES, analyze, modes
 from hla_mj.paper.table2 import _within, compare_table2
 from hla_mj.analysis.sweep import speed_sweep
+from mass_matrix import rigid_body_matrix
 
 _DOMINANT = {"surge": {"surge"}, "heave": {"heave"}, "pitch": {"pitch"}, "roll": {"roll"},
              "sway-yaw 1": {"yaw", "sway"}, "sway-yaw 2": {"yaw", "sway"},
@@ -146,6 +147,43 @@ def test_heave_vibration_modal_ratio_follows_the_mass_ratio_rule(analyses):
     rule = v.payload.mass / (m_vehicle + m33)
     assert ratio == pytest.approx(rule, rel=0.05)
     assert ratio == pytest.approx(0.179, rel=0.10)
+
+
+def test_coupled_lateral_pendulum_is_the_pendulum_on_the_free_hull(analyses):
+    """Closed form (two rigid bodies): the coupled lateral pendulum (Table 2 line e) is the
+    payload-only pendulum (line d, the hull held) hung from a free hull: the payload mass
+    on a spring ``m_p w_d^2`` from the sling's hull points (x_s, z_s below the c.v.), the
+    hull's lateral (v, p, r) mass matrix about the c.v. (rigid body and the apparent mass
+    its joint carries), its roll stiffness ``W h + W_p z_s``: the higher root of that
+    4 x 4 within 2 % of the model's line e. (So the model's e lies above its d by the
+    hull's participation, sqrt(1 + m_p / M_eff) at the suspension point: the paper's e,
+    6 % below its d, is outside what a free rigid hull allows.)"""
+    from hla_mj import Airship
+    from hla_mj.vehicle.definition import load_vehicle
+    v = load_vehicle()
+    w_d = analyses["payload-only"].modes["lateral pendulum"].omega
+    w_e = analyses["slung"].modes["lateral pendulum"].omega
+    ship = Airship(v, "slung")
+    try:
+        mp = ship.mass_properties()
+        MA = ship.apparent_mass_matrix()
+    finally:
+        ship.close()
+    m, r = mp["mass"], np.asarray(mp["cg_b"], float)
+    M = rigid_body_matrix(mp)
+    lat = [1, 3, 5]
+    m_p = v.payload.mass
+    apex = v.payload.sling.hull_points_b
+    x_s, z_s = apex[:, 0].mean(), apex[:, 2].mean()
+    c = np.array([1.0, -z_s, x_s, -1.0])          # suspension's lateral motion minus the payload's
+    K = m_p * w_d ** 2 * np.outer(c, c)
+    K[1, 1] += v.g * (m * r[2] + m_p * z_s)
+    MM = np.zeros((4, 4))
+    MM[:3, :3] = (M + MA)[np.ix_(lat, lat)]
+    MM[3, 3] = m_p
+    w = np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(MM, K)).real))
+    assert w_e == pytest.approx(w, rel=0.02)
+    assert w_e > 1.05 * w_d
 
 
 def test_table2_rule_and_rows(analyses):

@@ -57,9 +57,9 @@ def test_container_at_rest_on_the_ground(on_ground):
 
 def test_release_zeroes_every_tension_and_the_container_falls():
     """Closed form: after a release every cable tension is exactly zero (also while the
-    cables are stretched), the container falls freely (its vertical acceleration is
-    gravity less buoyancy, the container's drag being zero at rest) and a hook-up makes
-    them act again."""
+    cables are stretched), the container falls freely (its weight less buoyancy on its
+    mass and its own apparent mass, MuJoCo's M + A; the container's drag being zero at
+    rest) and a hook-up makes them act again."""
     from hla_mj import Airship
     from hla_mj.analysis.trim import trim
     ship = Airship(config="slung")
@@ -70,7 +70,15 @@ def test_release_zeroes_every_tension_and_the_container_falls():
     v = ship.vehicle
     b = ship.payload_dof
     g_net = v.g * (1.0 - v.rho * float(np.prod(v.payload.size)) / v.payload.mass)
-    assert ship.data.qacc[b + 2] == pytest.approx(-g_net, rel=1e-6)
+    # on its mass and its own apparent mass (its block of MuJoCo's M + A): 0.2 % slower
+    import mujoco
+    m, d = ship.model, ship.data
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    net = np.array([0.0, 0.0, -v.payload.mass * g_net, 0.0, 0.0, 0.0])
+    want = np.linalg.solve(M[b:b + 6, b:b + 6], net)
+    assert -g_net < want[2] < -0.99 * g_net
+    np.testing.assert_allclose(d.qacc[b:b + 6], want, rtol=0, atol=1e-6 * g_net)
     for _ in range(20):
         ship.step(5)
         assert np.all(ship.loads.cable_tension == 0.0)

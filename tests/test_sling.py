@@ -50,12 +50,13 @@ def test_closed_forms_reduce_to_textbook_cases(vehicle):
 
 
 def test_cable_never_pushes_in_the_model(vehicle):
-    """Closed form (the cable law in the full model, payload only, aero and buoyancy off):
+    """Closed form (the cable law in the full model, payload only, aero, buoyancy and the
+    container's apparent mass off):
     a slack cable (payload lifted 1 ft) carries no tension and the payload falls freely
     (acceleration -g, no rotation); a taut cable shortening fast (payload rising 5 m/s,
     k stretch + c rate < 0) does not push: tension 0, free fall again; at a moderate rate
     each tension is k stretch + c rate from MuJoCo's tendon length and velocity."""
-    ship = Airship(vehicle, "payload-only", aero=False, buoyancy=False)
+    ship = Airship(vehicle, "payload-only", aero=False, buoyancy=False, added_mass=False)
     try:
         m, d = ship.model, ship.data
         pa = m.jnt_qposadr[m.body_jntadr[ship.payload_id]]
@@ -160,8 +161,10 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
     (1) added mass off: total linear and angular momentum of all bodies are constant to
     round-off; (2) added mass on: the linear impulse of hull, LPUs and payload plus the
     fluid impulse R (M_11 v + M_12 omega) of every body the hull carries (potential flow,
-    the 6 x 6 about the c.v.; v the c.v. velocity, body axes) is constant to 1e-8 relative (exact but for RK4's truncation error of this
-    state-dependent invariant, since the hull turns slightly)."""
+    the 6 x 6 about the c.v.; v the c.v. velocity, body axes) and the container's own
+    (its 6 x 6 about its c.g. on its own joint) is constant to 1e-8 relative (exact but
+    for RK4's truncation error of this state-dependent invariant, since the hull turns
+    slightly)."""
     for added in (False, True):
         ship = Airship(vehicle, "slung", aero=False, rotors=False, buoyancy=False, added_mass=added)
         try:
@@ -178,6 +181,8 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
             mujoco.mj_forward(m, d)
             flip = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])   # paper axes -> MuJoCo's
             Mmj = ship.apparent_mass_matrix() * np.outer(flip, flip)   # what the hull carries
+            Pmj = ship._AM_payload * np.outer(flip, flip)               # the container's own
+            assert not added or Pmj[2, 2] > 0.0
 
             def momentum():
                 mujoco.mj_subtreeVel(m, d)
@@ -185,6 +190,8 @@ def test_momentum_of_hull_and_payload_conserved(vehicle):
                 if added:
                     R = d.xmat[ship.hull_id].reshape(3, 3)
                     p += R @ (Mmj[:3, :3] @ (R.T @ d.qvel[a:a + 3]) + Mmj[:3, 3:] @ d.qvel[a + 3:a + 6])
+                    X = d.xmat[ship.payload_id].reshape(3, 3)
+                    p += X @ (Pmj[:3, :3] @ (X.T @ d.qvel[b:b + 3]) + Pmj[:3, 3:] @ d.qvel[b + 3:b + 6])
                 return p, d.subtree_angmom[0].copy()
 
             p0, h0 = momentum()

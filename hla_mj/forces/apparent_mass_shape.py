@@ -50,7 +50,8 @@ import functools
 
 import numpy as np
 
-__all__ = ["HULL_METHODS", "meridian_from_profile", "body_of_revolution_added_mass", "profile_hull_added_mass", "flat_plate_added_mass",
+__all__ = ["HULL_METHODS", "meridian_from_profile", "body_of_revolution_added_mass", "profile_hull_added_mass",
+           "hull_unit_solution", "read_meridian", "flat_plate_added_mass",
            "box_added_mass", "transfer", "rotation_6x6"]
 
 
@@ -281,6 +282,75 @@ def profile_hull_added_mass(length: float, diameter: float, exponent: float,
     M = res["matrix"]
     M.setflags(write=False)
     return M, res["volume"], res["displaced_inertia"]
+
+
+@functools.lru_cache(maxsize=32)
+def _meridian_hull_added_mass(x: tuple, r: tuple, n_panels: int) -> tuple:
+    res = body_of_revolution_added_mass(np.array(x), np.array(r), rho=1.0, n_panels=n_panels)
+    M = res["matrix"]
+    M.setflags(write=False)
+    return M, res["volume"], res["displaced_inertia"]
+
+
+def hull_unit_solution(length: float, diameter: float, exponent: float, n_panels: int = 240,
+                       meridian=None) -> tuple:
+    """The hull's unit-density panel solution about its c.v.: its profile's meridian
+    (:func:`profile_hull_added_mass`), or the meridian given as points ``(x, r)`` (x from
+    the c.v., forward positive; cached per point set). Returns ``matrix, volume,
+    displaced_inertia`` as :func:`profile_hull_added_mass` does."""
+    if meridian is None:
+        return profile_hull_added_mass(float(length), float(diameter), float(exponent), int(n_panels))
+    x, r = meridian
+    return _meridian_hull_added_mass(tuple(float(v) for v in x), tuple(float(v) for v in r), int(n_panels))
+
+
+def read_meridian(section, path: str, method: str, length: float, volume: float):
+    """``[added_mass] meridian_x_ft`` and ``meridian_r_ft``: the hull's meridian as points
+    (paper units in the file; SI returned as ``(x, r)``, or None when the file gives none).
+
+    x from the c.v. (forward positive), monotonic from one end to the other, r >= 0 and
+    zero at both ends; only with ``method = "panel"``; its length and volume within 10 % of
+    ``[hull] length_ft`` and ``volume_ft3`` (the hull the rest of the model flies).
+
+    Raises
+    ------
+    ParameterError
+        Naming the field and what it must be.
+    """
+    from hla_mj.core.units import FT, FT3
+    from hla_mj.core.validation import ParameterError, check_range
+    kx, kr = "meridian_x_ft", "meridian_r_ft"
+    if kx not in section and kr not in section:
+        return None
+    for a, b in ((kx, kr), (kr, kx)):
+        if a not in section:
+            raise ParameterError(f"{path}.{a}: missing; {path}.{b} is given (the meridian needs both)")
+    if method != "panel":
+        raise ParameterError(f"{path}.{kx}: a meridian given as points needs method = \"panel\", "
+                             f"got {method!r}")
+    xs, rs = section[kx], section[kr]
+    for k, v in ((kx, xs), (kr, rs)):
+        if not isinstance(v, (list, tuple)) or not 5 <= len(v) <= 2000:
+            raise ParameterError(f"{path}.{k}: expected a list of 5 to 2000 numbers, got {v!r:.60}")
+    if len(xs) != len(rs):
+        raise ParameterError(f"{path}.{kr}: expected {len(xs)} numbers (one per {kx} point), got {len(rs)}")
+    L_ft = length / FT
+    x = np.array([check_range(v, f"{path}.{kx}[{i}]", -L_ft, L_ft, unit="ft") for i, v in enumerate(xs)])
+    r = np.array([check_range(v, f"{path}.{kr}[{i}]", 0.0, L_ft, unit="ft") for i, v in enumerate(rs)])
+    dx = np.diff(x)
+    if not (np.all(dx > 0.0) or np.all(dx < 0.0)):
+        raise ParameterError(f"{path}.{kx}: must run monotonically from one end of the hull to the other")
+    if r[0] != 0.0 or r[-1] != 0.0:
+        raise ParameterError(f"{path}.{kr}: must be 0 at both ends (a closed body), got {r[0]:g} and {r[-1]:g}")
+    if r.max() <= 0.0:
+        raise ParameterError(f"{path}.{kr}: every radius is 0")
+    ln = abs(x[-1] - x[0])
+    vol = abs(np.trapezoid(np.pi * r * r, x))
+    for name, got, want, unit in (("length", ln, L_ft, "ft"), ("volume", vol, volume / FT3, "ft^3")):
+        if abs(got / want - 1.0) > 0.10:
+            raise ParameterError(f"{path}.{kx}: the meridian's {name} {got:.6g} {unit} is not within 10 % of "
+                                 f"the hull's {want:.6g} {unit} ([hull])")
+    return x * FT, r * FT
 
 
 # --------------------------------------------------------------------------------------

@@ -79,7 +79,7 @@ from hla_mj.core.geometry import hull_radius
 from hla_mj.core.units import DEG, FT, FT3
 from hla_mj.core.validation import ParameterError, get_float, get_int, get_str
 from hla_mj.forces.added_mass import lamb_coefficients
-from hla_mj.forces.apparent_mass_shape import HULL_METHODS, profile_hull_added_mass
+from hla_mj.forces.apparent_mass_shape import HULL_METHODS, hull_unit_solution, read_meridian
 
 __all__ = ["HullAeroParams", "HULL", "MAX_STRIPS", "hull_record", "hull_loads", "potential_weight_at", "hull_forces",
            "potential_weight"]
@@ -244,17 +244,18 @@ class HullAeroParams:
         fcf = get_float(s, "crossflow_munk_fraction", path, 0.0, 1.0)
         nstrip = get_int(s, "strip_count", path, 8, 64, default=20)
         fa = ft = 1.0
-        method, panels = "spheroid", 240
+        method, panels, meridian = "spheroid", 240, None
         if added_mass_section is not None:
             fa = get_float(added_mass_section, "axial_factor", added_mass_path, 0.0, 3.0, default=1.0)
             ft = get_float(added_mass_section, "transverse_factor", added_mass_path, 0.0, 3.0,
                            default=1.0)
             method = get_str(added_mass_section, "method", added_mass_path, tuple(HULL_METHODS))
             panels = get_int(added_mass_section, "panel_count", added_mass_path, 60, 800, default=240)
+            meridian = read_meridian(added_mass_section, added_mass_path, method, length, volume)
         if method == "panel":
             # the same coefficients as the hull's matrix (hla_mj.vehicle.apparent_mass):
-            # (m33 - m11) / (rho Vol) of the hull's own meridian
-            M1, _, _ = profile_hull_added_mass(float(length), float(diameter), float(n), int(panels))
+            # (m33 - m11) / (rho Vol) of the hull's own meridian (or the one given as points)
+            M1, _, _ = hull_unit_solution(length, diameter, n, panels, meridian)
             k1, k2 = M1[0, 0] / volume, M1[2, 2] / volume
         else:
             k1, k2, _ = lamb_coefficients(length / diameter)

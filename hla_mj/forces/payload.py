@@ -10,7 +10,9 @@ moments, and viscous drag and damping loads"):
 * potential-flow (Munk) moment and Kirchhoff terms of the box's own apparent mass
   (:func:`hla_mj.forces.apparent_mass_shape.box_added_mass`, DNV-RP-C205's rectangular
   prisms; before issue 26 the equivalent prolate spheroid's), from
-  :func:`hla_mj.forces.added_mass.kirchhoff_velocity_terms`;
+  :func:`hla_mj.forces.added_mass.kirchhoff_velocity_terms` (a rigid container whose matrix
+  the vehicle's 6 x 6 carries, ``[added_mass] coupling = "full"``, has them there
+  instead: its record's ``added_mass_diag`` is packed as zero);
 * the sharp-edged box's transverse force at small incidence (the
   quasi-steady galloping force of Den Hartog and Parkinson): at a small
   cross-flow angle ``s = v / V`` (and ``w / V``) the shear layers shed at
@@ -33,8 +35,10 @@ Every load is a smooth function of the velocities, zero at zero airspeed.
 
 The payload's own added mass (1.0 / 3.1 / 2.8 slug along / across / down against its
 1243 slug) enters the hull's mass matrix when the container is rigidly attached
-(:mod:`hla_mj.vehicle.apparent_mass`); slung, its acceleration terms are neglected
-(0.2 % of the payload mass).
+(:mod:`hla_mj.vehicle.apparent_mass`); slung, its own free joint's block of MuJoCo's mass
+matrix carries it (0.2 % of the payload mass), and the step adds its Kirchhoff and frame
+terms there (``[added_mass] coupling = "full"``; with ``"diagonal"`` its acceleration terms
+are neglected and its Kirchhoff terms are the ones below).
 Coefficients: cargo-container wind-tunnel data as used for helicopter slung
 loads (Sampath 1980, the paper's ref. 18), in the vehicle file.
 """

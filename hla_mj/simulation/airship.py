@@ -62,7 +62,7 @@ from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.forces.tail import tail_panel_geometry
 from hla_mj.simulation import limits
-from hla_mj.simulation.apparent_mass import hull_block_index, needs_projection
+from hla_mj.simulation.apparent_mass import generalized_A, hull_block_index, needs_projection
 from hla_mj.simulation.ground_ops import SlingAndGround
 from hla_mj.simulation.kernel_layout import USERDATA_SIZE
 from hla_mj.simulation.points import _FLIP, P_TAIL
@@ -396,12 +396,15 @@ class Airship(SlingAndGround):
         self._payload_aero = True
         # The apparent mass about the c.v., paper body axes: every body the hull carries
         # (hla_mj.vehicle.apparent_mass: the hull's own, the tail panels', the rotor discs',
-        # a rigid container's). The step takes its diagonal: the coupling terms of the bodies
-        # off the c.v. (the tail's m35 = -m26 = 6,225 slug ft, m24 = 4,568 slug ft,
-        # m46 = -4.7e5 slug ft^2) wait for issue 24's one-source kernel (a 21-entry patch).
+        # a rigid container's). The step carries, by [added_mass] coupling, the full 6 x 6
+        # (the coupling of the bodies off the c.v.: the tail's m35 = -m26 = 6,225 slug ft,
+        # m24 = 4,568 slug ft, m46 = -4.7e5 slug ft^2) or its diagonal, with its frame and
+        # Kirchhoff velocity terms (ApparentMass.in_step).
         am = v.components["apparent_mass"]
-        self._AM_full = np.array(am.total(self.rigid_payload), dtype=float)
-        self._am = np.diag(self._AM_full).copy()
+        self._AM_step = np.array(am.in_step(self.rigid_payload), dtype=float)
+        # a free container's own 6 x 6 about its c.g. in its axes, on its own joint
+        self._AM_payload = np.array(am.payload_in_step() if self.payload_free else np.zeros((6, 6)), dtype=float)
+        self._am_owns_container = am.owns_container_potential()
         self._buoy = v.displaced_air_weight   # with gravity on the gas body: net = gross lift
         self._drag_area = v.vehicle_drag_area / 4.0
         self._rdir = v.lpu.rotor_direction
@@ -417,13 +420,11 @@ class Airship(SlingAndGround):
         nv = m.nv
         self._M = np.zeros((nv, nv))
         self._A = np.zeros((nv, nv))
-        if self.hull_free:
-            a = self.hull_dof
-            # Added inertia (body axes, diagonal: the same in MuJoCo's and the paper's axes).
-            self._A[a + 3:a + 6, a + 3:a + 6] = np.diag(self._am[3:])
         self._R_fixed = None
         # The apparent mass goes into MuJoCo's mass matrix (hla_mj.simulation.apparent_mass).
         self._M_idx = hull_block_index(m, self.hull_dof) if self.hull_free else np.zeros(0, dtype=np.int64)
+        self._M_idx_payload = (hull_block_index(m, self.payload_dof) if np.any(self._AM_payload)
+                               else np.zeros(0, dtype=np.int64))
         self._M_project = needs_projection(m)
         mujoco.mj_forward(m, self.data)
         if not self.hull_free:
@@ -624,14 +625,24 @@ class Airship(SlingAndGround):
 
     def _mass_matrix_patched(self) -> bool:
         """Whether ``d.M`` holds the apparent mass the callback last added (bit for bit)."""
-        d = self.data
-        return bool(self._M_idx.size) and np.array_equal(d.M[self._M_idx], self._forces.out.M_patched)
+        d, out = self.data, self._forces.out
+        if not (self._M_idx.size or self._M_idx_payload.size):
+            return False
+        return ((not self._M_idx.size or np.array_equal(d.M[self._M_idx], out.M_patched))
+                and (not self._M_idx_payload.size
+                     or np.array_equal(d.M[self._M_idx_payload], out.payload_M_patched)))
 
     def _update_A(self, R: np.ndarray) -> np.ndarray:
-        """The hull's apparent mass in generalized coordinates, (nv, nv)."""
-        a = self.hull_dof
+        """The apparent mass in generalized coordinates, (nv, nv): ``J^T M_A J`` in the hull's
+        block and a free container's own in its block (hla_mj.simulation.apparent_mass.
+        generalized_A, the step's own function)."""
         A = self._A
-        A[a:a + 3, a:a + 3] = (R * self._am[:3]) @ R.T   # R M11 R^T; the rotational block is constant
+        if self.hull_free:
+            a = self.hull_dof
+            A[a:a + 6, a:a + 6] = generalized_A(R, self._AM_step)
+        if self._M_idx_payload.size:
+            b = self.payload_dof
+            A[b:b + 6, b:b + 6] = generalized_A(self.data.xmat[self.payload_id].reshape(3, 3), self._AM_payload)
         return A
 
     def mechanical_energy(self) -> float:
@@ -644,7 +655,8 @@ class Airship(SlingAndGround):
         m, d = self.model, self.data
         mujoco.mj_fullM(m, d, self._M)      # M + A once the callback has patched it
         MA = self._M
-        if self.enable["added_mass"] and self.hull_free and not self._mass_matrix_patched():
+        if (self.enable["added_mass"] and (self.hull_free or self._M_idx_payload.size)
+                and not self._mass_matrix_patched()):
             MA = MA + self._update_A(d.xmat[self.hull_id].reshape(3, 3))
         T = 0.5 * d.qvel @ MA @ d.qvel
         V = float(np.sum(m.body_mass * d.xipos[:, 2])) * self.vehicle.g
@@ -774,11 +786,11 @@ class Airship(SlingAndGround):
     def apparent_mass_matrix(self) -> np.ndarray:
         """The apparent mass the hull's free joint carries in MuJoCo's mass matrix: 6 x 6
         about the c.v., paper body axes (u v w p q r), SI; zero with the hull fixed or the
-        effect off. Today the diagonal of every body's total (the coupling terms wait for
-        issue 24's one-source kernel)."""
+        effect off. Every body's total, or its diagonal with ``[added_mass] coupling =
+        "diagonal"``."""
         if not (self.hull_free and self.enable["added_mass"]):
             return np.zeros((6, 6))
-        return np.diag(self._am)
+        return self._AM_step.copy()
 
     def mass_properties(self) -> dict:
         """Mass, c.g. and inertia of the vehicle (hull subtree) from the MuJoCo model.

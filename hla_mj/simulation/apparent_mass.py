@@ -1,10 +1,13 @@
 """The hull's apparent mass in MuJoCo's own mass matrix.
 
-The hull's apparent mass in generalized coordinates is ``A = J_h^T M_A J_h``: on the
-hull's free joint (world-frame translation of its origin, the c.v.; body-frame
-rotation) ``R diag(m11, m22, m33) R^T`` on the translation and the constant
-``diag(i44, i55, i66)`` on the rotation, no coupling between them (M_A is diagonal
-about the c.v., :mod:`hla_mj.forces.added_mass`).
+The vehicle's apparent mass in generalized coordinates is ``A = J_h^T M_A J_h``, with
+``M_A`` the 6 x 6 about the c.v. in body axes of every body the hull carries (its own,
+the tail panels', the rotor discs', a rigid container's:
+:mod:`hla_mj.vehicle.apparent_mass`): on the hull's free joint (world-frame translation
+of its origin, the c.v.; body-frame rotation) ``[[R M11 R^T, R M12], [M21 R^T, M22]]``
+(:func:`hla_mj.forces.added_mass.generalized_apparent_mass`); the coupling blocks come
+from the bodies off the c.v. (``[added_mass] coupling = "diagonal"`` keeps only the
+diagonal of ``M_A``, the model before the coupled patch).
 
 The control callback (reference and compiled kernel alike) adds ``A`` into the hull's
 block of ``mjData.M`` and re-factorizes it (``mj_factorM``). ``mjcb_control`` runs
@@ -31,35 +34,44 @@ is mass-independent.
 The patch is added once per position stage. ``mj_forwardSkip`` with a skipped position
 stage (``mjd_transitionFD``'s velocity and control columns) runs the callback again on a
 ``d.M`` that already holds ``M + A``; the callback keeps the patched entries of the
-last patch in ``mjData.userdata`` (:data:`~hla_mj.simulation.kernel_layout.U_M_PATCHED`,
+last patch in ``mjData.userdata`` (the ``M_patched`` field of
+:data:`~hla_mj.simulation.kernel_layout.OUTPUT`,
 per ``MjData``, so ``mujoco.rollout`` threads and a vehicle switched between kernels
 keep it) and adds nothing when ``d.M`` still holds them bit for bit (a recomputed ``M``
 differs from them by ``A``).
 
 ``M`` is stored as the CSR lower triangle (``m.M_rowadr``, ``M_rownnz``, ``M_colind``).
 MuJoCo's *simple body* optimization would store a lone free body's block as its
-diagonal only, leaving no room for the off-diagonal ``R M11 R^T`` terms; the hull is
+diagonal only, leaving no room for the off-diagonal terms; the hull is
 compiled with ``simple="false"`` (:mod:`hla_mj.vehicle.mjcf`) and
 :func:`hull_block_index` checks that its block is stored whole. With the hull fixed
-(``payload-only``) there is no hull degree of freedom and nothing to add (the
-container's own apparent mass is neglected, :mod:`hla_mj.vehicle.ground`).
+(``payload-only``) there is no hull degree of freedom and nothing to add to it.
+
+A free (slung) container's own apparent mass (its box matrix about its c.g., its axes)
+is patched the same way into its own free joint's block (compiled with
+``simple="false"`` too), with full coupling (``ApparentMass.payload_in_step``).
 """
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
-__all__ = ["PATCHED", "hull_block_index", "hull_block_A", "needs_projection"]
+from hla_mj.forces.added_mass import generalized_apparent_mass
+from hla_mj.simulation.kernel_layout import N_PATCHED
 
-#: (row, column) in the hull's 6 x 6 block of the entries ``A`` fills: the lower
-#: triangle of the translation, the rotation's diagonal (the 9 patched entries).
-PATCHED = ((0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2), (3, 3), (4, 4), (5, 5))
+__all__ = ["PATCHED", "hull_block_index", "hull_block_A", "generalized_A", "needs_projection"]
+
+#: (row, column) in the hull's 6 x 6 block of the entries ``A`` fills: its whole lower
+#: triangle, row by row (21 entries), since a body off the c.v. (the tail panels, the
+#: rotor discs, a rigid container) couples translation and rotation.
+PATCHED = tuple((i, j) for i in range(6) for j in range(i + 1))
+assert len(PATCHED) == N_PATCHED
 
 
 def hull_block_index(m: mujoco.MjModel, dof: int, pairs=PATCHED, missing: int | None = None) -> np.ndarray:
     """Indices in ``mjData.M`` of the :data:`PATCHED` entries (or of ``pairs``) of the block
-    of the hull's free joint at ``dof`` (``missing``, if given, for an entry not stored:
-    zero by MuJoCo's simple-body storage).
+    of the free joint at ``dof`` (the hull's, or a free container's; ``missing``, if given,
+    for an entry not stored: zero by MuJoCo's simple-body storage).
 
     Raises
     ------
@@ -81,18 +93,24 @@ def hull_block_index(m: mujoco.MjModel, dof: int, pairs=PATCHED, missing: int | 
     return np.array(out, dtype=np.int64)
 
 
-def hull_block_A(R: np.ndarray, am: np.ndarray) -> np.ndarray:
-    """The apparent mass at the :data:`PATCHED` entries: ``R diag(am[:3]) R^T`` (lower
-    triangle, summed in the kernel's order) and ``am[3:]``."""
-    R = np.asarray(R).reshape(3, 3)
-    out = np.empty(9)
-    k = 0
-    for i, j in PATCHED[:6]:
-        out[k] = (R[i, 0] * am[0] * R[j, 0] + R[i, 1] * am[1] * R[j, 1]
-                  + R[i, 2] * am[2] * R[j, 2])
-        k += 1
-    out[6:9] = am[3:6]
+def hull_block_A(R: np.ndarray, M_A: np.ndarray) -> np.ndarray:
+    """The apparent mass at the :data:`PATCHED` entries for the hull's MuJoCo rotation
+    ``R``: the lower triangle of ``J^T M_A J`` (``M_A`` 6 x 6 about the c.v., paper body
+    axes), by the step's own :func:`~hla_mj.forces.added_mass.generalized_apparent_mass`."""
+    out = np.empty(N_PATCHED)
+    generalized_apparent_mass(np.ascontiguousarray(np.asarray(R, dtype=float).reshape(3, 3)),
+                              np.ascontiguousarray(M_A, dtype=float), out)
     return out
+
+
+def generalized_A(R: np.ndarray, M_A: np.ndarray) -> np.ndarray:
+    """``J^T M_A J`` on the hull's free joint, the full symmetric 6 x 6 (from
+    :func:`hull_block_A`)."""
+    low = hull_block_A(R, M_A)
+    A = np.zeros((6, 6))
+    for k, (i, j) in enumerate(PATCHED):
+        A[i, j] = A[j, i] = low[k]
+    return A
 
 
 def needs_projection(m: mujoco.MjModel) -> bool:

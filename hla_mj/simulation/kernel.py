@@ -38,7 +38,7 @@ from numba import carray, cfunc, njit, types
 
 from hla_mj.atmosphere.field import wind_at
 from hla_mj.core._native import address_of, as_f64p, as_record_p
-from hla_mj.forces.added_mass import kirchhoff_loads
+from hla_mj.forces.added_mass import frame_term_loads, generalized_apparent_mass, kirchhoff_loads_6x6
 from hla_mj.forces.cable import cable_elastic_energy_at, cable_tension_at
 from hla_mj.forces.hull import hull_loads
 from hla_mj.forces.hull_stations import hull_station_loads
@@ -52,6 +52,7 @@ from hla_mj.forces.tail import flap_incidence_at, tail_panel_loads
 from hla_mj.simulation.kernel_layout import (
     CTRL_FIN,
     N_CTRL,
+    N_PATCHED,
     OUTPUT_T,
     SCRATCH,
     SCRATCH_T,
@@ -232,15 +233,13 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
     am_on = B.added_mass_on != 0.0
-    am = B.added_mass
     if am_on and free:
         u0, v0, ww0 = Vf[0, 0], Vf[0, 1], Vf[0, 2]
-        kirchhoff_loads(am[0], am[1], am[2], am[3], am[4], am[5], u0, v0, ww0, p, q, r, f3, m3)
-        # and the frame term M11 (omega x v_r): MuJoCo's qacc is inertial
-        Fp[0, 0] += f3[0] + am[0] * (q * ww0 - r * v0)
-        Fp[0, 1] += f3[1] + am[1] * (r * u0 - p * ww0)
-        Fp[0, 2] += f3[2] + am[2] * (p * v0 - q * u0)
+        kirchhoff_loads_6x6(B.added_mass, u0, v0, ww0, p, q, r, f3, m3)
+        # and the frame term of what the mass matrix carries: MuJoCo's qacc is inertial
+        frame_term_loads(B.added_mass, u0, v0, ww0, p, q, r, f3, m3)
         for k in range(3):
+            Fp[0, k] += f3[k]
             Mp[0, k] += m3[k]
 
     # ---- 3. sum about the hull origin (the c.v.), MuJoCo axes
@@ -270,7 +269,8 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     if B.payload_free != 0:
         pid = B.payload_id
         b = B.payload_dof
-        if aero and pay_aero:
+        pam_on = am_on and B.payload_added_mass_on != 0
+        if (aero and pay_aero) or pam_on:
             X = xmat[pid]
             vx, vy, vz = qvel[b], qvel[b + 1], qvel[b + 2]
             pu = vx * X[0] + vy * X[3] + vz * X[6]
@@ -290,10 +290,26 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
                 pu -= e0 * X[0] + e1 * X[3] + e2 * X[6]
                 pv -= e0 * X[1] + e1 * X[4] + e2 * X[7]
                 pz -= e0 * X[2] + e1 * X[5] + e2 * X[8]
-            payload_loads(B.payload, pu, -pv, -pz, qvel[b + 3], -qvel[b + 4], -qvel[b + 5], rho, f3, m3)
+            pp, pq, pr = qvel[b + 3], -qvel[b + 4], -qvel[b + 5]
             for k in range(3):
-                U.payload_force_b[k] = f3[k]
-                U.payload_moment_b[k] = m3[k]
+                U.payload_force_b[k] = 0.0
+                U.payload_moment_b[k] = 0.0
+            if aero and pay_aero:
+                payload_loads(B.payload, pu, -pv, -pz, pp, pq, pr, rho, f3, m3)
+                for k in range(3):
+                    U.payload_force_b[k] = f3[k]
+                    U.payload_moment_b[k] = m3[k]
+            if pam_on:
+                # the container's apparent mass on its own body (its mass-matrix block below):
+                # Kirchhoff's velocity terms and the frame term, payload axes at its c.g.
+                kirchhoff_loads_6x6(B.payload_added_mass, pu, -pv, -pz, pp, pq, pr, f3, m3)
+                frame_term_loads(B.payload_added_mass, pu, -pv, -pz, pp, pq, pr, f3, m3)
+                for k in range(3):
+                    U.payload_force_b[k] += f3[k]
+                    U.payload_moment_b[k] += m3[k]
+            for k in range(3):
+                f3[k] = U.payload_force_b[k]
+                m3[k] = U.payload_moment_b[k]
             g0, g1, g2 = f3[0], -f3[1], -f3[2]
             for k in range(3):
                 qf[b + k] += X[3 * k] * g0 + X[3 * k + 1] * g1 + X[3 * k + 2] * g2
@@ -321,25 +337,18 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     # ---- 4. the apparent mass into MuJoCo's own mass matrix, once per position stage
     #      (hla_mj.simulation.apparent_mass): d.M still holding the entries of the last
     #      patch means the position stage was skipped since
+    patched = False
     if am_on and free:
-        same = True
-        for k in range(9):
-            if Mm[B.M_index[k]] != U.M_patched[k]:
-                same = False
-                break
-        if not same:
-            A = S.A
-            # R diag(m11, m22, m33) R^T (lower triangle, apparent_mass.PATCHED order), then
-            # diag(i44, i55, i66)
-            k = 0
-            for i in range(3):
-                for j in range(i + 1):
-                    A[k] = (R[i, 0] * am[0] * R[j, 0] + R[i, 1] * am[1] * R[j, 1]
-                            + R[i, 2] * am[2] * R[j, 2])
-                    k += 1
-            A[6], A[7], A[8] = am[3], am[4], am[5]
-            for k in range(9):
-                Mm[B.M_index[k]] += A[k]
+        # J^T M_A J on the lower triangle of the hull's block (apparent_mass.PATCHED)
+        patched = add_apparent_mass(Mm, B.M_index, U.M_patched, R, B.added_mass, S.A)
+    if am_on and B.payload_added_mass_on != 0 and B.payload_free != 0:
+        # the slung container's own, on its free joint (its c.g., its axes)
+        Rp = S.Rp
+        X = xmat[B.payload_id]
+        for i in range(3):
+            for j in range(3):
+                Rp[i, j] = X[3 * i + j]
+        if add_apparent_mass(Mm, B.payload_M_index, U.payload_M_patched, Rp, B.payload_added_mass, S.A):
             patched = True
     # ---- 5. the hull's structural loads at its stations, when asked for
     if B.hull_stations.on != 0.0 and free:
@@ -536,6 +545,21 @@ def rotor_wake_interference(B, U, Vf, F0, M0, rho):
 
 
 @njit(cache=True, error_model="numpy")
+def add_apparent_mass(Mm, index, last, R, M_A, A):
+    """Add ``J^T M_A J`` (:func:`~hla_mj.forces.added_mass.generalized_apparent_mass`, the
+    free joint's rotation ``R``) at ``d.M``'s entries ``index`` (a block's lower triangle),
+    unless they still hold ``last``, the entries as the last patch left them, bit for bit
+    (the position stage was skipped since). True if it added."""
+    for k in range(N_PATCHED):
+        if Mm[index[k]] != last[k]:
+            generalized_apparent_mass(R, M_A, A)
+            for j in range(N_PATCHED):
+                Mm[index[j]] += A[j]
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
 def points_ned(B, R, hx, hy, hz, pts):
     """Every component point's position in NED (m) into ``pts``: the hull origin (MuJoCo
     ``xpos``) plus ``R r_flu``, flipped to north-east-down."""
@@ -549,8 +573,12 @@ def points_ned(B, R, hx, hy, hz, pts):
 @njit(cache=True, error_model="numpy")
 def record_ud_M_patched(B, U, Mm):
     """Keep the patched entries of ``d.M`` (after the caller's re-factorization)."""
-    for k in range(9):
-        U.M_patched[k] = Mm[B.M_index[k]]
+    if B.hull_free != 0:
+        for k in range(N_PATCHED):
+            U.M_patched[k] = Mm[B.M_index[k]]
+    if B.payload_added_mass_on != 0 and B.payload_free != 0:
+        for k in range(N_PATCHED):
+            U.payload_M_patched[k] = Mm[B.payload_M_index[k]]
 
 
 @cfunc(types.void(types.voidptr, types.voidptr), cache=True, nopython=True, error_model="numpy")

@@ -23,8 +23,9 @@ from hla_mj.forces.rotor import ROTOR, ROTOR_OUT
 from hla_mj.forces.rotor_wake import WAKE
 from hla_mj.forces.tail import TAIL
 
-__all__ = ["N_CTRL", "CTRL_FIN", "CTRL_ROTOR_SPEED", "CTRL_PROPELLER_SPEED", "VEHICLE", "OUTPUT", "SCRATCH", "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES",
-           "DATA_FIELDS", "VEHICLE_T", "OUTPUT_T", "SCRATCH_T"]
+__all__ = ["N_CTRL", "CTRL_FIN", "CTRL_ROTOR_SPEED", "CTRL_PROPELLER_SPEED", "VEHICLE", "OUTPUT", "SCRATCH",
+           "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES", "DATA_FIELDS", "N_PATCHED", "VEHICLE_T",
+           "OUTPUT_T", "SCRATCH_T"]
 
 _f8, _i8 = np.float64, np.int64
 #: ``ctrl`` channels (hla_mj.vehicle.mjcf.CTRL_NAMES): 6 commands, 16 direct controls, 6
@@ -36,6 +37,9 @@ N_CTRL, CTRL_FIN, CTRL_ROTOR_SPEED, CTRL_PROPELLER_SPEED = 39, 28, 31, 35
 MAX_POINTS = 13
 #: Degrees of freedom and sling cables the compiled step handles at most.
 MAX_NV, MAX_CABLES = 32, 4
+#: Entries of the hull's 6 x 6 mass-matrix block the apparent mass fills: its lower
+#: triangle (hla_mj.simulation.apparent_mass.PATCHED).
+N_PATCHED = 21
 #: The ``mjData`` arrays the step reads, found once per vehicle (byte offsets of their
 #: pointers in the struct; ``time`` the offset of the double itself).
 DATA_FIELDS = ("qvel", "xmat", "xpos", "ctrl", "time", "qfrc_passive", "M", "ten_length",
@@ -48,7 +52,7 @@ VEHICLE = np.dtype([
     ("nv", _i8), ("nbody", _i8), ("ntendon", _i8), ("nM", _i8),
     # d.M's indices of the hull-block entries the apparent mass fills
     # (hla_mj.simulation.apparent_mass.PATCHED); 1 if mj_projectConstraint must run again
-    ("M_index", _i8, 9), ("M_project", _i8),
+    ("M_index", _i8, N_PATCHED), ("M_project", _i8),
     ("hull_id", _i8), ("hull_free", _i8), ("hull_dof", _i8),
     ("payload_id", _i8), ("payload_free", _i8), ("payload_dof", _i8), ("rigid_payload", _i8),
     ("n_points", _i8), ("n_cables", _i8), ("cable_id", _i8, MAX_CABLES),
@@ -62,7 +66,14 @@ VEHICLE = np.dtype([
     # each point's wind group (hla_mj.atmosphere.wind.GROUPS index)
     ("point_group", _f8, MAX_POINTS),
     ("R_fixed", _f8, (3, 3)),                 # the hull's attitude when it has no joint
-    ("added_mass", _f8, 6),                   # (m11, m22, m33, i44, i55, i66) about the c.v.
+    # the apparent mass about the c.v. (paper body axes, u v w p q r; SI) the hull's joint
+    # carries in MuJoCo's mass matrix, with its frame and Kirchhoff velocity terms
+    # ([added_mass] coupling: hla_mj.vehicle.apparent_mass.ApparentMass.in_step)
+    ("added_mass", _f8, (6, 6)),
+    # a free (slung) container's own apparent mass about its c.g. (its paper axes), on its
+    # free joint: d.M's indices of its block, 1 if on
+    ("payload_added_mass", _f8, (6, 6)), ("payload_M_index", _i8, N_PATCHED),
+    ("payload_added_mass_on", _i8),
     ("rotor_direction", _f8, 4), ("propeller_direction", _f8, 4),
     ("R_payload_hull", _f8, (3, 3)),          # rigid payload axes -> hull (FRD)
     ("cable_rest_length", _f8, MAX_CABLES), ("cable_stiffness", _f8, MAX_CABLES),
@@ -95,7 +106,9 @@ OUTPUT = np.dtype([
     ("calls", _f8),
     # the hull's mass-matrix entries as the step last patched them (M + A;
     # hla_mj.simulation.apparent_mass): equal bit for bit, d.M already holds the apparent mass
-    ("M_patched", _f8, 9),
+    ("M_patched", _f8, N_PATCHED),
+    # the same for the free container's block
+    ("payload_M_patched", _f8, N_PATCHED),
     # the hull's structural loads (hla_mj.forces.hull_stations; while hull_stations.on): each
     # strip's cross-flow force (y, z), the running loads (component, cut, N V_y V_z T M_y M_z),
     # the hull's spread aerodynamic rest per bay, and the accelerations and apparent-mass
@@ -120,7 +133,7 @@ assert OUTPUT.itemsize == 8 * USERDATA_SIZE and all(
 SCRATCH = np.dtype([
     ("qf", _f8, MAX_NV), ("pts", _f8, (MAX_POINTS, 3)), ("wind", _f8, (MAX_POINTS, 3)),
     ("ref", _f8, (4, 3)), ("val", _f8, 3), ("samp", _f8, 4), ("f3", _f8, 3), ("m3", _f8, 3),
-    ("R", _f8, (3, 3)), ("Rn", _f8, (3, 3)), ("c", _f8, 3), ("A", _f8, 9),
+    ("R", _f8, (3, 3)), ("Rn", _f8, (3, 3)), ("c", _f8, 3), ("A", _f8, N_PATCHED), ("Rp", _f8, (3, 3)),
     ("commands", _f8, 6), ("direct", _f8, 16),
     ("st_M", _f8, (6, 6)), ("st_x", _f8, 12), ("st_v", _f8, (8, 3)), ("st_cab", _f8, (MAX_CABLES, 3)),
     ("st_J", _f8, (3, 3)), ("st_r", _f8, (MAX_POINTS, 3)),

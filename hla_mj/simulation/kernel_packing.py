@@ -144,7 +144,11 @@ def pack_block(ship):
     B.point_group[12] = GROUPS.index("payload")          # the slung payload's c.g.
     if ship._R_fixed is not None:
         B.R_fixed[:] = ship._R_fixed
-    B.added_mass[:] = ship._am
+    B.added_mass[:] = ship._AM_step
+    B.payload_added_mass_on = ship._M_idx_payload.size > 0 and ship.payload_free
+    if B.payload_added_mass_on:
+        B.payload_added_mass[:] = ship._AM_payload
+        B.payload_M_index[:] = ship._M_idx_payload
     B.rotor_direction[:] = ship._rdir
     B.propeller_direction[:] = ship._pdir
     B.R_payload_hull[:] = ship._Rp_rel
@@ -173,6 +177,9 @@ def pack_block(ship):
     if ship.hull_free:
         from hla_mj.forces.hull_stations import HULL_STATIONS
         to_record(hull_stations_params(ship), HULL_STATIONS, B.hull_stations)
+    if ship._am_owns_container:
+        # its potential flow is the vehicle's: in B.added_mass (rigid) or B.payload_added_mass
+        B.payload.added_mass_diag[:] = 0.0
     set_mixer(B, ship.mixer)
     set_enable(B, ship)
     set_interference(B, ship)

@@ -19,8 +19,10 @@ The other bodies (``[added_mass] tail`` and ``payload`` switch them):
   ``rho pi c^4 b / 128`` times the same factor;
 * **payload container**: :func:`~hla_mj.forces.apparent_mass_shape.box_added_mass` at
   the container's c.g. in its own axes (pitched by ``[payload] pitch_deg``). Rigidly
-  attached (``loaded``) it is moved to the hull c.v. and added to the hull's; slung, it
-  belongs to the payload's own body and is reported about the c.v. for comparison;
+  attached (``loaded``) it is moved to the hull c.v. and added to the hull's; slung (and
+  ``payload-only``) it is on the payload's own free joint, in its own block of MuJoCo's
+  mass matrix (:meth:`ApparentMass.payload_in_step`), and reported about the c.v. for
+  comparison;
 * **LPUs**: the rotor discs, a fraction ``[added_mass] rotor_disc_factor`` (default 0) of
   the impermeable disc's, at each hub; the nacelles neglected (figures in
   :data:`LPU_NOTE`).
@@ -28,6 +30,16 @@ The other bodies (``[added_mass] tail`` and ``payload`` switch them):
 Every matrix is in the paper's body axes (x forward, y right, z down), SI, about the
 hull c.v.; off the c.v. a body's matrix is moved by
 :func:`~hla_mj.forces.apparent_mass_shape.transfer` (its translation-rotation coupling).
+
+``[added_mass] coupling`` chooses what the step carries (:meth:`ApparentMass.in_step`):
+
+* ``"full"`` (default): the whole 6 x 6 total in MuJoCo's mass matrix (21 entries of the
+  hull's block: the coupling of the bodies off the c.v.), its frame term, and its
+  Kirchhoff velocity terms (a rigid container's included, taken from its own loads,
+  :mod:`hla_mj.forces.payload`);
+* ``"diagonal"``: the diagonal of the total only, for the mass matrix and the Kirchhoff
+  terms alike: the model as it was before the coupled patch (kept so that its results,
+  and the kernel snapshot of ``tests/test_kernel.py``, can be reproduced).
 """
 from __future__ import annotations
 
@@ -40,12 +52,15 @@ from hla_mj.forces.apparent_mass_shape import HULL_METHODS as METHODS
 from hla_mj.forces.apparent_mass_shape import (
     box_added_mass,
     flat_plate_added_mass,
-    profile_hull_added_mass,
+    hull_unit_solution,
     rotation_6x6,
     transfer,
 )
 
-__all__ = ["METHODS", "ApparentMass", "hull_apparent_mass", "tail_apparent_mass",
+#: ``[added_mass] coupling`` values (module docstring).
+COUPLINGS = ("full", "diagonal")
+
+__all__ = ["METHODS", "COUPLINGS", "ApparentMass", "hull_apparent_mass", "tail_apparent_mass",
            "payload_apparent_mass", "rotor_disc_apparent_mass", "apparent_mass_from_definition",
            "LPU_NOTE"]
 
@@ -80,8 +95,10 @@ def rotor_disc_apparent_mass(hubs_b: np.ndarray, radius: float, rho: float, fact
 def hull_apparent_mass(method: str, length: float, diameter: float, exponent: float,
                        volume: float, rho: float,
                        factors: tuple[float, float, float] = (1.0, 1.0, 1.0),
-                       n_panels: int = 240) -> dict:
-    """The hull's 6 x 6 about its c.v. (kg, kg m, kg m^2) by ``method``.
+                       n_panels: int = 240, meridian=None) -> dict:
+    """The hull's 6 x 6 about its c.v. (kg, kg m, kg m^2) by ``method``; ``"panel"`` on the
+    profile exponent's meridian, or on ``meridian = (x, r)`` given as points (m, x from the
+    c.v. forward: ``[added_mass] meridian_x_ft``, ``meridian_r_ft``).
 
     Returns
     -------
@@ -96,7 +113,7 @@ def hull_apparent_mass(method: str, length: float, diameter: float, exponent: fl
         raise ValueError(f"added_mass.method: expected one of {sorted(METHODS)}, got {method!r}")
     fa, ft, fr = factors
     if method == "panel":
-        M1, _, if1 = profile_hull_added_mass(float(length), float(diameter), float(exponent), int(n_panels))
+        M1, _, if1 = hull_unit_solution(length, diameter, exponent, n_panels, meridian)
         M = rho * M1
         M = M * np.outer([fa, ft, ft, 1.0, fr, fr], [1.0] * 6)
         M = 0.5 * (M + M.T)
@@ -109,7 +126,11 @@ def hull_apparent_mass(method: str, length: float, diameter: float, exponent: fl
         M = np.diag(s["diag"])
         out = {k: s[k] for k in ("k1", "k2", "k_prime", "displaced_air_mass", "displaced_air_inertia")}
     d = np.diag(M).copy()
-    out.update({"matrix": M, "method": METHODS[method], "method_key": "panel" if method == "panel" else "spheroid",
+    name = METHODS[method]
+    if meridian is not None:
+        name = (f"panel: axisymmetric ring-source panel method on the meridian given as "
+                f"{len(meridian[0])} points ([added_mass] meridian_x_ft, meridian_r_ft)")
+    out.update({"matrix": M, "method": name, "method_key": "panel" if method == "panel" else "spheroid",
                 "m11": d[0], "m22": d[1], "m33": d[2], "i44": d[3], "i55": d[4], "i66": d[5], "diag": d})
     return out
 
@@ -162,6 +183,8 @@ class ApparentMass:
         The container's c.g. from the c.v., hull axes (the hanging pose).
     payload_pitch : float
         rad.
+    coupling : str
+        ``"full"`` or ``"diagonal"`` (:data:`COUPLINGS`): what the step carries.
     """
     method: str
     hull: np.ndarray
@@ -171,6 +194,7 @@ class ApparentMass:
     payload_pitch: float
     hull_info: dict = field(default_factory=dict, repr=False)
     rotors: np.ndarray = field(default_factory=lambda: np.zeros((6, 6)))
+    coupling: str = "full"
 
     @property
     def payload(self) -> np.ndarray:
@@ -184,21 +208,50 @@ class ApparentMass:
         M = self.hull + self.tail + self.rotors
         return M + self.payload if rigid_payload else M
 
+    def in_step(self, rigid_payload: bool) -> np.ndarray:
+        """What the compiled step carries, by :attr:`coupling`: the 6 x 6 about the c.v. in
+        MuJoCo's mass matrix, whose frame and Kirchhoff velocity terms it adds as forces.
+
+        ``"full"``: :meth:`total`; a rigid container's own Kirchhoff terms are then the
+        vehicle's, not its loads' (:meth:`owns_container_potential`: the same terms moved
+        to the c.v., so the added-mass switch owns every apparent-mass effect).
+        ``"diagonal"``: the diagonal of :meth:`total` (the model before the coupled patch;
+        a rigid container's Kirchhoff terms, 3 slug of 2,800, are then counted twice: in
+        this diagonal and in its own loads)."""
+        total = self.total(rigid_payload)
+        return np.diag(np.diag(total)) if self.coupling == "diagonal" else total
+
+    def payload_in_step(self) -> np.ndarray:
+        """What a free (slung) container's own joint carries, about its c.g. in its own axes
+        (paper axes): :attr:`payload_own` with full coupling, nothing with ``"diagonal"``
+        (the model before: only its Kirchhoff terms, in its loads)."""
+        return self.payload_own.copy() if self.coupling == "full" else np.zeros((6, 6))
+
+    def owns_container_potential(self) -> bool:
+        """Whether the vehicle's apparent mass carries the container's potential flow (its
+        Kirchhoff terms) so that the container's own loads must not: full coupling and the
+        container's apparent mass on (rigid: in the hull's 6 x 6; slung: on its own body)."""
+        return bool(self.coupling == "full" and np.any(self.payload_own != 0.0))
+
 
 def apparent_mass_from_definition(*, method: str, length: float, diameter: float, exponent: float,
                                   volume: float, rho: float, factors, tail_params, payload_size,
                                   payload_cg_b, payload_pitch, with_tail: bool, with_payload: bool,
                                   n_panels: int = 240, rotor_hubs_b=None, rotor_radius: float = 0.0,
-                                  rotor_disc_factor: float = 0.0) -> ApparentMass:
+                                  rotor_disc_factor: float = 0.0, coupling: str = "full",
+                                  meridian=None) -> ApparentMass:
     """Assemble :class:`ApparentMass` from a vehicle definition's values (SI)."""
-    hull = hull_apparent_mass(method, length, diameter, exponent, volume, rho, factors, n_panels)
+    if coupling not in COUPLINGS:
+        raise ValueError(f"added_mass.coupling: expected one of {list(COUPLINGS)}, got {coupling!r}")
+    hull = hull_apparent_mass(method, length, diameter, exponent, volume, rho, factors, n_panels, meridian)
     tail = tail_apparent_mass(tail_params, rho) if with_tail else np.zeros((6, 6))
     pay = payload_apparent_mass(payload_size, rho) if with_payload else np.zeros((6, 6))
     return ApparentMass(method=hull["method"], hull=hull["matrix"], tail=tail, payload_own=pay,
                         payload_cg_b=np.asarray(payload_cg_b, float), payload_pitch=float(payload_pitch),
                         hull_info=hull,
                         rotors=rotor_disc_apparent_mass(rotor_hubs_b if rotor_hubs_b is not None else np.zeros((0, 3)),
-                                                        rotor_radius, rho, rotor_disc_factor))
+                                                        rotor_radius, rho, rotor_disc_factor),
+                        coupling=coupling)
 
 
 def to_paper_units(M: np.ndarray) -> list:
@@ -216,6 +269,7 @@ def apparent_mass_report(am: ApparentMass, in_model: np.ndarray, rigid_payload: 
     hull's free joint carries in MuJoCo's mass matrix."""
     return {
         "method": am.method,
+        "coupling": am.coupling,
         "reference": "about the hull c.v., body axes x forward, y right, z down; rows/columns u v w p q r",
         "units": "slug (translation), slug ft (coupling), slug ft^2 (rotation)",
         "hull": to_paper_units(am.hull),
@@ -225,7 +279,7 @@ def apparent_mass_report(am: ApparentMass, in_model: np.ndarray, rigid_payload: 
         "payload": to_paper_units(am.payload),
         "payload_method": "box, DNV-RP-C205 Tables A-1/A-2, at the container c.g. "
                           + ("(rigid: in the hull's total)" if rigid_payload else
-                             "(slung or absent: not in the hull's total)"),
+                             "(slung: on the payload's own body, not in the hull's total)"),
         "lpu": to_paper_units(am.rotors),
         "lpu_method": LPU_NOTE,
         "total": to_paper_units(am.total(rigid_payload)),

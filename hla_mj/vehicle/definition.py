@@ -34,7 +34,9 @@ from hla_mj.core.validation import (
     get_table,
     get_vec,
 )
+from hla_mj.forces.apparent_mass_shape import read_meridian
 from hla_mj.forces.mixer import MixerParams
+from hla_mj.vehicle.apparent_mass import COUPLINGS as AM_COUPLINGS
 from hla_mj.vehicle.apparent_mass import METHODS as AM_METHODS
 from hla_mj.vehicle.apparent_mass import apparent_mass_from_definition, hull_apparent_mass
 
@@ -311,7 +313,9 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     am_payload = get_bool(am, "payload", "added_mass", False)
     am_panels = get_int(am, "panel_count", "added_mass", 60, 800, default=240)
     am_rotor = get_float(am, "rotor_disc_factor", "added_mass", 0.0, 1.0, default=0.0)
-    added = hull_apparent_mass(am_method, L, D, n_prof, V, rho, fac, am_panels)
+    am_coupling = get_str(am, "coupling", "added_mass", AM_COUPLINGS, default="full")
+    am_meridian = read_meridian(am, "added_mass", am_method, L, V)
+    added = hull_apparent_mass(am_method, L, D, n_prof, V, rho, fac, am_panels, am_meridian)
 
     vd = get_table(raw, "vehicle_drag", "")
     drag_area = get_float(vd, "flat_plate_area_ft2", "vehicle_drag", 0.0, 5000.0, unit="ft^2") * units.FT2
@@ -368,7 +372,8 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
         method=am_method, length=L, diameter=D, exponent=n_prof, volume=V, rho=rho, factors=fac,
         tail_params=components["tail"], payload_size=payload.size, payload_cg_b=payload.cg_b,
         payload_pitch=payload.pitch, with_tail=am_tail, with_payload=am_payload, n_panels=am_panels,
-        rotor_hubs_b=lpu.rotor_hub_b, rotor_radius=components["rotor"].radius, rotor_disc_factor=am_rotor)
+        rotor_hubs_b=lpu.rotor_hub_b, rotor_radius=components["rotor"].radius, rotor_disc_factor=am_rotor,
+        coupling=am_coupling, meridian=am_meridian)
     object.__setattr__(veh, "components", components)
     return veh
 

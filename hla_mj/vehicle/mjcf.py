@@ -407,6 +407,9 @@ def _set_payload(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
     cg = np.asarray(_flu(p.cg_b))
     b.pos = [cg[0], cg[1], altitude_m + cg[2]]
     b.quat = _quat_of_pitch(p.pitch)
+    # its whole mass-matrix block stored: the free container's apparent mass is written
+    # into it (hla_mj.simulation.apparent_mass)
+    b.simple = 0
     _fill_payload(spec, b, v)
 
 
