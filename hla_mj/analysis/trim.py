@@ -9,6 +9,38 @@ own accelerations ``qacc`` of the hull (and payload) at the trial state,
 driven to zero by a Powell hybrid root finder with a finite-difference
 Jacobian.
 
+Every one of the paper's 27 control points (the 16 LPU controls, the three
+fin commands, the eight rotor and propeller speeds) can take part. By default
+the mixer decides: the unknowns are its six commands, and each control point
+moves as the mixer drives it (the vehicle file's ``[mixer]`` chooses the
+subset: ``controls``, the ``fin_*_gain`` and ``rotor_speed_heave_gain``; the
+example's 16-control mixer leaves the fins at zero and the speeds at rated).
+``held_controls`` holds any control point's direct input at a stated value (a
+schedule: fins at a deflection, a rotor at 102 % rpm). ``free_controls`` adds
+control points' direct inputs as unknowns; the freedom beyond the six (or
+twelve) equations goes to the weighted minimum norm of the deflections that
+share the moments, each over its travel (:func:`control_travel`)::
+
+    minimise  sum_i (d_i / s_i)^2   subject to  qacc = 0,
+
+``d`` the deflections of the 27 control points that the roll, pitch and yaw
+commands make (the rotors' differential collectives, the differential
+propeller collectives and cyclics) plus the free direct inputs, ``s`` their
+travel (half an LPU control's range, the fin surfaces' limit, a stated speed
+band: :data:`SPEED_TRAVEL`). The force commands (surge, sway, heave: the
+thrust the ship needs to fly) and the payload's pose cost nothing. This is the
+weighted pseudo-inverse of control allocation (Durham, J. Guid. Control Dyn.
+16(4), 1993; Bodson, JGCD 25(4), 2002; Harkegard & Glad, Automatica 41, 2005)
+taken on the nonlinear trim equations: the fins (or differential rpm) take a
+share of the steady moments in proportion to their effectiveness and travel,
+so that the trim leaves each moment control a like share of its range for
+manoeuvre. Measuring the force commands too would let the fins' small lift and
+drag trade against the rotor collectives' absolute level (whose zero is only
+the blade's zero-lift pitch): a tail is a moment generator, and the rotors
+keep the lift and propulsion the mixer gives them. A priority ("fins first",
+a daisy chain) is the same with the fins' travel made large (``travel``)
+while the surfaces stay within their limits.
+
 The mixer's limits are lifted while solving, so a trim that needs more than
 a control can give is still found and then reported: :class:`TrimError`
 names the saturating control and by how much it exceeds its limit. A point
@@ -26,16 +58,31 @@ import numpy as np
 from hla_mj.atmosphere.wind import WindField, wind_from
 from hla_mj.core import units
 from hla_mj.core.validation import ParameterError
-from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, MixerParams
+from hla_mj.forces.mixer import (
+    ALL_CONTROL_NAMES,
+    COMMANDS,
+    CONTROL_NAMES,
+    FIN_CONTROL_NAMES,
+    SPEED_CONTROL_NAMES,
+    MixerParams,
+)
 from hla_mj.simulation.airship import Airship
+from hla_mj.simulation.kernel_layout import CTRL_FIN
 
-__all__ = ["TrimError", "TrimCondition", "OperatingPoint", "trim", "trimmed"]
+__all__ = ["TrimError", "TrimCondition", "OperatingPoint", "trim", "trimmed", "control_travel",
+           "SPEED_TRAVEL"]
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 #: Residual scaling: angular accelerations are weighted by this length (m).
 _ANG_SCALE = 30.0
 #: Convergence: max residual acceleration, m/s^2 (and rad/s^2 x 30 m).
 TRIM_TOL = 1e-7
+#: The rotor and propeller speed controls' travel for the minimum-norm allocation, as a
+#: fraction of rated speed: a governed turboshaft drive's usual band, 95 to 105 % (Padfield,
+#: Helicopter Flight Dynamics, 2007, sec. 3.2.6; Prouty, Helicopter Performance, Stability
+#: and Control, 1986, ch. 1: rotors run within a few per cent of rated speed). The speed
+#: channels have no hard limit in the step; this is a weight, not a stop.
+SPEED_TRAVEL = 0.05
 
 
 class TrimError(RuntimeError):
@@ -123,6 +170,12 @@ class OperatingPoint:
         The 16 LPU controls, rad.
     limit_margin : ndarray (16,)
         Distance to the nearer limit of each control, rad (>= 0).
+    control_points : ndarray (27,)
+        All 27 control points as applied (:data:`~hla_mj.forces.mixer.ALL_CONTROL_NAMES`):
+        the 16 LPU controls and the fin commands, rad; the speeds above rated, rad/s.
+    control_point_margin : ndarray (27,)
+        Distance of each to its nearer limit (a fin command: of the surfaces it moves;
+        the speeds: to :data:`SPEED_TRAVEL` of rated, a band, not a stop).
     power : ndarray (4,)
         Shaft power per LPU (rotor + propeller), W.
     residual : ndarray (nv,)
@@ -148,6 +201,8 @@ class OperatingPoint:
     #: Steady wind of the point, earth axes, m/s (payload-only: the flight speed
     #: as wind past the fixed hull). None: the condition's own wind.
     wind_e: np.ndarray | None = None
+    control_points: np.ndarray = field(default_factory=lambda: np.zeros(27))
+    control_point_margin: np.ndarray = field(default_factory=lambda: np.full(27, np.inf))
 
     @property
     def total_power(self) -> float:
@@ -195,6 +250,9 @@ class OperatingPoint:
             "rotor_thrust_lb": (self.rotor_thrust / units.LBF).tolist(),
             "propeller_thrust_lb": (self.propeller_thrust / units.LBF).tolist(),
             "limit_margin_deg": {k: float(x * deg) for k, x in zip(CONTROL_NAMES, self.limit_margin)},
+            "fins_deg": {k: float(x * deg) for k, x in zip(FIN_CONTROL_NAMES, self.control_points[16:19])},
+            "speeds_above_rated_rpm": {k: float(x / units.RPM)
+                                       for k, x in zip(SPEED_CONTROL_NAMES, self.control_points[19:])},
             "max_residual_accel": self.max_residual,
             "iterations": self.iterations,
             **self.extras,
@@ -231,7 +289,8 @@ def _rotvec_quat(rv: np.ndarray) -> np.ndarray:
 
 def trim(ship: Airship, condition: TrimCondition | None = None, *,
          initial_commands: np.ndarray | None = None, tol: float = TRIM_TOL,
-         check_limits: bool = True, **condition_kw) -> OperatingPoint:
+         check_limits: bool = True, free_controls=(), held_controls=None,
+         travel=None, **condition_kw) -> OperatingPoint:
     """Trim ``ship`` for a condition; return the operating point.
 
     Parameters
@@ -247,6 +306,17 @@ def trim(ship: Airship, condition: TrimCondition | None = None, *,
         ones times 30 m).
     check_limits : bool
         Raise :class:`TrimError` if a control is beyond its limit (default).
+    free_controls : sequence of str
+        Control points (names of :data:`~hla_mj.forces.mixer.ALL_CONTROL_NAMES`) whose
+        direct inputs are unknowns besides the six commands; the extra freedom goes to
+        the weighted minimum norm of the 27 control deflections (module notes). Default
+        none: the mixer's six commands alone (today's trim, unchanged).
+    held_controls : mapping, optional
+        ``{name: value}``: direct inputs held at a value (SI: rad; the speeds rad/s above
+        rated), added to what the mixer gives that control point. A free control starts
+        there.
+    travel : mapping, optional
+        ``{name: travel}`` (SI) replacing :func:`control_travel`'s weight of a control.
 
     Raises
     ------
@@ -257,14 +327,93 @@ def trim(ship: Airship, condition: TrimCondition | None = None, *,
     cond = condition if condition is not None else TrimCondition(**condition_kw)
     ship.set_wind(cond.wind())
     limited = ship.mixer
+    alloc = _Allocation(ship, limited, free_controls, held_controls, travel)
     ship.mixer = _unlimited(limited)
     try:
-        return _solve(ship, cond, limited, initial_commands, tol, check_limits)
+        return _solve(ship, cond, limited, initial_commands, tol, check_limits, alloc)
     finally:
         ship.mixer = limited
 
 
-def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, tol, check_limits):
+def _ctrl_index(j: int) -> int:
+    """``ctrl`` channel of control point ``j`` of ALL_CONTROL_NAMES (its direct input)."""
+    return 6 + j if j < 16 else CTRL_FIN + (j - 16)
+
+
+def control_travel(ship: Airship, mixer: MixerParams | None = None) -> np.ndarray:
+    """Each control point's travel (27,), the weights of the minimum-norm allocation (SI).
+
+    The 16 LPU controls: half their range (``(upper - lower) / 2`` of the mixer's limits);
+    the fin commands: the surfaces' deflection limit (``[tail] flap_limit_deg``); the
+    rotor and propeller speeds: :data:`SPEED_TRAVEL` of rated speed, rad/s.
+    """
+    m = mixer if mixer is not None else ship.mixer
+    v = ship.vehicle
+    s = np.empty(27)
+    s[:16] = 0.5 * (np.asarray(m.upper) - np.asarray(m.lower))
+    tail = v.components.get("tail")
+    s[16:19] = getattr(tail, "flap_limit", 25.0 * units.DEG)
+    s[19:23] = SPEED_TRAVEL * v.components["rotor"].omega
+    s[23:27] = SPEED_TRAVEL * v.components["propeller"].omega
+    return s
+
+
+#: The commands whose deflections the allocation weighs: roll, pitch, yaw.
+_MOMENT_COMMANDS = (3, 4, 5)
+
+
+class _Allocation:
+    """The trim's control points: which are free, which held, and the allocation's weights."""
+
+    def __init__(self, ship: Airship, mixer: MixerParams, free, held, travel):
+        names = list(ALL_CONTROL_NAMES)
+
+        def index(name, what):
+            if name not in names:
+                raise ParameterError(f"trim.{what}: {name!r} is not a control point; accepted: {names}")
+            return names.index(name)
+
+        if isinstance(free, str):
+            free = [free]
+        self.free = [index(n, "free_controls") for n in free]
+        if len(set(self.free)) != len(self.free):
+            raise ParameterError(f"trim.free_controls: a control point named twice in {list(free)}")
+        self.held = {}
+        for n, x in dict(held or {}).items():
+            if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) \
+                    or not math.isfinite(x):
+                raise ParameterError(f"trim.held_controls.{n}: expected a finite number (SI), got {x!r}")
+            self.held[index(n, "held_controls")] = float(x)
+        s = control_travel(ship, mixer)
+        for n, x in dict(travel or {}).items():
+            if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) \
+                    or not (math.isfinite(x) and x > 0.0):
+                raise ParameterError(f"trim.travel.{n}: expected a positive number (SI), got {x!r}")
+            s[index(n, "travel")] = float(x)
+        self.travel = s
+        # u (27) = A_cmd commands + the direct inputs: the mixer's linear map
+        self.A_cmd = np.vstack([np.asarray(mixer.matrix), np.asarray(mixer.extra_matrix)])
+
+    def apply_held(self, ctrl: np.ndarray) -> None:
+        for j, x in self.held.items():
+            ctrl[_ctrl_index(j)] = x
+
+    def matrix(self, n_cmd: int, n_pay: int) -> np.ndarray:
+        """The deflections the allocation weighs, per unknown (27, n; x = commands, payload
+        pose, free direct inputs): those of the moment commands (roll, pitch, yaw: the
+        mixer's columns) and of the free inputs; the force commands and the pose cost
+        nothing (module notes)."""
+        A = np.zeros((27, n_cmd + n_pay + len(self.free)))
+        for k in _MOMENT_COMMANDS:
+            if k < n_cmd:
+                A[:, k] = self.A_cmd[:, k]
+        for k, j in enumerate(self.free):
+            A[j, n_cmd + n_pay + k] = 1.0
+        return A
+
+
+def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, tol, check_limits,
+           alloc: _Allocation):
     m, d = ship.model, ship.data
     u = cond.speed
     v = cond.speed * math.tan(cond.sideslip)
@@ -274,6 +423,7 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
     vel_e = R_eb @ np.array([u, v, 0.0]) + np.array([0.0, 0.0, -cond.climb])
     vel_b = R_eb.T @ vel_e
     d.ctrl[:] = 0.0
+    alloc.apply_held(d.ctrl)
     d.time = 0.0
 
     on_ground = cond.payload_on_ground
@@ -284,6 +434,7 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
     hull_free = ship.hull_free
     n_cmd = 6 if hull_free else 0
     n_pay = 6 if free_payload else 0
+    free_ctrl = [_ctrl_index(j) for j in alloc.free] if hull_free else []
     altitude = cond.altitude
     if on_ground:
         ship.set_flight_state(u=vel_b[0], v=vel_b[1], w=vel_b[2], phi=cond.phi, theta=cond.theta,
@@ -299,6 +450,8 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
                                   place_payload=not on_ground)
         if free_payload:
             _set_payload_pose(ship, x[n_cmd:n_cmd + 6])
+        for k in range(len(x) - n_cmd - n_pay):         # the free inputs (the allocation)
+            d.ctrl[free_ctrl[k]] = x[n_cmd + n_pay + k]
         mujoco.mj_forward(m, d)
 
     def resid(x):
@@ -338,13 +491,21 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
             nfev += 2 * len(x) + 1
             if _converged(r, tol) or not np.all(np.isfinite(r)):
                 break
+    if free_ctrl and _converged(r, tol):
+        # the six (twelve) equations' solution with the free inputs where they started; now
+        # the minimum-norm allocation over the free ones too
+        x0 = np.concatenate([x, [d.ctrl[c] for c in free_ctrl]])
+        x, r, n_alloc, message = _min_norm(resid, x0, alloc.matrix(n_cmd, n_pay), alloc.travel, tol)
+        nfev += n_alloc
     if _converged(r, tol):
-        x, r = _snap_lateral(resid, x, r, n_cmd, n_pay)
+        lateral = [n_cmd + n_pay + k for k, j in enumerate(alloc.free if hull_free else [])
+                   if ALL_CONTROL_NAMES[j] in ("fin_rudder", "fin_aileron")]
+        x, r = _snap_lateral(resid, x, r, n_cmd, n_pay, lateral)
     if on_ground:
         set_state(x)
         ship.settle_payload()
         r = resid(x)
-    point = _point(ship, cond, x, r, nfev, payload_trimmed=free_payload)
+    point = _point(ship, cond, x[:n_cmd + n_pay], r, nfev, payload_trimmed=free_payload)
     point.wind_e = ship.wind.steady_e.copy()
     if on_ground:
         point.extras["payload_on_ground"] = True
@@ -357,13 +518,97 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
         if np.all(np.isfinite(r)) and not np.isfinite(point.total_power):
             what = "non-finite power at the solution"
         raise TrimError(f"trim did not converge: {what}; {message}", point=point)
+    point.limit_margin = np.minimum(point.controls - limited.lower, limited.upper - point.controls)
+    point.control_point_margin = _control_point_margin(ship, point, limited)
+    if free_ctrl:
+        point.extras["free_controls"] = [ALL_CONTROL_NAMES[j] for j in alloc.free]
+        point.extras["allocation"] = message
     if check_limits and hull_free:
         _check_limits(point, limited)
-    point.limit_margin = np.minimum(point.controls - limited.lower, limited.upper - point.controls)
     return point
 
 
-def _snap_lateral(resid, x: np.ndarray, r: np.ndarray, n_cmd: int, n_pay: int):
+#: The allocation's step acceptance: residual accelerations up to this (m/s^2) after a step.
+_NEAR = 1e-3
+
+
+def _min_norm(resid, x0: np.ndarray, A: np.ndarray, travel: np.ndarray, tol: float,
+              max_iter: int = 20):
+    """The trim of least weighted control deflection: minimise ``|W A x|^2``,
+    ``W = diag(1 / travel)``, subject to ``resid(x) = 0`` (``A x`` the deflections weighed).
+
+    Sequential quadratic programming: the objective is quadratic in ``x`` (the mixer is
+    linear), the constraint linearised with a forward-difference Jacobian at each
+    iterate; each step solves the KKT system. A tiny ridge (1e-10 of the largest weight)
+    picks the smallest ``x`` along directions that move no control point (the payload
+    pose, a free input that duplicates a command). Returns ``(x, r, evaluations, message)``.
+    """
+    w = 1.0 / travel ** 2
+    n = len(x0)
+    H = A.T @ (w[:, None] * A)
+    eps = 1e-10 * max(float(np.max(np.diag(H))), 1.0)
+    H = H + eps * np.eye(n)
+    x = np.array(x0, dtype=float)
+    r = resid(x)
+    nfev = 1
+    m_r = len(r)
+    message = "minimum-norm allocation: iteration limit"
+    for _ in range(max_iter):
+        J = np.empty((m_r, n))
+        for i in range(n):
+            h = 1e-7 * max(1.0, abs(x[i]))
+            xi = x.copy()
+            xi[i] += h
+            J[:, i] = (resid(xi) - r) / h
+        nfev += n
+        g = A.T @ (w * (A @ x)) + eps * x
+        K = np.block([[H, J.T], [J, np.zeros((m_r, m_r))]])
+        try:
+            dx = np.linalg.solve(K, -np.concatenate([g, r]))[:n]
+        except np.linalg.LinAlgError:
+            message = "minimum-norm allocation: singular KKT system"
+            break
+        step = 1.0
+        for _ in range(8):
+            xn = x + step * dx
+            rn = resid(xn)
+            nfev += 1
+            # accept while the constraint stays near the manifold (the objective is convex;
+            # the next linearisation restores the constraint quadratically)
+            if np.all(np.isfinite(rn)) and np.max(np.abs(rn)) <= max(10.0 * np.max(np.abs(r)), _NEAR):
+                break
+            step *= 0.5
+        else:
+            message = "minimum-norm allocation: no acceptable step"
+            break
+        x, r = xn, rn
+        if _converged(r, tol) and np.max(np.abs(step * dx)) <= 1e-11 * (1.0 + np.max(np.abs(x))):
+            message = "minimum-norm allocation converged"
+            break
+    resid(x)
+    return x, r, nfev, message
+
+
+def _control_point_margin(ship: Airship, point: OperatingPoint, limited: MixerParams) -> np.ndarray:
+    """Distance (27,) of each control point to its nearer limit (module notes)."""
+    u = point.control_points
+    out = np.full(27, np.inf)
+    out[:16] = np.minimum(u[:16] - limited.lower, limited.upper - u[:16])
+    tail = ship.vehicle.components.get("tail")
+    if tail is not None and getattr(tail, "fin_mixer", None) is not None:
+        Kf = np.asarray(tail.fin_mixer)
+        panels = Kf @ u[16:19]
+        room = tail.flap_limit - np.abs(panels)
+        for c in range(3):
+            moved = np.abs(Kf[:, c]) > 0
+            if np.any(moved):
+                out[16 + c] = float(np.min(room[moved]))
+    s = control_travel(ship, limited)
+    out[19:] = s[19:] - np.abs(u[19:])
+    return out
+
+
+def _snap_lateral(resid, x: np.ndarray, r: np.ndarray, n_cmd: int, n_pay: int, extra=()):
     """The trim with its lateral unknowns exactly zero, if that is as good a solution.
 
     A mirror-symmetric vehicle (bqr: the rotors of a side pair turn oppositely) in
@@ -375,7 +620,7 @@ def _snap_lateral(resid, x: np.ndarray, r: np.ndarray, n_cmd: int, n_pay: int):
     is then no larger (a symmetric problem: the lateral residuals vanish exactly);
     otherwise (sideslip, a crosswind, an asymmetric vehicle) the solution is kept.
     """
-    lat = [i for i in (1, 3, 5) if i < n_cmd] + [n_cmd + i for i in (1, 3, 5) if i < n_pay]
+    lat = [i for i in (1, 3, 5) if i < n_cmd] + [n_cmd + i for i in (1, 3, 5) if i < n_pay] + list(extra)
     if not np.any(x[lat]):
         return x, r
     xs = x.copy()
@@ -506,7 +751,10 @@ def _point(ship: Airship, cond: TrimCondition, x: np.ndarray, r: np.ndarray, nfe
         extras["payload_rotation_deg"] = (x[-3:] * _FLIP / units.DEG).tolist()
         if loads.cable_tension is not None:
             extras["cable_tension_lb"] = (np.asarray(loads.cable_tension) / units.LBF).tolist()
+    extra_controls = getattr(loads, "extra_controls", None)
+    points = np.concatenate([loads.controls, np.zeros(11) if extra_controls is None else extra_controls])
     return OperatingPoint(
+        control_points=points,
         config=ship.config, condition=cond, qpos=d.qpos.copy(), qvel=d.qvel.copy(),
         ctrl=d.ctrl.copy(), commands=d.ctrl[0:6].copy(), controls=loads.controls.copy(),
         limit_margin=np.zeros(16), power=rp + pp, residual=d.qacc.copy(),
@@ -515,6 +763,13 @@ def _point(ship: Airship, cond: TrimCondition, x: np.ndarray, r: np.ndarray, nfe
 
 
 def _check_limits(point: OperatingPoint, limited: MixerParams) -> None:
+    fin = point.control_point_margin[16:19]
+    if np.min(fin) < -1e-9:
+        c = int(np.argmin(fin))
+        name = FIN_CONTROL_NAMES[c]
+        raise TrimError(f"no trim within the control limits: {name} ({point.control_points[16 + c] / units.DEG:.2f}"
+                        f" deg) drives a tail surface {-fin[c] / units.DEG:.2f} deg beyond its limit",
+                        control=name, excess_deg=float(-fin[c] / units.DEG), point=point)
     over_hi = point.controls - limited.upper
     over_lo = limited.lower - point.controls
     excess = np.maximum(over_hi, over_lo)

@@ -311,6 +311,8 @@ class _KernelLoads:
         self.force_b = out.force_b[:n]
         self.moment_b = out.moment_b[:n]
         self.controls = out.controls
+        #: (11,) the other control points as applied: fin commands (rad), speeds above rated (rad/s)
+        self.extra_controls = out.extra_controls
         self._rotor = RotorLoads(**{f: out.rotor[f] for f in RotorLoads._fields})
         self._prop = PropellerLoads(**{f: out.propeller[f] for f in PropellerLoads._fields})
         self._cable = out.cable_tension[:len(ship.cable_ids)]
