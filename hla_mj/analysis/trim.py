@@ -554,12 +554,7 @@ def _min_norm(resid, x0: np.ndarray, A: np.ndarray, travel: np.ndarray, tol: flo
     m_r = len(r)
     message = "minimum-norm allocation: iteration limit"
     for _ in range(max_iter):
-        J = np.empty((m_r, n))
-        for i in range(n):
-            h = 1e-7 * max(1.0, abs(x[i]))
-            xi = x.copy()
-            xi[i] += h
-            J[:, i] = (resid(xi) - r) / h
+        J = _forward_jac(resid, x, r)
         nfev += n
         g = A.T @ (w * (A @ x)) + eps * x
         K = np.block([[H, J.T], [J, np.zeros((m_r, m_r))]])
@@ -653,12 +648,7 @@ def _newton(f, x0: np.ndarray, tol: float, max_iter: int = 15) -> tuple[np.ndarr
     for _ in range(max_iter):
         if not np.all(np.isfinite(r)):
             return x, r, nfev, "Newton: non-finite residual"
-        J = np.empty((len(r), n))
-        for i in range(n):
-            h = 1e-7 * max(1.0, abs(x[i]))
-            xi = x.copy()
-            xi[i] += h
-            J[:, i] = (f(xi) - r) / h
+        J = _forward_jac(f, x, r)
         nfev += n
         try:
             dx = np.linalg.solve(J, r) if len(r) == n else np.linalg.lstsq(J, r, rcond=None)[0]
@@ -679,6 +669,17 @@ def _newton(f, x0: np.ndarray, tol: float, max_iter: int = 15) -> tuple[np.ndarr
         if np.max(np.abs(r)) <= tol and np.max(np.abs(step * dx)) <= 1e-12 * (1.0 + np.max(np.abs(x))):
             break
     return x, r, nfev, "Newton converged" if _converged(r, tol) else "Newton: iteration limit"
+
+
+def _forward_jac(f, x: np.ndarray, fx: np.ndarray) -> np.ndarray:
+    """Forward-difference Jacobian of ``f`` at ``x`` (``fx = f(x)``), steps 1e-7 relative."""
+    J = np.empty((len(fx), len(x)))
+    for i in range(len(x)):
+        h = 1e-7 * max(1.0, abs(x[i]))
+        xi = x.copy()
+        xi[i] += h
+        J[:, i] = (f(xi) - fx) / h
+    return J
 
 
 def _jac(f, x, fx, eps=1e-7):
