@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-__all__ = ["HULL_STATES", "PAYLOAD_STATES", "FLIGHT_STATES", "LONGITUDINAL_STATES", "LATERAL_STATES", "PAYLOAD_LONGITUDINAL_STATES", "PAYLOAD_LATERAL_STATES", "INPUT_GROUPS", "STATE_UNITS", "LinearModel"]
+__all__ = ["HULL_STATES", "PAYLOAD_STATES", "FLIGHT_STATES", "LONGITUDINAL_STATES", "LATERAL_STATES", "PAYLOAD_LONGITUDINAL_STATES", "PAYLOAD_LATERAL_STATES", "DRIVE_TRAIN_STATES", "INPUT_GROUPS", "STATE_UNITS", "LinearModel"]
 
 if TYPE_CHECKING:
     import control
@@ -17,6 +17,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.forces.drive_train import STATE_NAMES as _DT_STATES
 from hla_mj.vehicle.mjcf import CTRL_NAMES
 
 #: Hull (vehicle) states, in order.
@@ -61,11 +62,20 @@ STATE_UNITS = {s + suf: {"vel": "m/s", "rate": "rad/s", "ang": "rad", "pos": "m"
                for s in _KIND for suf in ("", "_p")}
 
 
-_PAPER_SCALE = {"m/s": 1.0 / units.FT, "rad/s": 1.0 / units.DEG, "rad": 1.0 / units.DEG,
+#: The drive trains' states ([drive_train] enabled; hla_mj.forces.drive_train.STATE_NAMES):
+#: shaft speeds above rated and governor integrators.
+DRIVE_TRAIN_STATES = _DT_STATES
+for _n in DRIVE_TRAIN_STATES:
+    STATE_UNITS[_n] = "rad/s shaft" if _n.endswith("_speed") else "N m"
+
+
+_PAPER_SCALE = {"rad/s shaft": 1.0 / units.RPM, "N m": 1.0 / units.FT_LBF,
+                "m/s": 1.0 / units.FT, "rad/s": 1.0 / units.DEG, "rad": 1.0 / units.DEG,
                 "m": 1.0 / units.FT}
 
 
-_PAPER_UNIT = {"m/s": "ft/s", "rad/s": "deg/s", "rad": "deg", "m": "ft"}
+_PAPER_UNIT = {"m/s": "ft/s", "rad/s": "deg/s", "rad": "deg", "m": "ft", "rad/s shaft": "rpm",
+               "N m": "ft lb"}
 
 
 # --------------------------------------------------------------------------- the model

@@ -79,10 +79,19 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from hla_mj.analysis.linear_model import _KIND, HULL_STATES, PAYLOAD_STATES, STATE_UNITS, LinearModel, _resolve_inputs
+from hla_mj.analysis.linear_model import (
+    _KIND,
+    DRIVE_TRAIN_STATES,
+    HULL_STATES,
+    PAYLOAD_STATES,
+    STATE_UNITS,
+    LinearModel,
+    _resolve_inputs,
+)
 from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.simulation.operating_point import apply_operating_point
+from hla_mj.vehicle.mjcf import CTRL_NAMES
 
 __all__ = ["continuous_jacobians", "linearize", "state_map", "component_jacobians", "augmented_mass_inverse", "state_names", "state_map_jacobian", "COMPONENTS", "OperatingPointWarning", "EQUILIBRIUM_TOL"]
 
@@ -95,11 +104,14 @@ STATE_UNITS["z_p"] = "m"
 
 def continuous_jacobians(model: mujoco.MjModel, data: mujoco.MjData, eps: float = 1e-6,
                          dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous-time ``A`` (2nv x 2nv) and ``B`` (2nv x nu) at the current state.
+    """Continuous-time ``A`` (2nv + na square) and ``B`` (2nv + na x nu) at the current state.
 
     States are MuJoCo's tangent-space positions (free joints: 3 world
-    positions and 3 rotation-vector components in the body frame) and
-    velocities ``qvel``; inputs are ``ctrl``.
+    positions and 3 rotation-vector components in the body frame), velocities
+    ``qvel`` and activations ``act`` (the drive trains' states, [drive_train]
+    enabled); inputs are ``ctrl``. An Euler step advances the activations as
+    ``act + dt act_dot`` with ``act_dot`` of the state before the step (as the
+    velocities), so their rows invert the same way.
 
     Parameters
     ----------
@@ -110,15 +122,14 @@ def continuous_jacobians(model: mujoco.MjModel, data: mujoco.MjData, eps: float 
         Step used for differencing (default: the model's timestep). The
         result does not depend on it beyond finite-difference rounding.
     """
-    if model.na:
-        raise NotImplementedError("activation states are not supported by this linearization")
-    nv, nu = model.nv, model.nu
+    nv, nu, na = model.nv, model.nu, model.na
     saved_int, saved_dt = model.opt.integrator, model.opt.timestep
     state_spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_CTRL
     state = np.zeros(mujoco.mj_stateSize(model, state_spec))
     mujoco.mj_getState(model, data, state, state_spec)
-    Ad = np.zeros((2 * nv, 2 * nv))
-    Bd = np.zeros((2 * nv, nu))
+    n = 2 * nv + na
+    Ad = np.zeros((n, n))
+    Bd = np.zeros((n, nu))
     try:
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
         if dt is not None:
@@ -130,11 +141,11 @@ def continuous_jacobians(model: mujoco.MjModel, data: mujoco.MjData, eps: float 
         model.opt.timestep = saved_dt
         mujoco.mj_setState(model, data, state, state_spec)
         mujoco.mj_forward(model, data)
-    A = np.zeros((2 * nv, 2 * nv))
-    A[:nv, nv:] = np.eye(nv)
+    A = np.zeros((n, n))
+    A[:nv, nv:2 * nv] = np.eye(nv)
     A[nv:, :nv] = Ad[nv:, :nv] / h
-    A[nv:, nv:] = (Ad[nv:, nv:] - np.eye(nv)) / h
-    B = np.zeros((2 * nv, nu))
+    A[nv:, nv:] = (Ad[nv:, nv:] - np.eye(n - nv)) / h
+    B = np.zeros((n, nu))
     B[nv:, :] = Bd[nv:, :] / h
     return A, B
 
@@ -153,6 +164,8 @@ def state_names(ship) -> tuple[str, ...]:
         names += HULL_STATES
     if ship.payload_free:
         names += PAYLOAD_STATES
+    if ship.model.na:
+        names += DRIVE_TRAIN_STATES
     return names
 
 
@@ -236,10 +249,16 @@ def tangent_jacobian(model: mujoco.MjModel, data: mujoco.MjData, fn, angle_rows:
 
 
 def state_map_jacobian(ship, eps: float = 1e-6) -> np.ndarray:
-    """``G = dy/d(dq, qvel)`` at the ship's current state (n x 2nv), centred differences."""
+    """``G = dy/d(dq, qvel, act)`` at the ship's current state, centred differences; the
+    activations (the drive trains' states) are paper states as they are (identity)."""
     names = state_names(ship)
-    return tangent_jacobian(ship.model, ship.data, lambda q, v: state_map(ship, q, v),
-                            _angle_rows(names), eps)
+    na = ship.model.na
+    G = tangent_jacobian(ship.model, ship.data, lambda q, v: state_map(ship, q, v),
+                         _angle_rows(names[:len(names) - na]), eps)
+    if na:
+        n = G.shape[0]
+        G = np.block([[G, np.zeros((n, na))], [np.zeros((na, G.shape[1])), np.eye(na)]])
+    return G
 
 
 
@@ -325,6 +344,9 @@ def linearize(operating_point=None, ship=None, *, states="all", inputs="all", ep
     mujoco.mj_forward(m, d)
     _warn_if_not_equilibrium(operating_point, d)
     A_mj, B_mj = continuous_jacobians(m, d, eps=eps, dt=dt)
+    # B's columns are the ctrl channels (by name): the drive trains' state actuators carry
+    # no input
+    B_mj = B_mj[:, [i for i in range(m.nu) if m.actuator(i).name in CTRL_NAMES]]
     G = state_map_jacobian(ship)
     H = np.linalg.inv(G)
     A = G @ A_mj @ H

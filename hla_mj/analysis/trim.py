@@ -203,6 +203,9 @@ class OperatingPoint:
     wind_e: np.ndarray | None = None
     control_points: np.ndarray = field(default_factory=lambda: np.zeros(27))
     control_point_margin: np.ndarray = field(default_factory=lambda: np.full(27, np.inf))
+    #: MuJoCo's activations at the point: the drive trains' states ([drive_train] enabled:
+    #: the shafts at their set points, the governors holding the load torques). None: none.
+    act: np.ndarray | None = None
 
     @property
     def total_power(self) -> float:
@@ -222,7 +225,11 @@ class OperatingPoint:
         d.qvel[:] = self.qvel
         d.ctrl[:] = self.ctrl
         d.act[:] = 0.0
+        if self.act is not None and self.act.size == d.act.size:
+            d.act[:] = self.act
         mujoco.mj_forward(ship.model, d)
+        if self.act is None or self.act.size != d.act.size:
+            ship.settle_drive_train()
 
     def add_keyframe(self, spec: mujoco.MjSpec, name: str) -> None:
         """Store the point as a keyframe of an MjSpec (Menagerie style)."""
@@ -760,7 +767,8 @@ def _point(ship: Airship, cond: TrimCondition, x: np.ndarray, r: np.ndarray, nfe
         ctrl=d.ctrl.copy(), commands=d.ctrl[0:6].copy(), controls=loads.controls.copy(),
         limit_margin=np.zeros(16), power=rp + pp, residual=d.qacc.copy(),
         rotor_power=rp.copy(), propeller_power=pp.copy(), rotor_thrust=rt.copy(),
-        propeller_thrust=pt.copy(), iterations=nfev, extras=extras)
+        propeller_thrust=pt.copy(), iterations=nfev, extras=extras,
+        act=d.act.copy() if d.act.size else None)
 
 
 def _check_limits(point: OperatingPoint, limited: MixerParams) -> None:

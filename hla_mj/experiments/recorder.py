@@ -343,6 +343,13 @@ class Catalogue:
                   [f"LPU {i + 1} shaft power (rotor + propeller)" for i in range(4)] + ["total shaft power"],
                   _HP)
 
+        # the drive trains ([drive_train] enabled; hla_mj.forces.drive_train): each shaft's speed,
+        # its engine torque and governor integrator, each engine's power (the step's outputs)
+        if ship.drive_train:
+            dnames, ddesc, dscale = drive_train_channels()
+            self._add("drive_train", lambda s: drive_train_values(s._forces.out, s.data.act), True,
+                      dnames, ddesc, dscale)
+
         def totals(s):
             L = s.loads
             F = L.force_b.sum(0)
@@ -619,6 +626,7 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "longitudinal": lon, "lateral": lat,
         "inputs": src("ctrl"), "controls": src("controls", "clipped"),
         "rotors": src("rotor", "rotor_hub"), "propellers": src("prop", "prop_hub"), "power": src("power"),
+        "drive_train": src("drive_train"),
         "points": src("point_air", "point_force", "point_moment", "point_aero"), "wind": src("point_wind"),
         "energy": src("load_power", "energy_state"),
         "payload": src("cables", "cable_geometry", "payload_loads", "payload_state", "sling_state"),
@@ -628,6 +636,37 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "hull_station_components": src("hull_stations"), "hull_strips": src("hull_strips"),
         "all": names,
     }
+
+
+def drive_train_channels():
+    """The drive-train channels' names, descriptions and SI -> unit factors (in the order of
+    :func:`drive_train_values`)."""
+    names, desc, scale = [], [], []
+    for shaft in ("rotor", "propeller"):
+        for i in range(4):
+            names.append(f"lpu{i + 1}_{shaft}_speed_rpm")
+            desc.append(f"LPU {i + 1} {shaft} shaft speed (drive-train state)")
+            scale.append(1.0 / units.RPM)
+    for shaft in ("rotor", "propeller"):
+        for i in range(4):
+            names.append(f"lpu{i + 1}_{shaft}_engine_torque_ft_lb")
+            desc.append(f"LPU {i + 1} engine torque on the {shaft} shaft (governor, within the limits)")
+            scale.append(_FTLB)
+    for i in range(4):
+        names.append(f"lpu{i + 1}_engine_power_hp")
+        desc.append(f"LPU {i + 1} engine power, both shafts (at most Fig. 4's power available / 4)")
+        scale.append(_HP)
+    for shaft in ("rotor", "propeller"):
+        for i in range(4):
+            names.append(f"lpu{i + 1}_{shaft}_governor_ft_lb")
+            desc.append(f"LPU {i + 1} {shaft} governor's integrator (engine torque at zero speed error)")
+            scale.append(_FTLB)
+    return names, desc, scale
+
+
+def drive_train_values(out, act) -> np.ndarray:
+    """The drive-train channels' SI values from the step's outputs and the states."""
+    return np.concatenate([out.shaft_speed, out.engine_torque, out.engine_power, act[8:16]])
 
 
 #: What each :meth:`Airship.flight_state` key is (paper axes, at the vehicle c.g.).

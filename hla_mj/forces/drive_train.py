@@ -43,6 +43,17 @@ plus the rate of change of the drive train's kinetic energy,
 ``Q_e Omega = Q_load Omega + d/dt (J Omega^2 / 2)``, exactly, by the
 equation of motion.
 
+*In the step* (``[drive_train] enabled = true``; off by default, so the speed control
+points set the speeds directly as before): the speed controls are the governors' set
+points, clipped to the file's speed range (``rotor_speed_min_percent`` ...
+``propeller_speed_max_percent`` of rated; the clip applies with the drive train off too,
+like the fins' deflection limit), and each LPU's rotor and propeller speed and governor
+integrator are states of the simulation (MuJoCo activations, :data:`STATE_NAMES`;
+:func:`drive_train_rates` gives their rates from the rotor and propeller models' shaft
+torques of the same evaluation). The airframe feels the engine's torque on each shaft
+(``Q_e``), not the aerodynamic one: the difference ``J dOmega/dt`` is the reaction of
+the shaft's spin-up.
+
 Neglected: the engine's own spool lag (its torque follows the governor at
 once: the power-turbine lag, 0.1 to 0.3 s, is under the governor's time
 constant), the drive train's torsional flexibility and lag dampers.
@@ -53,15 +64,25 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-from numba import njit
 
 from hla_mj.core import units
-from hla_mj.core.validation import get_float
+from hla_mj.core.compiled import jit, params_dtype
+from hla_mj.core.validation import get_bool, get_float
 
-__all__ = ["DriveTrainParams", "shaft_derivatives", "engine_torques", "rotor_polar_inertia",
-           "governor_trim", "at_speed"]
+__all__ = ["DriveTrainParams", "DRIVE_TRAIN", "STATE_NAMES", "N_STATES", "shaft_derivatives",
+           "engine_torques", "rotor_polar_inertia", "governor_trim", "at_speed", "speed_set_points",
+           "drive_train_rates"]
 
-_jit = njit(cache=True, error_model="numpy")
+_jit = jit
+
+#: The drive train's states in the step (MuJoCo activations, in this order): each LPU's rotor
+#: speed and propeller speed above rated (rad/s), then the rotor governors' and the propeller
+#: governors' integrators (N m; the engine torque at zero speed error).
+STATE_NAMES = (tuple(f"lpu{i + 1}_rotor_speed" for i in range(4))
+               + tuple(f"lpu{i + 1}_propeller_speed" for i in range(4))
+               + tuple(f"lpu{i + 1}_rotor_governor" for i in range(4))
+               + tuple(f"lpu{i + 1}_propeller_governor" for i in range(4)))
+N_STATES = len(STATE_NAMES)
 
 
 def rotor_polar_inertia(rotor_params, factor: float) -> float:
@@ -86,6 +107,12 @@ class DriveTrainParams:
         Largest torque of each shaft, N m.
     kp, ki : ndarray (2,)
         Governor gains, N m s and N m.
+    speed_min, speed_max : ndarray (2,)
+        The speed control points' range (the governors' set points), rotor and propeller,
+        rad/s above rated (negative: below).
+    enabled : bool
+        The speeds and governors are states of the step (else the speed controls set the
+        speeds directly).
     """
 
     inertia: np.ndarray
@@ -94,15 +121,27 @@ class DriveTrainParams:
     torque_limit: np.ndarray
     kp: np.ndarray
     ki: np.ndarray
+    speed_min: np.ndarray = None
+    speed_max: np.ndarray = None
+    enabled: bool = False
+
+    def __post_init__(self):
+        if self.speed_min is None:
+            object.__setattr__(self, "speed_min", -0.20 * np.asarray(self.omega_rated, dtype=float))
+        if self.speed_max is None:
+            object.__setattr__(self, "speed_max", 0.15 * np.asarray(self.omega_rated, dtype=float))
 
     @classmethod
     def build(cls, *, rotor_inertia, propeller_inertia, rotor_omega, propeller_omega,
-              power_available, torque_limit_factor=1.2, bandwidth=2.0, damping=0.7):
+              power_available, torque_limit_factor=1.2, bandwidth=2.0, damping=0.7,
+              speed_range_percent=((80.0, 115.0), (80.0, 115.0)), enabled=False):
         J = np.array([rotor_inertia, propeller_inertia], dtype=float)
         om = np.array([rotor_omega, propeller_omega], dtype=float)
+        rng = np.asarray(speed_range_percent, dtype=float) / 100.0 - 1.0
         return cls(inertia=J, omega_rated=om, power_available=float(power_available),
                    torque_limit=torque_limit_factor * power_available / om,
-                   kp=2.0 * damping * bandwidth * J, ki=bandwidth * bandwidth * J)
+                   kp=2.0 * damping * bandwidth * J, ki=bandwidth * bandwidth * J,
+                   speed_min=rng[:, 0] * om, speed_max=rng[:, 1] * om, enabled=bool(enabled))
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any], rotor_params, propeller_params,
@@ -116,10 +155,16 @@ class DriveTrainParams:
         tl = get_float(s, "torque_limit_factor", path, 1.0, 2.0, default=1.2)
         bw = get_float(s, "governor_bandwidth_rad_s", path, 0.1, 20.0, default=2.0, unit="rad/s")
         z = get_float(s, "governor_damping", path, 0.2, 2.0, default=0.7)
+        rng = []
+        for shaft in ("rotor", "propeller"):
+            lo = get_float(s, f"{shaft}_speed_min_percent", path, 50.0, 100.0, default=80.0, unit="%")
+            hi = get_float(s, f"{shaft}_speed_max_percent", path, 100.0, 130.0, default=115.0, unit="%")
+            rng.append((lo, hi))
+        on = get_bool(s, "enabled", path, default=False)
         return cls.build(rotor_inertia=rotor_polar_inertia(rotor_params, f), propeller_inertia=jp,
                          rotor_omega=rotor_params.omega, propeller_omega=propeller_params.omega,
                          power_available=power_available_W, torque_limit_factor=tl,
-                         bandwidth=bw, damping=z)
+                         bandwidth=bw, damping=z, speed_range_percent=rng, enabled=on)
 
 
 @_jit
@@ -181,6 +226,65 @@ def shaft_derivatives(omega, x, omega_set, q_load, inertia, kp, ki, torque_limit
         d_x[j] = ki[j] * (omega_set[j] - omega[j]) if s > 0.0 else 0.0
         p += q_engine[j] * omega[j]
     return p
+
+
+#: The record the compiled step reads (``VEHICLE.drive_train``).
+DRIVE_TRAIN = params_dtype(DriveTrainParams, {n: (2,) for n in (
+    "inertia", "omega_rated", "torque_limit", "kp", "ki", "speed_min", "speed_max")})
+
+
+@_jit
+def speed_set_points(D, extra):
+    """Clip the speed control points (``extra[3:7]`` the rotors', ``extra[7:11]`` the
+    propellers', rad/s above rated: ``OUTPUT.extra_controls`` as applied) to the file's
+    range ``[speed_min, speed_max]``, in place."""
+    for k in range(8):
+        j = 0 if k < 4 else 1
+        v = extra[3 + k]
+        if v < D.speed_min[j]:
+            v = D.speed_min[j]
+        elif v > D.speed_max[j]:
+            v = D.speed_max[j]
+        extra[3 + k] = v
+
+
+@_jit
+def drive_train_rates(D, act, extra, q_load, act_dot, q_engine, engine_power, speed, w):
+    """The drive train's state rates of one evaluation (every LPU), by
+    :func:`shaft_derivatives`.
+
+    Parameters
+    ----------
+    D : DRIVE_TRAIN record
+    act : array (16,)
+        The states (:data:`STATE_NAMES`): speeds above rated (rad/s), integrators (N m).
+    extra : array (11,)
+        The applied other control points (``OUTPUT.extra_controls``): ``[3:11]`` the set
+        points above rated (rad/s, clipped by :func:`speed_set_points`).
+    q_load : array (8,)
+        The rotors' (``[0:4]``) and propellers' (``[4:8]``) shaft torques at the current
+        speeds (the rotor and propeller models'), N m.
+    act_dot, q_engine, engine_power, speed : arrays (16,), (8,), (4,), (8,)
+        Outputs: the states' rates; the engine torque on each shaft (N m); each engine's
+        power (W); each shaft's speed (rad/s).
+    w : array (7, 2)
+        Scratch.
+    """
+    for i in range(4):
+        for j in range(2):
+            k = 4 * j + i
+            w[0, j] = D.omega_rated[j] + act[k]
+            w[1, j] = act[8 + k]
+            w[2, j] = D.omega_rated[j] + extra[3 + k]
+            w[3, j] = q_load[k]
+        engine_power[i] = shaft_derivatives(w[0], w[1], w[2], w[3], D.inertia, D.kp, D.ki,
+                                            D.torque_limit, D.power_available, w[4], w[5], w[6])
+        for j in range(2):
+            k = 4 * j + i
+            act_dot[k] = w[4, j]
+            act_dot[8 + k] = w[5, j]
+            q_engine[k] = w[6, j]
+            speed[k] = w[0, j]
 
 
 def governor_trim(q_load) -> np.ndarray:

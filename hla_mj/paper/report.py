@@ -37,8 +37,8 @@ NOT_MODELLED = [
      "The paper's rotors have flapping dynamics (the surge/sway/heave coupling it attributes to "
      "\"rotor flapping dynamics\"; coning and flapping of the loaded rotors).",
      "Quasi-static flapping (first harmonic, no flap or lag states), momentum inflow with the "
-     "skewed wake's linear fore-aft gradient (Pitt-Peters), no rpm dynamics (the speed is a "
-     "control, set directly), no tip loss (in "
+     "skewed wake's linear fore-aft gradient (Pitt-Peters), rpm dynamics only with "
+     "[drive_train] enabled (default: the speed is a control, set directly), no tip loss (in "
      "kappa), no stall or compressibility."),
     ("The mooring program's lines and ground handling",
      "One of the four NASA/STI programs (vehicle, payload, vehicle/payload, mooring); it "
@@ -54,8 +54,10 @@ NOT_MODELLED = [
      "the ruddervators' surfaces (thin-airfoil flap theory) and each LPU's rotor and propeller "
      "speed (the rotor model at that speed); linearize names a B column for each. The mixer "
      "takes a subset and can mix fins and rotor speed in ([mixer]); the example's 16-control "
-     "mixer, fins at zero and rated rpm stay the default. The speeds are set directly: the "
-     "drive-train dynamics (governor, engine limit) exist as a model, not yet in the step."),
+     "mixer, fins at zero and rated rpm stay the default. The speeds are set directly, within "
+     "[drive_train]'s range; with [drive_train] enabled (off by default) each shaft's speed "
+     "and governor are states of the step (inertia, PI governor, engine torque and Fig. 4 "
+     "power limit) and the speed controls their set points."),
     ("Structural flexibility, ballonets and gas dynamics",
      "Not discussed (rigid hull; payload high-frequency modes noted for structural excitation).",
      "Rigid hull, fixed gas mass at 100 % fill; no superheat or ballonet air."),

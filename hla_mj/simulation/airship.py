@@ -67,7 +67,7 @@ from hla_mj.simulation.ground_ops import SlingAndGround
 from hla_mj.simulation.kernel_layout import USERDATA_SIZE
 from hla_mj.simulation.points import _FLIP, P_TAIL
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
-from hla_mj.vehicle.mjcf import CTRL_NAMES, MOORING_EQUALITY, build_spec, compile_spec
+from hla_mj.vehicle.mjcf import CTRL_NAMES, DRIVE_TRAIN_ACTUATORS, MOORING_EQUALITY, build_spec, compile_spec
 from hla_mj.vehicle.mooring import MooringDef, load_mooring
 
 __all__ = ["Airship", "SimulationDiverged", "ComponentLoads", "KERNELS", "default_kernel",
@@ -137,6 +137,29 @@ def _install() -> None:
     _INSTALLED[0] = name
 
 
+
+
+def _act_dyn_python(m, d, i):
+    from hla_mj.simulation.kernel_layout import N_CTRL, U_ACT_DOT
+    return d.userdata[U_ACT_DOT + i - N_CTRL]
+
+
+def _install_act_dyn() -> None:
+    """Install MuJoCo's activation-dynamics callback for the drive trains' states
+    (:data:`hla_mj.simulation.kernel.act_dyn`, native; it serves every vehicle, on either
+    route). Under ``NUMBA_DISABLE_JIT`` a Python function that reads the same rates."""
+    cur = mujoco.get_mjcb_act_dyn()
+    if cur is not None and not getattr(cur, "_hla_mj_kernel", False) and cur is not _act_dyn_python:
+        raise RuntimeError("another mjcb_act_dyn callback is installed; hla_mj's drive train "
+                           "needs MuJoCo's activation-dynamics callback for its states")
+    from hla_mj.simulation.kernel import act_dyn
+    want = getattr(act_dyn, "ctypes", None)
+    if want is None:
+        want = _act_dyn_python
+    else:
+        want._hla_mj_kernel = True
+    if cur is not want:
+        mujoco.set_mjcb_act_dyn(want)
 
 
 class _Switches(dict):
@@ -262,6 +285,8 @@ class Airship(SlingAndGround):
         self.weak_link = bool(weak_link)
         #: ``None``, or ``{"time_s", "load_N"}`` once the weak link has parted.
         self.break_event: dict | None = None
+        #: Whether the LPUs' drive trains are states of the step ([drive_train] enabled).
+        self.drive_train = bool(self.vehicle.components["drive_train"].enabled)
         self._check_model()
         self._setup()
         from hla_mj.simulation.kernel import kernel as _k
@@ -276,7 +301,10 @@ class Airship(SlingAndGround):
         self.set_wind(wind if wind is not None else WindField())
         _SIMS[id(self.data)] = self
         _install()
+        if self.drive_train:
+            _install_act_dyn()
         mujoco.mj_forward(self.model, self.data)
+        self.settle_drive_train()
         self.initial_state = self.get_state()
 
     @property
@@ -346,7 +374,7 @@ class Airship(SlingAndGround):
         if np.any(m.actuator_gainprm) or np.any(m.actuator_biasprm):
             raise ValueError("hla_mj's ctrl channels must be zero-gain actuators")
         names = tuple(m.actuator(i).name for i in range(m.nu))
-        if names != CTRL_NAMES:
+        if names != CTRL_NAMES + (DRIVE_TRAIN_ACTUATORS if self.drive_train else ()):
             raise ValueError("the model's actuators are not hla_mj's ctrl channels")
 
     def _setup(self) -> None:
@@ -543,6 +571,29 @@ class Airship(SlingAndGround):
                                          f"{limits.describe(off)}", t, self.flight_state(), off)
         mujoco.mj_kinematics(m, d)
 
+    def settle_drive_train(self) -> None:
+        """Put the drive trains ([drive_train] enabled) in equilibrium at the current state
+        and controls: each shaft at its set point (the speed control point, clipped to its
+        range) and each governor's integrator at the shaft's load torque there, so that the
+        engine gives exactly the load's torque (no speed error: the proportional part is
+        zero). Called by :meth:`set_flight_state` (so trims and operating points carry it)
+        and at construction; nothing without the drive train. Where the load needs more than
+        the engine's torque or power limit there is no such equilibrium: the speeds droop
+        from there on."""
+        if not self.drive_train:
+            return
+        m, d = self.model, self.data
+        out = self._forces.out
+        mujoco.mj_forward(m, d)
+        d.act[0:8] = out.extra_controls[3:11]          # set points, as applied (clipped)
+        mujoco.mj_forward(m, d)
+        if self.enable["rotors"]:
+            d.act[8:12] = out.rotor["torque"]
+            d.act[12:16] = out.propeller["torque"]
+        else:
+            d.act[8:16] = 0.0
+        mujoco.mj_forward(m, d)
+
     def reset(self) -> None:
         """Back to the initial state (time 0), the sling attached."""
         self._sling_attached = self.payload_free
@@ -722,6 +773,7 @@ class Airship(SlingAndGround):
         if self.payload_free and place_payload:
             self._place_payload_rigidly(Rm, d.qpos[qa:qa + 3].copy(), d.qvel[a:a + 3].copy(), w_flu)
         mujoco.mj_forward(self.model, self.data)
+        self.settle_drive_train()
 
     def _place_payload_rigidly(self, Rm, x_o, v_o, w_flu) -> None:
         """Put the slung payload at its nominal pose under the hull, moving with it."""

@@ -40,6 +40,7 @@ from hla_mj.atmosphere.field import wind_at
 from hla_mj.core._native import address_of, as_f64p, as_record_p
 from hla_mj.forces.added_mass import frame_term_loads, generalized_apparent_mass, kirchhoff_loads_6x6
 from hla_mj.forces.cable import cable_elastic_energy_at, cable_tension_at
+from hla_mj.forces.drive_train import N_STATES, drive_train_rates, speed_set_points
 from hla_mj.forces.hull import hull_loads
 from hla_mj.forces.hull_stations import hull_station_loads
 from hla_mj.forces.mixer import mix_at, mix_extra_at
@@ -56,6 +57,7 @@ from hla_mj.simulation.kernel_layout import (
     OUTPUT_T,
     SCRATCH,
     SCRATCH_T,
+    U_ACT_DOT,
     VEHICLE_T,
 )
 from hla_mj.simulation.kernel_native import (
@@ -66,9 +68,10 @@ from hla_mj.simulation.kernel_native import (
     mj_projectConstraint,
     mj_stackAllocNum,
     pointer_at,
+    userdata_offset,
 )
 
-__all__ = ["evaluate", "kernel"]
+__all__ = ["evaluate", "kernel", "act_dyn"]
 
 _SCRATCH_DOUBLES = SCRATCH.itemsize // 8
 
@@ -79,14 +82,15 @@ _notice = compile_notice(__file__)
 
 
 @njit(cache=True, error_model="numpy")
-def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, ten_J, Mm, bias):
+def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, ten_J, Mm, bias, act):
     """Every hla_mj force of one evaluation (see the module notes).
 
     ``B`` the vehicle's :data:`~hla_mj.simulation.kernel_layout.VEHICLE` record, ``U`` its
     :data:`~hla_mj.simulation.kernel_layout.OUTPUT` record (in ``mjData.userdata``), ``S``
     a :data:`~hla_mj.simulation.kernel_layout.SCRATCH` record; then ``mjData``'s arrays
     (``xmat`` (nbody, 9), ``xpos`` (nbody, 3), ``ten_J`` (ntendon, nv), ``bias`` its
-    ``qfrc_bias``), ``t`` its time.
+    ``qfrc_bias``, ``act`` its activations: the drive train's states when
+    ``B.drive_train.enabled``, else empty), ``t`` its time.
 
     Returns
     -------
@@ -198,22 +202,28 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     mix_at(B.mixer, S.commands, S.direct, U.controls, U.clipped)
     # the other 11 control points (fins, rotor and propeller speeds): direct + mixed
     mix_extra_at(B.mixer, S.commands, ctrl, CTRL_FIN, U.extra_controls)
+    # the speeds: the control points clipped to the file's range; with the drive train the
+    # shafts' speeds are its states and the control points its governors' set points
+    speed_set_points(B.drive_train, U.extra_controls)
+    drive = B.drive_train.enabled != 0.0
+    for k in range(8):
+        s_k = act[k] if drive else U.extra_controls[3 + k]
+        S.speed_ratio[k] = 1.0 + s_k / (B.rotor.omega if k < 4 else B.propeller.omega)
     if B.rotors_on != 0.0:
         for i in range(4):
             j = 3 + i
             out = U.rotor[i]
             # the hub's height above the ground plane (world z = 0): xpos + R r_flu, up
             height = hz + (R[2, 0] * B.r_flu[j, 0] + R[2, 1] * B.r_flu[j, 1] + R[2, 2] * B.r_flu[j, 2])
-            # the rotor-speed control point: rated speed + ctrl (rad/s)
-            sr = 1.0 + U.extra_controls[3 + i] / B.rotor.omega
-            rotor_loads_at_speed(B.rotor, sr, Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
+            # the rotor's speed: rated + the control point or the drive train's state (rad/s)
+            rotor_loads_at_speed(B.rotor, S.speed_ratio[i], Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
                                  U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i],
                                  rho, height, out)
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
         if B.rotor_wake_on != 0.0:
-            rotor_wake_interference(B, U, Vf, Fp[0], Mp[0], rho)
+            rotor_wake_interference(B, U, S, Vf, Fp[0], Mp[0], rho)
     # the tail panels (after the rotors: their wakes may reach the panels)
     if aero:
         for i in range(2):
@@ -226,12 +236,13 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         for i in range(4):
             j = 7 + i
             out = U.propeller[i]
-            sp = 1.0 + U.extra_controls[7 + i] / B.propeller.omega
-            propeller_loads_at_speed(B.propeller, sp, Vf[j, 0], Vf[j, 1], Vf[j, 2],
+            propeller_loads_at_speed(B.propeller, S.speed_ratio[4 + i], Vf[j, 0], Vf[j, 1], Vf[j, 2],
                                      U.controls[4 * i + 3], B.propeller_direction[i], rho, out)
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
+    if drive:
+        drive_train_step(B, U, S, Mp, act)
     am_on = B.added_mass_on != 0.0
     if am_on and free:
         u0, v0, ww0 = Vf[0, 0], Vf[0, 1], Vf[0, 2]
@@ -521,7 +532,34 @@ def hull_structure(B, U, S, qf, bias, Mm, R, w0, w1, w2, ten_J, aero):
 
 
 @njit(cache=True, error_model="numpy")
-def rotor_wake_interference(B, U, Vf, F0, M0, rho):
+def drive_train_step(B, U, S, Mp, act):
+    """[drive_train] enabled (:mod:`hla_mj.forces.drive_train`): the rates of its states from
+    the rotors' and propellers' shaft torques of this evaluation into ``U.act_dot`` (which
+    MuJoCo's activation dynamics return: :data:`act_dyn`), and the engine's torque reaction
+    on the airframe in place of the aerodynamic one (``+ direction (Q_e - Q)`` about each
+    rotor's z, ``- direction (Q_e - Q)`` about each propeller's x: the signs of the rotor's
+    and the propeller's own torque reactions). Nothing turns with the rotors off."""
+    if B.rotors_on == 0.0:
+        for k in range(N_STATES):
+            U.act_dot[k] = 0.0
+        for k in range(8):
+            U.shaft_speed[k] = B.drive_train.omega_rated[k // 4] + act[k]
+            U.engine_torque[k] = 0.0
+        for i in range(4):
+            U.engine_power[i] = 0.0
+        return
+    for i in range(4):
+        S.q_load[i] = U.rotor[i].torque
+        S.q_load[4 + i] = U.propeller[i].torque
+    drive_train_rates(B.drive_train, act, U.extra_controls, S.q_load, U.act_dot, U.engine_torque,
+                      U.engine_power, U.shaft_speed, S.dt_work)
+    for i in range(4):
+        Mp[3 + i, 2] += (U.engine_torque[i] - S.q_load[i]) * B.rotor_direction[i]
+        Mp[7 + i, 0] -= (U.engine_torque[4 + i] - S.q_load[4 + i]) * B.propeller_direction[i]
+
+
+@njit(cache=True, error_model="numpy")
+def rotor_wake_interference(B, U, S, Vf, F0, M0, rho):
     """[interference] rotor_wake (:mod:`hla_mj.forces.rotor_wake`): each rotor's wake,
     from its induced velocity of this evaluation, as the download on the hull's top and
     the LPUs' structure (added to the c.v.'s load ``F0``, ``M0``) and as the downward
@@ -532,8 +570,7 @@ def rotor_wake_interference(B, U, Vf, F0, M0, rho):
         U.wake_velocity[k] = 0.0
     for i in range(4):
         j = 3 + i
-        vi = U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed * (
-            1.0 + U.extra_controls[3 + i] / B.rotor.omega)
+        vi = U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed * S.speed_ratio[i]
         hx, hy, hz = B.r_flu[j, 0], -B.r_flu[j, 1], -B.r_flu[j, 2]
         vx, vy, vz = Vf[j, 0], Vf[j, 1], Vf[j, 2]
         U.wake_download[i] = wake_download_loads(B.wake, rho, hx, hy, hz, vx, vy, vz, vi, Rr, F0, M0)
@@ -608,14 +645,31 @@ def kernel(m, d):
         tl = carray(as_f64p(pointer_at(dp, off.qvel)), 0)
         tv = tl
         tJ = carray(as_f64p(pointer_at(dp, off.qvel)), (0, nv))
+    if B.drive_train.enabled != 0.0:
+        act = carray(as_f64p(pointer_at(dp, off.act)), N_STATES)
+    else:
+        act = carray(as_f64p(pointer_at(dp, off.qvel)), 0)
     mj_markStack(d)
     S = carray(as_record_p(address_of(mj_stackAllocNum(d, _SCRATCH_DOUBLES)), SCRATCH_T), 1)[0]
-    if evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, tl, tv, tJ, Mm, bias):
+    if evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, tl, tv, tJ, Mm, bias, act):
         mj_factorM(m, d)
         if B.M_project != 0:
             mj_projectConstraint(m, d)
         record_ud_M_patched(B, U, Mm)
     mj_freeStack(d)
+
+
+@cfunc(types.float64(types.voidptr, types.voidptr, types.int32), cache=True, nopython=True,
+       error_model="numpy")
+def act_dyn(m, d, i):
+    """MuJoCo's ``mjcb_act_dyn`` (user activation dynamics) in native code: actuator ``i``'s
+    ``act_dot``, the rate :func:`evaluate` computed for it in this forward pass (the control
+    callback runs before ``mj_fwdActuation``: MuJoCo's pipeline, computation/index.rst).
+    hla_mj's only user-dynamics actuators are the drive train's states, actuators ``N_CTRL
+    + k``; their rates are in ``mjData.userdata`` (``OUTPUT.act_dot``), found by the
+    userdata pointer's offset in ``mjData`` (:func:`kernel_native.userdata_offset`)."""
+    ud = carray(as_f64p(pointer_at(address_of(d), userdata_offset())), U_ACT_DOT + N_STATES)
+    return ud[U_ACT_DOT + i - N_CTRL]
 
 
 _notice.done()

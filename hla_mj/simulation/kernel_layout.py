@@ -14,6 +14,7 @@ import numpy as np
 from numba import from_dtype
 
 from hla_mj.atmosphere.field import MAX_DISTURBANCES, WIND
+from hla_mj.forces.drive_train import DRIVE_TRAIN, N_STATES
 from hla_mj.forces.hull import HULL, MAX_STRIPS
 from hla_mj.forces.hull_stations import HULL_STATIONS, MAX_BAYS, MAX_CUTS
 from hla_mj.forces.mixer import MIXER
@@ -43,7 +44,7 @@ N_PATCHED = 21
 #: The ``mjData`` arrays the step reads, found once per vehicle (byte offsets of their
 #: pointers in the struct; ``time`` the offset of the double itself).
 DATA_FIELDS = ("qvel", "xmat", "xpos", "ctrl", "time", "qfrc_passive", "M", "ten_length",
-               "ten_velocity", "ten_J", "userdata", "qfrc_bias")
+               "ten_velocity", "ten_J", "userdata", "qfrc_bias", "act")
 
 #: One vehicle's parameters: MuJoCo's sizes and indices (set-up), the switches, the
 #: vehicle's own constants and each model's record.
@@ -90,6 +91,9 @@ VEHICLE = np.dtype([
     ("hull", HULL), ("tail", TAIL), ("rotor", ROTOR), ("propeller", PROPELLER),
     ("payload", PAYLOAD), ("mixer", MIXER), ("wind", WIND),
     ("hull_stations", HULL_STATIONS),
+    # the LPUs' drive trains ([drive_train]; hla_mj.forces.drive_train): speed range, and
+    # when enabled the speeds and governors as states (mjData.act)
+    ("drive_train", DRIVE_TRAIN),
 ], align=True)
 
 #: The outputs of one evaluation, in ``mjData.userdata`` (so every ``MjData``, and each
@@ -123,6 +127,11 @@ OUTPUT = np.dtype([
     # the other 11 control points as applied (direct + mixed; issue 27): fin commands
     # (rad), rotor speeds, propeller speeds above rated (rad/s) (forces.mixer.mix_extra_at)
     ("extra_controls", _f8, 11),
+    # [drive_train] enabled: the rates of its states (mjData.act, hla_mj.forces.drive_train
+    # STATE_NAMES; MuJoCo's mjcb_act_dyn returns them), each shaft's speed (rad/s) and engine
+    # torque (N m; rotors 0-3, propellers 4-7), each engine's power (W)
+    ("act_dot", _f8, N_STATES), ("shaft_speed", _f8, 8), ("engine_torque", _f8, 8),
+    ("engine_power", _f8, 4),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8
@@ -137,6 +146,7 @@ SCRATCH = np.dtype([
     ("commands", _f8, 6), ("direct", _f8, 16),
     ("st_M", _f8, (6, 6)), ("st_x", _f8, 12), ("st_v", _f8, (8, 3)), ("st_cab", _f8, (MAX_CABLES, 3)),
     ("st_J", _f8, (3, 3)), ("st_r", _f8, (MAX_POINTS, 3)),
+    ("speed_ratio", _f8, 8), ("q_load", _f8, 8), ("dt_work", _f8, (7, 2)),
 ])
 
 VEHICLE_T, OUTPUT_T, SCRATCH_T = from_dtype(VEHICLE), from_dtype(OUTPUT), from_dtype(SCRATCH)
@@ -174,3 +184,5 @@ U_GRID_TOP = U_STATUS + 1
 #: A rotor's and a propeller's output records: first index and stride (doubles).
 U_ROT, U_ROT_STRIDE = userdata_index("rotor"), ROTOR_OUT.itemsize // 8
 U_PROP, U_PROP_STRIDE = userdata_index("propeller"), PROPELLER_OUT.itemsize // 8
+#: The drive train's state rates (mjcb_act_dyn reads them here: actuator ``N_CTRL + k``'s).
+U_ACT_DOT = userdata_index("act_dot")

@@ -16,7 +16,8 @@ from numba.extending import intrinsic
 
 from hla_mj.core._native import as_i64p
 
-__all__ = ["MAX_VEHICLES", "register", "unregister", "lookup", "pointer_at"]
+__all__ = ["MAX_VEHICLES", "register", "unregister", "lookup", "pointer_at", "userdata_offset",
+           "set_userdata_offset"]
 
 
 # ---------------------------------------------------------------------------- MuJoCo symbols
@@ -48,16 +49,23 @@ _TABLE = np.zeros(1 + 2 * MAX_VEHICLES, dtype=np.int64)
 llvm.add_symbol(_TABLE_SYMBOL, _TABLE.ctypes.data)
 
 
-@intrinsic
-def _table_address(typingctx):
-    def codegen(context, builder, signature, args):
-        mod = builder.module
-        gv = mod.globals.get(_TABLE_SYMBOL)
-        if gv is None:
-            gv = ir.GlobalVariable(mod, ir.IntType(64), _TABLE_SYMBOL)
-            gv.linkage = "external"
-        return builder.ptrtoint(gv, ir.IntType(64))
-    return types.int64(), codegen
+def _symbol_address(symbol: str):
+    """An intrinsic returning the address of the process-wide array registered as ``symbol``
+    (``llvm.add_symbol``): compiled code reaches it by name, so cached code stays valid."""
+    @intrinsic
+    def address(typingctx):
+        def codegen(context, builder, signature, args):
+            mod = builder.module
+            gv = mod.globals.get(symbol)
+            if gv is None:
+                gv = ir.GlobalVariable(mod, ir.IntType(64), symbol)
+                gv.linkage = "external"
+            return builder.ptrtoint(gv, ir.IntType(64))
+        return types.int64(), codegen
+    return address
+
+
+_table_address = _symbol_address(_TABLE_SYMBOL)
 
 
 @njit(cache=True)
@@ -74,6 +82,32 @@ def lookup(model_address):
 def pointer_at(struct_address, offset):
     """The pointer stored at byte ``offset`` of the struct at ``struct_address``."""
     return carray(as_i64p(struct_address + offset), 1)[0]
+
+
+# ---------------------------------------------------------------------------- mjData.userdata
+_UD_SYMBOL = "hla_mj_kernel_userdata_offset"
+#: [0] the byte offset of the ``userdata`` pointer in ``mjData`` (one MuJoCo build, one
+#: struct layout: the same for every model), for the activation-dynamics callback, which
+#: serves every vehicle (native and Python route alike) without a routing look-up.
+_UD = np.full(1, -1, dtype=np.int64)
+llvm.add_symbol(_UD_SYMBOL, _UD.ctypes.data)
+
+
+_ud_address = _symbol_address(_UD_SYMBOL)
+
+
+@njit(cache=True)
+def userdata_offset():
+    """The byte offset of ``mjData``'s ``userdata`` pointer (:func:`set_userdata_offset`)."""
+    return carray(as_i64p(_ud_address()), 1)[0]
+
+
+def set_userdata_offset(offset: int) -> None:
+    """Record the ``userdata`` pointer's offset in ``mjData`` (found by
+    :func:`hla_mj.simulation.kernel_packing.data_offsets`); it never changes in a process."""
+    if _UD[0] >= 0 and _UD[0] != offset:
+        raise RuntimeError(f"mjData.userdata at byte {offset}, earlier at {_UD[0]}")
+    _UD[0] = offset
 
 
 def register(model_address: int, block) -> None:

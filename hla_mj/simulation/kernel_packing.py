@@ -23,7 +23,7 @@ from hla_mj.simulation.kernel_layout import (
     USERDATA_SIZE,
     VEHICLE,
 )
-from hla_mj.simulation.kernel_native import register, unregister
+from hla_mj.simulation.kernel_native import register, set_userdata_offset, unregister
 
 __all__ = ["data_offsets", "representable", "pack_block", "NativeForces"]
 
@@ -62,6 +62,8 @@ def data_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> dict:
     needed = {"qvel", "xmat", "xpos", "ctrl", "qfrc_passive", "M", "userdata", "qfrc_bias"}
     if model.ntendon:
         needed |= {"ten_length", "ten_velocity", "ten_J"}
+    if model.na:
+        needed |= {"act"}
     targets = {f: getattr(data, f).ctypes.data for f in needed}
     # Read the struct forward in small chunks and stop at the first consistent layout: never
     # past it (mjData is a few hundred kB, often a mapping of its own: reading beyond its end
@@ -126,6 +128,7 @@ def pack_block(ship):
     B = new_record(VEHICLE)
     for f, off in data_offsets(m, d).items():
         B.data_offset[f] = off
+    set_userdata_offset(int(B.data_offset["userdata"]))
     B.nv, B.nbody, B.ntendon, B.nM = m.nv, m.nbody, m.ntendon, m.nC
     B.hull_id, B.hull_free, B.hull_dof = ship.hull_id, ship.hull_free, ship.hull_dof
     B.payload_id, B.payload_free, B.payload_dof = ship.payload_id, ship.payload_free, ship.payload_dof
@@ -183,7 +186,23 @@ def pack_block(ship):
     set_mixer(B, ship.mixer)
     set_enable(B, ship)
     set_interference(B, ship)
+    set_drive_train(B, ship)
     return B
+
+
+def set_drive_train(B, ship) -> None:
+    """The drive trains ([drive_train]; hla_mj.forces.drive_train): the speed range always,
+    the states when enabled (the model then carries them as its activations: its
+    actuators after the ctrl channels, hla_mj.vehicle.mjcf.DRIVE_TRAIN_ACTUATORS)."""
+    from hla_mj.forces.drive_train import DRIVE_TRAIN, N_STATES
+    from hla_mj.simulation.kernel_layout import N_CTRL
+    p = ship.vehicle.components["drive_train"]
+    to_record(p, DRIVE_TRAIN, B.drive_train)
+    m = ship.model
+    want = N_STATES if p.enabled else 0
+    if m.na != want or (want and (m.nu != N_CTRL + want or m.actuator_actadr[N_CTRL] != 0)):
+        raise ValueError(f"the model has {m.na} activation states; [drive_train] enabled = "
+                         f"{bool(p.enabled)} needs {want} on the actuators after the ctrl channels")
 
 
 def _pose_in(m, b: int, root: int):
@@ -490,7 +509,8 @@ class NativeForces:
             B.extra_wind_e[sel] = self._extra_eval(d.time, pts[sel])
         nt = m.ntendon
         if evaluate(B, self.out, S, d.qvel, d.xmat, d.xpos, d.ctrl, d.time, d.qfrc_passive,
-                    d.ten_length, d.ten_velocity, d.ten_J.reshape(nt, m.nv), d.M, d.qfrc_bias):
+                    d.ten_length, d.ten_velocity, d.ten_J.reshape(nt, m.nv), d.M, d.qfrc_bias,
+                    d.act):
             mujoco.mj_factorM(m, d)
             if B.M_project:
                 mujoco.mj_projectConstraint(m, d)

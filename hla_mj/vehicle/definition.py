@@ -356,6 +356,12 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
 
     object.__setattr__(payload, "aero", payload.aero.data)
     components = _component_params(raw)
+    # the LPUs' drive trains (hla_mj.forces.drive_train; [drive_train], off by default): each
+    # engine's power available is Fig. 4's rating shared by the LPUs
+    from hla_mj.forces.drive_train import DriveTrainParams
+    components["drive_train"] = DriveTrainParams.from_toml(
+        get_table(raw, "drive_train", "") if "drive_train" in raw else {}, components["rotor"],
+        components["propeller"], lpu.total_power_available / 4.0)
     from types import SimpleNamespace
 
     from hla_mj.vehicle.ground import ground_params

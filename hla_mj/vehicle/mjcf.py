@@ -43,10 +43,11 @@ import numpy as np
 from hla_mj.core.frames import S, flip_yz
 from hla_mj.core.geometry import hull_radius
 from hla_mj.core.validation import ParameterError
+from hla_mj.forces.drive_train import STATE_NAMES
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEED_CONTROL_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
-__all__ = ["CTRL_NAMES", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
+__all__ = ["CTRL_NAMES", "DRIVE_TRAIN_ACTUATORS", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
            "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M", "add_mast", "MOORING_EQUALITY"]
 
 #: Name of the nose coupling's equality constraint in the moored model.
@@ -80,6 +81,9 @@ GUST_NAMES = ("gust_hull_u", "gust_hull_v", "gust_hull_w", "gust_tail_u", "gust_
 #: propeller speed above rated (rad/s), 0 by default (:data:`EXTRA_CTRL`).
 CTRL_NAMES = (tuple(f"cmd_{c}" for c in COMMANDS) + tuple(f"ctl_{c}" for c in CONTROL_NAMES) + GUST_NAMES
               + tuple(f"ctl_{c}" for c in FIN_CONTROL_NAMES + SPEED_CONTROL_NAMES))
+#: The drive train's state actuators ([drive_train] enabled), after the ctrl channels: one
+#: per state of hla_mj.forces.drive_train.STATE_NAMES, its activation the state.
+DRIVE_TRAIN_ACTUATORS = tuple(f"state_{n}" for n in STATE_NAMES)
 #: The ``ctrl`` index of the first fin command (then rudder, aileron, the four rotor speeds,
 #: the four propeller speeds).
 EXTRA_CTRL = 28
@@ -223,7 +227,7 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
             raise ParameterError("ground_contact needs the scene (its ground plane)")
         from hla_mj.vehicle.ground import enable_ground_contact
         enable_ground_contact(spec, vehicle)      # with its own step, [ground] timestep_s
-    _add_ctrl_channels(spec)
+    _add_ctrl_channels(spec, vehicle.components["drive_train"].enabled)
     return spec
 
 
@@ -238,12 +242,14 @@ def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
     Compilation runs MuJoCo's forward dynamics on bare, temporary data; the
     Python callback hla_mj installs for its simulators must not see it.
     """
-    prev = mujoco.get_mjcb_control()
+    prev, prev_act = mujoco.get_mjcb_control(), mujoco.get_mjcb_act_dyn()
     mujoco.set_mjcb_control(None)
+    mujoco.set_mjcb_act_dyn(None)
     try:
         return spec.compile()
     finally:
         mujoco.set_mjcb_control(prev)
+        mujoco.set_mjcb_act_dyn(prev_act)
 
 
 def _set_hull(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
@@ -474,16 +480,23 @@ def add_mast(spec: mujoco.MjSpec, vehicle: Vehicle, mooring) -> None:
     spec.option.tolerance = MOORING_SOLVER_TOLERANCE
 
 
-def _add_ctrl_channels(spec: mujoco.MjSpec) -> None:
+def _add_ctrl_channels(spec: mujoco.MjSpec, drive_train: bool = False) -> None:
     # The channels carry inputs, never a force (zero gain). They sit on a joint (the hull's
     # free joint, the payload's in "payload-only"): a joint transmission costs MuJoCo
     # nothing per step, where a site transmission computes a site Jacobian per channel
     # (bare step 18.5 -> 13.8 us, trajectories bitwise the same; issue 18).
     names = [j.name for j in spec.joints]
     target = "hull_free" if "hull_free" in names else "payload_free"
-    for name in CTRL_NAMES:
+    # [drive_train] enabled: the drive train's states are the activations of zero-gain
+    # actuators with user dynamics after the ctrl channels (their ctrl is unused): MuJoCo
+    # integrates them with the rest of the state (RK4 too), mjd_transitionFD differences
+    # them, and their rates come from the step (hla_mj.simulation.kernel.act_dyn)
+    states = DRIVE_TRAIN_ACTUATORS if drive_train else ()
+    for name in CTRL_NAMES + states:
         a = spec.add_actuator(name=name, target=target)
         a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        if name in states:
+            a.dyntype = mujoco.mjtDyn.mjDYN_USER
         a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
         a.biastype = mujoco.mjtBias.mjBIAS_NONE
         a.gainprm = [0.0] * 10
