@@ -54,7 +54,7 @@ from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c
 __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 
 #: Bumped with a change of a compiled callee (see the module notes).
-_CALLEES_VERSION = 5
+_CALLEES_VERSION = 6
 
 _fcs_measure, _fcs_update = _fcs_compiled()
 _inside = compiled_inside()

@@ -29,7 +29,7 @@ import numpy as np
 from hla_mj.core.compiled import batch, jit, jit_batch
 
 __all__ = ["lamb_coefficients", "spheroid_added_mass", "kirchhoff_momentum_loads", "kirchhoff_loads",
-           "kirchhoff_loads_6x6", "frame_term_loads", "generalized_apparent_mass",
+           "kirchhoff_loads_6x6", "frame_term_loads", "plate_couples_removed", "generalized_apparent_mass",
            "kirchhoff_velocity_terms", "kirchhoff_velocity_terms_6x6"]
 
 
@@ -150,6 +150,29 @@ def frame_term_loads(A, u, v, w, p, q, r, F, M):
     M[0] += A[3, 0] * g0 + A[3, 1] * g1 + A[3, 2] * g2
     M[1] += A[4, 0] * g0 + A[4, 1] * g1 + A[4, 2] * g2
     M[2] += A[5, 0] * g0 + A[5, 1] * g1 + A[5, 2] * g2
+
+
+@jit
+def plate_couples_removed(m_n, normal, point, u, v, w, p, q, r, M):
+    """Add to ``M`` the negative of flat plates' own Kirchhoff couples ``-v_p x P_p``:
+    plate ``i`` of normal apparent mass ``m_n[i]`` along ``normal[i]`` at ``point[i]``
+    (from the reference point, body axes) moves at ``v_p = v + omega x r_p`` and carries
+    ``P_p = m_n (v_p . n) n``. Kirchhoff's terms of the plates' matrices moved to the
+    reference point (:func:`kirchhoff_loads_6x6`) contain these couples; a lifting-surface
+    model whose lift acts at the quarter chord carries them already (thin-airfoil theory:
+    the steady moment about mid-chord is ``L c / 4 = m_n U^2 alpha`` per unit span,
+    Theodorsen's steady limit), so the step takes them out once
+    (:meth:`hla_mj.vehicle.apparent_mass.ApparentMass.tail_plates_in_step`)."""
+    for i in range(m_n.shape[0]):
+        rx, ry, rz = point[i, 0], point[i, 1], point[i, 2]
+        vp0 = u + (q * rz - r * ry)
+        vp1 = v + (r * rx - p * rz)
+        vp2 = w + (p * ry - q * rx)
+        n0, n1, n2 = normal[i, 0], normal[i, 1], normal[i, 2]
+        P = m_n[i] * (vp0 * n0 + vp1 * n1 + vp2 * n2)
+        M[0] += P * (vp1 * n2 - vp2 * n1)             # + v_p x (P n)
+        M[1] += P * (vp2 * n0 - vp0 * n2)
+        M[2] += P * (vp0 * n1 - vp1 * n0)
 
 
 @jit

@@ -430,6 +430,8 @@ class Airship(SlingAndGround):
         # Kirchhoff velocity terms (ApparentMass.in_step).
         am = v.components["apparent_mass"]
         self._AM_step = np.array(am.in_step(self.rigid_payload), dtype=float)
+        # the tail plates whose own Kirchhoff couple the lift carries ([added_mass] tail_munk_couple)
+        self._tail_plates = am.tail_plates_in_step()
         # a free container's own 6 x 6 about its c.g. in its axes, on its own joint
         self._AM_payload = np.array(am.payload_in_step() if self.payload_free else np.zeros((6, 6)), dtype=float)
         self._am_owns_container = am.owns_container_potential()

@@ -38,7 +38,12 @@ from numba import carray, cfunc, njit, types
 
 from hla_mj.atmosphere.field import wind_at
 from hla_mj.core._native import address_of, as_f64p, as_record_p
-from hla_mj.forces.added_mass import frame_term_loads, generalized_apparent_mass, kirchhoff_loads_6x6
+from hla_mj.forces.added_mass import (
+    frame_term_loads,
+    generalized_apparent_mass,
+    kirchhoff_loads_6x6,
+    plate_couples_removed,
+)
 from hla_mj.forces.cable import cable_elastic_energy_at, cable_tension_at
 from hla_mj.forces.drive_train import N_STATES, drive_train_rates, speed_set_points
 from hla_mj.forces.hull import hull_loads
@@ -249,6 +254,10 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         kirchhoff_loads_6x6(B.added_mass, u0, v0, ww0, p, q, r, f3, m3)
         # and the frame term of what the mass matrix carries: MuJoCo's qacc is inertial
         frame_term_loads(B.added_mass, u0, v0, ww0, p, q, r, f3, m3)
+        if aero and B.tail_plate_couple_removed != 0.0:
+            # the tail plates' own Munk couples: their lift at the a.c. carries them
+            plate_couples_removed(B.tail_plate_mass, B.tail_plate_normal, B.tail_plate_point,
+                                  u0, v0, ww0, p, q, r, m3)
         for k in range(3):
             Fp[0, k] += f3[k]
             Mp[0, k] += m3[k]

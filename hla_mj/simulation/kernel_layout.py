@@ -75,6 +75,11 @@ VEHICLE = np.dtype([
     # free joint: d.M's indices of its block, 1 if on
     ("payload_added_mass", _f8, (6, 6)), ("payload_M_index", _i8, N_PATCHED),
     ("payload_added_mass_on", _i8),
+    # the tail plates whose own Kirchhoff couple the step removes when the aerodynamics are
+    # on (their lift carries it; ApparentMass.tail_plates_in_step): normal apparent mass
+    # (kg), normal, mid-chord point from the c.v. (m; paper body axes); 1.0 if on
+    ("tail_plate_mass", _f8, 2), ("tail_plate_normal", _f8, (2, 3)),
+    ("tail_plate_point", _f8, (2, 3)), ("tail_plate_couple_removed", _f8),
     ("rotor_direction", _f8, 4), ("propeller_direction", _f8, 4),
     ("R_payload_hull", _f8, (3, 3)),          # rigid payload axes -> hull (FRD)
     ("cable_rest_length", _f8, MAX_CABLES), ("cable_stiffness", _f8, MAX_CABLES),

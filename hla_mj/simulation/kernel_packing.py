@@ -148,6 +148,8 @@ def pack_block(ship):
     if ship._R_fixed is not None:
         B.R_fixed[:] = ship._R_fixed
     B.added_mass[:] = ship._AM_step
+    B.tail_plate_mass[:], B.tail_plate_normal[:], B.tail_plate_point[:], on = ship._tail_plates
+    B.tail_plate_couple_removed = 1.0 if on else 0.0
     B.payload_added_mass_on = ship._M_idx_payload.size > 0 and ship.payload_free
     if B.payload_added_mass_on:
         B.payload_added_mass[:] = ship._AM_payload

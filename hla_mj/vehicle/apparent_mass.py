@@ -59,8 +59,11 @@ from hla_mj.forces.apparent_mass_shape import (
 
 #: ``[added_mass] coupling`` values (module docstring).
 COUPLINGS = ("full", "diagonal")
+#: ``[added_mass] tail_munk_couple`` values (:meth:`ApparentMass.tail_plates_in_step`).
+TAIL_MUNK_COUPLES = ("lift", "both")
 
-__all__ = ["METHODS", "COUPLINGS", "ApparentMass", "hull_apparent_mass", "tail_apparent_mass",
+__all__ = ["METHODS", "COUPLINGS", "TAIL_MUNK_COUPLES", "ApparentMass", "hull_apparent_mass",
+           "tail_plates", "tail_apparent_mass",
            "payload_apparent_mass", "rotor_disc_apparent_mass", "apparent_mass_from_definition",
            "LPU_NOTE"]
 
@@ -135,21 +138,35 @@ def hull_apparent_mass(method: str, length: float, diameter: float, exponent: fl
     return out
 
 
-def tail_apparent_mass(tail, rho: float) -> np.ndarray:
-    """The tail panels' 6 x 6 about the c.v. (module docstring), from the
-    :class:`~hla_mj.forces.tail.TailParams` geometry."""
+def tail_plates(tail, rho: float) -> dict:
+    """The tail panels as flat plates (module docstring), from the
+    :class:`~hla_mj.forces.tail.TailParams` geometry: ``mass`` (2,) each plate's normal
+    apparent mass, kg; ``normal_b`` (2, 3); ``span_direction_b`` (2, 3); ``point_b`` (2, 3)
+    its mid-chord point from the c.v., m (paper body axes); ``inertia_span`` (2,) its
+    apparent inertia about its mid-chord span axis, kg m^2."""
     c, b = tail.chord, tail.span * tail.end_plate_factor
     plate = flat_plate_added_mass(span=b, chord=c, rho=rho)
     # Per panel: the half of the reflected plate (span b_e = k_ep b) that is real.
     m_n = plate["mass"] / tail.end_plate_factor
     j_s = plate["inertia_span"] / tail.end_plate_factor
+    pos = np.asarray(tail.position_b, float)
+    return {"mass": np.full(len(pos), m_n), "inertia_span": np.full(len(pos), j_s),
+            "normal_b": np.asarray(tail.normal_b, float).copy(),
+            "span_direction_b": np.asarray(tail.span_direction_b, float).copy(),
+            "point_b": pos - np.array([0.25 * c, 0.0, 0.0])}          # a.c. at quarter chord
+
+
+def tail_apparent_mass(tail, rho: float) -> np.ndarray:
+    """The tail panels' 6 x 6 about the c.v. (module docstring): each plate of
+    :func:`tail_plates` moved from its mid-chord point."""
+    pl = tail_plates(tail, rho)
     M = np.zeros((6, 6))
-    for n, s, p in zip(tail.normal_b, tail.span_direction_b, tail.position_b):
+    for m_n, j_s, n, s, p in zip(pl["mass"], pl["inertia_span"], pl["normal_b"],
+                                 pl["span_direction_b"], pl["point_b"]):
         own = np.zeros((6, 6))
         own[:3, :3] = m_n * np.outer(n, n)
         own[3:, 3:] = j_s * np.outer(s, s)
-        mid_chord = np.asarray(p, float) - np.array([0.25 * c, 0.0, 0.0])   # a.c. at quarter chord
-        M += transfer(own, mid_chord)
+        M += transfer(own, p)
     return 0.5 * (M + M.T)
 
 
@@ -185,6 +202,11 @@ class ApparentMass:
         rad.
     coupling : str
         ``"full"`` or ``"diagonal"`` (:data:`COUPLINGS`): what the step carries.
+    tail_plates : dict or None
+        The tail panels as plates (:func:`tail_plates`), None when the tail is off.
+    tail_munk_couple : str
+        ``"lift"`` or ``"both"`` (:data:`TAIL_MUNK_COUPLES`,
+        :meth:`tail_plates_in_step`).
     """
     method: str
     hull: np.ndarray
@@ -195,6 +217,8 @@ class ApparentMass:
     hull_info: dict = field(default_factory=dict, repr=False)
     rotors: np.ndarray = field(default_factory=lambda: np.zeros((6, 6)))
     coupling: str = "full"
+    tail_plates: dict | None = field(default=None, repr=False)
+    tail_munk_couple: str = "lift"
 
     @property
     def payload(self) -> np.ndarray:
@@ -227,6 +251,32 @@ class ApparentMass:
         (the model before: only its Kirchhoff terms, in its loads)."""
         return self.payload_own.copy() if self.coupling == "full" else np.zeros((6, 6))
 
+    def tail_plates_in_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """The tail plates whose own Munk couple the step takes out of the Kirchhoff terms
+        when the aerodynamics are on: ``mass`` (2,), ``normal_b`` (2, 3), ``point_b`` (2, 3)
+        (SI, paper body axes, from the c.v.) and whether it does.
+
+        A flat plate moving at ``v_p`` carries the fluid momentum ``P = m_n (v_p . n) n``;
+        Kirchhoff's couple ``-v_p x P`` on it (Lamb sec. 124) is, in steady attached flow,
+        the same moment about mid-chord as the circulatory lift acting at the quarter chord
+        (thin-airfoil theory, Theodorsen's steady limit: ``L c / 4 = rho pi c^2 U^2 alpha /
+        4 = m_n U^2 alpha`` per unit span), and the tail's aerodynamic model
+        (:func:`hla_mj.forces.tail.tail_panel_loads`) already places its lift at the a.c.
+        and its cross-flow normal force at mid-chord (where a separated plate has no Munk
+        couple). ``"lift"`` (default): the tail's aerodynamic loads own the panels' steady
+        couple, and the step removes the plates' Kirchhoff couple whenever the aerodynamics
+        are on (with them off, the fluid is the ideal one and Kirchhoff's terms stay whole:
+        the energy and impulse invariants hold); the plates' mass, their ``-omega x P``
+        force and ``-omega x H`` terms stay. ``"both"``: the model before (the couple counted
+        in the lift and in Kirchhoff's terms; 3 % of the hull's Munk moment). Only with
+        ``coupling = "full"``: ``"diagonal"`` is the earlier model as a whole."""
+        on = (self.tail_plates is not None and self.tail_munk_couple == "lift"
+              and self.coupling == "full")
+        if self.tail_plates is None:
+            return np.zeros(2), np.zeros((2, 3)), np.zeros((2, 3)), False
+        pl = self.tail_plates
+        return pl["mass"].copy(), pl["normal_b"].copy(), pl["point_b"].copy(), bool(on)
+
     def owns_container_potential(self) -> bool:
         """Whether the vehicle's apparent mass carries the container's potential flow (its
         Kirchhoff terms) so that the container's own loads must not: full coupling and the
@@ -239,10 +289,13 @@ def apparent_mass_from_definition(*, method: str, length: float, diameter: float
                                   payload_cg_b, payload_pitch, with_tail: bool, with_payload: bool,
                                   n_panels: int = 240, rotor_hubs_b=None, rotor_radius: float = 0.0,
                                   rotor_disc_factor: float = 0.0, coupling: str = "full",
-                                  meridian=None) -> ApparentMass:
+                                  meridian=None, tail_munk_couple: str = "lift") -> ApparentMass:
     """Assemble :class:`ApparentMass` from a vehicle definition's values (SI)."""
     if coupling not in COUPLINGS:
         raise ValueError(f"added_mass.coupling: expected one of {list(COUPLINGS)}, got {coupling!r}")
+    if tail_munk_couple not in TAIL_MUNK_COUPLES:
+        raise ValueError(f"added_mass.tail_munk_couple: expected one of {list(TAIL_MUNK_COUPLES)}, "
+                         f"got {tail_munk_couple!r}")
     hull = hull_apparent_mass(method, length, diameter, exponent, volume, rho, factors, n_panels, meridian)
     tail = tail_apparent_mass(tail_params, rho) if with_tail else np.zeros((6, 6))
     pay = payload_apparent_mass(payload_size, rho) if with_payload else np.zeros((6, 6))
@@ -251,7 +304,8 @@ def apparent_mass_from_definition(*, method: str, length: float, diameter: float
                         hull_info=hull,
                         rotors=rotor_disc_apparent_mass(rotor_hubs_b if rotor_hubs_b is not None else np.zeros((0, 3)),
                                                         rotor_radius, rho, rotor_disc_factor),
-                        coupling=coupling)
+                        coupling=coupling, tail_munk_couple=tail_munk_couple,
+                        tail_plates=tail_plates(tail_params, rho) if with_tail else None)
 
 
 def to_paper_units(M: np.ndarray) -> list:

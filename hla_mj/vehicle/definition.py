@@ -37,6 +37,7 @@ from hla_mj.core.validation import (
 from hla_mj.forces.apparent_mass_shape import read_meridian
 from hla_mj.forces.mixer import MixerParams
 from hla_mj.vehicle.apparent_mass import COUPLINGS as AM_COUPLINGS
+from hla_mj.vehicle.apparent_mass import TAIL_MUNK_COUPLES as AM_TAIL_MUNK
 from hla_mj.vehicle.apparent_mass import METHODS as AM_METHODS
 from hla_mj.vehicle.apparent_mass import apparent_mass_from_definition, hull_apparent_mass
 
@@ -314,6 +315,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
     am_panels = get_int(am, "panel_count", "added_mass", 60, 800, default=240)
     am_rotor = get_float(am, "rotor_disc_factor", "added_mass", 0.0, 1.0, default=0.0)
     am_coupling = get_str(am, "coupling", "added_mass", AM_COUPLINGS, default="full")
+    am_tail_munk = get_str(am, "tail_munk_couple", "added_mass", AM_TAIL_MUNK, default="lift")
     am_meridian = read_meridian(am, "added_mass", am_method, L, V)
     added = hull_apparent_mass(am_method, L, D, n_prof, V, rho, fac, am_panels, am_meridian)
 
@@ -379,7 +381,7 @@ def vehicle_from_dict(raw: Mapping[str, Any], path: Path) -> Vehicle:
         tail_params=components["tail"], payload_size=payload.size, payload_cg_b=payload.cg_b,
         payload_pitch=payload.pitch, with_tail=am_tail, with_payload=am_payload, n_panels=am_panels,
         rotor_hubs_b=lpu.rotor_hub_b, rotor_radius=components["rotor"].radius, rotor_disc_factor=am_rotor,
-        coupling=am_coupling, meridian=am_meridian)
+        coupling=am_coupling, meridian=am_meridian, tail_munk_couple=am_tail_munk)
     object.__setattr__(veh, "components", components)
     return veh
 
