@@ -12,8 +12,9 @@ squares on residuals scaled by each target's tolerance:
   omega within 20 %, zeta within 0.05 or 25 % (``--goal 0.1``: omega and 1/T
   scored within 10 %, issue 26's goal);
 * Table 2 line b (loaded, rigid payload), same rule;
-* Fig. 4: maximum speed at 6100 hp (within 10 ft/s), maximum-range and
-  maximum-endurance speeds (within 15 ft/s), unloaded and loaded;
+* Fig. 4: maximum speed at 6100 hp (within 10 ft/s; limited by the power, not by
+  a control reaching its limit first), maximum-range and maximum-endurance speeds
+  (within 15 ft/s), unloaded and loaded;
 * Fig. 5: crosswind capability at the 12-deg lateral-cyclic limit,
   unloaded 8 ft/s (within 2) and loaded 18 ft/s (within 4);
 * reported beside them, not fitted: Fig. 6's roll damping ratio of about
@@ -195,6 +196,15 @@ def evaluate(v, performance: bool = True, crosswind: bool = True) -> tuple[np.nd
                 res.append(r)
                 rows.append((f"Fig. 4 {cfg} {name}, ft/s", tgt, round(val_ft, 1), abs(r) <= 1))
             rows.append((f"Fig. 4 {cfg} hover power, hp", "> 0", round(pc.power[0] / units.HP), pc.power[0] > 0))
+            # Fig. 4's maximum speed is where the power required meets the 6100 hp available:
+            # a trim that runs out of control first (the longitudinal cyclic, through the
+            # mixer's crossfeed) before that speed is scored by the gap, so the fit cannot
+            # buy the speed target with a control-limited vehicle.
+            pw, cl = pc.power_limited_speed / FT, pc.control_limit_speed / FT
+            gap = max(0.0, (pw if math.isfinite(pw) else 250.0) - cl) if math.isfinite(cl) else 0.0
+            res.append(gap / 10.0)
+            rows.append((f"Fig. 4 {cfg} max speed limited by power (gap to the control limit, ft/s)", 0.0,
+                         round(gap, 1), gap == 0.0))
     if crosswind:
         for cfg, tol in (("unloaded", 2.0), ("loaded", 4.0)):
             cc = crosswind_curve(v, cfg, range(0, 41, 5), show_progress=False)
@@ -238,6 +248,7 @@ def main() -> None:
         free = np.array([args.only is None or n in args.only.split(",") for n in names])
         t0 = time.time()
         count = [0]
+        n_res = [evaluate(base)[0].size]       # the residual count, for a failed evaluation
 
         def full(xf):
             x = x0.copy()
@@ -248,9 +259,10 @@ def main() -> None:
             count[0] += 1
             try:
                 r, _ = evaluate(base.with_overrides(overrides(full(xf))))
+                n_res[0] = r.size
             except Exception as e:
                 print("  evaluation failed:", e, file=sys.stderr)
-                r = np.full(22, 5.0)
+                r = np.full(n_res[0], 5.0)
             print(f"  eval {count[0]:4d}  cost {0.5 * float(r @ r):9.3f}  "
                   + " ".join(f"{v:.4g}" for v in full(xf)), flush=True)
             return r

@@ -82,10 +82,11 @@ def test_margins_at_44_regression(capsys):
         assert lp["phase_margin_deg"] >= 45.0
         assert lp["delay_margin_s"] > 10 * res["hold_delay_s"]
     yaw = res["loops"][-1]
-    # the snapshot as of issue 26's coupled apparent mass (the full 6 x 6 in the step):
-    # -28.96 dB with its diagonal only, -26.0 before issue 26; phase margin 87.6 -> 87.5 deg
-    assert yaw["gain_reduction_margin_db"] == pytest.approx(-27.47, abs=0.3)
-    assert yaw["phase_margin_deg"] == pytest.approx(87.5, abs=0.5)
+    # the snapshot as of issue 26's session-8 refit (the tail plates' Munk couple counted
+    # once, the drag moved from the LPUs to the hull): -27.47 dB and 87.5 deg before it
+    # (the coupled apparent mass), -28.96 dB with its diagonal only, -26.0 before issue 26
+    assert yaw["gain_reduction_margin_db"] == pytest.approx(-26.38, abs=0.3)
+    assert yaw["phase_margin_deg"] == pytest.approx(87.2, abs=0.5)
 
 
 @pytest.mark.parametrize("closed", [False, True])

@@ -63,10 +63,23 @@ def snapshot():
 
 @pytest.fixture(scope="module")
 def diagonal_vehicle(vehicle):
-    """The example vehicle with ``[added_mass] coupling = "diagonal"``: the physics the
-    snapshot was taken at (the step carried the diagonal of the total apparent mass before
-    issue 26's coupled patch)."""
-    return vehicle.with_overrides({"added_mass": {"coupling": "diagonal"}})
+    """The example vehicle with ``[added_mass] coupling = "diagonal"`` and the calibration
+    of issue 26's first round: the physics the snapshot was taken at (the step carried the
+    diagonal of the total apparent mass before issue 26's coupled patch; session 8's refit
+    moved the drag, cross-flow, separation, LPU and rotor parameters below)."""
+    return vehicle.with_overrides({"added_mass": {"coupling": "diagonal"}, **SNAPSHOT_CALIBRATION})
+
+
+#: The calibrated parameters the snapshot was taken at (models/bqr/vehicle.toml before
+#: session 8's refit, docs/notes/2026-12-23/issue-26-s8-h26d.md).
+SNAPSHOT_CALIBRATION = {
+    "hull_aero": {"axial_drag_coefficient": 0.0253, "crossflow_efficiency": 0.835,
+                  "separation_station": 0.976},
+    "vehicle_drag": {"flat_plate_area_ft2": 210.0},
+    "lpu": {"x_ft": [56.6, 56.6, -56.6, -56.6], "y_ft": [94.1, -94.1, -94.1, 94.1],
+            "z_ft": [39.5, 39.5, 39.5, 39.5]},
+    "rotor": {"tip_speed_ft_s": 551.0, "profile_drag_coefficient": 0.011},
+}
 
 
 @pytest.mark.parametrize("config", CONFIGS)
