@@ -37,8 +37,8 @@ from hla_mj.core.validation import (
 from hla_mj.forces.apparent_mass_shape import read_meridian
 from hla_mj.forces.mixer import MixerParams
 from hla_mj.vehicle.apparent_mass import COUPLINGS as AM_COUPLINGS
-from hla_mj.vehicle.apparent_mass import TAIL_MUNK_COUPLES as AM_TAIL_MUNK
 from hla_mj.vehicle.apparent_mass import METHODS as AM_METHODS
+from hla_mj.vehicle.apparent_mass import TAIL_MUNK_COUPLES as AM_TAIL_MUNK
 from hla_mj.vehicle.apparent_mass import apparent_mass_from_definition, hull_apparent_mass
 
 __all__ = ["CONFIGURATIONS", "Vehicle", "VehicleFileWarning", "PayloadDef", "SlingDef", "LPUDef", "load_vehicle",
