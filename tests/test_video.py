@@ -141,6 +141,12 @@ def test_payload_operations_frame_container_cables_and_ground(vehicle):
     from hla_mj import Airship
     from hla_mj.experiments.experiment import Experiment
     from hla_mj.experiments.render import SceneRenderer, VideoSpec, video_kind
+    # the LPUs where the frame was measured (before issue 26's session-8 refit moved them
+    # 1.4 ft fore-aft and 0.9 ft outboard: one container pixel fewer at lift-off, the rise
+    # 3.01 -> 3.00 px); this test checks the camera, not the calibration
+    vehicle = vehicle.with_overrides({"lpu": {"x_ft": [56.6, 56.6, -56.6, -56.6],
+                                              "y_ft": [94.1, -94.1, -94.1, 94.1],
+                                              "z_ft": [39.5, 39.5, 39.5, 39.5]}})
     exp = Experiment(config="slung", trim={"payload_on_ground": True}, ground_contact=True)
     assert video_kind(exp) == "payload_ops"
     spec = VideoSpec(width=320, height=180, fps=1.0).resolved(video_kind(exp))
