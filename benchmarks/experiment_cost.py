@@ -104,7 +104,8 @@ def main(argv=None) -> int:
     ap.add_argument("--all-channels", action="store_true", help="also every channel, slung, 20 Hz")
     ap.add_argument("--no-examples", action="store_true", help="only the all-channel case")
     ap.add_argument("--one-hour", action="store_true",
-                    help="the peak resident memory of a one-hour all-channel slung run streamed to disk")
+                    help="the peak resident memory of a one-hour all-channel slung run (closed loop, light "
+                         "four-point turbulence) streamed to disk, in a fresh process")
     ap.add_argument("--_hour-child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a._hour_child:
@@ -160,8 +161,10 @@ def _hour_child() -> int:
     def rss_mb() -> float:
         with open("/proc/self/statm") as f:
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    # closed loop: the open-loop slung vehicle drifts off in an hour of turbulence (phi past 90 deg
+    # at t = 1064 s on main at a550153), which would end the run; the FCS adds its 70 channels
     t = {"experiment": {"name": "one_hour", "duration_s": 3600.0}, "vehicle": {"config": "slung"},
-         "trim": {"speed_ft_s": 44.0},
+         "trim": {"speed_ft_s": 44.0}, "controller": {"enabled": True},
          "turbulence": {"model": "dryden", "severity": "light", "spatial": "four_point"},
          "record": {"rate_hz": 20.0, "channels": ["all"]}}
     with tempfile.TemporaryDirectory() as d:      # warm-up: imports, caches, Parquet writing
@@ -177,8 +180,9 @@ def _hour_child() -> int:
     print(f"one hour, slung, light four-point turbulence, every channel ({len(r.recording.names)}) at 20 Hz "
           f"({r.summary['samples']} samples, data.parquet {size:.0f} MiB) streamed to disk: "
           f"{r.stop_reason}; wall {wall:.0f} s ({3600.0 / wall:.0f} sim-s/s)")
-    print(f"resident memory: {base:.0f} MB after a warm-up run (the process: Python, numpy, numba, MuJoCo, "
-          f"pyarrow), peak {peak:.0f} MB: the run added {peak - base:.0f} MB")
+    print(f"resident memory: {base:.0f} MB after a warm-up run (the process: Python, numpy, numba and "
+          f"its cached code, MuJoCo, the model), peak {peak:.0f} MB: the run added {peak - base:.0f} MB (goal: peak <= 300 MB)")
+    print("the run's cost, s: " + ", ".join(f"{k} {v:.2f}" for k, v in r.summary["cost_s"].items()))
     return 0
 
 

@@ -26,6 +26,12 @@ import sys as _sys
 if _sys.platform.startswith("linux") and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
+# numba's cached code loads without numba's compiler registries (55 MB less resident memory:
+# hla_mj.core.numba_cache_load); before anything here loads a cached function.
+from hla_mj.core.numba_cache_load import install as _install_cache_load  # noqa: E402
+
+_install_cache_load()
+
 from hla_mj.atmosphere.wind import WindField  # noqa: E402
 from hla_mj.core import units  # noqa: E402
 from hla_mj.core.validation import ParameterError  # noqa: E402

@@ -338,7 +338,8 @@ def test_streams_when_memory_is_short(tmp_path, monkeypatch):
     res = run_experiment({**SHORT, "experiment": {"name": "s", "duration_s": 4.0},
                           "plots": [{"name": "p", "channels": ["theta_deg"]}]}, out)
     n = res.summary["samples"]
-    assert n == 81 and pq.ParquetFile(out / "data.parquet").num_row_groups > 1
+    # streamed: the run never held its rows (its buffer is a part of them), the file has all
+    assert n == 81 and res.recording.data.shape[0] < n
     t = pq.read_table(out / "data.parquet")
     assert t.num_rows == n and res.recording.n < n
     th = t.column("theta_deg").to_numpy()

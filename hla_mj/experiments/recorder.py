@@ -866,8 +866,15 @@ class RunningStats:
         self.final = np.full(n, np.nan)
         self.rows = 0
 
+    #: Rows taken at a time (the temporaries stay a few MB whatever the block).
+    ROWS = 256
+
     def update(self, block: np.ndarray) -> None:
         """Add rows ``block`` (k, n_channels)."""
+        for i in range(0, block.shape[0], self.ROWS):
+            self._update(block[i:i + self.ROWS])
+
+    def _update(self, block: np.ndarray) -> None:
         if block.shape[0] == 0:
             return
         fin = np.isfinite(block)
@@ -893,64 +900,64 @@ class RunningStats:
 
 
 class PartWriter:
-    """Writes a recording to disk in parts while it runs, then joins them.
+    """Writes a recording to disk while it runs, in place, valid after every flush.
 
-    Each flush writes one complete Parquet file ``<folder>/data.parts/part-NNNNN.parquet``
-    (readable on its own: a run killed outright keeps every flushed part, which
-    ``pyarrow.dataset.dataset(folder / "data.parts")`` reads as one table);
-    :meth:`finish` joins them, one row group a part, into ``data.parquet`` (written to a
-    temporary name and renamed) and removes the parts.
+    The rows go into one Parquet file, ``<folder>/data.parts/part-00000.parquet``, page by
+    page (:class:`hla_mj.core.parquet_stream.StreamWriter`: one page of rows in memory,
+    whatever the run's length); after each :meth:`write` that file is a complete Parquet
+    file of every row written (a run killed outright keeps it: ``pyarrow.parquet.read_table``
+    or ``pyarrow.dataset.dataset(folder / "data.parts")`` reads it). :meth:`finish` writes
+    the rows still buffered and the run's metadata (as :meth:`Recording.save` writes it)
+    and renames the file to ``data.parquet``.
+
+    Parameters
+    ----------
+    folder : path
+    names, units_ : list of str
+    rows_hint : int, optional
+        Rows the run can record at most (sizes the file's last row group).
     """
 
-    def __init__(self, folder: str | Path, names: Sequence[str], units_: Sequence[str]):
-        import pyarrow as pa
+    def __init__(self, folder: str | Path, names: Sequence[str], units_: Sequence[str],
+                 rows_hint: int | None = None):
+        from hla_mj.core.parquet_stream import StreamWriter
         self.folder = Path(folder)
         self.parts_dir = self.folder / "data.parts"
         self.parts_dir.mkdir(parents=True, exist_ok=True)
         self.names, self.units = list(names), list(units_)
-        self.fields = [pa.field(n, pa.float64(), metadata={"unit": u}) for n, u in zip(self.names, self.units)]
-        self.parts: list[Path] = []
-        self.rows = 0
+        self.path = self.parts_dir / "part-00000.parquet"
+        self._w = StreamWriter(self.path, self.names, rows_hint,
+                               {"hla_mj_units": json.dumps(dict(zip(self.names, self.units)))})
+        self.parts: list[Path] = [self.path]
 
-    def _schema(self, meta: dict | None, descriptions: dict | None = None):
-        import pyarrow as pa
-        md = {"hla_mj_units": json.dumps(dict(zip(self.names, self.units)))}
-        if meta is not None:
-            md["hla_mj"] = json.dumps(meta, default=_json_default)
-        if descriptions is not None:
-            md["hla_mj_descriptions"] = json.dumps(descriptions)
-        return pa.schema(self.fields, metadata=md)
+    @property
+    def rows(self) -> int:
+        """Rows taken so far (on disk or in the page buffer)."""
+        return self._w.rows + self._w._nbuf
 
     def write(self, block: np.ndarray) -> None:
-        """Write rows ``block`` (k, n_channels) as the next part."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        """Take rows ``block`` (k, n_channels); the file on disk then holds every full page
+        (the rest, under one page, is written by the next call or :meth:`finish`)."""
         if block.shape[0] == 0:
             return
-        p = self.parts_dir / f"part-{len(self.parts):05d}.parquet"
-        tmp = p.with_name(f".{p.name}.tmp")
-        cols = [pa.array(np.ascontiguousarray(block[:, i])) for i in range(block.shape[1])]
-        pq.write_table(pa.Table.from_arrays(cols, schema=self._schema(None)), tmp)
-        os.replace(tmp, p)
-        self.parts.append(p)
-        self.rows += block.shape[0]
+        self._w.write(block)
+        self._w.commit()
 
     def finish(self, meta: dict, descriptions: dict | None = None, name: str = "data.parquet") -> Path:
-        """Join the parts into one file with the run's metadata (as :meth:`Recording.save`
-        writes it); remove the parts."""
+        """The last rows and the run's metadata (as :meth:`Recording.save` writes it); the
+        file renamed to ``name`` and ``data.parts/`` removed."""
         import shutil
-
-        import pyarrow.parquet as pq
         out = self.folder / name
-        tmp = out.with_name(f".{name}.tmp")
-        schema = self._schema(meta, descriptions or {})
-        with pq.ParquetWriter(tmp, schema) as w:
-            for part in self.parts:
-                w.write_table(pq.read_table(part).replace_schema_metadata(schema.metadata))
-            if not self.parts:
-                import pyarrow as pa
-                w.write_table(pa.Table.from_arrays([pa.array([], pa.float64()) for _ in self.names],
-                                                   schema=schema))
-        os.replace(tmp, out)
+        kv = {"hla_mj": json.dumps(meta, default=_json_default),
+              "hla_mj_units": self._w.key_value["hla_mj_units"],
+              "hla_mj_descriptions": json.dumps(descriptions or {})}
+        # pyarrow's own schema entry (units as field metadata), written without pyarrow
+        from hla_mj.core.arrow_schema import arrow_schema_entry
+        self._w.close({**kv, **arrow_schema_entry(self.names, self.units, kv)})
+        os.replace(self.path, out)
         shutil.rmtree(self.parts_dir, ignore_errors=True)
         return out
+
+    def abort(self) -> None:
+        """Close the file as it is (what was flushed stays readable in ``data.parts/``)."""
+        self._w.abort()

@@ -102,10 +102,10 @@ def _versions() -> dict:
     from hla_mj import __version__
     out = {"hla_mj": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
            "python": platform.python_version()}
-    try:
-        import pyarrow
-        out["pyarrow"] = pyarrow.__version__
-    except ImportError:  # pragma: no cover
+    try:       # the installed version, without importing it (a run that writes no file needs no pyarrow)
+        from importlib.metadata import version
+        out["pyarrow"] = version("pyarrow")
+    except Exception:  # pragma: no cover  (noqa: BLE001: not installed, or no metadata)
         pass
     return out
 
@@ -118,9 +118,10 @@ def _vehicle_of(exp: Experiment):
     return v
 
 
-#: Bytes of recorded rows above which a run with an output folder streams them to disk in
-#: parts (``data.parts/``, <= 8 MiB each) instead of holding them (``Result.recording`` then
-#: holds the last part; ``data.parquet`` every row).
+#: Bytes of recorded rows above which a run with an output folder streams them to disk as it
+#: records them (:class:`~hla_mj.experiments.recorder.PartWriter`, a page of at most 256 rows
+#: held) instead of holding them (``Result.recording`` then holds the rows since the last
+#: page; ``data.parquet`` every row).
 STREAM_ABOVE = 32 << 20
 
 #: Models kept for reuse by :func:`run_experiment` with ``reuse_model=True`` (a campaign
@@ -239,7 +240,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     the run as Ctrl-C does, and a signal while the products are written waits until
     they are (then is raised). A recording larger than :data:`STREAM_ABOVE` (32 MiB) with
     ``out``, or than :func:`~hla_mj.experiments.recorder.memory_budget`, is not kept in
-    memory: ``Result.recording`` then holds the last part and the
+    memory: ``Result.recording`` then holds the last rows (under a page) and the
     summary still covers every sample.
 
     Returns
@@ -250,8 +251,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         ``stop_reason`` says why. Trim failure raises :class:`hla_mj.analysis.trim.TrimError`.
     """
     from hla_mj.analysis.trim import trim
+    from hla_mj.core.parquet_stream import PAGE_ROWS
     from hla_mj.experiments.recorder import Catalogue, PartWriter, Recorder, RunningStats, memory_budget
-    from hla_mj.experiments.render import FrameCapture, VideoSpec
     from hla_mj.simulation.airship import SimulationDiverged
 
     if isinstance(experiment, (str, Path)):
@@ -265,6 +266,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         raise ParameterError("controller: expected an hla_mj.experiments.experiment.Controller")
     vspec = exp.video
     if video is True and vspec is None:
+        from hla_mj.experiments.render import VideoSpec
         vspec = VideoSpec.from_table(getattr(exp, "_video_table", {}), "video")
     elif video is False:
         vspec = None
@@ -327,10 +329,11 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             raise ParameterError(f"record: {n_rows} samples of {n_ch} channels need {need / 2**30:.2g} GiB, more "
                                  f"than the {budget / 2**30:.2g} GiB a run may hold in memory; give an "
                                  f"output folder to stream them to disk, or record fewer channels or a lower rate")
-        chunk = n_rows if keep_all else max(16, min(8 << 20, budget) // (8 * max(n_ch, 1)))   # <= 8 MiB a part
+        # streamed: the rows go to the file a page at a time (PartWriter), so the run holds one page
+        chunk = n_rows if keep_all else max(16, min(PAGE_ROWS, budget // (8 * max(n_ch, 1))))
         recorder = Recorder(cat, rec_names, capacity=chunk)
         recording = recorder.recording
-        writer = PartWriter(out, recording.names, recording.units) if out is not None else None
+        writer = PartWriter(out, recording.names, recording.units, n_rows) if out is not None else None
         idx = {n: recorder.index(n) for n in recording.names}
         stop_abs = [(idx[c], c, lim) for c, lim in exp.stop_max_abs.items() if c in idx]
         stop_del = [(idx[c], c, lim) for c, lim in exp.stop_max_abs_delta.items() if c in idx]
@@ -345,8 +348,10 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             c = point.condition
             place_on_mast(ship, c.psi + exp.heading_offset, c.theta, c.phi)
             ship.forward()
-        capture = (FrameCapture(ship, vspec, exp.duration, title=exp.name, experiment=exp)
-                   if vspec is not None else None)
+        capture = None
+        if vspec is not None:       # (the renderer imported only for a video)
+            from hla_mj.experiments.render import FrameCapture
+            capture = FrameCapture(ship, vspec, exp.duration, title=exp.name, experiment=exp)
         from hla_mj.experiments.events import EventRunner
         events = EventRunner(ship, exp.events, exp.references, ctl,
                              break_load=veh.payload.sling.break_load if ship.payload_free else None,
@@ -473,7 +478,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             summary["divergence"] = divergence
         if not keep_all:
             summary["warnings"].append(f"record: {stats.rows} samples streamed to disk ({need / 2**30:.2g} GiB "
-                                       f"would not fit in memory); Result.recording holds the last part")
+                                       f"would not fit in memory); Result.recording holds the last rows")
         res = Result(recording, summary, point, completed, stop_reason)
         if out is not None:
             t_w = time.perf_counter()
