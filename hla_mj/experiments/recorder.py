@@ -96,6 +96,8 @@ _ROTOR_FIELDS = {
 _UNIT_TEXT = {"s": "s", "ft_s": "ft/s", "deg_s": "deg/s", "deg": "deg", "ft": "ft", "lb": "lb",
               "ft_lb": "ft lb", "hp": "hp", "nd": "-", "si": "SI", "ft_s2": "ft/s^2",
               "deg_s2": "deg/s^2", "lb_ft2": "lb/ft^2", "rpm": "rpm"}
+#: The unit suffixes, longest first (``_ft_s`` before ``_s``), with their text.
+_SUFFIXES = [("_" + k, _UNIT_TEXT[k]) for k in sorted(_UNIT_TEXT, key=len, reverse=True)]
 _PSF = units.FT ** 2 / units.LBF        # Pa -> lb/ft^2
 
 
@@ -142,9 +144,9 @@ def _hull_motion(s):
 
 
 def _unit_of(name: str) -> str:
-    for suf in sorted(_UNIT_TEXT, key=len, reverse=True):
-        if name.endswith("_" + suf):
-            return _UNIT_TEXT[suf]
+    for suf, text in _SUFFIXES:
+        if name.endswith(suf):
+            return text
     raise AssertionError(f"channel {name!r} has no unit suffix")
 
 
@@ -163,6 +165,7 @@ class Catalogue:
         self.ship = ship
         self.channels: dict[str, Channel] = {}
         self.sources: dict[str, _Source] = {}
+        self._groups: dict | None = None
         self._build(ship)
         if controller is not None and hasattr(controller, "channels"):
             self._add_controller(controller)
@@ -171,6 +174,7 @@ class Catalogue:
     def _add(self, source: str, fn, needs_forward: bool, names: Sequence[str],
              descriptions: Sequence[str], scales) -> None:
         self.sources[source] = _Source(source, fn, needs_forward)
+        self._groups = None
         scales = np.broadcast_to(np.asarray(scales, dtype=float), (len(names),))
         for i, (n, dsc) in enumerate(zip(names, descriptions)):
             if n in self.channels:
@@ -547,6 +551,14 @@ class Catalogue:
                   + [f"the apparent mass's reaction moment about the c.v., body {a}" for a in "lmn"],
                   [_LB] * (2 * ns + 3 * (n - 1) + 3) + [_FTLB] * 3)
 
+    def with_controller(self, controller) -> "Catalogue":
+        """This catalogue and ``controller``'s channels (a new catalogue; this one unchanged)."""
+        c = Catalogue.__new__(Catalogue)
+        c.ship, c.channels, c.sources, c._groups = self.ship, dict(self.channels), dict(self.sources), None
+        if controller is not None and hasattr(controller, "channels"):
+            c._add_controller(controller)
+        return c
+
     def _add_controller(self, controller) -> None:
         ch = dict(controller.channels())
         names = list(ch)
@@ -582,7 +594,9 @@ class Catalogue:
             patterns = ["basic"]
         if isinstance(patterns, str):
             patterns = [patterns]
-        groups = channel_groups(self)
+        if self._groups is None:        # (the catalogue is complete once built)
+            self._groups = channel_groups(self)
+        groups = self._groups
         out = ["t_s"]
         seen = {"t_s"}
         for p in patterns:
@@ -615,9 +629,12 @@ class Catalogue:
 def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
     """Named groups of channels of a catalogue (for :meth:`Catalogue.select`)."""
     names = cat.names()
+    by_source: dict[str, list[int]] = {}
+    for i, c in enumerate(cat.channels.values()):
+        by_source.setdefault(c.source, []).append(i)
 
-    def src(*s):
-        return [n for n in names if cat.channels[n].source in s]
+    def src(*s):         # in catalogue order
+        return [names[i] for i in sorted(i for k in s for i in by_source.get(k, ()))]
     lon = ["t_s", "u_ft_s", "w_ft_s", "q_deg_s", "theta_deg", "h_ft", "hdot_ft_s", "airspeed_ft_s",
            "alpha_deg"]
     lat = ["t_s", "v_ft_s", "p_deg_s", "r_deg_s", "phi_deg", "psi_deg", "beta_deg"]

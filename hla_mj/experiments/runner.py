@@ -5,8 +5,10 @@ plots, video).
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
+import os
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -94,7 +96,17 @@ class _Progress:
         self.bar.close()
 
 
+@functools.lru_cache(maxsize=1)
+def _versions_cached() -> tuple:
+    return tuple(_versions_uncached().items())
+
+
 def _versions() -> dict:
+    """The versions of hla_mj, MuJoCo, numpy, Python and pyarrow (looked up once a process)."""
+    return dict(_versions_cached())
+
+
+def _versions_uncached() -> dict:
     import platform
 
     import mujoco
@@ -142,15 +154,41 @@ def _model_key(exp: Experiment) -> str | None:
     if exp.vehicle is not None and not isinstance(exp.vehicle, (str, Path)):
         return None
     p = Path(exp.vehicle) if exp.vehicle is not None else default_vehicle_path()
-    raw, _ = resolve_vehicle_file(p, models_dir())
-    h = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode())
-    for f in sorted(p.parent.glob("*")):
-        if f.suffix in (".toml", ".xml", ".stl", ".obj") and f.is_file():
+    folder = [f for f in sorted(p.parent.glob("*")) if f.suffix in (".toml", ".xml", ".stl", ".obj") and f.is_file()]
+    memo = _FILE_HASHES.get(str(p))
+    if memo is not None and memo[0] == _stamps(memo[1]):
+        digest = memo[2]                  # no file it reads changed (size, time stamp)
+    else:
+        read: list = []
+        raw, _ = resolve_vehicle_file(p, models_dir(), files=read)
+        h = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode())
+        for f in folder:
             h.update(f.name.encode())
             h.update(f.read_bytes())
+        digest = h.hexdigest()
+        watched = list(dict.fromkeys([*read, *folder, p.parent]))
+        _FILE_HASHES[str(p)] = (_stamps(watched), watched, digest)
+    h = hashlib.sha256(digest.encode())
     h.update(json.dumps([exp.vehicle_overrides, exp.config, bool(exp.ground_contact), exp.mooring_overrides,
                          default_kernel()], sort_keys=True, default=str).encode())
     return h.hexdigest()
+
+
+#: vehicle file -> (stamps, files, digest of their content): :func:`_model_key` reads and
+#: hashes a vehicle's files again only when one of them (or its folder) changed.
+_FILE_HASHES: dict = {}
+
+
+def _stamps(files) -> tuple:
+    """(size, modification time in ns) of each file (None for one gone)."""
+    out = []
+    for f in files:
+        try:
+            st = os.stat(f)
+            out.append((st.st_size, st.st_mtime_ns))
+        except OSError:
+            out.append(None)
+    return tuple(out)
 
 
 def _build(exp: Experiment, reuse: bool):
@@ -313,7 +351,12 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         # computed a block of steps at a time, so memory does not grow with the duration
         inputs = InputSchedule(ship.data.ctrl.copy(), exp.inputs, dt, n_steps, point.ctrl)
 
-        cat = Catalogue(ship, ctl)
+        if model_key is not None:      # a reused model keeps its catalogue (it depends on the model only)
+            if getattr(ship, "_run_catalogue", None) is None:
+                ship._run_catalogue = Catalogue(ship)
+            cat = ship._run_catalogue.with_controller(ctl) if ctl is not None else ship._run_catalogue
+        else:
+            cat = Catalogue(ship, ctl)
         rec_names = list(exp.record_channels)
         for c in [c for p in exp.plots for c in p.channels] + list(exp.stop_max_abs) + \
                 list(exp.stop_max_abs_delta):

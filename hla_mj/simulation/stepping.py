@@ -50,6 +50,10 @@ def monotonic_s(ts):
     return ts[0] + 1e-9 * ts[1]
 
 
+#: The word of mjData that holds ``time`` (found by :func:`time_view`'s first probe).
+_TIME_AT: list = [None]
+
+
 def time_view(data) -> np.ndarray:
     """``mjData.time`` as a float64 array of one element sharing the struct's memory.
 
@@ -57,6 +61,15 @@ def time_view(data) -> np.ndarray:
     to the word holding ``qvel``'s address (never past it) and ``time`` found there by a
     probe value written and restored."""
     base = data._address
+    at = _TIME_AT[0]
+    if at is not None:        # where an earlier probe found it (the struct's layout is MuJoCo's)
+        v = np.frombuffer((ctypes.c_double * 1).from_address(base + 8 * at), dtype=np.float64)
+        saved = data.time
+        data.time = 1234.5678901
+        ok = v[0] == 1234.5678901
+        data.time = saved
+        if ok:
+            return v
     target = data.qvel.ctypes.data
     n = 0
     while True:
@@ -78,6 +91,7 @@ def time_view(data) -> np.ndarray:
         data.time = saved
     if hits.size != 1:
         raise RuntimeError(f"mjData.time: found {hits.size} times in the struct")
+    _TIME_AT[0] = int(hits[0])
     return np.frombuffer((ctypes.c_double * 1).from_address(base + 8 * int(hits[0])), dtype=np.float64)
 
 

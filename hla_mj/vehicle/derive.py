@@ -141,7 +141,8 @@ def _merge(base: dict, child: Mapping[str, Any]) -> None:
             base[k] = copy.deepcopy(v)
 
 
-def resolve_vehicle_file(path: str | Path, models: Path, _seen: tuple = ()) -> tuple[dict, dict]:
+def resolve_vehicle_file(path: str | Path, models: Path, _seen: tuple = (),
+                         files: list | None = None) -> tuple[dict, dict]:
     """Read a vehicle file, following ``extends``, and derive what it leaves out.
 
     Parameters
@@ -165,6 +166,8 @@ def resolve_vehicle_file(path: str | Path, models: Path, _seen: tuple = ()) -> t
         A bad ``extends``, a circle of files extending each other, or a derivation
         without a solution (naming the fields to change).
     FileNotFoundError
+
+    ``files``, if given, gets the path of every file read (this one and those it extends).
     """
     p = Path(path).resolve()
     if len(_seen) >= MAX_EXTENDS:
@@ -173,10 +176,12 @@ def resolve_vehicle_file(path: str | Path, models: Path, _seen: tuple = ()) -> t
     if p in _seen:
         raise ParameterError(f"extends: circle of vehicle files: {' -> '.join(map(str, (*_seen, p)))}")
     child = _read(p)
+    if files is not None:
+        files.append(p)
     ref = child.pop("extends", None)
     if ref is None:
         return resolve_layers({}, {}, child)
-    base, base_prov = resolve_vehicle_file(_parent_path(ref, p, models), models, (*_seen, p))
+    base, base_prov = resolve_vehicle_file(_parent_path(ref, p, models), models, (*_seen, p), files)
     status = {k: INHERITED + (" (derived there)" if v.startswith(DERIVED) else "") for k, v in base_prov.items()}
     return resolve_layers(base, status, child)
 

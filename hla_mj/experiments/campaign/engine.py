@@ -12,7 +12,7 @@ from typing import Any, Callable, Iterator, Sequence
 from hla_mj.experiments.campaign.spec import MAX_PLAN_RUNS, Campaign, check_plan_size, load_campaign
 from hla_mj.experiments.campaign.store import RunStore
 from hla_mj.experiments.campaign.summary import write_summary
-from hla_mj.experiments.campaign.worker import STATUSES, execute_run
+from hla_mj.experiments.campaign.worker import STATUSES, execute_runs
 
 __all__ = ["run_campaign", "dask_session", "as_finished", "interleaved"]
 
@@ -103,6 +103,38 @@ def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task") -> It
         for f in futures:
             if not f.done():
                 f.cancel()
+
+
+#: A batch (one Dask task, its runs back to back in one worker): at most this many runs ...
+BATCH_RUNS = 8
+#: ... and this many simulated seconds (so that rows still reach runs.parquet every few
+#: seconds of wall time: a long run is a batch of its own) ...
+BATCH_SIM_S = 600.0
+#: ... and at most 1/BATCH_SPREAD of a worker's share of the runs (the tail stays balanced).
+BATCH_SPREAD = 4
+
+
+def batches(tasks: Sequence[dict], workers: int) -> list[list[int]]:
+    """The tasks' indices grouped into batches, in order (see :data:`BATCH_RUNS`)."""
+    cap = max(1, min(BATCH_RUNS, math.ceil(len(tasks) / (BATCH_SPREAD * max(int(workers), 1)))))
+    out: list[list[int]] = []
+    sim = 0.0
+    for i, t in enumerate(tasks):
+        d = t["case"].get("experiment", {}).get("duration_s", BATCH_SIM_S)
+        d = float(d) if isinstance(d, (int, float)) and not isinstance(d, bool) else BATCH_SIM_S
+        if not out or len(out[-1]) >= cap or sim + d > BATCH_SIM_S:
+            out.append([])
+            sim = 0.0
+        out[-1].append(i)
+        sim += d
+    return out
+
+
+def _workers_of(client) -> int:
+    try:
+        return max(1, len(client.scheduler_info().get("workers", {})))
+    except Exception:  # noqa: BLE001  (a scheduler that does not say: one)
+        return 1
 
 
 def interleaved(runs: Sequence) -> list:
@@ -229,19 +261,22 @@ def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_fail
         try:
             with dask_session(workers, scheduler, client, connect_timeout=connect_timeout, host=host,
                               announce=announce) as c:
-                for i, got, err in as_finished(c, execute_run, tasks, f"{camp.name}-run"):
-                    r = todo[i]
-                    if err is None:
-                        row, hist = got["row"], got["history"]
-                    else:   # the task itself failed (e.g. its worker died too often)
-                        row = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "status": "failed",
-                               "reason": f"{type(err).__name__}: {err}", "notes": "", "wall_s": math.nan,
-                               "sim_s": math.nan, "cpu_s": math.nan, "worker": ""}
-                        hist = None
-                    row.update(r.inputs)
-                    store.add(row, hist)
-                    counts[row["status"]] += 1
-                    bar.update(1)
+                groups = batches(tasks, _workers_of(c))
+                for b, got, err in as_finished(c, execute_runs, [[tasks[i] for i in g] for g in groups],
+                                               f"{camp.name}-runs"):
+                    for j, i in enumerate(groups[b]):
+                        r = todo[i]
+                        if err is None:
+                            row, hist = got[j]["row"], got[j]["history"]
+                        else:   # the task itself failed (e.g. its worker died too often)
+                            row = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "status": "failed",
+                                   "reason": f"{type(err).__name__}: {err}", "notes": "", "wall_s": math.nan,
+                                   "sim_s": math.nan, "cpu_s": math.nan, "worker": ""}
+                            hist = None
+                        row.update(r.inputs)
+                        store.add(row, hist)
+                        counts[row["status"]] += 1
+                        bar.update(1)
                     bar.set_postfix(ok=counts["ok"], diverged=counts["diverged"], failed=counts["failed"],
                                     refresh=False)
                     store.maybe_flush()

@@ -20,7 +20,7 @@ from typing import Mapping
 
 from hla_mj.experiments.campaign.metrics import META_COLUMNS, Metric, metric_value
 
-__all__ = ["execute_run", "SIM_LOCK", "STATUSES"]
+__all__ = ["execute_run", "execute_runs", "SIM_LOCK", "STATUSES"]
 
 STATUSES = ("ok", "diverged", "failed")
 #: Per-run costs in a run's row (``cost_<name>_s``, from the run's ``summary["cost_s"]``): the
@@ -96,6 +96,13 @@ def execute_run(task: Mapping) -> dict:
     row["wall_s"] = time.perf_counter() - t0
     row["cpu_s"] = time.process_time() - c0      # below wall_s: the core was shared
     return {"row": row, "history": history}
+
+
+def execute_runs(tasks) -> list[dict]:
+    """Several runs back to back in one Dask task (a batch: one scheduling round trip and one
+    result transfer for all of them; the worker's model reused across them): the results
+    of :func:`execute_run`, in order."""
+    return [execute_run(t) for t in tasks]
 
 
 def _recording_bytes(rec) -> bytes:
