@@ -52,6 +52,23 @@ _I16, _I32, _I64, _BINARY, _LIST, _STRUCT = 4, 5, 6, 8, 9, 12
 _DOUBLE, _OPTIONAL, _PLAIN, _RLE, _UNCOMPRESSED, _DATA_PAGE = 5, 1, 0, 3, 0, 0
 
 
+def _pwrite(fd: int, bufs, at: int) -> None:
+    """Write the buffers ``bufs`` at byte ``at`` (``os.pwritev`` where the system has it)."""
+    if hasattr(os, "pwritev"):
+        os.pwritev(fd, bufs, at)
+    else:  # pragma: no cover  (Windows)
+        os.lseek(fd, at, os.SEEK_SET)
+        for b in bufs:
+            os.write(fd, bytes(memoryview(b).cast("B")))
+
+
+def _pread(fd: int, n: int, at: int) -> bytes:
+    if hasattr(os, "pread"):
+        return os.pread(fd, n, at)
+    os.lseek(fd, at, os.SEEK_SET)  # pragma: no cover  (Windows)
+    return os.read(fd, n)  # pragma: no cover
+
+
 def _varint(n: int) -> bytes:
     out = bytearray()
     while True:
@@ -183,8 +200,8 @@ class StreamWriter:
         self._done_meta: list[bytes] = []       # the footer's RowGroup entries of full groups
         self._names_b = [_varint(len(b)) + b for b in (s.encode() for s in self.names)]
         self._schema = self._schema_items()
-        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o644)
-        os.pwrite(self._fd, _MAGIC, 0)
+        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC | getattr(os, "O_BINARY", 0), 0o644)
+        _pwrite(self._fd, [_MAGIC], 0)
         self._end = len(_MAGIC)                 # where the data end (the footer follows)
         self._written_footer = 0
         self.commit()
@@ -231,7 +248,7 @@ class StreamWriter:
         at = g.start + g.filled
         fd = self._fd
         for j in range(self.n):
-            os.pwritev(fd, [pre, cols[j]], at + j * g.room)
+            _pwrite(fd, [pre, cols[j]], at + j * g.room)
         g.filled += len(pre) + 8 * k
         g.rows += k
         self.rows += k
@@ -282,7 +299,7 @@ class StreamWriter:
         """Write the footer for every full page on disk: from now on the file reads as
         Parquet with those rows (rows still in the page buffer are not in it)."""
         f = self._footer()
-        os.pwrite(self._fd, f, self._end)
+        _pwrite(self._fd, [f], self._end)
         if len(f) < self._written_footer:          # never expected (the footer only grows)
             os.ftruncate(self._fd, self._end + len(f))
         self._written_footer = len(f)
@@ -295,13 +312,13 @@ class StreamWriter:
         if g is not None and g.filled < g.room:        # a group the run did not fill: close it up
             for j in range(1, self.n):
                 src, dst = g.start + j * g.room, g.start + j * g.filled
-                os.pwrite(self._fd, os.pread(self._fd, g.filled, src), dst)
+                _pwrite(self._fd, [_pread(self._fd, g.filled, src)], dst)
             g.room = g.filled
             self._end = g.start + self.n * g.room
         os.ftruncate(self._fd, self._end)
         self._written_footer = 0
         f = self._footer(key_value)
-        os.pwrite(self._fd, f, self._end)
+        _pwrite(self._fd, [f], self._end)
         os.close(self._fd)
         self._fd = -1
         return self.path
