@@ -13,12 +13,17 @@ rotor_wake     each rotor's prescribed momentum wake                          ye
                (:mod:`hla_mj.forces.rotor_wake`): the download on the hull's
                top and on each LPU's nacelle and strut, the wake's velocity
                at the tail panels' a.c. and the propeller hubs
+container_wake the rotor wakes' velocity at the payload container (slung or         yes
+               rigid), seen by its aerodynamics: the c.g.'s wake velocity in
+               its relative velocity, each cross-flow strip's excess over the
+               c.g.'s in that strip's cross flow (a download ``q A C_D`` in
+               hover under a wake)
 =============  ============================================================  ==========
 
-Not in the step: the wake on the slung container (it hangs 77 ft below the example's
-hull between the four wakes, 0 lb in :mod:`hla_mj.analysis.interference`'s survey at
-every speed) and rotor-on-rotor (the hubs share one height, and a wake only acts below
-its disc).
+The example's container hangs 77 ft below the hull between the four wakes (0 lb in
+:mod:`hla_mj.analysis.interference`'s survey at every speed); ``container_wake`` matters
+for a layout whose container lies under a disc. Not in the step: rotor-on-rotor (the
+hubs share one height, and a wake only acts below its disc).
 
 Default ``enabled = false``: the calibration (``scripts/calibrate.py``) fitted the
 vehicle's free parameters against the paper's results, which the paper computed without
@@ -50,14 +55,18 @@ class InterferenceParams:
     rotor_wake : bool
         The rotor wakes' download (hull top, LPU structure) and their velocity at the
         tail panels and the propeller hubs.
+    container_wake : bool
+        The rotor wakes' velocity at the payload container, in its aerodynamics.
     """
     enabled: bool = False
     hull_flow: bool = False
     rotor_wake: bool = False
+    container_wake: bool = False
 
     @classmethod
     def from_toml(cls, section: Mapping[str, Any] | None, path: str = "interference") -> "InterferenceParams":
         s = section if section is not None else {}
         on = get_bool(s, "enabled", path, default=False)
         return cls(enabled=on, hull_flow=get_bool(s, "hull_flow", path, default=on),
-                   rotor_wake=get_bool(s, "rotor_wake", path, default=on))
+                   rotor_wake=get_bool(s, "rotor_wake", path, default=on),
+                   container_wake=get_bool(s, "container_wake", path, default=on))

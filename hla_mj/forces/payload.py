@@ -105,19 +105,34 @@ def payload_record(p: PayloadAeroParams):
     return cached_record(p, PAYLOAD)
 
 
+#: No flow beyond the c.g.'s at the strips (:func:`payload_loads`: a uniform stream).
+_UNIFORM = np.zeros(6)
+
+
 @jit
 def payload_loads(y, u, v, w, p, q, r, rho, F, M):
     """Aerodynamic force ``F`` and moment ``M`` on the container about its c.g. (payload
     axes, N and N m) of one state: the module's items, term by term. ``y`` a
     :data:`PAYLOAD` record; ``(u, v, w)`` the c.g.'s velocity relative to the air,
-    ``(p, q, r)`` the payload's rates."""
-    # 1. Cross-flow drag in strips: the strip at x_i sees (v + r x_i, w - q x_i) and its
-    #    side and bottom faces feel -1/2 rho C_D (face height) dx_i |c| c.
+    ``(p, q, r)`` the payload's rates. The air is a uniform stream
+    (:func:`payload_loads_in_flow` with no excess at the strips)."""
+    payload_loads_in_flow(y, u, v, w, p, q, r, rho, _UNIFORM, _UNIFORM, F, M)
+
+
+@jit
+def payload_loads_in_flow(y, u, v, w, p, q, r, rho, ay, az, F, M):
+    """:func:`payload_loads` in a non-uniform stream (a rotor wake): ``ay``, ``az`` (6,) the
+    air's velocity at each cross-flow strip beyond the c.g.'s, along the container's y and z
+    axes (m/s), which that strip's cross flow sees (``(u, v, w)`` is the c.g.'s velocity
+    relative to the air there, the rest of the terms' velocity)."""
+    # 1. Cross-flow drag in strips: the strip at x_i sees (v + r x_i, w - q x_i), less the
+    #    air's excess velocity there, and its side and bottom faces feel
+    #    -1/2 rho C_D (face height) dx_i |c| c.
     Y = Z = N = Mm = 0.0
     for i in range(6):
         x = y.x_st[i]
-        cy = v + r * x
-        cz = w - q * x
+        cy = v + r * x - ay[i]
+        cz = w - q * x - az[i]
         k_side = -0.5 * y.cd_side * y.height * y.w_st[i]        # side faces, length x height
         k_bottom = -0.5 * y.cd_vertical * y.width * y.w_st[i]   # top and bottom, length x width
         fy = abs(cy) * cy * k_side

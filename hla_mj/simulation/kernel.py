@@ -50,10 +50,10 @@ from hla_mj.forces.hull import hull_loads
 from hla_mj.forces.hull_stations import hull_station_loads
 from hla_mj.forces.mixer import mix_at, mix_extra_at
 from hla_mj.forces.parasite import flat_plate_drag_at
-from hla_mj.forces.payload import payload_loads
+from hla_mj.forces.payload import payload_loads, payload_loads_in_flow
 from hla_mj.forces.propeller import propeller_loads_at_speed
 from hla_mj.forces.rotor import rotor_loads_at_speed
-from hla_mj.forces.rotor_wake import wake_download_loads, wake_velocity_at
+from hla_mj.forces.rotor_wake import wake_centre, wake_download_loads, wake_velocity_about, wake_velocity_at
 from hla_mj.forces.tail import flap_incidence_at, tail_panel_loads
 from hla_mj.simulation.kernel_layout import (
     CTRL_FIN,
@@ -104,6 +104,7 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         re-factorizes (``mj_factorM``, and ``mj_projectConstraint`` if ``B.M_project``).
     """
     U.calls += 1.0
+    U.payload_wake_velocity = 0.0
     nv = B.nv
     qf = S.qf
     for i in range(nv):
@@ -187,18 +188,6 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         hull_loads(B.hull, Vf[0, 0], Vf[0, 1], Vf[0, 2], p, q, r, rho, Fp[0], Mp[0], U.hull_strips)
         for i in range(7, 11):
             flat_plate_drag_at(B.lpu_drag_area, Vf[i, 0], Vf[i, 1], Vf[i, 2], rho, Fp[i])
-        if B.rigid_payload != 0 and pay_aero:
-            Q = B.R_payload_hull   # payload -> hull (FRD); v @ Q, omega @ Q into payload axes
-            pu = Vf[11, 0] * Q[0, 0] + Vf[11, 1] * Q[1, 0] + Vf[11, 2] * Q[2, 0]
-            pv = Vf[11, 0] * Q[0, 1] + Vf[11, 1] * Q[1, 1] + Vf[11, 2] * Q[2, 1]
-            pz = Vf[11, 0] * Q[0, 2] + Vf[11, 1] * Q[1, 2] + Vf[11, 2] * Q[2, 2]
-            pp = p * Q[0, 0] + q * Q[1, 0] + r * Q[2, 0]
-            pq = p * Q[0, 1] + q * Q[1, 1] + r * Q[2, 1]
-            pr = p * Q[0, 2] + q * Q[1, 2] + r * Q[2, 2]
-            payload_loads(B.payload, pu, pv, pz, pp, pq, pr, rho, f3, m3)
-            for k in range(3):
-                Fp[11, k] += Q[k, 0] * f3[0] + Q[k, 1] * f3[1] + Q[k, 2] * f3[2]
-                Mp[11, k] += Q[k, 0] * m3[0] + Q[k, 1] * m3[1] + Q[k, 2] * m3[2]
     # mixer: controls = clip(M cmd + direct, lower, upper)
     for k in range(6):
         S.commands[k] = ctrl[k]
@@ -229,6 +218,30 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
                 Mp[j, k] += out.moment_b[k]
         if B.rotor_wake_on != 0.0:
             rotor_wake_interference(B, U, S, Vf, Fp[0], Mp[0], rho)
+    # a rigid container (after the rotors: their wakes may reach it; its loads are its own)
+    if aero and B.rigid_payload != 0 and pay_aero:
+        Q = B.R_payload_hull   # payload -> hull (FRD); v @ Q, omega @ Q into payload axes
+        wake = B.container_wake_on != 0.0 and B.rotors_on != 0.0
+        if wake:
+            # [interference] container_wake: its c.g. and x axis in hull paper axes, the hull's
+            # z on its y and z axes; the air moves down at w: the point's v_rel up
+            U.payload_wake_velocity = container_wake(
+                B, U, S, Vf, B.r_flu[11, 0], -B.r_flu[11, 1], -B.r_flu[11, 2], Q[0, 0], Q[1, 0], Q[2, 1], Q[2, 2],
+                S.wake_ay, S.wake_az)
+            Vf[11, 2] -= U.payload_wake_velocity
+        pu = Vf[11, 0] * Q[0, 0] + Vf[11, 1] * Q[1, 0] + Vf[11, 2] * Q[2, 0]
+        pv = Vf[11, 0] * Q[0, 1] + Vf[11, 1] * Q[1, 1] + Vf[11, 2] * Q[2, 1]
+        pz = Vf[11, 0] * Q[0, 2] + Vf[11, 1] * Q[1, 2] + Vf[11, 2] * Q[2, 2]
+        pp = p * Q[0, 0] + q * Q[1, 0] + r * Q[2, 0]
+        pq = p * Q[0, 1] + q * Q[1, 1] + r * Q[2, 1]
+        pr = p * Q[0, 2] + q * Q[1, 2] + r * Q[2, 2]
+        if wake:
+            payload_loads_in_flow(B.payload, pu, pv, pz, pp, pq, pr, rho, S.wake_ay, S.wake_az, f3, m3)
+        else:
+            payload_loads(B.payload, pu, pv, pz, pp, pq, pr, rho, f3, m3)
+        for k in range(3):
+            Fp[11, k] += Q[k, 0] * f3[0] + Q[k, 1] * f3[1] + Q[k, 2] * f3[2]
+            Mp[11, k] += Q[k, 0] * m3[0] + Q[k, 1] * m3[1] + Q[k, 2] * m3[2]
     # the tail panels (after the rotors: their wakes may reach the panels)
     if aero:
         for i in range(2):
@@ -310,12 +323,34 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
                 pu -= e0 * X[0] + e1 * X[3] + e2 * X[6]
                 pv -= e0 * X[1] + e1 * X[4] + e2 * X[7]
                 pz -= e0 * X[2] + e1 * X[5] + e2 * X[8]
+            wake = B.container_wake_on != 0.0 and B.rotors_on != 0.0 and aero and pay_aero
+            if wake:
+                # [interference] container_wake: the c.g. and the container's x axis in hull
+                # paper axes (R^T of world offsets, flipped), the hull's z (down) on the
+                # container's axes (FLU: X^T of -R's third column)
+                o0, o1, o2 = xpos[pid, 0] - hx, xpos[pid, 1] - hy, xpos[pid, 2] - hz
+                d0 = -(R[0, 2] * X[0] + R[1, 2] * X[3] + R[2, 2] * X[6])
+                d1 = -(R[0, 2] * X[1] + R[1, 2] * X[4] + R[2, 2] * X[7])
+                d2 = -(R[0, 2] * X[2] + R[1, 2] * X[5] + R[2, 2] * X[8])
+                ww = container_wake(
+                    B, U, S, Vf, R[0, 0] * o0 + R[1, 0] * o1 + R[2, 0] * o2,
+                    -(R[0, 1] * o0 + R[1, 1] * o1 + R[2, 1] * o2), -(R[0, 2] * o0 + R[1, 2] * o1 + R[2, 2] * o2),
+                    R[0, 0] * X[0] + R[1, 0] * X[3] + R[2, 0] * X[6],
+                    -(R[0, 1] * X[0] + R[1, 1] * X[3] + R[2, 1] * X[6]), -d1, -d2, S.wake_ay, S.wake_az)
+                U.payload_wake_velocity = ww
+                pu -= ww * d0                      # the air moves at ww along the hull's z
+                pv -= ww * d1
+                pz -= ww * d2
             pp, pq, pr = qvel[b + 3], -qvel[b + 4], -qvel[b + 5]
             for k in range(3):
                 U.payload_force_b[k] = 0.0
                 U.payload_moment_b[k] = 0.0
             if aero and pay_aero:
-                payload_loads(B.payload, pu, -pv, -pz, pp, pq, pr, rho, f3, m3)
+                if wake:
+                    payload_loads_in_flow(B.payload, pu, -pv, -pz, pp, pq, pr, rho, S.wake_ay, S.wake_az,
+                                          f3, m3)
+                else:
+                    payload_loads(B.payload, pu, -pv, -pz, pp, pq, pr, rho, f3, m3)
                 for k in range(3):
                     U.payload_force_b[k] = f3[k]
                     U.payload_moment_b[k] = m3[k]
@@ -579,7 +614,7 @@ def rotor_wake_interference(B, U, S, Vf, F0, M0, rho):
         U.wake_velocity[k] = 0.0
     for i in range(4):
         j = 3 + i
-        vi = U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed * S.speed_ratio[i]
+        vi = induced_velocity(B, U, S, i)
         hx, hy, hz = B.r_flu[j, 0], -B.r_flu[j, 1], -B.r_flu[j, 2]
         vx, vy, vz = Vf[j, 0], Vf[j, 1], Vf[j, 2]
         U.wake_download[i] = wake_download_loads(B.wake, rho, hx, hy, hz, vx, vy, vz, vi, Rr, F0, M0)
@@ -588,6 +623,47 @@ def rotor_wake_interference(B, U, S, Vf, F0, M0, rho):
                                  vz, vi, Rr)
             U.wake_velocity[k] += w
             Vf[k, 2] -= w                      # the air moves down at w: the point's v_rel up
+
+
+@njit(cache=True, error_model="numpy")
+def induced_velocity(B, U, S, i):
+    """Rotor ``i``'s induced velocity at its disc in this evaluation, m/s: its inflow ratio
+    times the tip speed at the rotor's speed (``S.speed_ratio``, this evaluation's)."""
+    return U.rotor[i].induced_inflow_ratio * B.rotor.tip_speed * S.speed_ratio[i]
+
+
+@njit(cache=True, error_model="numpy")
+def container_wake(B, U, S, Vf, cx, cy, cz, ex, ey, dy, dz, ay, az):
+    """[interference] container_wake (:mod:`hla_mj.forces.rotor_wake`): the rotors' wakes at
+    the payload container. Returns the downward wake velocity (m/s, along the hull's z) at
+    its c.g. ``c`` (m, hull paper axes from the c.v.); writes into ``ay``, ``az`` (6,) each
+    cross-flow strip's excess over the c.g.'s, resolved on the container's y and z axes
+    (``dy``, ``dz``: the hull's z there), the strips at ``c + x_st e`` (``e`` the container's
+    x axis in hull axes). Each wake's section is taken at the c.g.'s depth (one centreline
+    per rotor: the container's 20 ft pitched 3 deg spans 1 ft of the wake's depth; ``e``'s
+    z part is not needed)."""
+    Rr = B.rotor.radius
+    w_cg = 0.0
+    for k in range(6):
+        az[k] = 0.0
+    for i in range(4):
+        j = 3 + i
+        vi = induced_velocity(B, U, S, i)
+        hz = -B.r_flu[j, 2]
+        depth = cz - hz
+        if vi <= 0.0 or depth <= 0.0:
+            continue
+        dx, dyy, s = wake_centre(depth, Vf[j, 0], Vf[j, 1], Vf[j, 2], vi, Rr)
+        ox, oy = B.r_flu[j, 0] + dx, -B.r_flu[j, 1] + dyy
+        w_cg += wake_velocity_about(cx, cy, ox, oy, s, vi, Rr)
+        for k in range(6):
+            xk = B.payload.x_st[k]
+            az[k] += wake_velocity_about(cx + ex * xk, cy + ey * xk, ox, oy, s, vi, Rr)
+    for k in range(6):
+        e = az[k] - w_cg
+        ay[k] = e * dy
+        az[k] = e * dz
+    return w_cg
 
 
 @njit(cache=True, error_model="numpy")

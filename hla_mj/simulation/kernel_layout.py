@@ -92,6 +92,8 @@ VEHICLE = np.dtype([
     # interference ([interference] rotor_wake): the rotor wakes' download elements
     # (hla_mj.forces.rotor_wake.WAKE) and the switch
     ("rotor_wake_on", _f8), ("wake", WAKE),
+    # interference ([interference] container_wake): the wakes' velocity at the container
+    ("container_wake_on", _f8),
     # the models
     ("hull", HULL), ("tail", TAIL), ("rotor", ROTOR), ("propeller", PROPELLER),
     ("payload", PAYLOAD), ("mixer", MIXER), ("wind", WIND),
@@ -137,6 +139,9 @@ OUTPUT = np.dtype([
     # torque (N m; rotors 0-3, propellers 4-7), each engine's power (W)
     ("act_dot", _f8, N_STATES), ("shaft_speed", _f8, 8), ("engine_torque", _f8, 8),
     ("engine_power", _f8, 4),
+    # [interference] container_wake: the wakes' velocity (down the hull's z, m/s) at the
+    # container's c.g.
+    ("payload_wake_velocity", _f8),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8
@@ -152,6 +157,7 @@ SCRATCH = np.dtype([
     ("st_M", _f8, (6, 6)), ("st_x", _f8, 12), ("st_v", _f8, (8, 3)), ("st_cab", _f8, (MAX_CABLES, 3)),
     ("st_J", _f8, (3, 3)), ("st_r", _f8, (MAX_POINTS, 3)),
     ("speed_ratio", _f8, 8), ("q_load", _f8, 8), ("dt_work", _f8, (7, 2)),
+    ("wake_ay", _f8, 6), ("wake_az", _f8, 6),
 ])
 
 VEHICLE_T, OUTPUT_T, SCRATCH_T = from_dtype(VEHICLE), from_dtype(OUTPUT), from_dtype(SCRATCH)

@@ -268,14 +268,16 @@ def set_interference(B, ship) -> None:
     the hull's potential flow at the tail panels' a.c. and the rotor and propeller hubs
     (points 1 to 10; the hull's own point and a rigid payload's see none); the rotor wakes'
     download elements (the hull's top, C_d its cross-flow eta C_dc; each LPU's nacelle and
-    strut, hla_mj.forces.rotor_wake.LPU_PLAN)."""
+    strut, hla_mj.forces.rotor_wake.LPU_PLAN); the wakes at the container (a switch)."""
     v = ship.vehicle
     itf = v.components.get("interference")
     B.hull_flow_on = 0.0
     B.hull_flow_G[:] = 0.0
     B.rotor_wake_on = 0.0
+    B.container_wake_on = 0.0
     if itf is None:
         return
+    B.container_wake_on = 1.0 if itf.container_wake else 0.0
     if itf.hull_flow:
         from hla_mj.forces.hull_flow import hull_flow_of_profile, influence_matrices
         flow = hull_flow_of_profile(v.hull_length, v.hull_diameter, v.hull_profile_exponent)
