@@ -59,3 +59,55 @@ def test_fin_pitch_moment_closed_form():
     # -x F_z term and z F_x (zero: no x force); the y-z arms cancel between the panels
     assert M[1] == pytest.approx(-2 * f * arm)
     assert M[0] == pytest.approx(0.0, abs=1e-9 * abs(M[1])) and M[2] == pytest.approx(0.0, abs=1e-9 * abs(M[1]))
+
+
+def test_ganged_fin_gains_closed_form():
+    """Closed form: the example's pitch command moves the rotor collectives (range -2 to 20 deg,
+    half range 11) by 1 deg per deg, so the elevator that reaches 25 deg with them has the
+    gain 25/11; the yaw command moves the propeller collectives (half range 25 deg) by 1 and
+    the longitudinal cyclics (12) by 0.5, travel min(25, 24) = 24 deg: rudder gain 25/24."""
+    from hla_mj.analysis.mixing import ganged_fin_gains
+    v = load_vehicle()
+    g = ganged_fin_gains(v.mixer, math.radians(25.0))
+    assert g["fin_pitch_gain"] == pytest.approx(25.0 / 11.0)
+    assert g["fin_yaw_gain"] == pytest.approx(25.0 / 24.0)
+
+
+def test_mixing_selection_margins_in_the_step():
+    """Independent solution (the step's own mixer): at the unloaded 110 ft/s trims, moving the
+    yaw command by its reported margin puts the named control exactly on its limit, and the
+    yaw acceleration it gives is the reported margin to 2 % (the mixer is linear, the loads
+    nearly so); with the fins added (re-trimmed, elevator free) the trim's elevator is
+    deflected and the yaw and pitch margins grow, the rotor controls still saturating first."""
+    import mujoco
+
+    from hla_mj.analysis.mixing import mixing_selection, selection_table
+    from hla_mj.analysis.trim import trim
+    from hla_mj.core import units
+    from hla_mj.simulation.airship import Airship
+    v = load_vehicle()
+    pts = mixing_selection(v, configs=("unloaded",), speeds_ft_s=(110.0,))
+    assert [p.mixer for p in pts] == ["16-control", "fins at speed"]
+    a, b = pts
+    y = COMMANDS.index("yaw")
+    ship = Airship(v, "unloaded")
+    try:
+        op = trim(ship, speed=110.0 * units.FT)
+        name = a.which[y][0]
+        i = CONTROL_NAMES.index(name)
+        op.apply(ship)
+        r0 = -ship.data.qacc[ship.hull_dof + 5]
+        ship.data.ctrl[y] += a.margin[y, 0]
+        mujoco.mj_forward(ship.model, ship.data)
+        u = ship.loads.controls[i]
+        assert min(abs(u - ship.mixer.upper[i]), abs(u - ship.mixer.lower[i])) < 1e-12
+        r1 = -ship.data.qacc[ship.hull_dof + 5]
+        assert r1 - r0 == pytest.approx(a.margin[y, 0] * a.accel[y], rel=0.02)
+    finally:
+        ship.close()
+    assert abs(b.fins[0]) > math.radians(0.1) and a.fins[0] == 0.0
+    rows = selection_table(pts)
+    assert rows[1]["yaw+_deg_s2"] > 1.2 * rows[0]["yaw+_deg_s2"]
+    assert rows[1]["pitch+_deg_s2"] > rows[0]["pitch+_deg_s2"]
+    assert all(not rows[1][f"{c}{s}_saturates"].endswith("ruddervator")
+               for c in ("pitch", "yaw") for s in "+-")

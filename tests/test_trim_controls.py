@@ -122,7 +122,8 @@ def test_held_schedule_and_free_speeds():
 
 def test_bad_control_names_and_fin_limit(ship):
     """Bad input: an unknown control point names the field and the accepted names; a fin held
-    beyond its surfaces' limit is reported as the saturating control."""
+    beyond its surfaces' limit, a rotor speed beyond [drive_train]'s range (130 % of rated,
+    the range's top 115 %), are reported as the saturating control."""
     with pytest.raises(ParameterError, match=r"trim.free_controls: 'fin_canard'.*accepted"):
         trim(ship, speed=V110, free_controls=["fin_canard"])
     with pytest.raises(ParameterError, match="trim.held_controls.fin_rudder"):
@@ -132,3 +133,7 @@ def test_bad_control_names_and_fin_limit(ship):
     with pytest.raises(TrimError, match="fin_elevator") as e:
         trim(ship, speed=V110, held_controls={"fin_elevator": 30.0 * units.DEG})
     assert e.value.control == "fin_elevator" and e.value.excess_deg == pytest.approx(5.0)
+    rated = ship.vehicle.components["rotor"].omega
+    with pytest.raises(TrimError, match="lpu2_rotor_speed.*drive_train") as e:
+        trim(ship, speed=V110, held_controls={"lpu2_rotor_speed": 0.3 * rated})
+    assert e.value.control == "lpu2_rotor_speed"

@@ -80,8 +80,8 @@ TRIM_TOL = 1e-7
 #: The rotor and propeller speed controls' travel for the minimum-norm allocation, as a
 #: fraction of rated speed: a governed turboshaft drive's usual band, 95 to 105 % (Padfield,
 #: Helicopter Flight Dynamics, 2007, sec. 3.2.6; Prouty, Helicopter Performance, Stability
-#: and Control, 1986, ch. 1: rotors run within a few per cent of rated speed). The speed
-#: channels have no hard limit in the step; this is a weight, not a stop.
+#: and Control, 1986, ch. 1: rotors run within a few per cent of rated speed). A weight, not
+#: a stop: the stops are ``[drive_train]``'s set-point range (80 to 115 % by default).
 SPEED_TRAVEL = 0.05
 
 
@@ -175,7 +175,7 @@ class OperatingPoint:
         the 16 LPU controls and the fin commands, rad; the speeds above rated, rad/s.
     control_point_margin : ndarray (27,)
         Distance of each to its nearer limit (a fin command: of the surfaces it moves;
-        the speeds: to :data:`SPEED_TRAVEL` of rated, a band, not a stop).
+        the speeds: of ``[drive_train]``'s set-point range), negative beyond it.
     power : ndarray (4,)
         Shaft power per LPU (rotor + propeller), W.
     residual : ndarray (nv,)
@@ -592,8 +592,11 @@ def _min_norm(resid, x0: np.ndarray, A: np.ndarray, travel: np.ndarray, tol: flo
 
 
 def _control_point_margin(ship: Airship, point: OperatingPoint, limited: MixerParams) -> np.ndarray:
-    """Distance (27,) of each control point to its nearer limit (module notes)."""
-    u = point.control_points
+    """Distance (27,) of each control point to its nearer limit (module notes), negative
+    beyond it: the fins' and speeds' as commanded (direct input plus mixer), before the
+    step's clips (the surfaces' limit; the speeds' range, ``[drive_train]``)."""
+    u = point.control_points.copy()
+    u[16:] = point.ctrl[CTRL_FIN:CTRL_FIN + 11] + np.asarray(limited.extra_matrix) @ point.commands
     out = np.full(27, np.inf)
     out[:16] = np.minimum(u[:16] - limited.lower, limited.upper - u[:16])
     tail = ship.vehicle.components.get("tail")
@@ -605,8 +608,11 @@ def _control_point_margin(ship: Airship, point: OperatingPoint, limited: MixerPa
             moved = np.abs(Kf[:, c]) > 0
             if np.any(moved):
                 out[16 + c] = float(np.min(room[moved]))
-    s = control_travel(ship, limited)
-    out[19:] = s[19:] - np.abs(u[19:])
+    dt = ship.vehicle.components.get("drive_train")
+    if dt is not None:
+        lo = np.repeat(np.asarray(dt.speed_min, dtype=float), 4)
+        hi = np.repeat(np.asarray(dt.speed_max, dtype=float), 4)
+        out[19:] = np.minimum(u[19:] - lo, hi - u[19:])
     return out
 
 
@@ -779,6 +785,13 @@ def _check_limits(point: OperatingPoint, limited: MixerParams) -> None:
         raise TrimError(f"no trim within the control limits: {name} ({point.control_points[16 + c] / units.DEG:.2f}"
                         f" deg) drives a tail surface {-fin[c] / units.DEG:.2f} deg beyond its limit",
                         control=name, excess_deg=float(-fin[c] / units.DEG), point=point)
+    speed = point.control_point_margin[19:]
+    if np.min(speed) < -1e-9:
+        c = int(np.argmin(speed))
+        name = SPEED_CONTROL_NAMES[c]
+        raise TrimError(f"no trim within the control limits: {name} is commanded "
+                        f"{-speed[c] / units.RPM:.1f} rpm beyond its range ([drive_train] speed range)",
+                        control=name, excess_deg=None, point=point)
     over_hi = point.controls - limited.upper
     over_lo = limited.lower - point.controls
     excess = np.maximum(over_hi, over_lo)

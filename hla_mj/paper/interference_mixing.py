@@ -1,6 +1,7 @@
 """Report part beyond the paper (issue 27): rotor-wake and hull-flow interference at the
-trims, and the control-mixing selection study (margins of the 16-control mixer over the
-speed range, with the fins' moment authority at speed).
+trims, and the control-mixing selection study (the 16-control mixer against the fins added
+at speed, each re-trimmed: margins over the speed range and the control that saturates
+first, each way).
 
 The paper's own tables and figures keep its noninterference models (the vehicle file's
 ``[interference] enabled = false``). Here: the survey of the models of
@@ -27,25 +28,28 @@ _QUICK_SPEEDS = (0.0, 44.0)
 def stage_interference_mixing(out: str, vpath, st: dict) -> dict:
     """Trim unloaded and slung at each speed; the interference survey and the mixing margins."""
     from hla_mj.analysis.interference import hull_flow_of, survey, survey_table
-    from hla_mj.analysis.mixing import FIN_DEFAULTS, mixing_point, mixing_table
+    from hla_mj.analysis.mixing import ganged_fin_gains, mixing_selection, selection_table
     from hla_mj.analysis.trim import TrimError, trimmed
     from hla_mj.vehicle.definition import load_vehicle
     v = load_vehicle(vpath)
     flow = hull_flow_of(v)
     speeds = _QUICK_SPEEDS if st.get("quick") else _SPEEDS
-    res = {"speeds_ft_s": list(speeds), "interference": {}, "mixing": {}, "failed": {},
-           "hull_flow_residual": flow.residual, "fins": dict(FIN_DEFAULTS)}
+    tail = v.components["tail"]
+    gains = ganged_fin_gains(v.mixer, float(tail.flap_limit))
+    res = {"speeds_ft_s": list(speeds), "interference": {}, "failed": {},
+           "hull_flow_residual": flow.residual,
+           "fins": {"chord_fraction": tail.flap_chord_fraction, "limit_deg": tail.flap_limit / units.DEG,
+                    "fin_pitch_gain": gains["fin_pitch_gain"], "fin_yaw_gain": gains["fin_yaw_gain"]}}
     for cfg in ("unloaded", "slung"):
-        ip, mp_ = [], []
+        ip = []
         for s in speeds:
             try:
                 with trimmed(cfg, s, vehicle=v) as (_ship, op):
                     ip.append(survey(v, op, flow))
-                    mp_.append(mixing_point(v, op))
             except TrimError as e:
                 res["failed"][f"{cfg} {s:g} ft/s"] = str(e)
         res["interference"][cfg] = survey_table(ip)
-        res["mixing"][cfg] = mixing_table(mp_)
+    res["mixing_selection"] = selection_table(mixing_selection(v, speeds_ft_s=speeds, failed=res["failed"]))
     res["with_without"] = _with_without(v, st)
     return res
 
@@ -110,6 +114,23 @@ def _f(x, fmt=".3g"):
     return format(x, fmt)
 
 
+def short_control(name) -> str:
+    """A control's name for a table cell: ``lpu1_rotor_longitudinal_cyclic`` -> ``1 lon cyc``."""
+    if not name:
+        return "-"
+    for long, short in (("_rotor_collective", " coll"), ("_rotor_lateral_cyclic", " lat cyc"),
+                        ("_rotor_longitudinal_cyclic", " lon cyc"), ("_propeller_collective", " prop")):
+        if name.endswith(long):
+            return name[3:-len(long)] + short
+    return name
+
+
+def _margin_cell(x: dict, c: str) -> str:
+    unit = "ft_s2" if c in ("surge", "sway", "heave") else "deg_s2"
+    return (f"{_f(x[f'{c}+_{unit}'], '.2f')} ({short_control(x[c + '+_saturates'])}) / "
+            f"{_f(x[f'{c}-_{unit}'], '.2f')} ({short_control(x[c + '-_saturates'])})")
+
+
 def markdown_interference_mixing(r: dict, a, table) -> None:
     """The report's section (beyond the paper)."""
     p = r.get("interference_mixing")
@@ -147,25 +168,28 @@ def markdown_interference_mixing(r: dict, a, table) -> None:
                   _f(x["rotor_power_hp"], ".0f"), _f(x["rotor_power_interference_hp"], ".0f")]
                  for x in rows]))
         a("")
-    a("**Control mixing selection** (the 16-control mixer of the vehicle file): each command's "
-      "margin each way from its trim value (deg of command) and the control that saturates "
-      "first; the fins' moment at their limit (30 % chord ruddervators, 25 deg: "
-      "`hla_mj.analysis.mixing.FIN_DEFAULTS`) against the rotors' remaining pitch and yaw "
-      "command margin.")
-    a("")
-    for cfg, rows in p["mixing"].items():
-        if not rows:
-            continue
-        a(table(["config", "speed, ft/s", "tightest control (margin, deg)",
-                 "heave + / -", "pitch + / -", "yaw + / -", "surge + / -",
-                 "pitch moment rotors / fins, ft lb", "yaw moment rotors / fins, ft lb"],
-                [[cfg, _f(x["speed_ft_s"], ".0f"),
-                  f"{x['tightest_control']} ({_f(x['tightest_margin_deg'], '.2f')})"]
-                 + [f"{_f(x[c + '+_margin_deg'], '.1f')} ({x[c + '+_saturates']}) / "
-                    f"{_f(x[c + '-_margin_deg'], '.1f')} ({x[c + '-_saturates']})"
-                    for c in ("heave", "pitch", "yaw", "surge")]
-                 + [f"{x['pitch_moment_rotors_ft_lb']:,} / {x['pitch_moment_fins_ft_lb']:,}",
-                    f"{x['yaw_moment_rotors_ft_lb']:,} / {x['yaw_moment_fins_ft_lb']:,}"]
+    rows = p.get("mixing_selection")
+    if rows:
+        fins = p["fins"]
+        a("**Control mixing selection, re-trimmed** (the paper's abstract: \"trim calculations show "
+          "the importance of control mixing selection\"). Two mixers at each speed: the vehicle "
+          "file's 16-control mixer, trimmed on its six commands; and, from 44 ft/s up, the fins "
+          f"added ({fins['chord_fraction']:.0%}-chord ruddervators, {fins['limit_deg']:.0f} deg): "
+          f"elevator and rudder mixed into the pitch and yaw commands ({fins['fin_pitch_gain']:.2f} and "
+          f"{fins['fin_yaw_gain']:.2f} deg per deg, ganged so that the fins reach their stops with the "
+          "rotor controls they work with), trimmed with the elevator and rudder free (trim's "
+          "minimum-norm allocation: `hla_mj.analysis.trim`). Each command's margin each way from "
+          "the trim, as the acceleration it still gives before the first control (or tail surface) "
+          "saturates, and which (`hla_mj.analysis.mixing.mixing_selection`); pitch, yaw, roll in "
+          "deg/s^2, heave (up) and surge in ft/s^2.")
+        a("")
+        a(table(["config", "speed, ft/s", "mixer", "power, hp", "elevator, deg", "pitch command, deg",
+                 "tightest at trim (margin, deg)", "heave + / -", "pitch + / -", "yaw + / -", "roll + / -",
+                 "surge + / -"],
+                [[x["config"], _f(x["speed_ft_s"], ".0f"), x["mixer"], _f(x["power_hp"], ".0f"),
+                  _f(x["elevator_deg"], ".2f"), _f(x["pitch_command_deg"], ".2f"),
+                  f"{short_control(x['tightest'])} ({_f(x['tightest_margin_deg'], '.2f')})"]
+                 + [_margin_cell(x, c) for c in ("heave", "pitch", "yaw", "roll", "surge")]
                  for x in rows]))
         a("")
     ww = p.get("with_without")

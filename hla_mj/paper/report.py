@@ -23,8 +23,9 @@ NOT_MODELLED = [
      "plus the gust field at its own point. In the step behind `[interference]` (issue 27, off by "
      "default): the hull's potential flow at the tail panels and the hubs, the rotor wakes' download "
      "on the hull's top and the LPUs' structure and their velocity at the tail and the propellers; "
-     "their effect on Fig. 4, Table 2 line a and Fig. 8 in the section beyond the paper. Not "
-     "modelled: the wakes on the slung container, rotor-on-rotor."),
+     "their effect on Fig. 4, Table 2 line a and Fig. 8 in the section beyond the paper; the "
+     "wakes' velocity at the payload container in its aerodynamics (`container_wake`: none for "
+     "this layout, whose container hangs between the wakes). Not modelled: rotor-on-rotor."),
     ("Unsteady aerodynamics",
      "Its payload model \"neglects ... unsteady aerodynamics known to be significant for detailed "
      "assessment of stability boundaries\"; hull and tail are quasi-steady too.",
@@ -57,7 +58,9 @@ NOT_MODELLED = [
      "mixer, fins at zero and rated rpm stay the default. The speeds are set directly, within "
      "[drive_train]'s range; with [drive_train] enabled (off by default) each shaft's speed "
      "and governor are states of the step (inertia, PI governor, engine torque and Fig. 4 "
-     "power limit) and the speed controls their set points."),
+     "power limit) and the speed controls their set points. Trim takes any of the 27 as "
+     "held at a value or as unknowns (the freedom to a weighted minimum norm of the "
+     "moment-sharing deflections); the mixing study above re-trims with the fins at speed."),
     ("Structural flexibility, ballonets and gas dynamics",
      "Not discussed (rigid hull; payload high-frequency modes noted for structural excitation).",
      "Rigid hull, fixed gas mass at 100 % fill; no superheat or ballonet air."),
