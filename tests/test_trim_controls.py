@@ -137,3 +137,27 @@ def test_bad_control_names_and_fin_limit(ship):
     with pytest.raises(TrimError, match="lpu2_rotor_speed.*drive_train") as e:
         trim(ship, speed=V110, held_controls={"lpu2_rotor_speed": 0.3 * rated})
     assert e.value.control == "lpu2_rotor_speed"
+
+
+def test_cli_free_and_held_controls(capsys):
+    """The command line: `hla-mj trim --free-controls ... --hold NAME_UNIT=VALUE` gives the
+    Python API's point (regression: the same elevator, the held values in the file's units)
+    and a bad --hold names the option and the accepted form."""
+    import json
+
+    from hla_mj.cli import main
+    assert main(["trim", "--speed", "110", "--free-controls", "fin_elevator", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    s = Airship(config="unloaded")
+    try:
+        op = trim(s, speed=V110, free_controls=["fin_elevator"])
+    finally:
+        s.close()
+    assert d["fins_deg"]["fin_elevator"] == pytest.approx(op.control_points[16] / units.DEG, rel=1e-9)
+    assert main(["trim", "--speed", "44", "--hold", "fin_rudder_deg=1.5", "--hold",
+                 "lpu3_propeller_speed_rpm=20", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["fins_deg"]["fin_rudder"] == pytest.approx(1.5)
+    assert d["speeds_above_rated_rpm"]["lpu3_propeller_speed"] == pytest.approx(20.0)
+    assert main(["trim", "--speed", "44", "--hold", "fin_rudder_rpm=1"]) != 0
+    assert "--hold 'fin_rudder_rpm=1'" in capsys.readouterr().err

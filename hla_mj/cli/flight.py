@@ -33,6 +33,13 @@ def register_cli(sub) -> None:
                    help="route of the one force implementation (default: HLA_MJ_KERNEL if set, else "
                         "native, MuJoCo calling the compiled callback; python: the same compiled models "
                         "called from a Python callback, for debugging; reference: a former name of python)")
+    p.add_argument("--free-controls", default="",
+                   help="control points (comma-separated names, e.g. fin_elevator,fin_rudder) trimmed as "
+                        "unknowns besides the six commands (the freedom to the weighted minimum norm: "
+                        "hla_mj.analysis.trim)")
+    p.add_argument("--hold", action="append", default=[], metavar="NAME_UNIT=VALUE",
+                   help="a control point's direct input held at a value, the unit in the name: "
+                        "fin_elevator_deg=2, lpu1_rotor_speed_rpm=5 (above rated); repeatable")
     p.set_defaults(func=_cmd_trim)
 
     p = sub.add_parser("power", help="power required against axial speed (Fig. 4)")
@@ -141,12 +148,40 @@ def _cmd_trim(args) -> int:
     v = load_vehicle(args.vehicle)
     ship = Airship(v, args.config, kernel=args.kernel or os.environ.get("HLA_MJ_KERNEL") or "native")
     ship.payload_aero = not args.paper_convention
+    free = [n.strip() for n in args.free_controls.split(",") if n.strip()]
     op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
               climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
               wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
-              phi=math.radians(args.roll_deg))
+              phi=math.radians(args.roll_deg), free_controls=free, held_controls=_held(args.hold))
     print_result({**op.summary(), "payload_aero": ship.payload_aero, "kernel": ship.kernel}, args.json)
     return 0
+
+
+def _held(items) -> dict:
+    """``--hold NAME_UNIT=VALUE`` items as ``{name: SI value}`` (deg for the LPU controls and
+    fins, rpm above rated for the speeds; converted once here)."""
+    from hla_mj.core import units
+    from hla_mj.core.validation import ParameterError
+    from hla_mj.forces.mixer import ALL_CONTROL_NAMES, SPEED_CONTROL_NAMES
+    out = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        try:
+            x = float(val)
+        except ValueError:
+            x = None
+        for suffix, scale in (("_deg", units.DEG), ("_rpm", units.RPM)):
+            name = key.strip()[:-len(suffix)]
+            if key.strip().endswith(suffix) and name in ALL_CONTROL_NAMES and \
+                    (suffix == "_rpm") == (name in SPEED_CONTROL_NAMES):
+                break
+        else:
+            raise ParameterError(f"--hold {item!r}: expected NAME_deg=VALUE (an LPU control or fin) or "
+                                 f"NAME_rpm=VALUE (a speed above rated), NAME one of {list(ALL_CONTROL_NAMES)}")
+        if not sep or x is None or not math.isfinite(x):
+            raise ParameterError(f"--hold {item!r}: expected a finite number after '='")
+        out[name] = x * scale
+    return out
 
 
 def _cmd_power(args) -> int:
