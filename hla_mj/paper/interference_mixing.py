@@ -125,7 +125,7 @@ def short_control(name) -> str:
     return name
 
 
-def _margin_cell(x: dict, c: str) -> str:
+def margin_cell(x: dict, c: str) -> str:
     unit = "ft_s2" if c in ("surge", "sway", "heave") else "deg_s2"
     return (f"{_f(x[f'{c}+_{unit}'], '.2f')} ({short_control(x[c + '+_saturates'])}) / "
             f"{_f(x[f'{c}-_{unit}'], '.2f')} ({short_control(x[c + '-_saturates'])})")
@@ -189,7 +189,7 @@ def markdown_interference_mixing(r: dict, a, table) -> None:
                 [[x["config"], _f(x["speed_ft_s"], ".0f"), x["mixer"], _f(x["power_hp"], ".0f"),
                   _f(x["elevator_deg"], ".2f"), _f(x["pitch_command_deg"], ".2f"),
                   f"{short_control(x['tightest'])} ({_f(x['tightest_margin_deg'], '.2f')})"]
-                 + [_margin_cell(x, c) for c in ("heave", "pitch", "yaw", "roll", "surge")]
+                 + [margin_cell(x, c) for c in ("heave", "pitch", "yaw", "roll", "surge")]
                  for x in rows]))
         a("")
     ww = p.get("with_without")
