@@ -161,3 +161,27 @@ def test_cli_free_and_held_controls(capsys):
     assert d["speeds_above_rated_rpm"]["lpu3_propeller_speed"] == pytest.approx(20.0)
     assert main(["trim", "--speed", "44", "--hold", "fin_rudder_rpm=1"]) != 0
     assert "--hold 'fin_rudder_rpm=1'" in capsys.readouterr().err
+
+
+def test_experiment_file_trims_with_fins(tmp_path):
+    """An experiment file's [trim] takes free_controls and held (units in the names, converted
+    once): the run starts from the trim with the elevator free and the rudder held (the
+    recorded fin channels at their trim values, regression against the Python API's trim);
+    a wrong unit names the field."""
+    from hla_mj.experiments.experiment import load_experiment
+    from hla_mj.experiments.runner import run_experiment
+    f = tmp_path / "fins.toml"
+    f.write_text('[experiment]\nname = "fins"\nduration_s = 1.0\n[vehicle]\nconfig = "unloaded"\n'
+                 '[trim]\nspeed_ft_s = 110.0\nfree_controls = ["fin_elevator"]\n'
+                 'held = { fin_rudder_deg = 0.5 }\n[record]\nchannels = ["basic", "inputs"]\n')
+    rec = run_experiment(load_experiment(f), progress=False).recording
+    s = Airship(config="unloaded")
+    try:
+        op = trim(s, speed=V110, free_controls=["fin_elevator"], held_controls={"fin_rudder": 0.5 * units.DEG})
+    finally:
+        s.close()
+    assert rec["ctl_fin_elevator_deg"][0] == pytest.approx(op.ctrl[28] / units.DEG, rel=1e-9)
+    assert rec["ctl_fin_rudder_deg"][0] == pytest.approx(0.5)
+    f.write_text(f.read_text().replace("fin_rudder_deg", "fin_rudder_rpm"))
+    with pytest.raises(ParameterError, match="trim.held.fin_rudder_rpm"):
+        load_experiment(f)

@@ -70,7 +70,7 @@ from hla_mj.simulation.airship import Airship
 from hla_mj.simulation.kernel_layout import CTRL_FIN
 
 __all__ = ["TrimError", "TrimCondition", "OperatingPoint", "trim", "trimmed", "control_travel",
-           "SPEED_TRAVEL"]
+           "SPEED_TRAVEL", "held_controls_from_paper"]
 
 _FLIP = np.array([1.0, -1.0, -1.0])
 #: Residual scaling: angular accelerations are weighted by this length (m).
@@ -340,6 +340,26 @@ def trim(ship: Airship, condition: TrimCondition | None = None, *,
         return _solve(ship, cond, limited, initial_commands, tol, check_limits, alloc)
     finally:
         ship.mixer = limited
+
+
+def held_controls_from_paper(values, path: str = "trim.held_controls") -> dict:
+    """``{NAME_deg: x}`` (an LPU control or fin command, deg) and ``{NAME_rpm: x}`` (a rotor or
+    propeller speed above rated, rpm) as :func:`trim`'s ``held_controls`` (SI), converted
+    once; ``path`` names the field in errors."""
+    out = {}
+    if not isinstance(values, dict):
+        raise ParameterError(f"{path}: expected {{NAME_deg = value, NAME_rpm = value}}, got {values!r}")
+    for key, x in values.items():
+        name, unit = (key[:-4], units.DEG) if key.endswith("_deg") else \
+            (key[:-4], units.RPM) if key.endswith("_rpm") else (None, None)
+        speed = name in SPEED_CONTROL_NAMES
+        if name not in ALL_CONTROL_NAMES or speed != key.endswith("_rpm"):
+            raise ParameterError(f"{path}.{key}: expected NAME_deg (an LPU control or fin) or NAME_rpm (a "
+                                 f"speed above rated), NAME one of {list(ALL_CONTROL_NAMES)}")
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise ParameterError(f"{path}.{key}: expected a finite number, got {x!r}")
+        out[name] = float(x) * unit
+    return out
 
 
 def _ctrl_index(j: int) -> int:

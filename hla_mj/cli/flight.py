@@ -159,10 +159,9 @@ def _cmd_trim(args) -> int:
 
 def _held(items) -> dict:
     """``--hold NAME_UNIT=VALUE`` items as ``{name: SI value}`` (deg for the LPU controls and
-    fins, rpm above rated for the speeds; converted once here)."""
-    from hla_mj.core import units
+    fins, rpm above rated for the speeds; hla_mj.analysis.trim.held_controls_from_paper)."""
+    from hla_mj.analysis.trim import held_controls_from_paper
     from hla_mj.core.validation import ParameterError
-    from hla_mj.forces.mixer import ALL_CONTROL_NAMES, SPEED_CONTROL_NAMES
     out = {}
     for item in items:
         key, sep, val = item.partition("=")
@@ -170,17 +169,9 @@ def _held(items) -> dict:
             x = float(val)
         except ValueError:
             x = None
-        for suffix, scale in (("_deg", units.DEG), ("_rpm", units.RPM)):
-            name = key.strip()[:-len(suffix)]
-            if key.strip().endswith(suffix) and name in ALL_CONTROL_NAMES and \
-                    (suffix == "_rpm") == (name in SPEED_CONTROL_NAMES):
-                break
-        else:
-            raise ParameterError(f"--hold {item!r}: expected NAME_deg=VALUE (an LPU control or fin) or "
-                                 f"NAME_rpm=VALUE (a speed above rated), NAME one of {list(ALL_CONTROL_NAMES)}")
-        if not sep or x is None or not math.isfinite(x):
-            raise ParameterError(f"--hold {item!r}: expected a finite number after '='")
-        out[name] = x * scale
+        if not sep or x is None:
+            raise ParameterError(f"--hold {item!r}: expected NAME_deg=VALUE or NAME_rpm=VALUE")
+        out.update(held_controls_from_paper({key.strip(): x}, f"--hold {item!r}"))
     return out
 
 

@@ -46,6 +46,9 @@ Experiment file
                                    # equilibrium, hla_mj.analysis.mooring)
     speed_ft_s = 44.0              # also sideslip_deg, climb_ft_s, wind_ft_s,
                                    # wind_from_deg, phi_deg, theta_deg, psi_deg
+    # free_controls = ["fin_elevator"]   # control points trimmed as unknowns besides the
+    #                                      # commands (hla_mj.analysis.trim: minimum norm)
+    # held = { fin_rudder_deg = 1.0, lpu1_rotor_speed_rpm = 5.0 }  # direct inputs held
     # moored: equilibrium = "riding" (default) or "head_to_wind" (stable or not), and
     # heading_offset_deg: the ship starts at rest turned by it from that equilibrium
     # (positive clockwise from above; the controller's references stay the equilibrium's)
@@ -226,6 +229,11 @@ class Experiment:
     moored_start: str = "riding"
     #: Moored: the start heading's offset from that equilibrium, rad (the ship at rest).
     heading_offset: float = 0.0
+    #: Control points trimmed as unknowns besides the six commands (names of
+    #: hla_mj.forces.mixer.ALL_CONTROL_NAMES; hla_mj.analysis.trim.trim's free_controls).
+    trim_free_controls: tuple = ()
+    #: Direct inputs held through the trim, ``{name: SI value}`` (trim's held_controls).
+    trim_held_controls: dict = field(default_factory=dict)
 
     def __post_init__(self):
         from hla_mj.analysis.trim import TrimCondition
@@ -286,6 +294,8 @@ class Experiment:
             "mooring_overrides": self.mooring_overrides,
             "moored_start": {"equilibrium": self.moored_start,
                              "heading_offset_deg": self.heading_offset / units.DEG},
+            "trim_free_controls": list(self.trim_free_controls),
+            "trim_held_controls": dict(self.trim_held_controls),
         }
 
 
@@ -395,7 +405,15 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
             "theta_deg": ("theta", units.DEG, -90.0, 90.0, "deg"),
             "psi_deg": ("psi", units.DEG, -360.0, 360.0, "deg")}
     _check_keys(tt, {*spec, "payload_on_ground", "sling_slack_ft", "altitude_ft", "equilibrium",
-                     "heading_offset_deg"}, "trim")
+                     "heading_offset_deg", "free_controls", "held"}, "trim")
+    from hla_mj.analysis.trim import held_controls_from_paper
+    from hla_mj.forces.mixer import ALL_CONTROL_NAMES
+    free = tt.get("free_controls", [])
+    if not isinstance(free, list) or any(n not in ALL_CONTROL_NAMES for n in free):
+        raise ParameterError(f"trim.free_controls: expected a list of control points, names of "
+                             f"{list(ALL_CONTROL_NAMES)}; got {free!r}")
+    held = held_controls_from_paper(dict(tt.get("held", {})) if isinstance(tt.get("held", {}), Mapping)
+                                    else tt.get("held"), "trim.held")
     from hla_mj.analysis.mooring import MOORED_STARTS
     moored_start = get_str(tt, "equilibrium", "trim", MOORED_STARTS, default="riding")
     heading_offset = get_float(tt, "heading_offset_deg", "trim", -180.0, 180.0, unit="deg", default=0.0) * units.DEG
@@ -560,7 +578,7 @@ def experiment_from_dict(d: Mapping, base_dir: Path | None = None, name_default:
                      stop_max_abs_delta=stops["max_abs_delta"], source=copy.deepcopy(dict(d)),
                      turbulence_specs=turb_specs, ground_contact=ground_contact, events=events,
                      references=references, mooring_overrides=dict(moor), moored_start=moored_start,
-                     heading_offset=heading_offset)
+                     heading_offset=heading_offset, trim_free_controls=tuple(free), trim_held_controls=held)
     exp._video_table = video_table
     return exp
 

@@ -322,7 +322,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
     try:
         # a reused model reuses its trims too, where the state the trim leaves behind does not
         # matter (no contacts, no mast: OperatingPoint.apply sets the whole state)
-        tkey = repr((exp.trim, exp.moored_start)) if trims is not None and exp.config != "moored" \
+        tkey = repr((exp.trim, exp.moored_start, exp.trim_free_controls, sorted(exp.trim_held_controls.items()))) \
+            if trims is not None and exp.config != "moored" \
             and not ship.ground_contact else None
         if tkey is not None and tkey in trims:
             point = trims[tkey]
@@ -330,7 +331,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
             from hla_mj.analysis.mooring import moored_operating_point
             point = moored_operating_point(ship, exp.trim, exp.moored_start)
         else:
-            point = trim(ship, exp.trim)
+            point = trim(ship, exp.trim, free_controls=exp.trim_free_controls,
+                         held_controls=exp.trim_held_controls)
         if tkey is not None:
             trims[tkey] = point
         point.apply(ship)

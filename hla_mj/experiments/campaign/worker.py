@@ -40,7 +40,8 @@ def _modes_of(exp):
     from hla_mj.simulation.airship import Airship
     ship = Airship(_vehicle_of(exp), exp.config)
     try:
-        return modes(linearize(trim(ship, exp.trim), ship))
+        return modes(linearize(trim(ship, exp.trim, free_controls=exp.trim_free_controls,
+                                    held_controls=exp.trim_held_controls), ship))
     finally:
         ship.close()
 
