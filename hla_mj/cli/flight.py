@@ -149,11 +149,14 @@ def _cmd_trim(args) -> int:
     ship = Airship(v, args.config, kernel=args.kernel or os.environ.get("HLA_MJ_KERNEL") or "native")
     ship.payload_aero = not args.paper_convention
     free = [n.strip() for n in args.free_controls.split(",") if n.strip()]
-    op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
-              climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
-              wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
-              phi=math.radians(args.roll_deg), free_controls=free, held_controls=_held(args.hold))
-    print_result({**op.summary(), "payload_aero": ship.payload_aero, "kernel": ship.kernel}, args.json)
+    try:
+        op = trim(ship, speed=args.speed * units.FT, sideslip=math.radians(args.sideslip_deg),
+                  climb=args.climb_ft_s * units.FT, wind_speed=args.wind_ft_s * units.FT,
+                  wind_from=math.radians(args.wind_from_deg), theta=math.radians(args.pitch_deg),
+                  phi=math.radians(args.roll_deg), free_controls=free, held_controls=_held(args.hold))
+        print_result({**op.summary(), "payload_aero": ship.payload_aero, "kernel": ship.kernel}, args.json)
+    finally:
+        ship.close()
     return 0
 
 
