@@ -34,7 +34,7 @@ def _collective(ship, deg):
     """Every rotor's collective at ``deg`` (direct controls), the drive trains settled there."""
     for i in range(4):
         ship.data.ctrl[6 + 4 * i] = np.radians(deg)
-    ship.settle_drive_train()
+    ship.settle_rotor_states()
 
 
 def _forward(ship):

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-__all__ = ["HULL_STATES", "PAYLOAD_STATES", "FLIGHT_STATES", "LONGITUDINAL_STATES", "LATERAL_STATES", "PAYLOAD_LONGITUDINAL_STATES", "PAYLOAD_LATERAL_STATES", "DRIVE_TRAIN_STATES", "INPUT_GROUPS", "STATE_UNITS", "LinearModel"]
+__all__ = ["HULL_STATES", "PAYLOAD_STATES", "FLIGHT_STATES", "LONGITUDINAL_STATES", "LATERAL_STATES", "PAYLOAD_LONGITUDINAL_STATES", "PAYLOAD_LATERAL_STATES", "DRIVE_TRAIN_STATES", "TPP_STATES", "INPUT_GROUPS", "STATE_UNITS", "LinearModel"]
 
 if TYPE_CHECKING:
     import control
@@ -18,6 +18,7 @@ import numpy as np
 
 from hla_mj.core import units
 from hla_mj.forces.drive_train import STATE_NAMES as _DT_STATES
+from hla_mj.forces.rotor import TPP_STATE_NAMES as _TPP_STATES
 from hla_mj.vehicle.mjcf import CTRL_NAMES
 
 #: Hull (vehicle) states, in order.
@@ -67,6 +68,10 @@ STATE_UNITS = {s + suf: {"vel": "m/s", "rate": "rad/s", "ang": "rad", "pos": "m"
 DRIVE_TRAIN_STATES = _DT_STATES
 for _n in DRIVE_TRAIN_STATES:
     STATE_UNITS[_n] = "rad/s shaft" if _n.endswith("_speed") else "N m"
+#: The rotors' flapping states ([rotor] flapping = "first-order"): TPP tilts, rad.
+TPP_STATES = _TPP_STATES
+for _n in TPP_STATES:
+    STATE_UNITS[_n] = "rad"
 
 
 _PAPER_SCALE = {"rad/s shaft": 1.0 / units.RPM, "N m": 1.0 / units.FT_LBF,

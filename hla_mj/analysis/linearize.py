@@ -81,7 +81,6 @@ import numpy as np
 
 from hla_mj.analysis.linear_model import (
     _KIND,
-    DRIVE_TRAIN_STATES,
     HULL_STATES,
     PAYLOAD_STATES,
     STATE_UNITS,
@@ -164,8 +163,9 @@ def state_names(ship) -> tuple[str, ...]:
         names += HULL_STATES
     if ship.payload_free:
         names += PAYLOAD_STATES
-    if ship.model.na:
-        names += DRIVE_TRAIN_STATES
+    m = ship.model
+    # the activations (drive trains, flapping): named by their actuators (vehicle.mjcf)
+    names += tuple(m.actuator(i).name.removeprefix("state_") for i in range(m.nu) if m.actuator_dyntype[i])
     return names
 
 
@@ -469,7 +469,10 @@ def component_jacobians(lin: LinearModel, ship, eps: float = 1e-6) -> dict[str, 
     payload aerodynamics, cables), differenced at the operating point. The
     remainder ``"inertia, gravity, buoyancy" = A - sum(A_k)`` holds the
     kinematics, gravity and buoyancy and the inertial (Coriolis,
-    mass-matrix) terms. The parts add up to ``lin.A_full`` exactly.
+    mass-matrix) terms. With rotor states (MuJoCo activations: [drive_train], [rotor]
+    flapping) the components' forces are differenced in them too, and their own rows
+    (the states' dynamics) are the part ``"rotor states"``. The parts add up to
+    ``lin.A_full`` exactly.
 
     Parameters
     ----------
@@ -488,23 +491,27 @@ def component_jacobians(lin: LinearModel, ship, eps: float = 1e-6) -> dict[str, 
     if lin.operating_point is not None:
         apply_operating_point(lin.operating_point, ship)
     m, d = ship.model, ship.data
-    nv = m.nv
+    nv, na = m.nv, m.na
+    n = 2 * nv + na
     mujoco.mj_forward(m, d)
     Minv = augmented_mass_inverse(ship)
-    q0, v0 = d.qpos.copy(), d.qvel.copy()
-    J = {k: np.zeros((nv, 2 * nv)) for k in COMPONENTS}
+    q0, v0, a0 = d.qpos.copy(), d.qvel.copy(), d.act.copy()
+    J = {k: np.zeros((nv, n)) for k in COMPONENTS}
     try:
-        for j in range(2 * nv):
+        for j in range(n):
             res = []
             for sgn in (1.0, -1.0):
                 d.qpos[:] = q0
                 d.qvel[:] = v0
+                d.act[:] = a0
                 if j < nv:
                     dq = np.zeros(nv)
                     dq[j] = sgn * eps
                     mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
-                else:
+                elif j < 2 * nv:
                     d.qvel[j - nv] += sgn * eps
+                else:
+                    d.act[j - 2 * nv] += sgn * eps
                 mujoco.mj_forward(m, d)
                 res.append(_group_forces(ship))
             for k in COMPONENTS:
@@ -512,6 +519,7 @@ def component_jacobians(lin: LinearModel, ship, eps: float = 1e-6) -> dict[str, 
     finally:
         d.qpos[:] = q0
         d.qvel[:] = v0
+        d.act[:] = a0
         mujoco.mj_forward(m, d)
     G = lin.tangent[2]
     H = np.linalg.inv(G)
@@ -520,9 +528,14 @@ def component_jacobians(lin: LinearModel, ship, eps: float = 1e-6) -> dict[str, 
     for k in COMPONENTS:
         if not np.any(J[k]):
             continue
-        At = np.zeros((2 * nv, 2 * nv))
-        At[nv:, :] = Minv @ J[k]
+        At = np.zeros((n, n))
+        At[nv:2 * nv, :] = Minv @ J[k]
         out[k] = G @ At @ H
         total += out[k]
+    if na:
+        At = np.zeros((n, n))
+        At[2 * nv:, :] = lin.tangent[0][2 * nv:, :]
+        out["rotor states"] = G @ At @ H
+        total += out["rotor states"]
     out["inertia, gravity, buoyancy"] = lin.A_full - total
     return out

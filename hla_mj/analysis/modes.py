@@ -63,7 +63,14 @@ import numpy as np
 import scipy.linalg
 
 from hla_mj.analysis.damping import damping_shares
-from hla_mj.analysis.linear_model import LONGITUDINAL_STATES, PAYLOAD_LONGITUDINAL_STATES, STATE_UNITS, LinearModel
+from hla_mj.analysis.linear_model import (
+    DRIVE_TRAIN_STATES,
+    LONGITUDINAL_STATES,
+    PAYLOAD_LONGITUDINAL_STATES,
+    STATE_UNITS,
+    TPP_STATES,
+    LinearModel,
+)
 from hla_mj.core import units
 
 __all__ = ["Mode", "ModeSet", "modes", "analyze", "ModalAnalysis", "VEHICLE_MODE_NAMES", "PAYLOAD_MODE_NAMES", "NEUTRAL_NAMES", "TABLE2_LINES"]
@@ -78,6 +85,9 @@ NEUTRAL_NAMES = {"x": "north position", "y": "east position", "h": "altitude", "
 _ORDER = ("surge", "heave", "pitch", "pitch 1", "pitch 2", "sway-yaw 1", "sway-yaw 2", "sway-yaw", "roll",
           "roll 1", "roll 2") + PAYLOAD_MODE_NAMES
 _LN2 = math.log(2.0)
+#: The rotors' states (flapping, drive trains), whose roots are named apart ("flapping k",
+#: "drive train k"; group "rotor").
+_ROTOR_STATES = frozenset(TPP_STATES) | frozenset(DRIVE_TRAIN_STATES)
 
 #: Vehicle degrees of freedom: (participation key, state, kind).
 _VEH_DOF = (("surge", "u", "vel"), ("sway", "v", "vel"), ("heave", "w", "vel"),
@@ -239,7 +249,10 @@ def _scales(lin: LinearModel, names: Sequence[str]) -> np.ndarray:
     out = []
     for n in names:
         u = STATE_UNITS[n]
-        out.append({"m/s": 1.0 / V, "m": 1.0 / lin.ref_length, "rad": 1.0, "rad/s": 1.0}[u])
+        # the rotor states: a shaft's speed relative to a rotor's rated (about 20 rad/s), a
+        # governor's torque relative to a rotor's hover torque (about 1e4 N m)
+        out.append({"m/s": 1.0 / V, "m": 1.0 / lin.ref_length, "rad": 1.0, "rad/s": 1.0,
+                    "rad/s shaft": 1.0 / 20.0, "N m": 1e-4}[u])
     return np.array(out)
 
 
@@ -359,6 +372,23 @@ def modes(lin: LinearModel, *, zero_tol: float = 1e-5) -> ModeSet:
         j = int(np.argmax(sc))
         out.append(_mk(c, NEUTRAL_NAMES.get(st[j], f"neutral ({st[j]})"), "neutral", lin, st, kept))
         out[-1].kind = "neutral"
+
+    # the rotors' own roots (flapping, drive trains: [rotor] flapping, [drive_train]): as many
+    # as their states, those lying most in them; named apart, never as vehicle or payload modes
+    rot = [i for i in kept if st[i] in _ROTOR_STATES]
+    if rot:
+        def rot_score(c):
+            v = (np.abs(c["vec"]) * scale) ** 2
+            return float(v[rot].sum() / v.sum()) if v.sum() > 0 else 0.0
+        rot_c, dyn = _take(dyn, len(rot), rot_score)
+        rot_c.sort(key=lambda c: c["lam"].real)
+        count = {}
+        for c in rot_c:
+            v = (np.abs(c["vec"]) * scale) ** 2
+            kind = "flapping" if sum(v[i] for i in rot if st[i] in TPP_STATES) >= 0.5 * v[rot].sum() \
+                else "drive train"
+            count[kind] = count.get(kind, 0) + 1
+            out.append(_mk(c, f"{kind} {count[kind]}", "rotor", lin, st, kept))
 
     n_pay = sum(1 for i in kept if st[i].endswith("_p"))
     has_hull = any(s in st for s in ("u", "v", "w"))

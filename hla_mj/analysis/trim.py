@@ -229,7 +229,7 @@ class OperatingPoint:
             d.act[:] = self.act
         mujoco.mj_forward(ship.model, d)
         if self.act is None or self.act.size != d.act.size:
-            ship.settle_drive_train()
+            ship.settle_rotor_states()
 
     def add_keyframe(self, spec: mujoco.MjSpec, name: str) -> None:
         """Store the point as a keyframe of an MjSpec (Menagerie style)."""

@@ -64,6 +64,7 @@ from hla_mj.core.frames import S, euler_from_R
 from hla_mj.core.validation import ParameterError
 from hla_mj.forces.hull_stations import COMPONENTS
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEED_CONTROL_NAMES
+from hla_mj.simulation.kernel_layout import N_CTRL
 
 __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups", "PartWriter",
            "RunningStats", "memory_budget",
@@ -211,7 +212,7 @@ class Catalogue:
         # the paper's other control points (issue 27): fin commands, rotor and propeller speeds
         fin = [f"ctl_{c}_deg" for c in FIN_CONTROL_NAMES]
         spd = [f"ctl_{c}_rpm" for c in SPEED_CONTROL_NAMES]
-        self._add("ctrl", lambda s: s.data.ctrl, False, cmd + ctl + gst + fin + spd,
+        self._add("ctrl", lambda s: s.data.ctrl[:N_CTRL], False, cmd + ctl + gst + fin + spd,
                   [f"mixer command {c}" for c in COMMANDS]
                   + [f"direct addition to {c}" for c in CONTROL_NAMES]
                   + [f"gust input channel at the {g}, body {a}" for g in ("hull", "tail") for a in "uvw"]

@@ -233,7 +233,9 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
         src[o + 6] = math.hypot(src[o + 3], src[o + 4])
     o = off[S_CTRL]
     if o >= 0:
-        for i in range(ctrl.shape[0]):
+        # the ctrl channels only: the state actuators after them (drive train, flapping) have
+        # a ctrl entry each but no channel
+        for i in range(min(ctrl.shape[0], _kl.N_CTRL)):
             src[o + i] = ctrl[i]
     npt = int(P[P_NPTS])
     o = off[S_AIR]

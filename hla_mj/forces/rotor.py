@@ -198,11 +198,16 @@ from hla_mj.core.compiled import (
     params_dtype,
     smoothstep_down,
 )
-from hla_mj.core.validation import get_bool, get_float, get_int
+from hla_mj.core.validation import get_bool, get_float, get_int, get_str
 
 __all__ = ["rotor_loads_at_speed", "scale_to_speed", "RotorParams", "RotorLoads", "ROTOR", "ROTOR_OUT", "rotor_record", "rotor_loads",
            "glauert_inflow_at", "glauert_inflow_ground_at", "ground_effect_at", "rotor_forces", "glauert_inflow", "hover_collective",
-           "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL"]
+           "hover_power", "trim_collective", "NEWTON_ITERATIONS", "VRS_BLEND", "RHO_SEA_LEVEL", "hub_loads",
+           "tpp_state_loads", "tpp_time_constant", "TPP_STATE_NAMES"]
+
+#: The rotors' flapping states (``[rotor] flapping = "first-order"``; MuJoCo activations after
+#: the drive train's): each rotor's TPP tilt from its shaft, forward and right, rad.
+TPP_STATE_NAMES = tuple(f"lpu{i + 1}_tpp_tilt_{a}" for i in range(4) for a in ("forward", "right"))
 
 #: Newton steps of the inflow solution (from the exact axial root). Three
 #: reach 1e-11 in the normal envelope (|V_c| < 20 ft/s, airspeed < 160 ft/s)
@@ -274,6 +279,9 @@ class RotorParams:
     ground_effect: bool = True
     ground_effect_fade_start_diameters: float = 2.0
     ground_effect_fade_end_diameters: float = 3.0
+    #: Flapping as states (``[rotor] flapping = "first-order"``: :func:`tpp_state_loads`)
+    #: instead of quasi-static (the default, the paper's example's).
+    tpp_dynamics: bool = False
     # ---- derived (filled in __post_init__) ----
     radius: float = field(init=False)
     omega: float = field(init=False)           #: rotor speed, rad/s
@@ -337,6 +345,8 @@ class RotorParams:
                                         lo_open=True, unit="deg") * units.DEG,
             ground_effect=get_bool(d, "ground_effect", path, default=True),
             ground_effect_fade_start_diameters=fs,
+            tpp_dynamics=get_str(d, "flapping", path, ("quasi-static", "first-order"),
+                                 default="quasi-static") == "first-order",
             ground_effect_fade_end_diameters=g(d, "ground_effect_fade_end_diameters", path, fs, 10.0,
                                                lo_open=True, default=max(3.0, fs + 0.5)),
         )
@@ -483,32 +493,10 @@ def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, directi
     tau = (G * complex(1.0, eps) + mh * G.conjugate()) / ((1.0 + eps * eps) - mu2 * mu2 * 0.25)
     tx = tau.real
     ty = tau.imag * d
-    # ---- on the airframe at the hub: thrust along the TPP normal (tx, ty, -1) / |.|,
-    #      the profile H-force -sigma cd0 / 4 rho A (Omega R)^2 mu (in plane, Johnson ch. 5)
-    kd = 0.25 * R.solidity * R.cd0 * R.disc_area * R.tip_speed * R.tip_speed * rho
-    sc = T / hyp(1.0, abs(tau))
-    F = out.force_b
-    F[0] = tx * sc - nx * kd
-    F[1] = ty * sc - ny * kd
-    F[2] = -sc
     # ---- power: induced T lambda_i Omega R + profile sigma cd0/8 (1 + K mu^2) rho A (Omega R)^3
-    #      + parasite F . v_rel; torque Q = P / Omega
     p_i = T * lam_i * R.tip_speed
     p_0 = (mu2 * R.profile_power_mu_factor + 1.0) * (R.solidity * R.cd0 / 8.0 * R.disc_area * R.tip_speed ** 3 * rho)
-    p_p = F[0] * vx + F[1] * vy + F[2] * vz
-    P = p_i + p_0 + p_p
-    Q = P * (1.0 / R.omega)
-    # ---- hub moment K_h (tilt right, -tilt forward); torque reaction direction * Q about z
-    M = out.moment_b
-    M[0] = ty * R.hub_stiffness
-    M[1] = tx * -R.hub_stiffness
-    M[2] = Q * d
-    out.thrust = T
-    out.power = P
-    out.torque = Q
-    out.power_induced = p_i
-    out.power_profile = p_0
-    out.power_parasite = p_p
+    hub_loads(R, 1.0, T, tx, ty, abs(tau), vx, vy, vz, p_i, p_0, d, rho, out)
     out.inflow_ratio = lam
     out.induced_inflow_ratio = lam_i
     out.advance_ratio = math.sqrt(mu2)
@@ -517,6 +505,76 @@ def rotor_loads(R, vx, vy, vz, p, q, collective, lat_cyclic, lon_cyclic, directi
     out.flap_lat = ty
     out.thrust_coefficient = ct2 * (0.25 * sa)
     out.ground_effect = k_ge
+
+
+@jit
+def hub_loads(R, s, T, tx, ty, tilt, vx, vy, vz, p_i, p_0, d, rho, out):
+    """The loads on the airframe at the hub of a rotor turning at ``s`` times its rated speed
+    with its TPP tilted ``tx`` forward, ``ty`` right from the shaft (rad; ``tilt`` their
+    magnitude), thrust ``T``, induced and profile powers ``p_i``, ``p_0`` (W) and hub velocity
+    ``(vx, vy, vz)`` (m/s, relative to the air) into ``out``: the thrust along the TPP normal
+    ``(tx, ty, -1) / |.|``, the profile H-force ``-sigma cd0 / 4 rho A (Omega R)^2 mu`` (in
+    plane, Johnson ch. 5); the power ``p_i + p_0 +`` the parasite ``F . v_rel``, the torque
+    ``Q = P / Omega``; the hub moment ``K_h`` (``~ Omega^2``) times the tilt (right, -forward)
+    and the torque reaction ``direction Q`` about z. :func:`rotor_loads` (``s = 1``, its
+    quasi-static tilt) and :func:`tpp_state_loads` (the tilt a state) share it."""
+    ts = R.tip_speed * s
+    iv = 1.0 / ts
+    nx, ny = vx * iv, vy * iv
+    kd = 0.25 * R.solidity * R.cd0 * R.disc_area * ts * ts * rho
+    sc = T / hyp(1.0, tilt)
+    F = out.force_b
+    F[0] = tx * sc - nx * kd
+    F[1] = ty * sc - ny * kd
+    F[2] = -sc
+    p_p = F[0] * vx + F[1] * vy + F[2] * vz
+    P = p_i + p_0 + p_p
+    Q = P * (1.0 / (R.omega * s))
+    kh = R.hub_stiffness * (s * s)
+    M = out.moment_b
+    M[0] = ty * kh
+    M[1] = tx * -kh
+    M[2] = Q * d
+    out.thrust = T
+    out.power = P
+    out.torque = Q
+    out.power_induced = p_i
+    out.power_profile = p_0
+    out.power_parasite = p_p
+
+
+@jit
+def tpp_time_constant(R, speed_ratio, rho):
+    """The first-order TPP time constant ``16 / (gamma Omega)``, s (Chen, NASA TM 78575, 1980;
+    Padfield 2007 sec. 3.2.1: the flapping's low-frequency response, the aerodynamic flap
+    damping ``gamma / 8`` against the gyroscopic ``2 Omega``), the Lock number ``gamma`` at
+    the air density, ``Omega`` the rotor's speed."""
+    return 16.0 / (R.lock_number / RHO_SEA_LEVEL * rho * R.omega * speed_ratio)
+
+
+@jit
+def tpp_state_loads(R, speed_ratio, vx, vy, vz, tilt_x, tilt_y, direction, rho, out, rate):
+    """Rotor flapping as states (``[rotor] flapping = "first-order"``): ``out`` holds
+    :func:`rotor_loads_at_speed`'s loads of this state with its quasi-static tilt
+    ``(-flap_lon, flap_lat)``; the TPP is instead at the state's tilt ``(tilt_x, tilt_y)``
+    (forward, right from the shaft, rad), which lags the quasi-static one with the time
+    constant of :func:`tpp_time_constant`::
+
+        d tilt / dt = (tilt_quasi_static - tilt) / tau
+
+    (Chen's first-order TPP model: its steady state is the quasi-static flapping, the body
+    rates' terms included, and a shaft that starts to turn leaves the disc behind at first,
+    ``d tilt / dt = -rate``). Thrust and coning stay quasi-static (to first order the
+    flapping drops out of the thrust in the hub plane; coning is faster). Writes the
+    loads at the state's tilt (:func:`hub_loads`) and the state's rates ``rate[0:2]``;
+    ``flap_lon``, ``flap_lat`` then report the state."""
+    tau = tpp_time_constant(R, speed_ratio, rho)
+    rate[0] = (-out.flap_lon - tilt_x) / tau
+    rate[1] = (out.flap_lat - tilt_y) / tau
+    hub_loads(R, speed_ratio, out.thrust, tilt_x, tilt_y, hyp(tilt_x, tilt_y), vx, vy, vz,
+              out.power_induced, out.power_profile, direction, rho, out)
+    out.flap_lon = -tilt_x
+    out.flap_lat = tilt_y
 
 
 @jit

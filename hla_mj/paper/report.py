@@ -37,7 +37,9 @@ NOT_MODELLED = [
     ("Higher-order rotor dynamics",
      "The paper's rotors have flapping dynamics (the surge/sway/heave coupling it attributes to "
      "\"rotor flapping dynamics\"; coning and flapping of the loaded rotors).",
-     "Quasi-static flapping (first harmonic, no flap or lag states), momentum inflow with the "
+     "Quasi-static flapping by default (first harmonic; [rotor] flapping = \"first-order\" makes each "
+     "TPP tilt a state, Chen's 16 / (gamma Omega) lag: it moves no root at 44 ft/s by more "
+     "than 0.3 %), no lag states, momentum inflow with the "
      "skewed wake's linear fore-aft gradient (Pitt-Peters), rpm dynamics only with "
      "[drive_train] enabled (default: the speed is a control, set directly), no tip loss (in "
      "kappa), no stall or compressibility."),

@@ -67,7 +67,7 @@ from hla_mj.simulation.ground_ops import SlingAndGround
 from hla_mj.simulation.kernel_layout import USERDATA_SIZE
 from hla_mj.simulation.points import _FLIP, P_TAIL
 from hla_mj.vehicle.definition import Vehicle, load_vehicle
-from hla_mj.vehicle.mjcf import CTRL_NAMES, DRIVE_TRAIN_ACTUATORS, MOORING_EQUALITY, build_spec, compile_spec
+from hla_mj.vehicle.mjcf import CTRL_NAMES, MOORING_EQUALITY, build_spec, compile_spec, state_actuators
 from hla_mj.vehicle.mooring import MooringDef, load_mooring
 
 __all__ = ["Airship", "SimulationDiverged", "ComponentLoads", "KERNELS", "default_kernel",
@@ -287,6 +287,8 @@ class Airship(SlingAndGround):
         self.break_event: dict | None = None
         #: Whether the LPUs' drive trains are states of the step ([drive_train] enabled).
         self.drive_train = bool(self.vehicle.components["drive_train"].enabled)
+        #: Whether the rotors' flapping is a state of the step ([rotor] flapping = "first-order").
+        self.flapping_states = bool(self.vehicle.components["rotor"].tpp_dynamics)
         self._check_model()
         self._setup()
         from hla_mj.simulation.kernel import kernel as _k
@@ -301,10 +303,10 @@ class Airship(SlingAndGround):
         self.set_wind(wind if wind is not None else WindField())
         _SIMS[id(self.data)] = self
         _install()
-        if self.drive_train:
+        if self.drive_train or self.flapping_states:
             _install_act_dyn()
         mujoco.mj_forward(self.model, self.data)
-        self.settle_drive_train()
+        self.settle_rotor_states()
         self.initial_state = self.get_state()
 
     @property
@@ -374,7 +376,7 @@ class Airship(SlingAndGround):
         if np.any(m.actuator_gainprm) or np.any(m.actuator_biasprm):
             raise ValueError("hla_mj's ctrl channels must be zero-gain actuators")
         names = tuple(m.actuator(i).name for i in range(m.nu))
-        if names != CTRL_NAMES + (DRIVE_TRAIN_ACTUATORS if self.drive_train else ()):
+        if names != CTRL_NAMES + state_actuators(self.vehicle):
             raise ValueError("the model's actuators are not hla_mj's ctrl channels")
 
     def _setup(self) -> None:
@@ -573,28 +575,40 @@ class Airship(SlingAndGround):
                                          f"{limits.describe(off)}", t, self.flight_state(), off)
         mujoco.mj_kinematics(m, d)
 
-    def settle_drive_train(self) -> None:
-        """Put the drive trains ([drive_train] enabled) in equilibrium at the current state
-        and controls: each shaft at its set point (the speed control point, clipped to its
-        range) and each governor's integrator at the shaft's load torque there, so that the
-        engine gives exactly the load's torque (no speed error: the proportional part is
-        zero). Called by :meth:`set_flight_state` (so trims and operating points carry it)
-        and at construction; nothing without the drive train. Where the load needs more than
-        the engine's torque or power limit there is no such equilibrium: the speeds droop
-        from there on."""
-        if not self.drive_train:
+    def settle_rotor_states(self) -> None:
+        """Put the rotor states in equilibrium at the current state and controls: the
+        flapping states ([rotor] flapping = "first-order") at their quasi-static tilts, then
+        the drive trains ([drive_train] enabled): each shaft at its set point (the speed
+        control point, clipped to its range) and each governor's integrator at the shaft's
+        load torque there, so that the engine gives exactly the load's torque (no speed
+        error: the proportional part is zero). Called by :meth:`set_flight_state` (so trims
+        and operating points carry it) and at construction; nothing without such states.
+        Where the load needs more than the engine's torque or power limit there is no such
+        equilibrium: the speeds droop from there on."""
+        if not (self.drive_train or self.flapping_states):
             return
         m, d = self.model, self.data
         out = self._forces.out
         mujoco.mj_forward(m, d)
-        d.act[0:8] = out.extra_controls[3:11]          # set points, as applied (clipped)
-        mujoco.mj_forward(m, d)
-        if self.enable["rotors"]:
-            d.act[8:12] = out.rotor["torque"]
-            d.act[12:16] = out.propeller["torque"]
-        else:
-            d.act[8:16] = 0.0
-        mujoco.mj_forward(m, d)
+        # in this order: the speeds (the set points do not depend on the rest), the tilts at
+        # those speeds, the governors at the loads of both
+        if self.drive_train:
+            d.act[0:8] = out.extra_controls[3:11]      # set points, as applied (clipped)
+            mujoco.mj_forward(m, d)
+        if self.flapping_states:
+            a = int(self._forces.block.tpp_offset)
+            d.act[a:a + 8] = out.tpp_quasi_static
+            mujoco.mj_forward(m, d)
+        if self.drive_train:
+            if self.enable["rotors"]:
+                d.act[8:12] = out.rotor["torque"]
+                d.act[12:16] = out.propeller["torque"]
+            else:
+                d.act[8:16] = 0.0
+            mujoco.mj_forward(m, d)
+
+    #: The former name (the drive train alone).
+    settle_drive_train = settle_rotor_states
 
     def reset(self) -> None:
         """Back to the initial state (time 0), the sling attached."""
@@ -775,7 +789,7 @@ class Airship(SlingAndGround):
         if self.payload_free and place_payload:
             self._place_payload_rigidly(Rm, d.qpos[qa:qa + 3].copy(), d.qvel[a:a + 3].copy(), w_flu)
         mujoco.mj_forward(self.model, self.data)
-        self.settle_drive_train()
+        self.settle_rotor_states()
 
     def _place_payload_rigidly(self, Rm, x_o, v_o, w_flu) -> None:
         """Put the slung payload at its nominal pose under the hull, moving with it."""

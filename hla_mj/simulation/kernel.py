@@ -52,11 +52,12 @@ from hla_mj.forces.mixer import mix_at, mix_extra_at
 from hla_mj.forces.parasite import flat_plate_drag_at
 from hla_mj.forces.payload import payload_loads, payload_loads_in_flow
 from hla_mj.forces.propeller import propeller_loads_at_speed
-from hla_mj.forces.rotor import rotor_loads_at_speed
+from hla_mj.forces.rotor import rotor_loads_at_speed, tpp_state_loads
 from hla_mj.forces.rotor_wake import wake_centre, wake_download_loads, wake_velocity_about, wake_velocity_at
 from hla_mj.forces.tail import flap_incidence_at, tail_panel_loads
 from hla_mj.simulation.kernel_layout import (
     CTRL_FIN,
+    MAX_ACT,
     N_CTRL,
     N_PATCHED,
     OUTPUT_T,
@@ -94,8 +95,9 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     :data:`~hla_mj.simulation.kernel_layout.OUTPUT` record (in ``mjData.userdata``), ``S``
     a :data:`~hla_mj.simulation.kernel_layout.SCRATCH` record; then ``mjData``'s arrays
     (``xmat`` (nbody, 9), ``xpos`` (nbody, 3), ``ten_J`` (ntendon, nv), ``bias`` its
-    ``qfrc_bias``, ``act`` its activations: the drive train's states when
-    ``B.drive_train.enabled``, else empty), ``t`` its time.
+    ``qfrc_bias``, ``act`` its ``B.n_act`` activations: the drive train's states when
+    ``B.drive_train.enabled``, then the rotors' flapping states when
+    ``B.rotor.tpp_dynamics``), ``t`` its time.
 
     Returns
     -------
@@ -200,6 +202,7 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     # shafts' speeds are its states and the control points its governors' set points
     speed_set_points(B.drive_train, U.extra_controls)
     drive = B.drive_train.enabled != 0.0
+    tpp = B.rotor.tpp_dynamics != 0.0
     for k in range(8):
         s_k = act[k] if drive else U.extra_controls[3 + k]
         S.speed_ratio[k] = 1.0 + s_k / (B.rotor.omega if k < 4 else B.propeller.omega)
@@ -213,6 +216,13 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
             rotor_loads_at_speed(B.rotor, S.speed_ratio[i], Vf[j, 0], Vf[j, 1], Vf[j, 2], p, q, U.controls[4 * i],
                                  U.controls[4 * i + 1], U.controls[4 * i + 2], B.rotor_direction[i],
                                  rho, height, out)
+            if tpp:
+                # the flapping as states: the TPP at its state's tilt, lagging the quasi-static
+                a0 = B.tpp_offset + 2 * i
+                U.tpp_quasi_static[2 * i] = -out.flap_lon
+                U.tpp_quasi_static[2 * i + 1] = out.flap_lat
+                tpp_state_loads(B.rotor, S.speed_ratio[i], Vf[j, 0], Vf[j, 1], Vf[j, 2], act[a0],
+                                act[a0 + 1], B.rotor_direction[i], rho, out, U.act_dot[a0:a0 + 2])
             for k in range(3):
                 Fp[j, k] += out.force_b[k]
                 Mp[j, k] += out.moment_b[k]
@@ -261,6 +271,9 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
                 Mp[j, k] += out.moment_b[k]
     if drive:
         drive_train_step(B, U, S, Mp, act)
+    if tpp and B.rotors_on == 0.0:
+        for k in range(8):
+            U.act_dot[B.tpp_offset + k] = 0.0                # a still rotor's disc stays put
     am_on = B.added_mass_on != 0.0
     if am_on and free:
         u0, v0, ww0 = Vf[0, 0], Vf[0, 1], Vf[0, 2]
@@ -730,8 +743,8 @@ def kernel(m, d):
         tl = carray(as_f64p(pointer_at(dp, off.qvel)), 0)
         tv = tl
         tJ = carray(as_f64p(pointer_at(dp, off.qvel)), (0, nv))
-    if B.drive_train.enabled != 0.0:
-        act = carray(as_f64p(pointer_at(dp, off.act)), N_STATES)
+    if B.n_act > 0:
+        act = carray(as_f64p(pointer_at(dp, off.act)), B.n_act)
     else:
         act = carray(as_f64p(pointer_at(dp, off.qvel)), 0)
     mj_markStack(d)
@@ -750,10 +763,10 @@ def act_dyn(m, d, i):
     """MuJoCo's ``mjcb_act_dyn`` (user activation dynamics) in native code: actuator ``i``'s
     ``act_dot``, the rate :func:`evaluate` computed for it in this forward pass (the control
     callback runs before ``mj_fwdActuation``: MuJoCo's pipeline, computation/index.rst).
-    hla_mj's only user-dynamics actuators are the drive train's states, actuators ``N_CTRL
-    + k``; their rates are in ``mjData.userdata`` (``OUTPUT.act_dot``), found by the
+    hla_mj's only user-dynamics actuators are the drive train's and the flapping states,
+    actuators ``N_CTRL + k``; their rates are in ``mjData.userdata`` (``OUTPUT.act_dot``), found by the
     userdata pointer's offset in ``mjData`` (:func:`kernel_native.userdata_offset`)."""
-    ud = carray(as_f64p(pointer_at(address_of(d), userdata_offset())), U_ACT_DOT + N_STATES)
+    ud = carray(as_f64p(pointer_at(address_of(d), userdata_offset())), U_ACT_DOT + MAX_ACT)
     return ud[U_ACT_DOT + i - N_CTRL]
 
 

@@ -20,11 +20,11 @@ from hla_mj.forces.hull_stations import HULL_STATIONS, MAX_BAYS, MAX_CUTS
 from hla_mj.forces.mixer import MIXER
 from hla_mj.forces.payload import PAYLOAD
 from hla_mj.forces.propeller import PROPELLER, PROPELLER_OUT
-from hla_mj.forces.rotor import ROTOR, ROTOR_OUT
+from hla_mj.forces.rotor import ROTOR, ROTOR_OUT, TPP_STATE_NAMES
 from hla_mj.forces.rotor_wake import WAKE
 from hla_mj.forces.tail import TAIL
 
-__all__ = ["N_CTRL", "CTRL_FIN", "CTRL_ROTOR_SPEED", "CTRL_PROPELLER_SPEED", "VEHICLE", "OUTPUT", "SCRATCH",
+__all__ = ["MAX_ACT", "N_CTRL", "CTRL_FIN", "CTRL_ROTOR_SPEED", "CTRL_PROPELLER_SPEED", "VEHICLE", "OUTPUT", "SCRATCH",
            "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES", "DATA_FIELDS", "N_PATCHED", "VEHICLE_T",
            "OUTPUT_T", "SCRATCH_T"]
 
@@ -33,6 +33,9 @@ _f8, _i8 = np.float64, np.int64
 #: gusts, then the fin commands (from CTRL_FIN) and the rotor and propeller speeds above
 #: rated (from CTRL_ROTOR_SPEED, CTRL_PROPELLER_SPEED; issue 27).
 N_CTRL, CTRL_FIN, CTRL_ROTOR_SPEED, CTRL_PROPELLER_SPEED = 39, 28, 31, 35
+#: MuJoCo activations the step handles at most: the drive trains' states, then the rotors'
+#: flapping states (hla_mj.forces.drive_train.STATE_NAMES, hla_mj.forces.rotor.TPP_STATE_NAMES).
+MAX_ACT = N_STATES + len(TPP_STATE_NAMES)
 #: Component points at most: hull c.v., two tail panels, four rotor and four propeller
 #: hubs, the rigid payload (hla_mj.simulation.points), and the slung payload's c.g.
 MAX_POINTS = 13
@@ -101,6 +104,9 @@ VEHICLE = np.dtype([
     # the LPUs' drive trains ([drive_train]; hla_mj.forces.drive_train): speed range, and
     # when enabled the speeds and governors as states (mjData.act)
     ("drive_train", DRIVE_TRAIN),
+    # the activations: how many (0 without the drive train and the flapping states), and the
+    # first of the flapping states ([rotor] flapping = "first-order"; after the drive train's)
+    ("n_act", _i8), ("tpp_offset", _i8),
 ], align=True)
 
 #: The outputs of one evaluation, in ``mjData.userdata`` (so every ``MjData``, and each
@@ -137,11 +143,14 @@ OUTPUT = np.dtype([
     # [drive_train] enabled: the rates of its states (mjData.act, hla_mj.forces.drive_train
     # STATE_NAMES; MuJoCo's mjcb_act_dyn returns them), each shaft's speed (rad/s) and engine
     # torque (N m; rotors 0-3, propellers 4-7), each engine's power (W)
-    ("act_dot", _f8, N_STATES), ("shaft_speed", _f8, 8), ("engine_torque", _f8, 8),
+    ("act_dot", _f8, MAX_ACT), ("shaft_speed", _f8, 8), ("engine_torque", _f8, 8),
     ("engine_power", _f8, 4),
     # [interference] container_wake: the wakes' velocity (down the hull's z, m/s) at the
     # container's c.g.
     ("payload_wake_velocity", _f8),
+    # [rotor] flapping = "first-order": each rotor's quasi-static TPP tilt (forward, right,
+    # rad), which its state lags (hla_mj.forces.rotor.tpp_state_loads)
+    ("tpp_quasi_static", _f8, 8),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8

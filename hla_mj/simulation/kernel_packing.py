@@ -193,18 +193,22 @@ def pack_block(ship):
 
 
 def set_drive_train(B, ship) -> None:
-    """The drive trains ([drive_train]; hla_mj.forces.drive_train): the speed range always,
-    the states when enabled (the model then carries them as its activations: its
-    actuators after the ctrl channels, hla_mj.vehicle.mjcf.DRIVE_TRAIN_ACTUATORS)."""
+    """The drive trains ([drive_train]; hla_mj.forces.drive_train): the speed range always;
+    the model's activations: the drive train's states when enabled, then the rotors'
+    flapping states ([rotor] flapping = "first-order"), on the actuators after the ctrl
+    channels (hla_mj.vehicle.mjcf.state_actuators)."""
     from hla_mj.forces.drive_train import DRIVE_TRAIN, N_STATES
     from hla_mj.simulation.kernel_layout import N_CTRL
+    from hla_mj.vehicle.mjcf import state_actuators
     p = ship.vehicle.components["drive_train"]
     to_record(p, DRIVE_TRAIN, B.drive_train)
     m = ship.model
-    want = N_STATES if p.enabled else 0
+    want = len(state_actuators(ship.vehicle))
     if m.na != want or (want and (m.nu != N_CTRL + want or m.actuator_actadr[N_CTRL] != 0)):
-        raise ValueError(f"the model has {m.na} activation states; [drive_train] enabled = "
-                         f"{bool(p.enabled)} needs {want} on the actuators after the ctrl channels")
+        raise ValueError(f"the model has {m.na} activation states; the vehicle's drive train and "
+                         f"flapping need {want} on the actuators after the ctrl channels")
+    B.n_act = want
+    B.tpp_offset = N_STATES if p.enabled else 0
 
 
 def _pose_in(m, b: int, root: int):

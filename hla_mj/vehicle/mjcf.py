@@ -45,9 +45,10 @@ from hla_mj.core.geometry import hull_radius
 from hla_mj.core.validation import ParameterError
 from hla_mj.forces.drive_train import STATE_NAMES
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEED_CONTROL_NAMES
+from hla_mj.forces.rotor import TPP_STATE_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
-__all__ = ["CTRL_NAMES", "DRIVE_TRAIN_ACTUATORS", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
+__all__ = ["CTRL_NAMES", "DRIVE_TRAIN_ACTUATORS", "TPP_ACTUATORS", "state_actuators", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
            "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M", "add_mast", "MOORING_EQUALITY"]
 
 #: Name of the nose coupling's equality constraint in the moored model.
@@ -84,6 +85,18 @@ CTRL_NAMES = (tuple(f"cmd_{c}" for c in COMMANDS) + tuple(f"ctl_{c}" for c in CO
 #: The drive train's state actuators ([drive_train] enabled), after the ctrl channels: one
 #: per state of hla_mj.forces.drive_train.STATE_NAMES, its activation the state.
 DRIVE_TRAIN_ACTUATORS = tuple(f"state_{n}" for n in STATE_NAMES)
+#: The rotors' flapping-state actuators ([rotor] flapping = "first-order"), after those.
+TPP_ACTUATORS = tuple(f"state_{n}" for n in TPP_STATE_NAMES)
+
+
+def state_actuators(vehicle: Vehicle) -> tuple:
+    """The names of the vehicle's state actuators (after the ctrl channels): the drive
+    train's ([drive_train] enabled), then the rotors' flapping ([rotor] flapping =
+    "first-order"); their activations are the states (named without ``state_``)."""
+    c = vehicle.components
+    return ((DRIVE_TRAIN_ACTUATORS if c["drive_train"].enabled else ())
+            + (TPP_ACTUATORS if c["rotor"].tpp_dynamics else ()))
+
 #: The ``ctrl`` index of the first fin command (then rudder, aileron, the four rotor speeds,
 #: the four propeller speeds).
 EXTRA_CTRL = 28
@@ -227,7 +240,7 @@ def build_spec(vehicle: Vehicle, config: str = "unloaded", *, scene: bool = True
             raise ParameterError("ground_contact needs the scene (its ground plane)")
         from hla_mj.vehicle.ground import enable_ground_contact
         enable_ground_contact(spec, vehicle)      # with its own step, [ground] timestep_s
-    _add_ctrl_channels(spec, vehicle.components["drive_train"].enabled)
+    _add_ctrl_channels(spec, state_actuators(vehicle))
     return spec
 
 
@@ -480,18 +493,17 @@ def add_mast(spec: mujoco.MjSpec, vehicle: Vehicle, mooring) -> None:
     spec.option.tolerance = MOORING_SOLVER_TOLERANCE
 
 
-def _add_ctrl_channels(spec: mujoco.MjSpec, drive_train: bool = False) -> None:
+def _add_ctrl_channels(spec: mujoco.MjSpec, states: tuple = ()) -> None:
     # The channels carry inputs, never a force (zero gain). They sit on a joint (the hull's
     # free joint, the payload's in "payload-only"): a joint transmission costs MuJoCo
     # nothing per step, where a site transmission computes a site Jacobian per channel
     # (bare step 18.5 -> 13.8 us, trajectories bitwise the same; issue 18).
     names = [j.name for j in spec.joints]
     target = "hull_free" if "hull_free" in names else "payload_free"
-    # [drive_train] enabled: the drive train's states are the activations of zero-gain
-    # actuators with user dynamics after the ctrl channels (their ctrl is unused): MuJoCo
-    # integrates them with the rest of the state (RK4 too), mjd_transitionFD differences
-    # them, and their rates come from the step (hla_mj.simulation.kernel.act_dyn)
-    states = DRIVE_TRAIN_ACTUATORS if drive_train else ()
+    # the drive train's and the flapping states (state_actuators) are the activations of
+    # zero-gain actuators with user dynamics after the ctrl channels (their ctrl is unused):
+    # MuJoCo integrates them with the rest of the state (RK4 too), mjd_transitionFD
+    # differences them, and their rates come from the step (hla_mj.simulation.kernel.act_dyn)
     for name in CTRL_NAMES + states:
         a = spec.add_actuator(name=name, target=target)
         a.trntype = mujoco.mjtTrn.mjTRN_JOINT
