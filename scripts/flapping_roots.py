@@ -10,7 +10,11 @@ from the defaults, and the rotor states' own roots (named apart by ``modes``). `
 PATH`` keeps the numbers.
 
     python scripts/flapping_roots.py [--speed 44] [--configs unloaded,loaded,slung,payload-only]
-        [--cases first-order,drive-train,both]
+        [--cases first-order,drive-train,both] [--closed-loop]
+
+``--closed-loop`` adds, per configuration, the closed-loop roots (the vehicle's flight
+control system, :func:`hla_mj.analysis.closed_loop.closed_loop_system`) below 2.5 rad/s of
+each case, listed side by side (not matched: the rotor states add roots of their own).
 """
 from __future__ import annotations
 
@@ -39,6 +43,21 @@ def _flap_roots(an) -> list:
     return sorted((complex(m.eigenvalue) for m in an.modes if m.group == "rotor"), key=lambda z: z.real)
 
 
+def _closed_loop(cfg, speed, base, cases, below=2.5) -> dict:
+    import numpy as np
+
+    from hla_mj.analysis.closed_loop import closed_loop_system
+    from hla_mj.analysis.trim import trimmed
+    out = {}
+    for tag in cases:
+        veh = base.with_overrides(CASES[tag]) if CASES[tag] else base
+        with trimmed(cfg, speed, vehicle=veh, check_limits=False) as (ship, op):
+            w = np.linalg.eigvals(np.asarray(closed_loop_system(op, ship).sys.A))
+        w = sorted((complex(z) for z in w if abs(z) < below and z.imag >= 0.0), key=abs)
+        out[tag] = [[z.real, z.imag] for z in w]
+    return out
+
+
 def _fmt(z: complex) -> str:
     if abs(z.imag) < 1e-12:
         return f"{z.real:+.5f}"
@@ -51,6 +70,7 @@ def main(argv=None) -> int:
     ap.add_argument("--speed", type=float, default=44.0, help="flight speed, ft/s")
     ap.add_argument("--configs", default="unloaded,loaded,slung,payload-only")
     ap.add_argument("--cases", default="first-order,drive-train,both")
+    ap.add_argument("--closed-loop", action="store_true")
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     base = load_vehicle()
@@ -81,6 +101,10 @@ def main(argv=None) -> int:
         for tag in cases[1:]:
             print(f"  rotor roots, {tag}:", ", ".join(_fmt(complex(*z)) for z in rot[tag]))
         result[cfg] = {"modes": rows, "rotor_roots": rot}
+        if a.closed_loop:
+            result[cfg]["closed_loop"] = cl = _closed_loop(cfg, a.speed, base, cases)
+            for tag in cases:
+                print(f"  closed loop, {tag}:", ", ".join(_fmt(complex(*z)) for z in cl[tag]))
     if a.json:
         with open(a.json, "w") as f:
             json.dump(result, f, indent=1)

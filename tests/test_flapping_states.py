@@ -168,3 +168,21 @@ def test_modes_name_the_rotor_roots_apart():
     assert all(abs(abs(z) - math.sqrt(wg.ki[0] / wg.inertia[0])) < 0.02 for z in gov)
     roll = a1.modes.get("roll")
     assert sum(roll.damping_share.values()) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_closed_loop_with_the_rotor_states():
+    """Regression against the defaults (unloaded, 44 ft/s, the vehicle's flight control
+    system): with both rotor-state models the closed loop is built (the rotor states reach no
+    sensor) and its roots below 0.5 rad/s stay within 1 % of the defaults' (measured: 0.4 %;
+    scripts/flapping_roots.py --closed-loop)."""
+    from hla_mj.analysis.closed_loop import closed_loop_system
+    from hla_mj.analysis.trim import trimmed
+    v = load_vehicle()
+    both = v.with_overrides({"rotor": {"flapping": "first-order"}, "drive_train": {"enabled": True}})
+    roots = []
+    for veh in (v, both):
+        with trimmed("unloaded", 44.0, vehicle=veh, check_limits=False) as (ship, op):
+            w = np.linalg.eigvals(np.asarray(closed_loop_system(op, ship).sys.A))
+        roots.append(np.sort_complex(w[(np.abs(w) < 0.5) & (np.abs(w) > 1e-6)]))
+    assert roots[0].size == roots[1].size > 6
+    np.testing.assert_allclose(roots[1], roots[0], rtol=0.01)

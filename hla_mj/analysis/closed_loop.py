@@ -96,7 +96,10 @@ def linear_plant(operating_point, ship, fcs: FlightControlSystem, eps: float = 1
     from hla_mj.analysis.linearize import linearize, state_map_jacobian
     lm = linearize(operating_point, ship, states="all", inputs=("commands", "gusts"), eps=eps)
     G = lm.tangent[2] if getattr(lm, "tangent", None) is not None else state_map_jacobian(ship)
-    Cm = sensor_jacobian(fcs, ship, eps) @ np.linalg.inv(G)
+    Sj = sensor_jacobian(fcs, ship, eps)
+    # the rotor states (MuJoCo activations: drive trains, flapping) reach no sensor
+    Sj = np.hstack([Sj, np.zeros((Sj.shape[0], G.shape[1] - Sj.shape[1]))])
+    Cm = Sj @ np.linalg.inv(G)
     inputs = tuple(lm.inputs)
     B = lm.B_full[:, [CTRL_INDEX[n] for n in inputs]]
     psi0, va = fcs._trim_heading_airspeed(ship)
