@@ -101,7 +101,7 @@ def main(argv=None) -> int:
         for tag in cases[1:]:
             print(f"  rotor roots, {tag}:", ", ".join(_fmt(complex(*z)) for z in rot[tag]))
         result[cfg] = {"modes": rows, "rotor_roots": rot}
-        if a.closed_loop:
+        if a.closed_loop and cfg != "payload-only":          # (the FCS flies a free hull)
             result[cfg]["closed_loop"] = cl = _closed_loop(cfg, a.speed, base, cases)
             for tag in cases:
                 print(f"  closed loop, {tag}:", ", ".join(_fmt(complex(*z)) for z in cl[tag]))

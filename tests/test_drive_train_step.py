@@ -136,12 +136,12 @@ def test_hover_thrust_follows_rpm_squared_through_the_governor(vehicle_on):
     s.close()
 
 
-def _energy_residual(ship, op, D, dt, duration=6.0):
+def _energy_residual(ship, op, D, dt, steps=(0.12, 0.10), duration=6.0):
     m, d = ship.model, ship.data
     op.apply(ship)
     m.opt.timestep = dt
-    d.ctrl[CTRL_ROTOR_SPEED:CTRL_ROTOR_SPEED + 4] = 0.12 * D.omega_rated[0]
-    d.ctrl[CTRL_PROPELLER_SPEED:CTRL_PROPELLER_SPEED + 4] = 0.10 * D.omega_rated[1]
+    d.ctrl[CTRL_ROTOR_SPEED:CTRL_ROTOR_SPEED + 4] = steps[0] * D.omega_rated[0]
+    d.ctrl[CTRL_PROPELLER_SPEED:CTRL_PROPELLER_SPEED + 4] = steps[1] * D.omega_rated[1]
     out = _forward(ship)
     J = np.repeat(D.inertia, 4)
     rows = []
@@ -158,29 +158,34 @@ def _energy_residual(ship, op, D, dt, duration=6.0):
     return (engine - load - dK) / dK, r[:, 4].max()
 
 
-def test_energy_balance_in_the_step(vehicle_on):
+@pytest.mark.parametrize("config", ["unloaded", "slung"])
+def test_energy_balance_in_the_step(vehicle_on, config):
     """Energy balance (issue 27): the engines' work = the rotors' and propellers' shaft work
     (the rotor and propeller models' powers) + the change of the drive trains' kinetic energy
-    ``J Omega^2 / 2``, over a +12 % rotor / +10 % propeller speed step of the trimmed slung
-    ship in hover that runs into the engines' power limit (Fig. 4's 1525 hp each). Sampled
-    at every step and integrated by the trapezoid rule, the residual is the integration's
-    error: below 2e-4 of the kinetic energy's change at 0.025 s, and second order (halving
-    the step divides it by 3 to 5)."""
-    # At the rotor parameters the test was written at (models/bqr/vehicle.toml before issue
-    # 26's session-8 refit): where the power limit's kink falls between samples sets the
-    # halving ratio, whose sign flips with a 0.1 % change of tip speed (measured at the
-    # refit's 550.5 ft/s, cd0 0.012: e1 4.8e-6, e2 9.8e-8, both far below 2e-4).
-    vehicle_on = vehicle_on.with_overrides({"rotor": {"tip_speed_ft_s": 551.0,
-                                                      "profile_drag_coefficient": 0.011}})
-    s = _ship(vehicle_on, "slung")
+    ``J Omega^2 / 2``, over a rotor and propeller speed step of the trimmed ship in hover,
+    sampled at every step and integrated by the trapezoid rule: the residual is the
+    integration's error.
+
+    * unloaded, +4 % / +4 %: the engines stay below their limits (smooth): second order
+      (halving the step divides it by 3 to 5; measured 4.00 twice over) and below 5e-4 of
+      the kinetic energy's change at 0.025 s (measured 1.9e-4);
+    * slung, +12 % / +10 %: the step runs into the engines' power limit (Fig. 4's 1525 hp
+      each), where the governors' torque has a kink: below 5e-4 at both steps (measured
+      4.8e-6 and 1e-7; where the kink falls between samples sets the halving ratio, so no
+      order is claimed there)."""
+    s = _ship(vehicle_on, config)
     D = vehicle_on.components["drive_train"]
     op = trim(s, TrimCondition(speed=0.0))
     dt0 = s.model.opt.timestep
-    e1, peak = _energy_residual(s, op, D, dt0)
-    e2, _ = _energy_residual(s, op, D, dt0 / 2)
-    assert peak == pytest.approx(D.power_available, rel=1e-9)      # the limit acted
-    assert abs(e1) < 2e-4
-    assert 3.0 < e1 / e2 < 5.0
+    steps = (0.12, 0.10) if config == "slung" else (0.04, 0.04)
+    e1, peak = _energy_residual(s, op, D, dt0, steps)
+    e2, _ = _energy_residual(s, op, D, dt0 / 2, steps)
+    assert abs(e1) < 5e-4 and abs(e2) < 5e-4
+    if config == "slung":
+        assert peak == pytest.approx(D.power_available, rel=1e-9)      # the limit acted
+    else:
+        assert peak < 0.95 * D.power_available
+        assert 3.0 < e1 / e2 < 5.0
     s.close()
 
 
