@@ -559,6 +559,11 @@ def _validate(camp: Campaign) -> None:
     _check_channels(camp, first)
 
 
+#: (model key, controller's channels) -> the channel names (a campaign's check builds the
+#: model once a process, not once a campaign: 0.15-0.25 s each).
+_KNOWN_CHANNELS: dict = {}
+
+
 def _check_channels(camp: Campaign, run: RunSpec) -> None:
     """The metrics' channels must be recordable (checked on the first run's vehicle)."""
     names = sorted({c for m in camp.metrics for c in m.channel_names()})
@@ -568,16 +573,24 @@ def _check_channels(camp: Campaign, run: RunSpec) -> None:
     from hla_mj.experiments.recorder import Catalogue
     from hla_mj.simulation.airship import Airship
     from hla_mj.vehicle.definition import load_vehicle
+    from hla_mj.experiments.runner import _model_key
     exp = experiment_from_dict(camp.case(run), base_dir=camp.base_dir)
-    veh = load_vehicle(exp.vehicle)
-    if exp.vehicle_overrides:
-        veh = veh.with_overrides(exp.vehicle_overrides)
-    with SIM_LOCK:
-        ship = Airship(veh, exp.config)
-        try:
-            known = set(Catalogue(ship, exp.controller).names())
-        finally:
-            ship.close()
+    ctl = exp.controller
+    key = _model_key(exp)        # the channels depend on the model and the controller's channels only
+    key = (key, tuple(ctl.channels()) if ctl is not None and hasattr(ctl, "channels") else ()) if key else None
+    known = _KNOWN_CHANNELS.get(key) if key else None
+    if known is None:
+        veh = load_vehicle(exp.vehicle)
+        if exp.vehicle_overrides:
+            veh = veh.with_overrides(exp.vehicle_overrides)
+        with SIM_LOCK:
+            ship = Airship(veh, exp.config)
+            try:
+                known = set(Catalogue(ship, ctl).names())
+            finally:
+                ship.close()
+        if key:
+            _KNOWN_CHANNELS[key] = known
     for m in camp.metrics:
         for c in m.channel_names():
             if c not in known:
