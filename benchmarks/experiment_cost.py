@@ -187,9 +187,16 @@ def _hour_child() -> int:
 
 
 def _one_hour() -> int:
-    """In a fresh process, so that its peak resident set is this run's."""
+    """In a fresh process, so that its peak resident set is this run's: with numba's own
+    cache loader (the default), then with the opt-in light one (HLA_MJ_NUMBA_LIGHT_LOAD=1)."""
     import subprocess
-    return subprocess.call([sys.executable, __file__, "--_hour-child"])
+    rc = 0
+    for label, env in (("numba's own cache loader (default)", {}),
+                       ("HLA_MJ_NUMBA_LIGHT_LOAD=1 (opt-in)", {"HLA_MJ_NUMBA_LIGHT_LOAD": "1"})):
+        print(f"-- {label}", flush=True)
+        e = {k: v for k, v in os.environ.items() if k != "HLA_MJ_NUMBA_LIGHT_LOAD"}
+        rc |= subprocess.call([sys.executable, __file__, "--_hour-child"], env={**e, **env})
+    return rc
 
 
 if __name__ == "__main__":

@@ -26,8 +26,9 @@ import sys as _sys
 if _sys.platform.startswith("linux") and not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-# numba's cached code loads without numba's compiler registries (55 MB less resident memory:
-# hla_mj.core.numba_cache_load); before anything here loads a cached function.
+# Opt-in (HLA_MJ_NUMBA_LIGHT_LOAD=1): numba's cached code loaded without numba's compiler
+# registries (12 MB less resident memory: hla_mj.core.numba_cache_load); before anything here
+# loads a cached function. By default numba's own loader.
 from hla_mj.core.numba_cache_load import install as _install_cache_load  # noqa: E402
 
 _install_cache_load()

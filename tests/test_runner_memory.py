@@ -142,10 +142,10 @@ def test_run_killed_outright_keeps_a_readable_file(tmp_path):
 
 
 def test_light_cache_loader_gives_the_same_run():
-    """numba's cached code loaded without its compiler registries (hla_mj.core.numba_cache_load)
-    against numba's own loader (HLA_MJ_NUMBA_FULL_REFRESH=1), each in a fresh process: the
-    same 0.5-s slung gust run gives bit-identical recorded channels; the light loader is the one
-    installed by default."""
+    """numba's cached code loaded without its compiler registries (hla_mj.core.numba_cache_load,
+    opt-in HLA_MJ_NUMBA_LIGHT_LOAD=1) against numba's own loader (the default), each in a fresh
+    process: the same 0.5-s slung gust run gives bit-identical recorded channels; numba's own
+    loader is the one in place unless asked."""
     code = ("import sys, numpy as np, hla_mj\n"
             "from numba.core import caching\n"
             "from hla_mj.experiments.runner import run_experiment\n"
@@ -158,9 +158,9 @@ def test_light_cache_loader_gives_the_same_run():
     outs = {}
     for mode in ("light", "full"):
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
-        env.pop("HLA_MJ_NUMBA_FULL_REFRESH", None)
-        if mode == "full":
-            env["HLA_MJ_NUMBA_FULL_REFRESH"] = "1"
+        env.pop("HLA_MJ_NUMBA_LIGHT_LOAD", None)
+        if mode == "light":
+            env["HLA_MJ_NUMBA_LIGHT_LOAD"] = "1"
         f = Path(os.environ.get("TMPDIR", "/tmp")) / f"hla_mj_light_{os.getpid()}_{mode}.npy"
         r = subprocess.run([sys.executable, "-c", code, str(f)], env=env, capture_output=True, text=True,
                            timeout=600)

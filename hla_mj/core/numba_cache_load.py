@@ -7,7 +7,7 @@ a cache hit only needs the code generator (to link the stored object code) and n
 runtime (NRT: the allocator the compiled code calls). Those registries are needed to
 *compile*, never to run stored code. Measured (2026-12-23, ``python
 benchmarks/experiment_cost.py --one-hour``): peak resident memory 269 MB with this loader,
-281 MB without (``HLA_MJ_NUMBA_FULL_REFRESH=1``); the first call of a trivial cached
+281 MB with numba's own (the default); the first call of a trivial cached
 function (numba 0.68.1): +60 MB with numba's loader, +32 MB with this one (the runtime's own
 compile, which both need).
 
@@ -17,7 +17,10 @@ refreshes the target itself before it compiles (``numba.core.compiler``), so a f
 compiled in the same process still gets every registry. The compiled code, and so every
 result, is the same either way (it is the stored code; tests/test_runner_memory.py runs the same experiment both ways).
 
-``HLA_MJ_NUMBA_FULL_REFRESH=1`` turns the light loader off (numba's own behaviour).
+Opt-in: ``HLA_MJ_NUMBA_LIGHT_LOAD=1`` in the environment before ``import hla_mj`` installs it
+(``hla_mj/__init__`` calls :func:`install`); by default numba's own loader is used, because
+the replacement is process-wide (it also loads a user's own cached numba functions) and
+relies on numba's internals.
 """
 from __future__ import annotations
 
@@ -28,11 +31,11 @@ __all__ = ["install"]
 _installed = False
 
 
-def install() -> None:
-    """Replace numba's cache loader by the light one (idempotent; a no-op when numba's
-    internals are not the expected ones, or ``HLA_MJ_NUMBA_FULL_REFRESH`` is set)."""
+def install(force: bool = False) -> None:
+    """Replace numba's cache loader by the light one if ``HLA_MJ_NUMBA_LIGHT_LOAD=1`` (or
+    ``force``); idempotent; a no-op when numba's internals are not the expected ones."""
     global _installed
-    if _installed or os.environ.get("HLA_MJ_NUMBA_FULL_REFRESH"):
+    if _installed or not (force or os.environ.get("HLA_MJ_NUMBA_LIGHT_LOAD") == "1"):
         return
     try:
         from numba.core import caching
