@@ -571,9 +571,9 @@ def _check_channels(camp: Campaign, run: RunSpec) -> None:
         return
     from hla_mj.experiments.experiment import experiment_from_dict
     from hla_mj.experiments.recorder import Catalogue
+    from hla_mj.experiments.runner import _model_key
     from hla_mj.simulation.airship import Airship
     from hla_mj.vehicle.definition import load_vehicle
-    from hla_mj.experiments.runner import _model_key
     exp = experiment_from_dict(camp.case(run), base_dir=camp.base_dir)
     ctl = exp.controller
     key = _model_key(exp)        # the channels depend on the model and the controller's channels only
