@@ -626,12 +626,17 @@ class FlightControlSystem:
     def compiled_args(self) -> tuple:
         """What the compiled run loop (:mod:`hla_mj.experiments.run_loop`) passes to the
         compiled update after ``t, qpos, qvel, airspeed`` (the controller's own arrays,
-        updated in place). None when the update needs Python (the hook-load feed-forward)."""
-        if self.load_feedforward and self._dF_dheave > 0.0:
-            return None
+        updated in place); the hook-load feed-forward's constants are
+        :meth:`load_feedforward_args`."""
         st_t, st_i, st_v, st_r = self._steps_packed
         return (self._geo.packed, self._bp, self._table, self._en_f, self._settings, self.reference,
                 self._ref0, st_t, st_i, st_v, st_r, self._state, self._y0, self._pilot, self._geo.R_buf)
+
+    def load_feedforward_args(self) -> tuple:
+        """(on, hook load at trim N, heave force derivative N/rad) of the hook-load feed-forward
+        that :meth:`_update` adds after the compiled update (the compiled run loop adds the same)."""
+        on = self.load_feedforward and self._dF_dheave > 0.0
+        return (1.0 if on else 0.0, float(self._hook0) if on else 0.0, float(self._dF_dheave) if on else 1.0)
 
     def _heave_force_derivative(self, heave_cmd: float, eps: float = 0.5 * units.DEG) -> float:
         """Upward rotor and propeller force per heave command at the ship's state, N/rad.

@@ -17,17 +17,26 @@ without Python between the steps:
   recorder has always taken them), every recorded channel computed from that
   evaluation's outputs (the kernel's ``mjData.userdata``, the state, the wind by the
   step's own :func:`~hla_mj.atmosphere.field.wind_at`) by
-  :func:`_sources`, and the stop conditions.
+  :func:`_sources`, and the stop conditions;
+* after each step, moored: the mast load (the coupling's constraint rows, ``efc_force``,
+  read through the ``mjData`` struct: :func:`_mast_load`, :meth:`Airship.mast_force` row for
+  row), its peak, and the weak link's release (``mjData.eq_active`` off, the forces again);
+  near the ground: the ground's force on the container (``qfrc_constraint`` on its vertical
+  dof, where only its ground contacts act: :func:`_ground_only`) and the lift-off and
+  touch-down it shows (:meth:`EventRunner.after_step`'s rules);
+* the flight control system's hook-load feed-forward (the sling's pull on the hull through
+  the tendon Jacobian, :meth:`Airship.hook_load`).
 
-It returns to Python only for what needs Python: a commanded event's time, a
-channel only Python computes (the ground contact force, the mast load, a user's
-controller's own channels: then after each sample), a condition event, a divergence
-or stop (reported by Python in the words of the Python loop), the turbulence field to
-be extended, and a full buffer of rows (every 256 samples: progress and streaming).
+It returns to Python only for what needs Python: a commanded event's time, a user's
+Python controller at its own sample instants (``CONTROL``: the steps between run
+compiled), a channel only Python computes (a user's controller's own channels: then
+after each sample), a condition event, a divergence or stop (reported by Python in the
+words of the Python loop), the turbulence field to be extended, and a full buffer of
+rows (every 256 samples: progress and streaming).
 
-Runs that need Python between the steps (a video, the mast's weak link, the
-payload's ground contact, a Python controller, the reference force path) keep the
-step-at-a-time loop of the runner; both give the same channels (tested to 1e-9).
+Runs that need Python between the steps (a video, a user's Python controller with
+reference schedules, the reference force path) keep the step-at-a-time loop of the
+runner; both give the same channels (tested to 1e-9).
 
 Numba keys the cache of :func:`_run_block` on this file alone, not on the compiled
 functions it calls from :mod:`hla_mj.control.fcs`, :mod:`hla_mj.simulation.limits` and
@@ -45,11 +54,22 @@ import numpy as np
 from numba import njit
 
 from hla_mj.atmosphere.field import MAX_DISTURBANCES, wind_at  # the step's own wind (see _wind_ned)
+from hla_mj.control.fcs import _I as _FCS_SLOTS
 from hla_mj.control.fcs import _compiled as _fcs_compiled
 from hla_mj.core import units
 from hla_mj.simulation import kernel_layout as _kl
+from hla_mj.simulation.kernel_native import pointer_at
 from hla_mj.simulation.limits import compiled_inside, layout
-from hla_mj.simulation.stepping import as_voidptr, mj_forward_c, mj_kinematics_c, mj_step_c, monotonic_s, time_view
+from hla_mj.simulation.stepping import (
+    as_voidptr,
+    f64_word_at,
+    i32_at,
+    mj_forward_c,
+    mj_kinematics_c,
+    mj_step_c,
+    monotonic_s,
+    time_view,
+)
 
 __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 
@@ -57,6 +77,8 @@ __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 _CALLEES_VERSION = 6
 
 _fcs_measure, _fcs_update = _fcs_compiled()
+# the FCS internals' slots of its commands and of the hook-load feed-forward (control.fcs)
+_FCS_CMD, _FCS_FF = _FCS_SLOTS["command"][0], _FCS_SLOTS["load_feedforward"][0]
 _inside = compiled_inside()
 
 #: Catalogue sources computed by :func:`_sources` (the others are Python's).
@@ -64,10 +86,23 @@ COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point
                     "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
                     "payload_loads", "payload_state", "sling_state", "mj", "controller", "point_aero",
                     "load_power", "cable_geometry", "rotor_hub", "prop_hub", "hull_stations", "hull_strips",
-                    "energy_state")
+                    "energy_state", "mooring")
 # ids of the computed blocks in the offsets array
 (S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
- S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_N) = range(16)
+ S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_MOOR, S_N) = range(17)
+
+# slots of MA, the mast's and the ground's constants and state: the mast watched (moored: its
+# peak load), the weak link on, the coupling's equality id, its break load (N), the peak load (N)
+# and its time, broken in this call (1/0), the break's time and load, the byte offsets in mjData
+# of nefc, efc_type, efc_id, efc_force (stepping.constraint_offsets), MuJoCo's equality row type;
+# the payload's ground contact watched (lift-off / touch-down), the container's vertical dof, its
+# weight (N), the lift-off debounce (s), on the ground, rested, left at (nan: not), the ground's
+# force on the container available (ground contact on)
+(M_ON, M_WATCH, M_EQ, M_BREAK, M_PEAK, M_TPEAK, M_BROKE, M_TBREAK, M_LBREAK, M_NEFC, M_TYPE, M_ID, M_FORCE,
+ M_EQTYPE, G_WATCH, G_DOF, G_WEIGHT, G_DEBOUNCE, G_ON, G_RESTED, G_TOFF, G_FORCE_ON, MA_SIZE) = range(23)
+# codes of the detected events in ev[:, 1]
+EV_SLACK, EV_TAUT, EV_LIFTOFF, EV_TOUCHDOWN = range(4)
+_EV_NAMES = ("sling_slack", "sling_taut", "liftoff", "touchdown")
 
 # slots of the per-ship constants P
 P_HULL_ID, P_HULL_FREE, P_HULL_DOF, P_PAY_ID, P_PAY_DOF, P_PAY_FREE, P_NPTS, P_NCAB = range(8)
@@ -104,7 +139,7 @@ def _grid_rows(nat, k: int) -> float:
 
 
 # exit codes of _run_block
-DONE, SAMPLE, DIVERGED, OUT_OF_RANGE, STOPPED, GRID, STATUS, EVENT_TIME, FULL = range(9)
+DONE, SAMPLE, DIVERGED, OUT_OF_RANGE, STOPPED, GRID, STATUS, EVENT_TIME, FULL, CONTROL = range(10)
 
 _FT = 1.0 / units.FT
 _DEG = 1.0 / units.DEG
@@ -151,8 +186,34 @@ def _wind_ned(B, U, t, pts, groups, g0, n, xpos, h, R, out, tmp, Rn):
 
 
 @njit(cache=True, error_model="numpy")
+def _mast_load(dp, MA, eqa, F):
+    """The ship's force on the masthead of the last evaluation, N, world axes, into ``F[0:3]``,
+    and its magnitude: :meth:`Airship.mast_force` row for row (minus ``efc_force`` of the
+    coupling's equality rows, read through ``mjData``'s struct at ``dp``; zero when released)."""
+    F[0] = F[1] = F[2] = 0.0
+    eq = int(MA[M_EQ])
+    if eqa[eq] == 0:
+        return 0.0
+    n = i32_at(dp + int(MA[M_NEFC]))
+    pt = pointer_at(dp, int(MA[M_TYPE]))
+    pid = pointer_at(dp, int(MA[M_ID]))
+    pf = pointer_at(dp, int(MA[M_FORCE]))
+    ty = int(MA[M_EQTYPE])
+    k = 0
+    ss = 0.0
+    for r in range(n):
+        if i32_at(pt + 4 * r) == ty and i32_at(pid + 4 * r) == eq:
+            f = -f64_word_at(pf + 8 * r)
+            if k < 3:
+                F[k] = f
+            ss += f * f
+            k += 1
+    return math.sqrt(ss)
+
+
+@njit(cache=True, error_model="numpy")
 def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat, ctrl, ten_len, ctl_vec,
-             ctl_ref, W, ten_vel, site_xpos):
+             ctl_ref, W, ten_vel, site_xpos, dp, MA, eqa, qfrc_c):
     """Every compiled source of one sample into ``src`` (SI, or the flight state's paper
     units as :meth:`Airship.flight_state` gives them), from the last evaluation's outputs
     ``U`` and the state. ``off[id]`` is where block ``id`` starts (-1: not wanted);
@@ -393,8 +454,9 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
             src[o + nc + 3 * i + 2] = d2 / n
     o = off[S_SLING]
     if o >= 0:
-        # attached, taut (a cable carries load), the ground's force on the container (no
-        # ground contact in a compiled run: zero)
+        # attached, taut (a cable carries load), the ground's force on the container: the
+        # constraint force on its vertical dof, which only its ground contacts act on (checked
+        # at set-up, CompiledLoop._ground_only); world z is the ground plane's normal
         att = P[P_SLING]
         taut = 0.0
         for i in range(nc):
@@ -402,7 +464,15 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
                 taut = 1.0
         src[o] = att
         src[o + 1] = taut * att
-        src[o + 2] = 0.0
+        src[o + 2] = qfrc_c[int(MA[G_DOF])] if MA[G_FORCE_ON] != 0.0 else 0.0
+    o = off[S_MOOR]
+    if o >= 0:
+        # the ship's force on the masthead, NED, its magnitude, the coupling on
+        F = W[114:117]
+        _mast_load(dp, MA, eqa, F)
+        src[o], src[o + 1], src[o + 2] = F[0], -F[1], -F[2]
+        src[o + 3] = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
+        src[o + 4] = 1.0 if eqa[int(MA[M_EQ])] != 0 else 0.0
     o = off[S_MJ]
     if o >= 0:
         nq, nv = int(P[P_NQ]), int(P[P_NV])
@@ -438,7 +508,7 @@ def _ref_schedules(t, rs, rcols, ref, ref0):
 @njit(cache=True, error_model="numpy")
 def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpos, qvel, qacc, xpos,
                xmat, ctrl, ten_len, U, warn, lay, clip, rows, nrow, cidx, cscale, stops, row0,
-               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos, ts):
+               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos, ts, MA, eqa, qfrc_c, ten_J):
     """Step from ``K[0]`` up to ``k_end``; returns an exit code (``DONE`` ...).
 
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
@@ -449,8 +519,16 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     row of ``sched`` and ``pilot_tab`` (a block of the schedule: ``k_end`` stays within it). ``W[199]`` receives the time
     before the last step, ``W[198]`` adds the time spent recording (s: each sample's evaluation,
     channels and row; ``ts`` the clock's scratch). ``fc``: [0] the FCS's
-    next sample time, [1] its sample time, [2] the next commanded event's time.
+    next sample time, [1] its sample time, [2] the next commanded event's time, [3] the FCS's
+    hook-load feed-forward on (1/0), [4] the hook load at trim (N), [5] its heave force
+    derivative (N/rad); ``ten_J`` is ``mjData.ten_J`` (dense, flat).
     ``rows[nrow[0]:]`` receive samples up to ``rows.shape[0]``.
+    ``K[2] == 2``: a Python controller, called (exit ``CONTROL``) before each step ``k`` with
+    ``k % K[3] == 0`` not yet done (``K[11]``: the last step it was called for); its commands are
+    ``ctrl[0:6]``, held. ``MA`` (``M_*``, ``G_*``): the mast's weak link and peak load and the
+    payload's ground contact (lift-off, touch-down) after each step, as ``Airship.step``,
+    ``_MooringWatch`` and ``EventRunner.after_step`` do; ``eqa`` is ``mjData.eq_active``,
+    ``qfrc_c`` ``mjData.qfrc_constraint``.
     """
     dofs, qadrs, bounds, s_pitch, c_roll, t_max = lay
     nw = warn.size
@@ -458,7 +536,10 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
     nc = int(P[P_NCAB])
     T = U[UI[UI_CABLE]:UI[UI_CABLE] + nc]
     dec = K[1]
-    ctl_on = K[2] != 0
+    ctl_on = K[2] == 1
+    ctl_py = K[2] == 2
+    eq = int(MA[M_EQ])
+    F = np.empty(3)
     n_ctl = K[3]
     k_off = K[10]                   # the step of sched's first row (a block of the schedule)
     ntb = grid.shape[0]
@@ -485,13 +566,33 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                     _fcs_update(t, qpos, qvel, va, fargs[0], fargs[1], fargs[2], fargs[3], fargs[4],
                                 fargs[5], fargs[6], fargs[7], fargs[8], fargs[9], fargs[10], fargs[11],
                                 fargs[12], fargs[13], fargs[14])
+                    if fc[3] != 0.0:
+                        # the hook-load feed-forward (FlightControlSystem._update): the sling's
+                        # vertical pull on the hull (Airship.hook_load) from trim, per heave force
+                        hook = 0.0
+                        if K[5] != 0:
+                            nv = int(P[P_NV])
+                            col = int(P[P_HULL_DOF]) + 2
+                            for i in range(nc):
+                                hook += T[i] * ten_J[int(P[P_CAB_ID + i]) * nv + col]
+                        ff = (hook - fc[4]) / fc[5]
+                        fargs[11][_FCS_FF] = ff
+                        fargs[11][_FCS_CMD + 2] += ff
                     st = fc[1]
                     if st > 0.0:
                         fc[0] = max(fc[0] + st, t + 0.5 * st) if math.isfinite(fc[0]) else t + st
                     else:
                         fc[0] = t
                 for i in range(6):
-                    ctrl[i] = fargs[11][24 + i]
+                    ctrl[i] = fargs[11][_FCS_CMD + i]
+        elif ctl_py:
+            if rcols.size:
+                _ref_schedules(t, rs, rcols, fargs[5], fargs[6])
+            for i in range(6, ctrl.shape[0]):
+                ctrl[i] = sched[k - k_off, i]
+            if k % n_ctl == 0 and K[11] != k:
+                K[11] = k
+                return CONTROL
         else:
             for i in range(ctrl.shape[0]):
                 ctrl[i] = sched[k - k_off, i]
@@ -511,8 +612,44 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
             kk = int(grid[g, 0])
             if U[UI[UI_GRID] + kk] + grid[g, 2] > grid[g, 1]:
                 need_grid = kk
+        moored = MA[M_ON] != 0.0 and eqa[eq] != 0
+        load = _mast_load(dp, MA, eqa, F) if moored else 0.0
+        if moored and MA[M_WATCH] != 0.0 and load > MA[M_BREAK]:
+            # the weak link parts (Airship.step: release_mooring, then the forces again)
+            eqa[eq] = 0
+            mj_forward_c(mp_, dp_)
+            MA[M_BROKE], MA[M_TBREAK], MA[M_LBREAK] = 1.0, tv[0], load
         if not _inside(qpos, qvel, T, dofs, qadrs, bounds, s_pitch, c_roll, t_max):
             return OUT_OF_RANGE
+        if MA[G_WATCH] != 0.0:
+            # EventRunner.after_step: lift-off (off the ground for the debounce, logged when it
+            # left, after resting with a tenth of the weight) and touch-down (1 % of it)
+            fg = qfrc_c[int(MA[G_DOF])]
+            wt = MA[G_WEIGHT]
+            code = -1
+            t_ev = tv[0]
+            if MA[G_ON] != 0.0:
+                if fg > 0.1 * wt:
+                    MA[G_RESTED] = 1.0
+                if fg > 0.0:
+                    MA[G_TOFF] = np.nan
+                elif MA[G_RESTED] != 0.0:
+                    if math.isnan(MA[G_TOFF]):
+                        MA[G_TOFF] = tv[0]
+                    if tv[0] - MA[G_TOFF] >= MA[G_DEBOUNCE] - 1e-9:
+                        MA[G_ON] = 0.0
+                        code = EV_LIFTOFF
+                        t_ev = MA[G_TOFF]
+            elif fg > 0.01 * wt:
+                MA[G_ON] = 1.0
+                MA[G_TOFF] = np.nan
+                code = EV_TOUCHDOWN
+            if code >= 0:
+                n = int(ev[0, 0])
+                if n + 1 < ev.shape[0]:
+                    ev[n + 1, 0] = t_ev
+                    ev[n + 1, 1] = code
+                    ev[0, 0] = n + 1
         if nc > 0:
             taut = 0
             if K[5] != 0:
@@ -524,8 +661,13 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 n = int(ev[0, 0])
                 if n + 1 < ev.shape[0]:
                     ev[n + 1, 0] = tv[0]
-                    ev[n + 1, 1] = taut
+                    ev[n + 1, 1] = EV_TAUT if taut else EV_SLACK
                     ev[0, 0] = n + 1
+        if MA[M_ON] != 0.0:             # _MooringWatch.update: the peak while coupled
+            if eqa[eq] == 0:
+                MA[M_ON] = 0.0
+            elif load > MA[M_PEAK]:
+                MA[M_PEAK], MA[M_TPEAK] = load, tv[0]
         for i in range(16):
             if U[UI[UI_CLIPPED] + i] != 0.0:
                 clip[0, i] += 1.0
@@ -543,7 +685,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 mj_kinematics_c(mp_, dp_)
             r = nrow[0]
             _sources(src, off, gdst, gsrc, P, UI, B, U, tv[0], qpos, qvel, qacc, xpos, xmat, ctrl, ten_len,
-                     fargs[11], fargs[5], W, ten_vel, site_xpos)
+                     fargs[11], fargs[5], W, ten_vel, site_xpos, dp, MA, eqa, qfrc_c)
             row = rows[r]
             for j in range(cidx.size):
                 row[j] = src[cidx[j]] * cscale[j]
@@ -573,13 +715,71 @@ def eligible(ship, ctl, capture, events) -> str | None:
         return "the reference force path"
     if capture is not None:
         return "a video"
-    if ship.mooring is not None:
-        return "the mast"
-    if getattr(events, "_watch_ground", False):
-        return "the payload's ground contact"
-    if ctl is not None and (type(ctl) is not FlightControlSystem or ctl.compiled_args() is None):
-        return "a Python controller"
+    if ship.mooring is not None and ship.moored:
+        try:
+            _mast_rows(ship)
+        except RuntimeError as e:
+            return f"the mast ({e})"
+    if getattr(ship, "ground_contact", False) and ship.has_payload_body:
+        why = _ground_only(ship)
+        if why is not None:
+            return f"the payload's ground contact ({why})"
+    if ctl is not None and type(ctl) is not FlightControlSystem and events.references \
+            and not _reference_arrays(ctl):
+        return "a Python controller with reference schedules"
     return None
+
+
+def _mast_rows(ship) -> np.ndarray:
+    """Where the compiled loop reads the mast coupling's constraint rows
+    (:func:`hla_mj.simulation.stepping.constraint_offsets`), at the ship's state."""
+    from hla_mj.simulation.stepping import constraint_offsets
+    m, d = ship.model, ship.data
+    if d.nefc == 0:
+        mujoco.mj_forward(m, d)
+    return constraint_offsets(m, d)
+
+
+def _ground_only(ship) -> str | None:
+    """None if the container's degrees of freedom feel no constraint but its contacts with
+    the ground plane (so ``qfrc_constraint`` on its vertical dof is the ground's normal force on
+    it, :meth:`Airship.payload_ground_force`); else what else acts on them."""
+    m = ship.model
+    body = ship.payload_id
+    g0 = ship.ground_geom
+    if g0 < 0 or ship.container_geom < 0:
+        return "no ground plane or container geom"
+    if m.geom_type[g0] != mujoco.mjtGeom.mjGEOM_PLANE or m.geom_bodyid[g0] != 0 \
+            or not np.array_equal(m.geom_quat[g0], [1.0, 0.0, 0.0, 0.0]):
+        return "the ground is not the level world plane"
+    mine = np.flatnonzero(m.geom_bodyid == body)
+    for g in mine:
+        for h in range(m.ngeom):
+            if h == g0 or m.geom_bodyid[h] == body:
+                continue
+            if (m.geom_contype[g] & m.geom_conaffinity[h]) or (m.geom_contype[h] & m.geom_conaffinity[g]):
+                return f"geom {h} may touch the container"
+    for i in range(m.npair):
+        if m.pair_geom1[i] in mine or m.pair_geom2[i] in mine:
+            return "an explicit contact pair on the container"
+    for i in range(m.neq):
+        if body in (m.eq_obj1id[i], m.eq_obj2id[i]):
+            return "an equality constraint on the container"
+    dofs = np.flatnonzero(m.dof_bodyid == body)
+    if np.any(m.dof_frictionloss[dofs] != 0.0) or np.any(m.jnt_limited[m.dof_jntid[dofs]]):
+        return "joint friction or limits on the container"
+    if m.ntendon and (np.any(m.tendon_limited) or np.any(m.tendon_frictionloss != 0.0)):
+        return "a tendon constraint"
+    if m.nflex:
+        return "flexes"
+    return None
+
+
+def _reference_arrays(ctl) -> bool:
+    """Whether a controller holds its references as the FCS does (``reference``, ``_ref0``
+    arrays the compiled reference schedules write, as ``set_reference(relative=True)``)."""
+    from hla_mj.control.fcs import FlightControlSystem
+    return isinstance(ctl, FlightControlSystem)
 
 
 class CompiledLoop:
@@ -628,15 +828,18 @@ class CompiledLoop:
         # the compiled sources and where each recorded channel's value is
         names = recorder.names
         chans = [cat.channels[n] for n in names]
+        from hla_mj.control.fcs import FlightControlSystem
+        #: a Python controller: called between the compiled steps at its own samples
+        self.py_ctl = ctl is not None and type(ctl) is not FlightControlSystem
         fcs_slots = {}
-        if ctl is not None:
+        if ctl is not None and not self.py_ctl:
             fcs_slots = {n: (slot, sc) for n, slot, sc in ctl.channel_slots()}
         sizes: dict[str, int] = {}
         for c in cat.channels.values():
             sizes[c.source] = max(sizes.get(c.source, 0), c.index + 1)
         wanted = [s for s in dict.fromkeys(c.source for c in chans)]
         self.python_sources = [s for s in wanted if s not in COMPILED_SOURCES
-                               or (s == "controller" and ctl is None)]
+                               or (s == "controller" and (ctl is None or self.py_ctl))]
         base, at = {}, 0
         for s in wanted:
             if s in self.python_sources:
@@ -648,7 +851,8 @@ class CompiledLoop:
         for s, i in (("flight_state", S_FLIGHT), ("nav", S_NAV), ("ctrl", S_CTRL), ("point_air", S_AIR),
                      ("point_wind", S_WIND), ("power", S_POWER), ("totals", S_TOTALS), ("accel", S_ACCEL),
                      ("payload_state", S_PAYLOAD), ("mj", S_MJ), ("sling_state", S_SLING),
-                     ("point_aero", S_AERO), ("load_power", S_LPOWER), ("cable_geometry", S_CABGEO)):
+                     ("point_aero", S_AERO), ("load_power", S_LPOWER), ("cable_geometry", S_CABGEO),
+                     ("mooring", S_MOOR)):
             if s in base:
                 off[i] = base[s]
         if "cables" in base:
@@ -756,20 +960,23 @@ class CompiledLoop:
         self.P = P
         self.W = np.zeros(200)
         self._ts = np.zeros(2, dtype=np.int64)
-        self.K = np.zeros(11, dtype=np.int64)
+        self.K = np.zeros(12, dtype=np.int64)
         self.K[1] = dec
-        self.K[2] = ctl is not None
+        self.K[2] = 0 if ctl is None else (2 if self.py_ctl else 1)
+        self.K[11] = -1
         self.K[3] = n_ctl
         self.K[4] = self.per_sample
         self.K[9] = 2 if recorder.stations else recorder.needs_forward
-        self.fc = np.array([-math.inf, 0.0, math.inf])
-        if ctl is not None:
+        self.fc = np.array([-math.inf, 0.0, math.inf, 0.0, 0.0, 1.0])
+        if ctl is not None and not self.py_ctl:
             self.fargs = ctl.compiled_args()
             self.fc[1] = ctl.sample_time
+            self.fc[3:6] = ctl.load_feedforward_args()
         else:
             z = np.zeros(1)
             zi = np.zeros(0, dtype=np.int64)
-            self.fargs = (z, z, np.zeros((1, 1)), z, z, z, z, z, zi, z, z, np.zeros(66), z, np.zeros(6), z)
+            ref, ref0 = (ctl.reference, ctl._ref0) if _reference_arrays(ctl) else (z, z)
+            self.fargs = (z, z, np.zeros((1, 1)), z, z, ref, ref0, z, zi, z, z, np.zeros(66), z, np.zeros(6), z)
         refs = events.references
         self.rs = np.array([[["u", "v", "w", "phi", "theta", "psi", "north", "east", "h"].index(r.variable),
                              0.0 if r.type == "step" else 1.0, r.start, r.change, r.duration] for r in refs],
@@ -779,7 +986,31 @@ class CompiledLoop:
         self.stops = np.array([[j, math.inf if self.py_col[j] else lim, kind] for j, lim, kind in stops],
                               dtype=float).reshape(-1, 3)
         self.ev = np.zeros((64, 2))
+        self.MA = self._mast_and_ground(events)
         self._turb_grid()
+
+    def _mast_and_ground(self, events) -> np.ndarray:
+        """The ``MA`` array: the mast's weak link and peak (as ``Airship.step`` and the runner's
+        ``_MooringWatch``), the payload's ground contact (as ``EventRunner.after_step``)."""
+        s = self.ship
+        MA = np.zeros(MA_SIZE)
+        MA[G_TOFF] = math.nan
+        if s.mooring is not None:
+            MA[M_EQ] = s._eq_id
+            MA[M_BREAK] = s.mooring.break_load
+            MA[M_EQTYPE] = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+            if s.moored:
+                MA[M_NEFC:M_FORCE + 1] = _mast_rows(s)
+                MA[M_ON] = 1.0
+                MA[M_WATCH] = float(s.weak_link)
+                MA[M_PEAK], MA[M_TPEAK] = float(np.linalg.norm(s.mast_force())), float(s.data.time)
+        if getattr(s, "ground_contact", False) and s.has_payload_body and s.container_geom >= 0:
+            MA[G_FORCE_ON] = 1.0
+            MA[G_DOF] = s.payload_dof + 2
+        MA[G_WATCH] = float(bool(events._watch_ground))
+        MA[G_WEIGHT] = events._weight
+        MA[G_DEBOUNCE] = events.debounce
+        return MA
 
     def _turb_grid(self) -> None:
         """Per turbulence field: its index, rows generated and the margin kept ahead."""
@@ -801,26 +1032,37 @@ class CompiledLoop:
                 self.K[10] = self.K[0]
             k_end = min(k_end, int(self.K[10]) + self.sched.shape[0])
         self.fc[2] = t_event
-        if self.ctl is not None:
+        if self.ctl is not None and not self.py_ctl:
             self.fc[0] = self.ctl._t_next
         self.K[5] = s.sling_attached if s.payload_free else 0
         self.P[P_WIND_ON] = not s.wind.is_calm
         self.P[P_SLING] = bool(s.sling_attached) if s.payload_free else 0.0
         self.K[6] = bool(self.events._taut)
+        ev_r, MA = self.events, self.MA
+        MA[G_ON], MA[G_RESTED] = float(ev_r._on_ground), float(ev_r._rested)
+        MA[G_TOFF] = math.nan if ev_r._t_off is None else ev_r._t_off
+        MA[M_BROKE] = 0.0
         self.warn_before = d.warning.number.copy()
         code = _run_block(s.model._address, d._address, self.K, k_end, self.sched, self.pilot, self.fc,
                           self.fargs, self.rs, self.rcols, self.tv, d.qpos, d.qvel, d.qacc,
                           d.xpos.reshape(-1), d.xmat.reshape(-1), d.ctrl, d.ten_length, d.userdata,
                           self.warn, self.lay, self.clip, rows, nrow, self.cidx, self.cscale, self.stops,
                           row0, self.off, self.gdst, self.gsrc, self.P, self.UI, s._native.block, self.src, self.W,
-                          self.ev, self.grid, d.ten_velocity, d.site_xpos.reshape(-1), self._ts)
-        if self.ctl is not None:
+                          self.ev, self.grid, d.ten_velocity, d.site_xpos.reshape(-1), self._ts, MA, d.eq_active,
+                          d.qfrc_constraint, d.ten_J.reshape(-1))
+        if self.ctl is not None and not self.py_ctl:
             self.ctl._t_next = float(self.fc[0])
         n = int(self.ev[0, 0])
         for i in range(1, n + 1):
-            self.events._record(self.ev[i, 0], "sling_taut" if self.ev[i, 1] else "sling_slack")
-            self.events._taut = bool(self.ev[i, 1])
+            c = int(self.ev[i, 1])
+            ev_r._record(self.ev[i, 0], _EV_NAMES[c])
+            if c in (EV_TAUT, EV_SLACK):
+                ev_r._taut = c == EV_TAUT
         self.ev[0, 0] = 0
+        ev_r._on_ground, ev_r._rested = bool(MA[G_ON]), bool(MA[G_RESTED])
+        ev_r._t_off = None if math.isnan(MA[G_TOFF]) else float(MA[G_TOFF])
+        if MA[M_BROKE] != 0.0:
+            s.break_event = {"time_s": float(MA[M_TBREAK]), "load_N": float(MA[M_LBREAK])}
         if code == GRID:
             s._native.after_step()
             self._turb_grid()
@@ -835,6 +1077,14 @@ class CompiledLoop:
         for fn, dst, idx, sc in self.py_cols:
             row[dst] = np.asarray(fn(self.ship), dtype=float)[idx] * sc
         self.W[198] += time.perf_counter() - t0
+
+    def pilot_row(self) -> np.ndarray:
+        """The scheduled feed-forward of the step about to be taken (a Python controller's)."""
+        return self.pilot[int(self.K[0] - self.K[10])]
+
+    def mooring_peak(self) -> tuple[float, float]:
+        """The mast load's peak over the steps so far, N, and its time, s."""
+        return float(self.MA[M_PEAK]), float(self.MA[M_TPEAK])
 
     @property
     def recording_s(self) -> float:

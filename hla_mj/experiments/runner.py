@@ -490,6 +490,8 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
         flush(final=True)
         if fast is not None:
             clip_steps, clip_first = fast.clip[0], fast.clip[1]
+            if moor.on:
+                moor.peak, moor.t_peak = fast.mooring_peak()
         for i in np.flatnonzero(clip_steps):
             warnings.append(f"control {CONTROL_NAMES[i]} at its limit for {clip_steps[i] * dt:.2f} s "
                             f"(first at t = {clip_first[i]:.2f} s)")
@@ -673,6 +675,8 @@ def _run_compiled(fast, n_steps, recording, recorder, chunk, writer, flushed, fl
                 return n_steps - 1, float(d.time)
             if code == rl.EVENT_TIME:
                 events.before_step(float(d.time))
+            elif code == rl.CONTROL:            # a Python controller's sample
+                fast.ctl.step(ship, float(d.time), fast.pilot_row())
             elif code == rl.SAMPLE:
                 row = recording.data[recording.n - 1]
                 fast.fill_python(row)

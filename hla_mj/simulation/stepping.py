@@ -18,13 +18,14 @@ import ctypes
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import carray, njit, types
 from numba.extending import intrinsic
 
 import hla_mj.simulation.kernel_native  # noqa: F401  (loads MuJoCo's library for the linker)
+from hla_mj.core._native import as_f64p
 
 __all__ = ["mj_step_c", "mj_forward_c", "mj_kinematics_c", "as_voidptr", "time_view", "compiled_ready",
-           "monotonic_s"]
+           "monotonic_s", "constraint_offsets", "i32_at", "f64_word_at"]
 
 mj_step_c = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
 mj_forward_c = types.ExternalFunction("mj_forward", types.void(types.voidptr, types.voidptr))
@@ -40,6 +41,26 @@ def as_voidptr(typingctx, a):
     def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], ir.IntType(8).as_pointer())
     return types.voidptr(a), codegen
+
+
+@intrinsic
+def _as_i32p(typingctx, a):
+    """An int64 address as an int32*."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.IntType(32).as_pointer())
+    return types.CPointer(types.int32)(a), codegen
+
+
+@njit(cache=True)
+def i32_at(address):
+    """The C ``int`` at ``address`` (compiled code)."""
+    return carray(_as_i32p(address), 1)[0]
+
+
+@njit(cache=True)
+def f64_word_at(address):
+    """The double at ``address`` (compiled code)."""
+    return carray(as_f64p(address), 1)[0]
 
 
 @njit(cache=True)
@@ -93,6 +114,59 @@ def time_view(data) -> np.ndarray:
         raise RuntimeError(f"mjData.time: found {hits.size} times in the struct")
     _TIME_AT[0] = int(hits[0])
     return np.frombuffer((ctypes.c_double * 1).from_address(base + 8 * int(hits[0])), dtype=np.float64)
+
+
+def _int_field_offset(data, name: str, end: int) -> int:
+    """Byte offset of the C ``int`` field ``name`` of ``mjData`` (below byte ``end``), found by
+    a probe value written through the bindings and restored."""
+    base = data._address
+    saved = int(getattr(data, name))
+    probe = 0x5A17C0DE
+    setattr(data, name, probe)
+    try:
+        ints = np.frombuffer((ctypes.c_int32 * (end // 4)).from_address(base), dtype=np.int32)
+        hits = np.flatnonzero(ints == probe)
+    finally:
+        setattr(data, name, saved)
+    if hits.size != 1:
+        raise RuntimeError(f"mjData.{name}: found {hits.size} times in the struct")
+    return 4 * int(hits[0])
+
+
+def constraint_offsets(model, data) -> np.ndarray:
+    """Where compiled code reads MuJoCo's constraint rows of the last evaluation: the byte
+    offsets in ``mjData`` of ``nefc`` (an int) and of the pointers ``efc_type``, ``efc_id``
+    and ``efc_force`` (arena arrays, moved by every evaluation: read through the struct
+    each time).
+
+    The pointer fields sit where :func:`hla_mj.simulation.kernel_packing.data_offsets` finds
+    the struct's pointer run (MuJoCo's shipped ``mjdata.h`` order); each is checked against
+    the bindings' array address, so ``data`` must hold at least one constraint row.
+
+    Returns
+    -------
+    ndarray (4,) int64
+        ``[nefc, efc_type, efc_id, efc_force]`` byte offsets.
+
+    Raises
+    ------
+    RuntimeError
+        The layout could not be confirmed (no rows to check against, or a mismatch).
+    """
+    from hla_mj.simulation.kernel_packing import _header_order, _struct_words, data_offsets
+    if data.nefc <= 0:
+        raise RuntimeError("mjData: no constraint rows to locate efc_force by")
+    order = _header_order()
+    offs = data_offsets(model, data)
+    run0 = offs["qvel"] - 8 * order.index("qvel")
+    out = [_int_field_offset(data, "nefc", offs["time"])]
+    base = data._address
+    for f in ("efc_type", "efc_id", "efc_force"):
+        o = run0 + 8 * order.index(f)
+        if _struct_words(base + o, 8)[0] != getattr(data, f).ctypes.data:
+            raise RuntimeError(f"mjData.{f}: not at the offset mjdata.h gives")
+        out.append(o)
+    return np.array(out, dtype=np.int64)
 
 
 def compiled_ready(ship) -> bool:
