@@ -48,10 +48,13 @@ def slung():
     ship.close()
 
 
-def _closes(L, tol=1e-9):
+def _closes(L, tol=1e-9, nose=True, common=False):
     tot = L[-1]
-    assert np.array_equal(tot[0], np.zeros(6))                       # the nose
+    if nose:
+        assert np.array_equal(tot[0], np.zeros(6))                   # the nose
     scale = np.abs(tot).max(axis=0)
+    if common:          # forces to the largest force, moments to the largest moment
+        scale = np.repeat([scale[:3].max(), scale[3:].max()], 3)
     assert np.all(np.abs(tot[-1]) <= tol * np.maximum(scale, 1.0)), (tot[-1], scale)
     # the components add up to the total at every station
     assert np.allclose(L[:-1].sum(axis=0), tot, rtol=0.0, atol=1e-9 * scale.max())
@@ -235,3 +238,77 @@ def test_energy_by_component(slung):
         assert abs(E[1]) <= 1e-9 * E[0]
     finally:
         other.close()
+
+
+def _without_constraints(ship):
+    """The station loads as the force evaluation alone gives them (before the constraints' part)."""
+    st = ship._forces.block.hull_stations
+    st.on = 1.0
+    try:
+        mujoco.mj_forward(ship.model, ship.data)
+    finally:
+        st.on = 0.0
+    return np.array(ship._forces.out.hull_stations[:, :int(st.count)])
+
+
+def test_moored_hull_closes_with_the_mast_load():
+    """Closed form: the moored hull, riding its mast in a 30 ft/s wind with a yaw rate and a
+    pitch offset (large constrained accelerations), is a free-free beam again once the mast's
+    force at the nose fitting and the constrained accelerations (MuJoCo's qacc, the mast's
+    share of it in the inertia and apparent-mass terms) are in: the nose cut carries the mast's
+    force alone, the tail nothing, the components adding up; without the constraints' part the tail does not close (the mast
+    load is thousands of lb), and the accelerations used are MuJoCo's constrained qacc."""
+    from hla_mj.analysis.mooring import moored_operating_point
+    from hla_mj.analysis.trim import TrimCondition
+    ship = Airship(config="moored")
+    try:
+        pt = moored_operating_point(ship, TrimCondition(wind_speed=30.0 * units.FT, wind_from=0.0))
+        pt.apply(ship)
+        d, a = ship.data, ship.hull_dof
+        d.qvel[a + 3:a + 6] += [0.01, -0.02, 0.03]
+        mujoco.mj_forward(ship.model, d)
+        assert np.linalg.norm(ship.mast_force()) > 1000.0 * units.LBF
+        raw = _without_constraints(ship)
+        raw_rel = np.array(ship._forces.out.hull_relief)
+        L, rel = _evaluate(ship)
+        # the nose cut carries the mast's force alone (the fitting is at the nose, on the axis)
+        cc = COMPONENTS.index("constraint")
+        F = ship.data.xmat[ship.hull_id].reshape(3, 3).T @ -ship.mast_force() * FLIP
+        assert np.allclose(L[-1, 0, :3], F, rtol=1e-12) and np.allclose(L[cc, 0], L[-1, 0], rtol=1e-12)
+        _closes(L, nose=False)
+        assert np.allclose(rel[:6], _mj_accel(ship), rtol=1e-9, atol=1e-12)
+        # without the constraints' part: the loads of the unconstrained motion (another
+        # free-free beam), not MuJoCo's
+        scale = np.abs(L[-1]).max(axis=0)
+        assert np.abs(raw_rel[:6] - _mj_accel(ship)).max() > 1e-3
+        assert np.any(np.abs(raw[-1] - L[-1]).max(axis=0) > 1e-2 * scale)
+        assert np.abs(L[cc, -1, 0:3]).max() > 1000.0 * units.LBF
+    finally:
+        ship.close()
+
+
+def test_grounded_hull_closes_with_the_contact_forces():
+    """Closed form: the unloaded ship let down onto the ground (ground contact on: its lowest
+    parts 0.3 m into the ground, sinking at 0.5 m/s) closes at both ends with the contacts'
+    forces at their points and the constrained accelerations; the contacts carry a load."""
+    ship = Airship(config="unloaded", ground_contact=True)
+    try:
+        d = ship.data
+        lo = None
+        for h in np.arange(60.0, 0.0, -0.5):
+            ship.set_flight_state(altitude_m=h)
+            mujoco.mj_forward(ship.model, d)
+            if d.ncon:
+                lo = h
+                break
+        assert lo is not None
+        ship.set_flight_state(w=0.5, altitude_m=lo - 0.3)      # sinking, pressed 0.3 m in
+        mujoco.mj_forward(ship.model, d)
+        assert d.ncon > 0
+        L, rel = _evaluate(ship)
+        _closes(L, common=True)         # symmetric: torsion and the lateral loads ~0
+        assert np.allclose(rel[:6], _mj_accel(ship), rtol=1e-9, atol=1e-12)
+        cc = COMPONENTS.index("constraint")
+        assert np.abs(L[cc, -1, 2]).max() > 100.0
+    finally:
+        ship.close()

@@ -165,14 +165,14 @@ def test_moored_weak_link_and_mast_load():
 
 
 def test_mast_load_read_in_compiled_code_is_airship_mast_force():
-    """The compiled loop's mast load (run_loop._mast_load: the coupling's efc rows read through
+    """The compiled loop's mast load (constraint_loads.mast_load: the coupling's efc rows read through
     the mjData struct) is Airship.mast_force() bit for bit at moored states, and so is minus
     qfrc_constraint on the hull's translational dofs while the coupling's are the only rows
     (nefc == 3: no ground contact); with a ground contact on the hull it is not, which is
     why the loop reads the efc rows (closed form: J of a connect on a free joint is I)."""
-    from hla_mj.experiments import run_loop as rl
-    from hla_mj.experiments.runner import _build, set_experiment_wind
     from hla_mj.analysis.mooring import moored_operating_point
+    from hla_mj.experiments.runner import _build, set_experiment_wind
+    from hla_mj.simulation.constraint_loads import mast_load
     from hla_mj.experiments.experiment import load_experiment
     from hla_mj.experiments.examples import example_path
     exp = load_experiment(example_path("mooring_wind_shift"))
@@ -182,17 +182,14 @@ def test_mast_load_read_in_compiled_code_is_airship_mast_force():
         point.apply(ship)
         set_experiment_wind(exp, ship, point)
         d = ship.data
-        MA = np.zeros(rl.MA_SIZE)
-        MA[rl.M_EQ] = ship._eq_id
-        MA[rl.M_EQTYPE] = 0
-        MA[rl.M_NEFC:rl.M_FORCE + 1] = rl._mast_rows(ship)
+        L = ship.constraint_reader().L
         F = np.zeros(3)
         a = ship.hull_dof
         alone = 0
         for _ in range(5):
             ship.step(20)
             ship.forward()
-            n = rl._mast_load(d._address, MA, d.eq_active, F)
+            n = mast_load(d._address, L, d.eq_active, F)
             ref = ship.mast_force()
             assert np.linalg.norm(ref) > 1e3
             assert np.array_equal(F, ref) and n == pytest.approx(np.linalg.norm(ref), rel=1e-15)
@@ -201,7 +198,7 @@ def test_mast_load_read_in_compiled_code_is_airship_mast_force():
                 alone += 1
         assert alone
         ship.release_mooring()
-        assert rl._mast_load(d._address, MA, d.eq_active, F) == 0.0 and not F.any()
+        assert mast_load(d._address, L, d.eq_active, F) == 0.0 and not F.any()
     finally:
         ship.close()
 
@@ -308,3 +305,18 @@ def test_reused_model_is_bit_identical():
         for _, ship, _ in runner._MODELS.values():
             ship.close()
         runner._MODELS.clear()
+
+
+def test_moored_every_channel_with_the_station_loads():
+    """Moored, every channel at 10 Hz for 2 s (the hull's station loads with the mast's part,
+    the mast load, the energies): the compiled loop's equal the Python catalogue's."""
+    import tomllib
+
+    from hla_mj.experiments.examples import example_path
+    t = tomllib.loads(example_path("mooring_wind_shift").read_text())
+    t["experiment"]["duration_s"] = 2.0
+    t["record"] = {"rate_hz": 10.0, "channels": ["all"]}
+    t.pop("plots", None)
+    a, b = _pair(t)
+    assert any(n.startswith("hull_st20_constraint") for n in b.recording.names)
+    _same(a, b)

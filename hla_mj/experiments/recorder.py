@@ -502,7 +502,8 @@ class Catalogue:
         what = {"total": "every load", "aero": "the hull's aerodynamic loads",
                 "static": "buoyancy and the weights", "inertia": "the inertia (d'Alembert) loads and the "
                 "apparent mass's reaction", "lpu": "the LPUs', tail panels' (and a rigid payload's) loads",
-                "sling": "the sling cables' pulls"}
+                "sling": "the sling cables' pulls",
+                "constraint": "the mast coupling's and the ground contacts' constraint forces"}
         names, desc, scales = [], [], []
         for ci, comp in enumerate(COMPONENTS):
             tag = "" if comp == "total" else f"{comp}_"

@@ -19,7 +19,7 @@ without Python between the steps:
   step's own :func:`~hla_mj.atmosphere.field.wind_at`) by
   :func:`_sources`, and the stop conditions;
 * after each step, moored: the mast load (the coupling's constraint rows, ``efc_force``,
-  read through the ``mjData`` struct: :func:`_mast_load`, :meth:`Airship.mast_force` row for
+  read through the ``mjData`` struct: :func:`~hla_mj.simulation.constraint_loads.mast_load`, :meth:`Airship.mast_force` row for
   row), its peak, and the weak link's release (``mjData.eq_active`` off, the forces again);
   near the ground: the ground's force on the container (``qfrc_constraint`` on its vertical
   dof, where only its ground contacts act: :func:`_ground_only`) and the lift-off and
@@ -58,12 +58,10 @@ from hla_mj.control.fcs import _I as _FCS_SLOTS
 from hla_mj.control.fcs import _compiled as _fcs_compiled
 from hla_mj.core import units
 from hla_mj.simulation import kernel_layout as _kl
-from hla_mj.simulation.kernel_native import pointer_at
+from hla_mj.simulation.constraint_loads import add_to_station_loads, mast_load
 from hla_mj.simulation.limits import compiled_inside, layout
 from hla_mj.simulation.stepping import (
     as_voidptr,
-    f64_word_at,
-    i32_at,
     mj_forward_c,
     mj_kinematics_c,
     mj_step_c,
@@ -93,13 +91,12 @@ COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point
 
 # slots of MA, the mast's and the ground's constants and state: the mast watched (moored: its
 # peak load), the weak link on, the coupling's equality id, its break load (N), the peak load (N)
-# and its time, broken in this call (1/0), the break's time and load, the byte offsets in mjData
-# of nefc, efc_type, efc_id, efc_force (stepping.constraint_offsets), MuJoCo's equality row type;
-# the payload's ground contact watched (lift-off / touch-down), the container's vertical dof, its
-# weight (N), the lift-off debounce (s), on the ground, rested, left at (nan: not), the ground's
-# force on the container available (ground contact on)
-(M_ON, M_WATCH, M_EQ, M_BREAK, M_PEAK, M_TPEAK, M_BROKE, M_TBREAK, M_LBREAK, M_NEFC, M_TYPE, M_ID, M_FORCE,
- M_EQTYPE, G_WATCH, G_DOF, G_WEIGHT, G_DEBOUNCE, G_ON, G_RESTED, G_TOFF, G_FORCE_ON, MA_SIZE) = range(23)
+# and its time, broken in this call (1/0), the break's time and load; the payload's ground
+# contact watched (lift-off / touch-down), the container's vertical dof, its weight (N), the
+# lift-off debounce (s), on the ground, rested, left at (nan: not), the ground's force on the
+# container available (ground contact on)
+(M_ON, M_WATCH, M_EQ, M_BREAK, M_PEAK, M_TPEAK, M_BROKE, M_TBREAK, M_LBREAK, G_WATCH, G_DOF, G_WEIGHT,
+ G_DEBOUNCE, G_ON, G_RESTED, G_TOFF, G_FORCE_ON, MA_SIZE) = range(18)
 # codes of the detected events in ev[:, 1]
 EV_SLACK, EV_TAUT, EV_LIFTOFF, EV_TOUCHDOWN = range(4)
 _EV_NAMES = ("sling_slack", "sling_taut", "liftoff", "touchdown")
@@ -186,34 +183,8 @@ def _wind_ned(B, U, t, pts, groups, g0, n, xpos, h, R, out, tmp, Rn):
 
 
 @njit(cache=True, error_model="numpy")
-def _mast_load(dp, MA, eqa, F):
-    """The ship's force on the masthead of the last evaluation, N, world axes, into ``F[0:3]``,
-    and its magnitude: :meth:`Airship.mast_force` row for row (minus ``efc_force`` of the
-    coupling's equality rows, read through ``mjData``'s struct at ``dp``; zero when released)."""
-    F[0] = F[1] = F[2] = 0.0
-    eq = int(MA[M_EQ])
-    if eqa[eq] == 0:
-        return 0.0
-    n = i32_at(dp + int(MA[M_NEFC]))
-    pt = pointer_at(dp, int(MA[M_TYPE]))
-    pid = pointer_at(dp, int(MA[M_ID]))
-    pf = pointer_at(dp, int(MA[M_FORCE]))
-    ty = int(MA[M_EQTYPE])
-    k = 0
-    ss = 0.0
-    for r in range(n):
-        if i32_at(pt + 4 * r) == ty and i32_at(pid + 4 * r) == eq:
-            f = -f64_word_at(pf + 8 * r)
-            if k < 3:
-                F[k] = f
-            ss += f * f
-            k += 1
-    return math.sqrt(ss)
-
-
-@njit(cache=True, error_model="numpy")
 def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat, ctrl, ten_len, ctl_vec,
-             ctl_ref, W, ten_vel, site_xpos, dp, MA, eqa, qfrc_c):
+             ctl_ref, W, ten_vel, site_xpos, dp, MA, eqa, qfrc_c, CL):
     """Every compiled source of one sample into ``src`` (SI, or the flight state's paper
     units as :meth:`Airship.flight_state` gives them), from the last evaluation's outputs
     ``U`` and the state. ``off[id]`` is where block ``id`` starts (-1: not wanted);
@@ -469,7 +440,7 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
     if o >= 0:
         # the ship's force on the masthead, NED, its magnitude, the coupling on
         F = W[114:117]
-        _mast_load(dp, MA, eqa, F)
+        mast_load(dp, CL, eqa, F)
         src[o], src[o + 1], src[o + 2] = F[0], -F[1], -F[2]
         src[o + 3] = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
         src[o + 4] = 1.0 if eqa[int(MA[M_EQ])] != 0 else 0.0
@@ -508,7 +479,8 @@ def _ref_schedules(t, rs, rcols, ref, ref0):
 @njit(cache=True, error_model="numpy")
 def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpos, qvel, qacc, xpos,
                xmat, ctrl, ten_len, U, warn, lay, clip, rows, nrow, cidx, cscale, stops, row0,
-               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos, ts, MA, eqa, qfrc_c, ten_J):
+               off, gdst, gsrc, P, UI, B, src, W, ev, grid, ten_vel, site_xpos, ts, MA, eqa, qfrc_c, ten_J, CL,
+               on_hull, outs):
     """Step from ``K[0]`` up to ``k_end``; returns an exit code (``DONE`` ...).
 
     ``K``: [0] the next step, [1] its decimation, [2] the FCS on (1/0), [3] its steps per
@@ -613,7 +585,7 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
             if U[UI[UI_GRID] + kk] + grid[g, 2] > grid[g, 1]:
                 need_grid = kk
         moored = MA[M_ON] != 0.0 and eqa[eq] != 0
-        load = _mast_load(dp, MA, eqa, F) if moored else 0.0
+        load = mast_load(dp, CL, eqa, F) if moored else 0.0
         if moored and MA[M_WATCH] != 0.0 and load > MA[M_BREAK]:
             # the weak link parts (Airship.step: release_mooring, then the forces again)
             eqa[eq] = 0
@@ -679,13 +651,14 @@ def _run_block(mp, dp, K, k_end, sched, pilot_tab, fc, fargs, rs, rcols, tv, qpo
                 B.hull_stations.on = 1.0
                 mj_forward_c(mp_, dp_)
                 B.hull_stations.on = 0.0
+                add_to_station_loads(mp, dp, CL, eqa, on_hull, site_xpos, qacc, qfrc_c, xmat, xpos, B, outs)
             elif K[9] != 0:
                 mj_forward_c(mp_, dp_)
             else:
                 mj_kinematics_c(mp_, dp_)
             r = nrow[0]
             _sources(src, off, gdst, gsrc, P, UI, B, U, tv[0], qpos, qvel, qacc, xpos, xmat, ctrl, ten_len,
-                     fargs[11], fargs[5], W, ten_vel, site_xpos, dp, MA, eqa, qfrc_c)
+                     fargs[11], fargs[5], W, ten_vel, site_xpos, dp, MA, eqa, qfrc_c, CL)
             row = rows[r]
             for j in range(cidx.size):
                 row[j] = src[cidx[j]] * cscale[j]
@@ -715,11 +688,11 @@ def eligible(ship, ctl, capture, events) -> str | None:
         return "the reference force path"
     if capture is not None:
         return "a video"
-    if ship.mooring is not None and ship.moored:
+    if ship.mooring is not None or getattr(ship, "ground_contact", False):
         try:
-            _mast_rows(ship)
+            ship.constraint_reader()
         except RuntimeError as e:
-            return f"the mast ({e})"
+            return f"the constraint forces ({e})"
     if getattr(ship, "ground_contact", False) and ship.has_payload_body:
         why = _ground_only(ship)
         if why is not None:
@@ -728,16 +701,6 @@ def eligible(ship, ctl, capture, events) -> str | None:
             and not _reference_arrays(ctl):
         return "a Python controller with reference schedules"
     return None
-
-
-def _mast_rows(ship) -> np.ndarray:
-    """Where the compiled loop reads the mast coupling's constraint rows
-    (:func:`hla_mj.simulation.stepping.constraint_offsets`), at the ship's state."""
-    from hla_mj.simulation.stepping import constraint_offsets
-    m, d = ship.model, ship.data
-    if d.nefc == 0:
-        mujoco.mj_forward(m, d)
-    return constraint_offsets(m, d)
 
 
 def _ground_only(ship) -> str | None:
@@ -987,6 +950,11 @@ class CompiledLoop:
                               dtype=float).reshape(-1, 3)
         self.ev = np.zeros((64, 2))
         self.MA = self._mast_and_ground(events)
+        if ship.mooring is not None or getattr(ship, "ground_contact", False):
+            self.creader = ship.constraint_reader()
+        else:                           # no constraint can act: nothing to read
+            from hla_mj.simulation.constraint_loads import ConstraintReader
+            self.creader = ConstraintReader(ship, read=False)
         self._turb_grid()
 
     def _mast_and_ground(self, events) -> np.ndarray:
@@ -998,9 +966,7 @@ class CompiledLoop:
         if s.mooring is not None:
             MA[M_EQ] = s._eq_id
             MA[M_BREAK] = s.mooring.break_load
-            MA[M_EQTYPE] = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
             if s.moored:
-                MA[M_NEFC:M_FORCE + 1] = _mast_rows(s)
                 MA[M_ON] = 1.0
                 MA[M_WATCH] = float(s.weak_link)
                 MA[M_PEAK], MA[M_TPEAK] = float(np.linalg.norm(s.mast_force())), float(s.data.time)
@@ -1049,7 +1015,8 @@ class CompiledLoop:
                           self.warn, self.lay, self.clip, rows, nrow, self.cidx, self.cscale, self.stops,
                           row0, self.off, self.gdst, self.gsrc, self.P, self.UI, s._native.block, self.src, self.W,
                           self.ev, self.grid, d.ten_velocity, d.site_xpos.reshape(-1), self._ts, MA, d.eq_active,
-                          d.qfrc_constraint, d.ten_J.reshape(-1))
+                          d.qfrc_constraint, d.ten_J.reshape(-1), self.creader.L, self.creader.on_hull,
+                          self.creader.outs)
         if self.ctl is not None and not self.py_ctl:
             self.ctl._t_next = float(self.fc[0])
         n = int(self.ev[0, 0])

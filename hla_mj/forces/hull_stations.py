@@ -26,14 +26,20 @@ body x axis. Its loads, each at its station (paper body axes, x forward of the c
    (:mod:`hla_mj.forces.added_mass`) spread as item 1's rest;
 4. **the LPUs and the tail** (``lpu``): the rotors', propellers', LPU drag's and tail
    panels' loads (and a rigid payload's aerodynamics) at their points;
-5. **the sling** (``sling``): each cable's tension at its hull attachment, along the cable.
+5. **the sling** (``sling``): each cable's tension at its hull attachment, along the cable;
+6. **the constraints** (``constraint``): the mast coupling's force at the nose fitting and
+   each ground contact's force (and torque) on the hull at its contact point, MuJoCo's
+   constraint forces of the same evaluation (:func:`constraint_station_loads`, added after
+   the constraint solve: :mod:`hla_mj.simulation.constraint_loads`).
 
 The accelerations ``a_o`` (of the c.v.), ``alpha`` are those of the step's own equations
 of motion, ``(M + A) qacc = qfrc_passive - qfrc_bias`` on the hull's free joint with
 MuJoCo's mass matrix (holding the apparent mass) and bias forces (inertia relief, as in
-a free-free structural analysis): in free flight they are MuJoCo's ``qacc`` itself. A
-mast's or the ground's constraint forces are not among the loads (nor in the
-accelerations): the station loads of a moored or grounded hull leave them out.
+a free-free structural analysis): in free flight they are MuJoCo's ``qacc`` itself. The
+force evaluation runs before MuJoCo's constraint solve: on a moored or grounded hull the
+constraints' part (their forces, their share of ``qacc`` in the inertia and apparent-mass
+terms) is added once the solve has given it (item 6), so the station loads are then those
+of MuJoCo's constrained ``qacc``.
 
 A distributed load is integrated bay by bay between the cuts, exactly from the hull's
 meridian at set-up, and applied as its resultant at the bay's centroid plus the bay's
@@ -59,19 +65,19 @@ import numpy as np
 from hla_mj.core.compiled import jit, params_dtype
 
 __all__ = ["MAX_CUTS", "MAX_BODIES", "COMPONENTS", "QUANTITIES", "HullStationsParams", "HULL_STATIONS",
-           "hull_station_loads", "station_bin"]
+           "hull_station_loads", "station_bin", "constraint_station_loads"]
 
 #: Cuts (stations) and bodies the compiled model holds at most.
 MAX_CUTS, MAX_BODIES = 41, 8
 MAX_BAYS = MAX_CUTS - 1
 #: The load components, in the order of the output's first axis (the last entry, the sum).
-COMPONENTS = ("aero", "static", "inertia", "lpu", "sling", "total")
+COMPONENTS = ("aero", "static", "inertia", "lpu", "sling", "constraint", "total")
 #: The running loads at a cut, in the order of the output's last axis.
 QUANTITIES = ("axial", "shear_y", "shear_z", "torsion", "bending_m", "bending_n")
 #: Body shapes: at its c.g., spread as the hull's shell, spread as its volume.
 POINT, SHELL, VOLUME = 0.0, 1.0, 2.0
 VOLUME_ROW = 1                   # the bay row of VOLUME (a spread body's: shape - 1)
-C_AERO, C_STATIC, C_INERTIA, C_LPU, C_SLING, C_TOTAL = range(6)
+C_AERO, C_STATIC, C_INERTIA, C_LPU, C_SLING, C_CONSTRAINT, C_TOTAL = range(7)
 
 
 def _bays(density, s, edges):
@@ -355,7 +361,7 @@ def hull_station_loads(st, hull, strips, Fp, Mp, r_pts, npts, buoy, cable_f, nca
     (:data:`COMPONENTS`, the last their sum) and ``bay`` (bays, 3): the hull's spread
     aerodynamic rest per bay (item 1)."""
     n = int(st.count)
-    for c in range(6):
+    for c in range(C_TOTAL + 1):
         for k in range(n):
             for i in range(6):
                 out[c, k, i] = 0.0
@@ -404,8 +410,15 @@ def hull_station_loads(st, hull, strips, Fp, Mp, r_pts, npts, buoy, cable_f, nca
     for i in range(ncab):
         s = st.cable_site[i]
         _add(out, C_SLING, st, s[0], s[1], s[2], cable_f[i, 0], cable_f[i, 1], cable_f[i, 2], 0.0, 0.0, 0.0)
-    # the running sums from the nose, about each cut's section centre; and their total
-    for c in range(5):
+    _running_sums(out, st)
+
+
+@jit
+def _running_sums(out, st):
+    """Each component's loads per bin into its running sums from the nose, about each cut's
+    section centre, and their total (``out[C_TOTAL]``, zero on entry)."""
+    n = int(st.count)
+    for c in range(C_TOTAL):
         F0 = F1 = F2 = M0 = M1 = M2 = 0.0
         for k in range(n):
             o = out[c, k]
@@ -420,3 +433,47 @@ def hull_station_loads(st, hull, strips, Fp, Mp, r_pts, npts, buoy, cable_f, nca
             o[3], o[4], o[5] = M0, M1 + x * F2, M2 - x * F1
             for i in range(6):
                 out[C_TOTAL, k, i] += o[i]
+
+
+@jit
+def constraint_station_loads(st, da0, dal, am_f, am_m, pts, frc, trq, npt, J, work, out):
+    """Add the constraints' part to the running loads ``out`` (:func:`hull_station_loads`'s,
+    computed with the accelerations the constraints leave out): the forces of the mast's
+    coupling and of the ground's contacts on the hull (``constraint``: ``frc``, ``trq`` (npt, 3)
+    at ``pts`` (npt, 3), paper body axes about the c.v.), the inertia of every mass element for
+    the constraints' share of the acceleration ``da0``, ``dal`` (``inertia``), and the apparent
+    mass's reaction to it ``am_f``, ``am_m`` (``inertia``, spread as in item 3). Loads are linear
+    in the accelerations, so the sum is the running load of the constrained motion. ``work``
+    (components, cuts, 6) and ``J`` (3, 3) scratch."""
+    n = int(st.count)
+    for c in range(C_TOTAL + 1):
+        for k in range(n):
+            for i in range(6):
+                work[c, k, i] = 0.0
+    zero = (0.0, 0.0, 0.0)
+    for b in range(int(st.n_bodies)):
+        m = st.body_mass[b]
+        cg = st.body_cg[b]
+        shape = st.body_shape[b]
+        if shape == POINT:
+            _inertia(work, st, m, cg[0], cg[1], cg[2], st.body_inertia[b], da0, dal, zero, zero)
+            continue
+        row = int(shape) - 1
+        w, xb, jb = st.bay_w[row], st.bay_x[row], st.bay_j[row]
+        for k in range(n - 1):
+            mk = m * w[k]
+            for i in range(3):
+                for i2 in range(3):
+                    J[i, i2] = w[k] * st.body_inertia[b, i, i2]
+            J[1, 1] += m * jb[k]
+            J[2, 2] += m * jb[k]
+            _inertia(work, st, mk, xb[k] + st.body_shift[b], cg[1], cg[2], J, da0, dal, zero, zero)
+    _spread(work, C_INERTIA, st, VOLUME_ROW, am_f, am_m, work[0, :0, :3])
+    for i in range(npt):
+        _add(work, C_CONSTRAINT, st, pts[i, 0], pts[i, 1], pts[i, 2], frc[i, 0], frc[i, 1], frc[i, 2],
+             trq[i, 0], trq[i, 1], trq[i, 2])
+    _running_sums(work, st)
+    for c in range(C_TOTAL + 1):
+        for k in range(n):
+            for i in range(6):
+                out[c, k, i] += work[c, k, i]

@@ -640,8 +640,8 @@ class Airship(SlingAndGround):
 
         Returns
         -------
-        ndarray (6, stations, 6)
-            Component (``aero``, ``static``, ``inertia``, ``lpu``, ``sling``, their total) by
+        ndarray (7, stations, 6)
+            Component (``aero``, ``static``, ``inertia``, ``lpu``, ``sling``, ``constraint``, their total) by
             station (nose to tail) by ``(N, V_y, V_z, T, M_y, M_z)``: N and N m, paper body
             axes, the loads on the hull forward of the station about the section centre. A
             view of the outputs (the next evaluation with the station loads on overwrites it).
@@ -659,7 +659,17 @@ class Airship(SlingAndGround):
             mujoco.mj_forward(self.model, self.data)
         finally:
             st.on = 0.0
+        if self.data.nefc:                  # the mast's and the ground's part, after the solve
+            self.constraint_reader().add_to_station_loads()
         return self._forces.out.hull_stations[:, :int(st.count)]
+
+    def constraint_reader(self):
+        """The compiled reader of this ship's constraint forces on the hull
+        (:class:`hla_mj.simulation.constraint_loads.ConstraintReader`), made at the first call."""
+        if getattr(self, "_constraint_reader", None) is None:
+            from hla_mj.simulation.constraint_loads import ConstraintReader
+            self._constraint_reader = ConstraintReader(self)
+        return self._constraint_reader
 
     def mast_force(self) -> np.ndarray:
         """The force the ship puts on the masthead, N, world axes (MuJoCo: x north, y west, z up).

@@ -34,6 +34,7 @@ Each evaluation:
 """
 from __future__ import annotations
 
+import numpy as np
 from numba import carray, cfunc, njit, types
 
 from hla_mj.atmosphere.field import wind_at
@@ -47,7 +48,7 @@ from hla_mj.forces.added_mass import (
 from hla_mj.forces.cable import cable_elastic_energy_at, cable_tension_at
 from hla_mj.forces.drive_train import N_STATES, drive_train_rates, speed_set_points
 from hla_mj.forces.hull import hull_loads
-from hla_mj.forces.hull_stations import hull_station_loads
+from hla_mj.forces.hull_stations import constraint_station_loads, hull_station_loads
 from hla_mj.forces.mixer import mix_at, mix_extra_at
 from hla_mj.forces.parasite import flat_plate_drag_at
 from hla_mj.forces.payload import payload_loads, payload_loads_in_flow
@@ -613,6 +614,57 @@ def drive_train_step(B, U, S, Mp, act):
     for i in range(4):
         Mp[3 + i, 2] += (U.engine_torque[i] - S.q_load[i]) * B.rotor_direction[i]
         Mp[7 + i, 0] -= (U.engine_torque[4 + i] - S.q_load[4 + i]) * B.propeller_direction[i]
+
+
+@njit(cache=True, error_model="numpy")
+def hull_constraint_loads(B, U, qacc, qfrc_c, xmat, xpos, pts, frc, trq, n):
+    """The constraints' part of the hull's station loads (after MuJoCo's constraint solve of the
+    evaluation that computed them, :func:`hull_structure`): the constraint forces ``frc``,
+    ``trq`` at ``pts`` (n, 3; world, :func:`hla_mj.simulation.constraint_loads.hull_constraint_points`),
+    the inertia of the constraints' share of the acceleration (MuJoCo's constrained ``qacc``
+    less the one the station model solved for) and the apparent mass's reaction to it
+    (``M_rigid dqacc - Q_c``, ``Q_c`` the constraint force ``qfrc_constraint`` on the hull's
+    dofs); the accelerations and reaction in ``hull_relief`` become the constrained ones."""
+    st = B.hull_stations
+    a = B.hull_dof
+    h = B.hull_id
+    X = xmat[h]
+    o = xpos[h]
+    da0, dal, qf, qm = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        f = 1.0 if i == 0 else -1.0
+        da0[i] = f * (X[i] * qacc[a] + X[3 + i] * qacc[a + 1] + X[6 + i] * qacc[a + 2]) - U.hull_relief[i]
+        dal[i] = f * qacc[a + 3 + i] - U.hull_relief[3 + i]
+        qf[i] = f * (X[i] * qfrc_c[a] + X[3 + i] * qfrc_c[a + 1] + X[6 + i] * qfrc_c[a + 2])
+        qm[i] = f * qfrc_c[a + 3 + i]
+    m, c, Io = st.mass, st.cg, st.inertia_o
+    amf = np.empty(3)
+    amm = np.empty(3)
+    amf[0] = m * (da0[0] + dal[1] * c[2] - dal[2] * c[1]) - qf[0]
+    amf[1] = m * (da0[1] + dal[2] * c[0] - dal[0] * c[2]) - qf[1]
+    amf[2] = m * (da0[2] + dal[0] * c[1] - dal[1] * c[0]) - qf[2]
+    for i in range(3):
+        amm[i] = (Io[i, 0] * dal[0] + Io[i, 1] * dal[1] + Io[i, 2] * dal[2]) - qm[i]
+    amm[0] += m * (c[1] * da0[2] - c[2] * da0[1])
+    amm[1] += m * (c[2] * da0[0] - c[0] * da0[2])
+    amm[2] += m * (c[0] * da0[1] - c[1] * da0[0])
+    P = np.empty((max(n, 1), 3))
+    Fb = np.empty((max(n, 1), 3))
+    Tb = np.empty((max(n, 1), 3))
+    for j in range(n):
+        for i in range(3):
+            f = 1.0 if i == 0 else -1.0
+            d0, d1, d2 = pts[j, 0] - o[0], pts[j, 1] - o[1], pts[j, 2] - o[2]
+            P[j, i] = f * (X[i] * d0 + X[3 + i] * d1 + X[6 + i] * d2)
+            Fb[j, i] = f * (X[i] * frc[j, 0] + X[3 + i] * frc[j, 1] + X[6 + i] * frc[j, 2])
+            Tb[j, i] = f * (X[i] * trq[j, 0] + X[3 + i] * trq[j, 1] + X[6 + i] * trq[j, 2])
+    work = np.empty(U.hull_stations.shape)
+    constraint_station_loads(st, da0, dal, amf, amm, P, Fb, Tb, n, np.empty((3, 3)), work, U.hull_stations)
+    for i in range(3):
+        U.hull_relief[i] += da0[i]
+        U.hull_relief[3 + i] += dal[i]
+        U.hull_relief[6 + i] += amf[i]
+        U.hull_relief[9 + i] += amm[i]
 
 
 @njit(cache=True, error_model="numpy")

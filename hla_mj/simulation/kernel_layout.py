@@ -16,7 +16,7 @@ from numba import from_dtype
 from hla_mj.atmosphere.field import MAX_DISTURBANCES, WIND
 from hla_mj.forces.drive_train import DRIVE_TRAIN, N_STATES
 from hla_mj.forces.hull import HULL, MAX_STRIPS
-from hla_mj.forces.hull_stations import HULL_STATIONS, MAX_BAYS, MAX_CUTS
+from hla_mj.forces.hull_stations import COMPONENTS, HULL_STATIONS, MAX_BAYS, MAX_CUTS
 from hla_mj.forces.mixer import MIXER
 from hla_mj.forces.payload import PAYLOAD
 from hla_mj.forces.propeller import PROPELLER, PROPELLER_OUT
@@ -130,7 +130,7 @@ OUTPUT = np.dtype([
     # strip's cross-flow force (y, z), the running loads (component, cut, N V_y V_z T M_y M_z),
     # the hull's spread aerodynamic rest per bay, and the accelerations and apparent-mass
     # reaction they used (a_cv, alpha, -A a force, moment)
-    ("hull_strips", _f8, (MAX_STRIPS, 2)), ("hull_stations", _f8, (6, MAX_CUTS, 6)),
+    ("hull_strips", _f8, (MAX_STRIPS, 2)), ("hull_stations", _f8, (len(COMPONENTS), MAX_CUTS, 6)),
     ("hull_bays", _f8, (MAX_BAYS, 3)), ("hull_relief", _f8, 12),
     # the mechanical energy by component, J (kernel.mechanical_energies; with the station loads)
     ("energy", _f8, 9),

@@ -133,6 +133,28 @@ def _int_field_offset(data, name: str, end: int) -> int:
     return 4 * int(hits[0])
 
 
+def pointer_run(data) -> int:
+    """Byte offset in ``mjData`` of its run of pointer fields (``mjdata.h``'s order, as
+    :func:`hla_mj.simulation.kernel_packing.data_offsets` finds it): the struct word holding
+    ``qvel``'s address for which ``qpos``, ``qacc``, ``xpos`` and ``xmat`` sit where the header
+    puts them too."""
+    from hla_mj.simulation.kernel_packing import _header_order, _struct_words
+    order = _header_order()
+    base = data._address
+    checks = {f: getattr(data, f).ctypes.data for f in ("qpos", "qvel", "qacc", "xpos", "xmat")}
+    qi = order.index("qvel")
+    pos, chunk = 0, 256
+    while pos < (1 << 20):
+        words = _struct_words(base + pos, chunk)
+        for h in np.flatnonzero(words == checks["qvel"]):
+            run0 = pos + int(h) * 8 - 8 * qi
+            if run0 >= 0 and all(_struct_words(base + run0 + 8 * order.index(f), 8)[0] == a
+                                 for f, a in checks.items()):
+                return run0
+        pos += chunk
+    raise RuntimeError("mjData: no pointer run consistent with mjdata.h found")
+
+
 def constraint_offsets(model, data) -> np.ndarray:
     """Where compiled code reads MuJoCo's constraint rows of the last evaluation: the byte
     offsets in ``mjData`` of ``nefc`` (an int) and of the pointers ``efc_type``, ``efc_id``
@@ -153,13 +175,12 @@ def constraint_offsets(model, data) -> np.ndarray:
     RuntimeError
         The layout could not be confirmed (no rows to check against, or a mismatch).
     """
-    from hla_mj.simulation.kernel_packing import _header_order, _struct_words, data_offsets
+    from hla_mj.simulation.kernel_packing import _header_order, _struct_words
     if data.nefc <= 0:
         raise RuntimeError("mjData: no constraint rows to locate efc_force by")
     order = _header_order()
-    offs = data_offsets(model, data)
-    run0 = offs["qvel"] - 8 * order.index("qvel")
-    out = [_int_field_offset(data, "nefc", offs["time"])]
+    run0 = pointer_run(data)
+    out = [_int_field_offset(data, "nefc", run0)]
     base = data._address
     for f in ("efc_type", "efc_id", "efc_force"):
         o = run0 + 8 * order.index(f)
