@@ -7,7 +7,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["as_f64p", "as_i64p", "as_record_p", "address_of"]
+__all__ = ["as_f64p", "as_i64p", "as_i32p", "as_voidptr", "as_record_p", "address_of"]
 
 
 @intrinsic
@@ -32,6 +32,22 @@ def as_i64p(typingctx, a):
     def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], ir.IntType(64).as_pointer())
     return types.CPointer(types.int64)(a), codegen
+
+
+@intrinsic
+def as_i32p(typingctx, a):
+    """An int64 address as an int32* (a C ``int*``)."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.IntType(32).as_pointer())
+    return types.CPointer(types.int32)(a), codegen
+
+
+@intrinsic
+def as_voidptr(typingctx, a):
+    """An int64 address as ``void*`` for a C call."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.IntType(8).as_pointer())
+    return types.voidptr(a), codegen
 
 
 @intrinsic

@@ -18,16 +18,17 @@ bindings' views of the probe's contact. A contact's force is MuJoCo's own
 """
 from __future__ import annotations
 
+import ctypes
 import functools
 import math
 
 import mujoco
 import numpy as np
-from numba import njit, types
+from numba import carray, njit, types
 
+from hla_mj.core._native import as_f64p, as_i32p, as_voidptr
 from hla_mj.simulation.kernel import hull_constraint_loads
 from hla_mj.simulation.kernel_native import pointer_at
-from hla_mj.simulation.stepping import as_voidptr, f64_word_at, i32_at
 
 __all__ = ["layout", "hull_geoms", "mast_load", "hull_constraint_points", "add_to_station_loads",
            "ConstraintReader", "MAX_POINTS"]
@@ -45,12 +46,97 @@ _mj_contactForce = types.ExternalFunction("mj_contactForce",
  L_EQTYPE, L_HULL, L_FIT, L_SIZE) = range(16)
 
 
+@njit(cache=True)
+def i32_at(address):
+    """The C ``int`` at ``address`` (compiled code)."""
+    return carray(as_i32p(address), 1)[0]
+
+
+@njit(cache=True)
+def f64_word_at(address):
+    """The double at ``address`` (compiled code)."""
+    return carray(as_f64p(address), 1)[0]
+
+
+def _int_field_offset(data, name: str, end: int) -> int:
+    """Byte offset of the C ``int`` field ``name`` of ``mjData`` (below byte ``end``), found by
+    a probe value written through the bindings and restored."""
+    base = data._address
+    saved = int(getattr(data, name))
+    probe = 0x5A17C0DE
+    setattr(data, name, probe)
+    try:
+        ints = np.frombuffer((ctypes.c_int32 * (end // 4)).from_address(base), dtype=np.int32)
+        hits = np.flatnonzero(ints == probe)
+    finally:
+        setattr(data, name, saved)
+    if hits.size != 1:
+        raise RuntimeError(f"mjData.{name}: found {hits.size} times in the struct")
+    return 4 * int(hits[0])
+
+
+def pointer_run(data) -> int:
+    """Byte offset in ``mjData`` of its run of pointer fields (``mjdata.h``'s order, as
+    :func:`hla_mj.simulation.kernel_packing.data_offsets` finds it): the struct word holding
+    ``qvel``'s address for which ``qpos``, ``qacc``, ``xpos`` and ``xmat`` sit where the header
+    puts them too."""
+    from hla_mj.simulation.kernel_packing import _header_order, _struct_words
+    order = _header_order()
+    base = data._address
+    checks = {f: getattr(data, f).ctypes.data for f in ("qpos", "qvel", "qacc", "xpos", "xmat")}
+    qi = order.index("qvel")
+    pos, chunk = 0, 256
+    while pos < (1 << 20):
+        words = _struct_words(base + pos, chunk)
+        for h in np.flatnonzero(words == checks["qvel"]):
+            run0 = pos + int(h) * 8 - 8 * qi
+            if run0 >= 0 and all(_struct_words(base + run0 + 8 * order.index(f), 8)[0] == a
+                                 for f, a in checks.items()):
+                return run0
+        pos += chunk
+    raise RuntimeError("mjData: no pointer run consistent with mjdata.h found")
+
+
+def constraint_offsets(model, data) -> np.ndarray:
+    """Where compiled code reads MuJoCo's constraint rows of the last evaluation: the byte
+    offsets in ``mjData`` of ``nefc`` (an int) and of the pointers ``efc_type``, ``efc_id``
+    and ``efc_force`` (arena arrays, moved by every evaluation: read through the struct
+    each time).
+
+    The pointer fields sit where :func:`hla_mj.simulation.kernel_packing.data_offsets` finds
+    the struct's pointer run (MuJoCo's shipped ``mjdata.h`` order); each is checked against
+    the bindings' array address, so ``data`` must hold at least one constraint row.
+
+    Returns
+    -------
+    ndarray (4,) int64
+        ``[nefc, efc_type, efc_id, efc_force]`` byte offsets.
+
+    Raises
+    ------
+    RuntimeError
+        The layout could not be confirmed (no rows to check against, or a mismatch).
+    """
+    from hla_mj.simulation.kernel_packing import _header_order, _struct_words
+    if data.nefc <= 0:
+        raise RuntimeError("mjData: no constraint rows to locate efc_force by")
+    order = _header_order()
+    run0 = pointer_run(data)
+    out = [_int_field_offset(data, "nefc", run0)]
+    base = data._address
+    for f in ("efc_type", "efc_id", "efc_force"):
+        o = run0 + 8 * order.index(f)
+        if _struct_words(base + o, 8)[0] != getattr(data, f).ctypes.data:
+            raise RuntimeError(f"mjData.{f}: not at the offset mjdata.h gives")
+        out.append(o)
+    return np.array(out, dtype=np.int64)
+
+
 @functools.lru_cache(maxsize=1)
 def _struct_layout() -> tuple:
     """The ``mjData`` and ``mjContact`` offsets, found on a probe model (a sphere resting on a
     plane: one contact, its constraint rows)."""
     from hla_mj.simulation.kernel_packing import _header_order, _struct_words
-    from hla_mj.simulation.stepping import _int_field_offset, constraint_offsets, pointer_run
     m = mujoco.MjModel.from_xml_string(
         '<mujoco><worldbody><geom type="plane" size="5 5 .1"/><body pos="0 0 0.09"><freejoint/>'
         '<geom type="sphere" size=".1"/></body></worldbody></mujoco>')
