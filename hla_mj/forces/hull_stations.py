@@ -345,6 +345,31 @@ def _inertia(out, st, m, x, y, z, J, a0, al, om, g):
 
 
 @jit
+def _bodies(out, st, a0, al, om, g, J):
+    """Weight and inertia (:func:`_inertia`) of every body: at its c.g., or spread bay by bay
+    as its shape (each bay's mass, its line inertia about y and z and its share of the rotary
+    rest). ``J`` (3, 3) scratch."""
+    n = int(st.count)
+    for b in range(int(st.n_bodies)):
+        m = st.body_mass[b]
+        cg = st.body_cg[b]
+        shape = st.body_shape[b]
+        if shape == POINT:
+            _inertia(out, st, m, cg[0], cg[1], cg[2], st.body_inertia[b], a0, al, om, g)
+            continue
+        row = int(shape) - 1
+        w, xb, jb = st.bay_w[row], st.bay_x[row], st.bay_j[row]
+        for k in range(n - 1):
+            mk = m * w[k]
+            for i in range(3):
+                for i2 in range(3):
+                    J[i, i2] = w[k] * st.body_inertia[b, i, i2]
+            J[1, 1] += m * jb[k]
+            J[2, 2] += m * jb[k]
+            _inertia(out, st, mk, xb[k] + st.body_shift[b], cg[1], cg[2], J, a0, al, om, g)
+
+
+@jit
 def hull_station_loads(st, hull, strips, Fp, Mp, r_pts, npts, buoy, cable_f, ncab, a0, al, om, g,
                        am_f, am_m, J, out, bay):
     """The running loads at every cut (the module's items 1 to 5), paper body axes, SI.
@@ -383,24 +408,7 @@ def hull_station_loads(st, hull, strips, Fp, Mp, r_pts, npts, buoy, cable_f, nca
     _spread(out, C_AERO, st, VOLUME_ROW, F, M, bay)
     # 2. buoyancy; weight and 3. inertia of each body
     _spread(out, C_STATIC, st, VOLUME_ROW, buoy, (0.0, 0.0, 0.0), bay[:0])
-    for b in range(int(st.n_bodies)):
-        m = st.body_mass[b]
-        cg = st.body_cg[b]
-        shape = st.body_shape[b]
-        if shape == POINT:
-            _inertia(out, st, m, cg[0], cg[1], cg[2], st.body_inertia[b], a0, al, om, g)
-            continue
-        row = int(shape) - 1
-        w, xb, jb = st.bay_w[row], st.bay_x[row], st.bay_j[row]
-        for k in range(n - 1):
-            # the bay's mass, its line inertia about y and z and its share of the rotary rest
-            mk = m * w[k]
-            for i in range(3):
-                for i2 in range(3):
-                    J[i, i2] = w[k] * st.body_inertia[b, i, i2]
-            J[1, 1] += m * jb[k]
-            J[2, 2] += m * jb[k]
-            _inertia(out, st, mk, xb[k] + st.body_shift[b], cg[1], cg[2], J, a0, al, om, g)
+    _bodies(out, st, a0, al, om, g, J)
     _spread(out, C_INERTIA, st, VOLUME_ROW, am_f, am_m, bay[:0])
     # 4. the LPUs, the tail and a rigid payload at their points
     for i in range(1, npts):
@@ -450,24 +458,8 @@ def constraint_station_loads(st, da0, dal, am_f, am_m, pts, frc, trq, npt, J, wo
         for k in range(n):
             for i in range(6):
                 work[c, k, i] = 0.0
-    zero = (0.0, 0.0, 0.0)
-    for b in range(int(st.n_bodies)):
-        m = st.body_mass[b]
-        cg = st.body_cg[b]
-        shape = st.body_shape[b]
-        if shape == POINT:
-            _inertia(work, st, m, cg[0], cg[1], cg[2], st.body_inertia[b], da0, dal, zero, zero)
-            continue
-        row = int(shape) - 1
-        w, xb, jb = st.bay_w[row], st.bay_x[row], st.bay_j[row]
-        for k in range(n - 1):
-            mk = m * w[k]
-            for i in range(3):
-                for i2 in range(3):
-                    J[i, i2] = w[k] * st.body_inertia[b, i, i2]
-            J[1, 1] += m * jb[k]
-            J[2, 2] += m * jb[k]
-            _inertia(work, st, mk, xb[k] + st.body_shift[b], cg[1], cg[2], J, da0, dal, zero, zero)
+    zero = np.zeros(3)
+    _bodies(work, st, da0, dal, zero, zero, J)
     _spread(work, C_INERTIA, st, VOLUME_ROW, am_f, am_m, work[0, :0, :3])
     for i in range(npt):
         _add(work, C_CONSTRAINT, st, pts[i, 0], pts[i, 1], pts[i, 2], frc[i, 0], frc[i, 1], frc[i, 2],
