@@ -185,3 +185,21 @@ def test_experiment_file_trims_with_fins(tmp_path):
     f.write_text(f.read_text().replace("fin_rudder_deg", "fin_rudder_rpm"))
     with pytest.raises(ParameterError, match="trim.held.fin_rudder_rpm"):
         load_experiment(f)
+
+
+def test_free_speeds_with_the_drive_train():
+    """Closed form (equilibrium) with [drive_train] enabled: the speed control points are the
+    governors' set points; a slung hover trim with the rotor speeds free converges, each
+    shaft's state settles at its set point (the governed steady state), and MuJoCo's
+    accelerations and the drive trains' rates there are at the residual level."""
+    from hla_mj.vehicle.definition import load_vehicle
+    s = Airship(load_vehicle().with_overrides({"drive_train": {"enabled": True}}), "slung")
+    try:
+        op = trim(s, speed=0.0, free_controls=SPEED_CONTROL_NAMES[:4])
+        assert op.max_residual < 1e-7 and op.act is not None
+        assert np.allclose(op.act[:4], op.control_points[19:23], atol=1e-9)
+        op.apply(s)
+        assert np.max(np.abs(s.data.qacc)) < 1e-6
+        assert np.max(np.abs(np.array(s._forces.out.act_dot)[:8])) < 1e-6
+    finally:
+        s.close()

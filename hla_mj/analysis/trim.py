@@ -470,6 +470,10 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
         ship.set_payload_pose(p_pos, p_quat)
 
     def set_state(x):
+        # the free inputs (the allocation) first: set_flight_state settles the drive trains
+        # ([drive_train] enabled) at the speed control points' set points
+        for k in range(len(x) - n_cmd - n_pay):
+            d.ctrl[free_ctrl[k]] = x[n_cmd + n_pay + k]
         if hull_free:
             d.ctrl[0:6] = x[:6]
             ship.set_flight_state(u=vel_b[0], v=vel_b[1], w=vel_b[2], phi=cond.phi,
@@ -477,8 +481,6 @@ def _solve(ship: Airship, cond: TrimCondition, limited: MixerParams, initial, to
                                   place_payload=not on_ground)
         if free_payload:
             _set_payload_pose(ship, x[n_cmd:n_cmd + 6])
-        for k in range(len(x) - n_cmd - n_pay):         # the free inputs (the allocation)
-            d.ctrl[free_ctrl[k]] = x[n_cmd + n_pay + k]
         mujoco.mj_forward(m, d)
 
     def resid(x):
