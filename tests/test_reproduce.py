@@ -15,6 +15,7 @@ SECTIONS = ("## Summary", "## Table 1", "## Fig. 2", "## Fig. 4", "## Fig. 5", "
             "## Flight control loop margins at 44 ft/s", "## Beyond the paper: the ship on its mast",
             "### Wind shift on the mast", "### Head to wind with the yaw loop (LPUs holding)",
             "## Beyond the paper: interference and control mixing selection",
+            "## Beyond the paper: the turbulence study the paper calls for",
             "## Calibrated parameters",
             "## What the model does not capture", "## Run times")
 
@@ -156,3 +157,47 @@ def test_loop_margins_in_the_report(report):
         assert d["closed_loop_stable"] and len(d["loops"]) == 6
         assert all(lp["phase_margin_deg"] > 45.0 for lp in d["loops"]), cfg
         assert f"**{cfg}**, closed loop stable" in md
+
+
+def test_turbulence_study_runs_and_scales_with_the_intensity(report):
+    """The turbulence study (issue 27, beyond the paper): the four campaigns ran every run
+    (quick: 2 seeds x 2 severities x 2 interference settings), none failed; and a closed
+    form of linear response: light and moderate share their seeds (one realization scaled
+    by the Dryden intensities), so at 44 ft/s each RMS attitude response of the moderate
+    case over the light one is the intensity ratio of MIL-F-8785C (0.1 W20: 30 kt over
+    15 kt, the same at every height up to 1000 ft) within 15 % (the vehicle is near linear
+    at these amplitudes)."""
+    from hla_mj.atmosphere.turbulence import milspec_scales
+    from hla_mj.core import units
+    _, md, data = report
+    p = data["turbulence_study"]
+    assert set(p["campaigns"]) == {"turbulence_study_unloaded_hover", "turbulence_study_unloaded_44",
+                                   "turbulence_study_slung_hover", "turbulence_study_slung_44"}
+    s_light, _ = milspec_scales(1000.0 * units.FT, "light")
+    s_mod, _ = milspec_scales(1000.0 * units.FT, "moderate")
+    ratio = float(s_mod[2] / s_light[2])
+    for name, c in p["campaigns"].items():
+        assert c["runs"] == 4 * p["seeds"] and c["failed"] == 0 and c["diverged"] == 0, name
+        if not name.endswith("_44"):
+            continue
+        by = {(x["severity"], x["metric"]): x for x in c["cases"]}
+        for m in ("rms_pitch_deg", "rms_roll_deg", "rms_yaw_deg"):
+            r = by[("moderate", m)]["without"]["mean"] / by[("light", m)]["without"]["mean"]
+            assert r == pytest.approx(ratio, rel=0.15), (name, m, r)
+    assert "paired difference" in md
+
+
+def test_paired_difference_closed_form():
+    """The paired interval of the turbulence study: a constant offset between the settings
+    gives that offset with a zero-width interval (closed form), however scattered the
+    responses; the relative change is the offset over the mean without; pairs with a
+    non-finite member are dropped."""
+    import numpy as np
+
+    from hla_mj.paper.turbulence_study import paired_difference
+    b = np.array([1.0, 5.0, 2.0, 9.0, np.nan])
+    d = paired_difference(b + 0.25, b)
+    assert d["n"] == 4
+    assert d["mean"] == pytest.approx(0.25) and d["low"] == pytest.approx(0.25)
+    assert d["high"] == pytest.approx(0.25)
+    assert d["relative"] == pytest.approx(0.25 / 4.25)

@@ -10,6 +10,7 @@ from hla_mj.paper.interference_mixing import markdown_interference_mixing
 from hla_mj.paper.mooring_section import md_mooring
 from hla_mj.paper.payload_ops import markdown_payload_ops
 from hla_mj.paper.stages import _F4_LABEL, STAGES
+from hla_mj.paper.turbulence_study import markdown_turbulence_study
 
 __all__ = ["NOT_MODELLED"]
 
@@ -69,8 +70,9 @@ NOT_MODELLED = [
     ("Hull gust gradients and turbulence in Fig. 8",
      "Fig. 8's gust acts on the tail only (no hull gradients); realistic turbulence with the "
      "four-point model is left for further study.",
-     "Fig. 8 as the paper (tail only); the package also has Dryden turbulence and a four-point "
-     "model, not used in this report."),
+     "Fig. 8 as the paper (tail only). The study the paper leaves for later is in the section "
+     "\"the turbulence study the paper calls for\" above: four-point Dryden turbulence, the "
+     "closed-loop vehicle, with and without the interference models, a campaign of seeds."),
 ]
 
 
@@ -140,6 +142,7 @@ def _markdown(r: dict) -> str:
     markdown_payload_ops(r, a)
     md_mooring(r, a, _md_table)
     markdown_interference_mixing(r, a, _md_table)
+    markdown_turbulence_study(r, a, _md_table)
     _md_calibrated(r, a)
     a("## What the model does not capture")
     a("")

@@ -17,6 +17,7 @@ from hla_mj.paper.formatting import _clean, _num
 from hla_mj.paper.interference_mixing import stage_interference_mixing
 from hla_mj.paper.mooring_section import stage_mooring, stage_mooring_yaw
 from hla_mj.paper.payload_ops import stage_payload_ops
+from hla_mj.paper.turbulence_study import stage_turbulence_study
 
 __all__ = ["STAGES", "FIG4_TOLERANCE_FT_S", "FIG5_TOLERANCE_FT_S", "TABLE1_TOLERANCE"]
 
@@ -54,12 +55,12 @@ def _paper_settings(quick: bool) -> dict:
     if quick:
         return {"power_speeds_ft_s": list(range(0, 165, 20)), "crosswind_ft_s": list(range(0, 31, 5)),
                 "sweep_ft_s": [0, 35, 70, 105, 140], "fig7_duration_s": 10.0, "fig7_sample_s": 0.2,
-                "fig8_duration_s": 12.0, "quick": True,
+                "fig8_duration_s": 12.0, "quick": True, "turbulence_seeds": 2, "turbulence_duration_s": 40.0,
                 "video": {"enabled": True, "width": 320, "height": 180, "fps": 2.0, "speed": 4.0,
                           "antialias": 0}}
     return {"power_speeds_ft_s": list(range(0, 165, 5)), "crosswind_ft_s": list(range(0, 31, 2)),
             "sweep_ft_s": list(range(0, 141, 10)), "fig7_duration_s": 60.0, "fig7_sample_s": 0.1,
-            "fig8_duration_s": 60.0, "quick": False,
+            "fig8_duration_s": 60.0, "quick": False, "turbulence_seeds": 5,
             # the hd preset (1280 x 720, 2x multisampling) at 12 frames/s, 3 times real time
             "video": {"enabled": True, "preset": "hd", "fps": 12.0, "speed": 3.0}}
 
@@ -409,6 +410,7 @@ def _run_stage(args) -> tuple[str, dict, float, str | None]:
 #: The parts of the report: (key, label, function); the heavy ones first (scheduling).
 STAGES: list[tuple[str, str, Callable]] = [
     ("fig8", "Fig. 8 gust runs + video", _stage_fig8),
+    ("turbulence_study", "the turbulence study the paper calls for (beyond the paper)", stage_turbulence_study),
     ("payload_ops", "payload release and pickup (beyond the paper)", stage_payload_ops),
     ("mooring", "mooring (beyond the paper)", stage_mooring),
     ("mooring_yaw", "mooring: yaw loop head to wind (beyond the paper)", stage_mooring_yaw),
