@@ -258,6 +258,23 @@ def test_head_to_wind_unstable_offset_equilibria_stable(trims):
     assert {m["name"] for m in tr.riding.roots} == {"weathervane", "pitch", "roll"}
 
 
+def test_every_equilibrium_solved_in_a_strong_wind(vehicle):
+    """Model result (the solver's convergence): at 60 ft/s head to wind the hull's pitch
+    stiffness on the mast is near zero at theta = 0 (the Munk moment against the cross-flow
+    drag, which grows as alpha^2), and a start at zero pitch does not converge; every
+    equilibrium, the head-to-wind one included, is still solved to the step's tolerance,
+    the head-to-wind one pitched nose down."""
+    from hla_mj.analysis.mooring import moored_equilibria
+    ship = Airship(vehicle, "moored")
+    try:
+        tr = moored_equilibria(ship, 60.0 * units.FT, 0.0, step_deg=15.0, modes=False)
+    finally:
+        ship.close()
+    assert tr.converged and len(tr.equilibria) == 4
+    h = tr.head_to_wind
+    assert h is not None and h.theta < 0.0
+
+
 def test_mast_load_scales_with_wind_squared(trims):
     """Closed form: with the LPUs off and no heaviness every aerodynamic load scales with
     the square of the wind speed, so the riding mast load does (x4 from 15 to 30 ft/s)

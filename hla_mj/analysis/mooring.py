@@ -388,6 +388,17 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
     eqs = []
     for x0 in xs:
         x, res, ok = _solve(full, x0)
+        if not hold and not (ok and res < 1e-7):
+            # the hull's pitch stiffness on the mast can be near zero at theta = 0 (head to a
+            # strong wind: the Munk moment against the cross-flow drag, which grows as
+            # alpha^2); start the pitch off zero on either side
+            for th in np.radians([-1.0, 1.0, -2.0, 2.0, -4.0, 4.0]):
+                x1 = np.array(x0, dtype=float)
+                x1[1] = th
+                xt, rt, okt = _solve(full, x1)
+                if okt and rt < 1e-7:
+                    x, res, ok = xt, rt, okt
+                    break
         psi, theta, phi, cmd = unpack(x)
         beta = math.radians(_wrap(math.degrees(D - psi)))
         if any(abs(_wrap(math.degrees(beta - e.beta))) < 0.05 for e in eqs):
