@@ -177,7 +177,9 @@ def _md_table1(r, a):
       "the paper's results that require this reading).")
     a("")
     a("Properties the paper does not tabulate, as the model holds them (c.g. and c.v. from the hull nose, "
-      "body axes x forward, z down; inertia about the c.g.; added mass: Lamb's prolate spheroid; slung: "
+      "body axes x forward, z down; inertia about the c.g.; added mass: the hull's own by the vehicle "
+      "file's [added_mass] method, the panel method on its meridian by default (the tail's, rotor discs' and "
+      "container's, and the coupled total, in `hla-mj info --json`); slung: "
       "c.g. and inertia of the vehicle without its payload, weight with it):")
     a("")
     rows = []
