@@ -31,13 +31,16 @@ def _cmd_show(args) -> int:
     if args.json:
         print(json.dumps({"vehicle": v.name, "file": str(v.path), "apparent_mass_method": am.method,
                           "apparent_mass_coupling": am.coupling,
+                          "tail_munk_couple": am.tail_munk_couple,
                           "values": rows, "warnings": v.file_warnings}, indent=2))
         return 0
     print(f"{v.name}  ({v.path})")
     print(f"apparent mass: hull by {am.method}; tail panels {'on' if am.tail.any() else 'off'}, "
           f"payload container {'on' if am.payload_own.any() else 'off'} ([added_mass] tail, payload); "
           f"in the step: {'the full 6 x 6' if am.coupling == 'full' else 'its diagonal'} "
-          f"([added_mass] coupling = {am.coupling!r})")
+          f"([added_mass] coupling = {am.coupling!r}); the tail plates' Munk couple "
+          f"{'once, in their lift' if am.tail_plates_in_step()[3] else 'in their lift and in Kirchhoff terms'} "
+          f"([added_mass] tail_munk_couple = {am.tail_munk_couple!r})")
     width = max((len(k) for k in rows), default=10)
     table = None
     for k, r in rows.items():
