@@ -90,6 +90,7 @@ from hla_mj.analysis.linear_model import (
 from hla_mj.core import units
 from hla_mj.core.frames import S, euler_from_R
 from hla_mj.simulation.operating_point import apply_operating_point
+from hla_mj.simulation.work import work_block
 from hla_mj.vehicle.mjcf import CTRL_NAMES
 
 __all__ = ["continuous_jacobians", "linearize", "state_map", "component_jacobians", "augmented_mass_inverse", "state_names", "state_map_jacobian", "COMPONENTS", "OperatingPointWarning", "EQUILIBRIUM_TOL"]
@@ -126,6 +127,9 @@ def continuous_jacobians(model: mujoco.MjModel, data: mujoco.MjData, eps: float 
     state_spec = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_CTRL
     state = np.zeros(mujoco.mj_stateSize(model, state_spec))
     mujoco.mj_getState(model, data, state, state_spec)
+    # the components' work is no MuJoCo state: the differencing's steps leave it as it was
+    work = work_block(data)
+    kept = data.userdata[work].copy()
     n = 2 * nv + na
     Ad = np.zeros((n, n))
     Bd = np.zeros((n, nu))
@@ -140,6 +144,7 @@ def continuous_jacobians(model: mujoco.MjModel, data: mujoco.MjData, eps: float 
         model.opt.timestep = saved_dt
         mujoco.mj_setState(model, data, state, state_spec)
         mujoco.mj_forward(model, data)
+        data.userdata[work] = kept
     A = np.zeros((n, n))
     A[:nv, nv:2 * nv] = np.eye(nv)
     A[nv:, :nv] = Ad[nv:, :nv] / h

@@ -39,7 +39,7 @@ __all__ = ["jit", "jit_batch", "params_dtype", "loads_dtype", "to_record", "new_
 _PKG = Path(__file__).resolve().parents[1]
 #: The sources whose digest keys every cached hla_mj function (relative to the package).
 COMPILED_SOURCES = ("core/compiled.py", "forces", "atmosphere", "simulation/kernel.py",
-                    "simulation/kernel_layout.py", "simulation/kernel_native.py")
+                    "simulation/kernel_layout.py", "simulation/kernel_native.py", "simulation/work.py")
 
 
 @functools.lru_cache(maxsize=1)

@@ -64,7 +64,7 @@ from hla_mj.core.frames import S, euler_from_R
 from hla_mj.core.validation import ParameterError
 from hla_mj.forces.hull_stations import COMPONENTS
 from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEED_CONTROL_NAMES
-from hla_mj.simulation.kernel_layout import N_CTRL
+from hla_mj.simulation.kernel_layout import N_CTRL, W_PAYLOAD, W_SLING
 
 __all__ = ["BASIC", "Channel", "Catalogue", "Recorder", "Recording", "channel_groups", "PartWriter",
            "RunningStats", "memory_budget",
@@ -281,16 +281,39 @@ class Catalogue:
                      for p in pts], [_PSF] * npt + [_LB] * (3 * npt))
 
         # the power of each component's loads on the vehicle, F.v + M.omega (v the point's
-        # inertial velocity, body axes): what each component does to the vehicle's energy
+        # inertial velocity, body axes): what each component does to the vehicle's energy,
+        # as the evaluation computed it (hla_mj.simulation.work.component_powers)
         def load_power(s):
-            R, v_o, w = _hull_motion(s)
-            vb = (v_o @ R + np.cross(w, s._r_flu)) * _FLIP
-            P = (s.loads.force_b * vb).sum(1) + s.loads.moment_b @ (w * _FLIP)
+            P = s._forces.out.load_power[:npt]
             return np.concatenate([P, [P.sum()]])
         self._add("load_power", load_power, True,
                   [f"{p}_load_power_hp" for p in pts] + ["total_load_power_hp"],
                   [f"power of the loads at {p} on the vehicle, F.v + M.omega" for p in pts]
                   + ["power of every component load on the vehicle"], _HP)
+
+        # the work of each component since the run's start, integrated by the step with the
+        # integrator's own quadrature (hla_mj.simulation.work.integrate_work)
+        slots = list(range(npt)) + ([W_PAYLOAD, W_SLING] if ship.payload_free else [])
+
+        def work(s):
+            Wk = s._forces.out.work[slots]
+            return np.concatenate([Wk, [Wk.sum()]])
+        wdesc = [f"work of the loads at {p} on the vehicle since the run's start (the time integral of "
+                 f"{p}_load_power_hp)" for p in pts]
+        wdesc[0] = ("work of the hull's loads since the run's start: its aerodynamics and the apparent mass's "
+                    "non-ideal part (the ideal part is kinetic energy, energy_apparent_mass_kinetic_ft_lb)")
+        wnames = [f"work_{p}_ft_lb" for p in pts]
+        if ship.payload_free:
+            wnames += ["work_payload_ft_lb", "work_sling_ft_lb"]
+            wdesc += ["work of the slung container's own loads (aerodynamics, its apparent mass's non-ideal "
+                      "part) since the run's start",
+                      "work of the sling cables' pull on hull and container since the run's start, "
+                      "-integral of sum T dL/dt (the stored part is energy_sling_elastic_ft_lb, the rest the "
+                      "cables' damping)"]
+        self._add("work", work, False, wnames + ["work_total_ft_lb"],
+                  wdesc + ["work of every component since the run's start: in flight (no mast, no ground "
+                           "contact) energy_mechanical_ft_lb - energy_sling_elastic_ft_lb changes by it "
+                           "(to the integrator's error)"], _FTLB)
 
         bound = {}      # the wind field's evaluator for the points, rebound if the field changes
 
@@ -647,7 +670,7 @@ def channel_groups(cat: Catalogue) -> dict[str, list[str]]:
         "rotors": src("rotor", "rotor_hub"), "propellers": src("prop", "prop_hub"), "power": src("power"),
         "drive_train": src("drive_train"),
         "points": src("point_air", "point_force", "point_moment", "point_aero"), "wind": src("point_wind"),
-        "energy": src("load_power", "energy_state"),
+        "energy": src("load_power", "energy_state", "work"),
         "payload": src("cables", "cable_geometry", "payload_loads", "payload_state", "sling_state"),
         "mujoco": src("mj"),
         "mooring": src("mooring"),

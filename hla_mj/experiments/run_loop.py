@@ -72,7 +72,7 @@ from hla_mj.simulation.stepping import (
 __all__ = ["CompiledLoop", "eligible", "COMPILED_SOURCES"]
 
 #: Bumped with a change of a compiled callee (see the module notes).
-_CALLEES_VERSION = 6
+_CALLEES_VERSION = 7
 
 _fcs_measure, _fcs_update = _fcs_compiled()
 # the FCS internals' slots of its commands and of the hook-load feed-forward (control.fcs)
@@ -84,10 +84,10 @@ COMPILED_SOURCES = ("flight_state", "nav", "ctrl", "controls", "clipped", "point
                     "point_moment", "point_wind", "rotor", "prop", "power", "totals", "accel", "cables",
                     "payload_loads", "payload_state", "sling_state", "mj", "controller", "point_aero",
                     "load_power", "cable_geometry", "rotor_hub", "prop_hub", "hull_stations", "hull_strips",
-                    "energy_state", "mooring")
+                    "energy_state", "mooring", "work")
 # ids of the computed blocks in the offsets array
 (S_FLIGHT, S_NAV, S_CTRL, S_AIR, S_WIND, S_POWER, S_TOTALS, S_ACCEL, S_CABLE_LEN, S_PAYLOAD, S_MJ,
- S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_MOOR, S_N) = range(17)
+ S_SLING, S_AERO, S_LPOWER, S_CABGEO, S_MOOR, S_WORK, S_N) = range(18)
 
 # slots of MA, the mast's and the ground's constants and state: the mast watched (moored: its
 # peak load), the weak link on, the coupling's equality id, its break load (N), the peak load (N)
@@ -109,9 +109,10 @@ P_ROTORS, P_NQ, P_NV, P_WIND_ON, P_SLING, P_RHO, P_HSITE, P_PSITE, P_SIZE = 106,
 # slots of UI, the kernel outputs' positions in mjData.userdata (doubles): of each
 # component point's air velocity, force and moment, the limit flags, the cable tensions, the
 # buoyancy, the wind status and the turbulence rows asked for; then rotor 1..4's and
-# propeller 1..4's power
+# propeller 1..4's power; then each component's load power and work (hla_mj.simulation.work)
 UI_VREL, UI_FORCE, UI_MOMENT, UI_CLIPPED, UI_CABLE, UI_BUOY, UI_STATUS, UI_GRID, UI_POWER = range(9)
-UI_SIZE = UI_POWER + 8
+UI_LPOWER, UI_WORK = UI_POWER + 8, UI_POWER + 9
+UI_SIZE = UI_WORK + 1
 
 
 # ---------------------------------------------------------------------------- the kernel's layout
@@ -395,22 +396,28 @@ def _sources(src, off, gdst, gsrc, P, UI, B, U, t, qpos, qvel, qacc, xpos, xmat,
             src[o + 3 * npt + i] = -(fx * z0 + fz * z2)
     o = off[S_LPOWER]
     if o >= 0:
-        bv0 = vo0 * R[0] + vo1 * R[3] + vo2 * R[6]
-        bv1 = vo0 * R[1] + vo1 * R[4] + vo2 * R[7]
-        bv2 = vo0 * R[2] + vo1 * R[5] + vo2 * R[8]
+        # the evaluation's own (hla_mj.simulation.work.component_powers), and their sum
         tot = 0.0
         for i in range(npt):
-            rx, ry, rz = P[P_R_FLU + 3 * i], P[P_R_FLU + 3 * i + 1], P[P_R_FLU + 3 * i + 2]
-            u0 = bv0 + (w1 * rz - w2 * ry)
-            u1 = -(bv1 + (w2 * rx - w0 * rz))
-            u2 = -(bv2 + (w0 * ry - w1 * rx))
-            f0 = UI[UI_FORCE] + 3 * i
-            m0 = UI[UI_MOMENT] + 3 * i
-            pw = (U[f0] * u0 + U[f0 + 1] * u1 + U[f0 + 2] * u2) + (U[m0] * w0 - U[m0 + 1] * w1
-                                                                  - U[m0 + 2] * w2)
+            pw = U[UI[UI_LPOWER] + i]
             src[o + i] = pw
             tot += pw
         src[o + npt] = tot
+    o = off[S_WORK]
+    if o >= 0:
+        # the step's integrals (hla_mj.simulation.work.integrate_work): the points', then a
+        # slung container's and the sling's (slots W_PAYLOAD, W_SLING), and their sum
+        tot = 0.0
+        for i in range(npt):
+            src[o + i] = U[UI[UI_WORK] + i]
+            tot += src[o + i]
+        n = npt
+        if P[P_PAY_FREE] != 0.0:
+            for j in (_kl.W_PAYLOAD, _kl.W_SLING):
+                src[o + n] = U[UI[UI_WORK] + j]
+                tot += src[o + n]
+                n += 1
+        src[o + n] = tot
     o = off[S_CABGEO]
     if o >= 0:
         for i in range(nc):
@@ -815,7 +822,7 @@ class CompiledLoop:
                      ("point_wind", S_WIND), ("power", S_POWER), ("totals", S_TOTALS), ("accel", S_ACCEL),
                      ("payload_state", S_PAYLOAD), ("mj", S_MJ), ("sling_state", S_SLING),
                      ("point_aero", S_AERO), ("load_power", S_LPOWER), ("cable_geometry", S_CABGEO),
-                     ("mooring", S_MOOR)):
+                     ("mooring", S_MOOR), ("work", S_WORK)):
             if s in base:
                 off[i] = base[s]
         if "cables" in base:
@@ -864,6 +871,8 @@ class CompiledLoop:
         for k, j in (("vrel", UI_VREL), ("force", UI_FORCE), ("moment", UI_MOMENT), ("clipped", UI_CLIPPED),
                      ("cable", UI_CABLE), ("buoyancy", UI_BUOY), ("status", UI_STATUS), ("grid", UI_GRID)):
             self.UI[j] = ui[k]
+        self.UI[UI_LPOWER] = _kl.userdata_index("load_power")
+        self.UI[UI_WORK] = _kl.userdata_index("work")
         for i in range(4):
             self.UI[UI_POWER + i] = _unit_index("rotor", "power", i)
             self.UI[UI_POWER + 4 + i] = _unit_index("propeller", "power", i)

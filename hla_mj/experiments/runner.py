@@ -414,6 +414,7 @@ def run_experiment(experiment: Experiment | Mapping | str | Path, out: str | Pat
                 {"experiment": exp.name, "run_id": meta["run_id"], "completed": False,
                  "stop_reason": "running (if this stays, the run was killed: data.parts/ holds what "
                                 "it recorded)", "data": {"parts": "data.parts"}}, indent=2))
+        ship.reset_work()               # the work channels count from the run's start
         row0 = recorder.sample(ship).copy()
         stats = RunningStats(row0, recording.names.index("t_s") if "t_s" in recording.names else 0)
         flushed = [0, time.perf_counter()]

@@ -614,8 +614,16 @@ class Airship(SlingAndGround):
         """Back to the initial state (time 0), the sling attached."""
         self._sling_attached = self.payload_free
         self.set_state(self.initial_state)
+        self.reset_work()
         if self._eq_id >= 0:
             self.break_event = None
+
+    def reset_work(self) -> None:
+        """Zero each component's work (``OUTPUT.work``, the ``work_*`` channels): the step
+        integrates it from here (:mod:`hla_mj.simulation.work`; the runner calls this at each
+        run's start)."""
+        from hla_mj.simulation.work import reset_work
+        reset_work(self._forces.out)
 
     # the mast ------------------------------------------------------------------
     @property

@@ -77,6 +77,7 @@ from hla_mj.simulation.kernel_native import (
     pointer_at,
     userdata_offset,
 )
+from hla_mj.simulation.work import component_powers, integrate_work
 
 __all__ = ["evaluate", "kernel", "act_dyn"]
 
@@ -317,6 +318,9 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
         pid = B.payload_id
         b = B.payload_dof
         pam_on = am_on and B.payload_added_mass_on != 0
+        for k in range(3):
+            U.payload_force_b[k] = 0.0
+            U.payload_moment_b[k] = 0.0
         if (aero and pay_aero) or pam_on:
             X = xmat[pid]
             vx, vy, vz = qvel[b], qvel[b + 1], qvel[b + 2]
@@ -356,9 +360,6 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
                 pv -= ww * d1
                 pz -= ww * d2
             pp, pq, pr = qvel[b + 3], -qvel[b + 4], -qvel[b + 5]
-            for k in range(3):
-                U.payload_force_b[k] = 0.0
-                U.payload_moment_b[k] = 0.0
             if aero and pay_aero:
                 if wake:
                     payload_loads_in_flow(B.payload, pu, -pv, -pz, pp, pq, pr, rho, S.wake_ay, S.wake_az,
@@ -402,6 +403,9 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
 
     for i in range(nv):
         qfp[i] = qf[i]
+    # ---- each component's power and work (hla_mj.simulation.work)
+    component_powers(B, U, S, R, vo0, vo1, vo2, w0, w1, w2, qvel, xmat, ten_velocity)
+    integrate_work(B, U, t)
 
     # ---- 4. the apparent mass into MuJoCo's own mass matrix, once per position stage
     #      (hla_mj.simulation.apparent_mass): d.M still holding the entries of the last

@@ -25,7 +25,7 @@ from hla_mj.forces.rotor_wake import WAKE
 from hla_mj.forces.tail import TAIL
 
 __all__ = ["MAX_ACT", "N_CTRL", "CTRL_FIN", "CTRL_ROTOR_SPEED", "CTRL_PROPELLER_SPEED", "VEHICLE", "OUTPUT", "SCRATCH",
-           "USERDATA_SIZE", "MAX_POINTS", "MAX_NV", "MAX_CABLES", "DATA_FIELDS", "N_PATCHED", "VEHICLE_T",
+           "USERDATA_SIZE", "MAX_POINTS", "N_WORK", "W_PAYLOAD", "W_SLING", "MAX_NV", "MAX_CABLES", "DATA_FIELDS", "N_PATCHED", "VEHICLE_T",
            "OUTPUT_T", "SCRATCH_T"]
 
 _f8, _i8 = np.float64, np.int64
@@ -39,6 +39,11 @@ MAX_ACT = N_STATES + len(TPP_STATE_NAMES)
 #: Component points at most: hull c.v., two tail panels, four rotor and four propeller
 #: hubs, the rigid payload (hla_mj.simulation.points), and the slung payload's c.g.
 MAX_POINTS = 13
+#: The components whose load power and work the step integrates (hla_mj.simulation.work):
+#: the component points (their rows of MAX_POINTS but the last), a slung container's own
+#: loads and the sling cables.
+N_WORK = MAX_POINTS + 1
+W_PAYLOAD, W_SLING = MAX_POINTS - 1, MAX_POINTS
 #: Degrees of freedom and sling cables the compiled step handles at most.
 MAX_NV, MAX_CABLES = 32, 4
 #: Entries of the hull's 6 x 6 mass-matrix block the apparent mass fills: its lower
@@ -107,6 +112,9 @@ VEHICLE = np.dtype([
     # the activations: how many (0 without the drive train and the flapping states), and the
     # first of the flapping states ([rotor] flapping = "first-order"; after the drive train's)
     ("n_act", _i8), ("tpp_offset", _i8),
+    # the integrator (hla_mj.simulation.work.integrate_work): the model's time step (s), 1.0
+    # for RK4's four stages (0.0: a one-stage integrator)
+    ("timestep", _f8), ("rk4_stages", _f8),
 ], align=True)
 
 #: The outputs of one evaluation, in ``mjData.userdata`` (so every ``MjData``, and each
@@ -151,6 +159,14 @@ OUTPUT = np.dtype([
     # [rotor] flapping = "first-order": each rotor's quasi-static TPP tilt (forward, right,
     # rad), which its state lags (hla_mj.forces.rotor.tpp_state_loads)
     ("tpp_quasi_static", _f8, 8),
+    # each component's load power (W) and its work (J) since the run's start, and the last
+    # four evaluations' times and powers the work's quadrature uses (hla_mj.simulation.work)
+    ("load_power", _f8, N_WORK), ("work", _f8, N_WORK), ("work_times", _f8, 4),
+    ("work_powers", _f8, (4, N_WORK)),
+    # the power of the hull's and the slung container's apparent-mass frame terms at their
+    # inertial velocities (W): the apparent mass's kinetic energy's rate that MuJoCo's mass
+    # matrix leaves out, part of the hull's and container's load power, not of their work
+    ("apparent_mass_power", _f8, 2),
 ])
 #: Doubles of ``mjData.userdata`` the outputs take.
 USERDATA_SIZE = OUTPUT.itemsize // 8
@@ -166,7 +182,7 @@ SCRATCH = np.dtype([
     ("st_M", _f8, (6, 6)), ("st_x", _f8, 12), ("st_v", _f8, (8, 3)), ("st_cab", _f8, (MAX_CABLES, 3)),
     ("st_J", _f8, (3, 3)), ("st_r", _f8, (MAX_POINTS, 3)),
     ("speed_ratio", _f8, 8), ("q_load", _f8, 8), ("dt_work", _f8, (7, 2)),
-    ("wake_ay", _f8, 6), ("wake_az", _f8, 6),
+    ("wake_ay", _f8, 6), ("wake_az", _f8, 6), ("am_f", _f8, 3), ("am_m", _f8, 3),
 ])
 
 VEHICLE_T, OUTPUT_T, SCRATCH_T = from_dtype(VEHICLE), from_dtype(OUTPUT), from_dtype(SCRATCH)

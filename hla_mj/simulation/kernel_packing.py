@@ -189,6 +189,8 @@ def pack_block(ship):
     set_enable(B, ship)
     set_interference(B, ship)
     set_drive_train(B, ship)
+    B.timestep = m.opt.timestep
+    B.rk4_stages = 1.0 if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 else 0.0
     return B
 
 
