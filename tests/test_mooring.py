@@ -218,15 +218,22 @@ def test_bad_mooring_input(vehicle):
 
 
 def test_grounded_equilibrium_flagged_not_ridden(vehicle):
-    """A 2000-lb-heavy ship in 30 ft/s: the tail-to-wind statics pitch it 38 deg nose up
+    """A 2000-lb-heavy ship in 30 ft/s: the tail-to-wind statics pitch it 40 deg nose up
     (23 deg before issue 26's apparent mass and recalibration), the envelope below the
     ground: that equilibrium is flagged grounded (computed with the ground's contacts off,
     its mast load the free-hanging one, under 1.5e4 lb), no error is raised since the ship
-    rides at a stable one clear of the ground (40 ft)."""
+    rides at a stable one clear of the ground (40 ft).
+
+    Tail to the wind the pitching moment has a minimum near 19 deg that stays above zero:
+    a pitch-and-roll solve started below it stalls there (MINPACK's "not making good
+    progress"), and whether the scan then saw the tail-to-wind heading at all hung on the
+    sign of the stalled solve's last digits of roll (issue 30): the equilibrium must be
+    converged, at 40 deg."""
     from hla_mj.analysis.mooring import moored_trim
     tr = moored_trim(30.0, 0.0, vehicle=vehicle, heaviness_lb=2000.0, modes=True)
     tail = [e for e in tr.equilibria if abs(abs(np.degrees(e.beta)) - 180.0) < 1.0]
     assert tail and tail[0].grounded and tail[0].mast_load_lb()["total"] < 1.5e4
+    assert tr.converged and abs(np.degrees(tail[0].theta) - 40.4) < 1.0 and abs(tail[0].phi) < 1e-6
     assert tr.riding is not None and not tr.riding.grounded and tr.riding.clearance > 30.0 * units.FT
     assert tr.ship.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT == 0
 

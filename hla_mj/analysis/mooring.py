@@ -9,7 +9,11 @@ LPUs holding their thrust) is zero. :func:`moored_equilibria`
 1. scans the sideslip ``beta`` (the relative wind's angle off the nose, + from
    the right: ``beta = wind_from - psi``) round the compass; at each heading it
    solves pitch and roll for zero pitching and rolling moment (about horizontal
-   axes along and across the heading) and records the yawing moment ``N``;
+   axes along and across the heading) and records the yawing moment ``N``
+   (a solve that stalls is restarted at pitches off the guess: the pitching moment
+   can have a minimum that stays above zero between the guess and the root); a
+   heading where ``N`` is zero to the solve's accuracy (head or tail to wind) is
+   itself a candidate;
 2. refines every sign change of ``N`` with a root solver on all three angles;
 3. linearizes about each equilibrium on ``mjd_transitionFD``
    (:func:`hla_mj.analysis.linearize.continuous_jacobians`; the coupling is
@@ -253,10 +257,42 @@ class _Problem:
         return float(static_mast_force(self.ship)[2]) / self.fscale
 
 
+#: Largest scaled moment (of weight times the pivot arm) accepted at an equilibrium.
+_RES_TOL = 1e-7
+
+#: Pitch offsets (deg) from the guess a stalled pitch-and-roll solve is restarted at.
+_PITCH_RESTARTS_DEG = (5.0, -5.0, 10.0, -10.0, 20.0, -20.0, 30.0, -30.0, 45.0, -45.0)
+
+
 def _solve(fun, x0: np.ndarray, tol: float = 1e-10) -> tuple[np.ndarray, float, bool]:
     from scipy.optimize import root
     sol = root(fun, x0, method="hybr", tol=tol)
     return sol.x, float(np.max(np.abs(sol.fun))), bool(sol.success)
+
+
+def _solve_pitch_restarts(fun, x0: np.ndarray) -> tuple[np.ndarray, float, bool]:
+    """:func:`_solve` on ``x = [theta, phi]``, restarted with the pitch moved off the guess
+    if it stalls.
+
+    The pitching moment about the masthead need not be monotonic in pitch: a heavy ship
+    tail to the wind (2000 lb at 30 ft/s) has a deep minimum of it near 19 deg nose up that
+    stays above zero (the root is at 40 deg), and MINPACK's ``hybr`` started below it
+    stops there, "not making good progress", at a point that is no equilibrium. Of the
+    restarts that converge to an upright attitude (pitch and roll within 90 deg: not the
+    ship upside down, nor the same attitude a turn of an angle away), the one whose pitch
+    is nearest the guess is taken (the branch the scan is following)."""
+    x, res, ok = _solve(fun, x0)
+    if ok and res < _RES_TOL:
+        return x, res, True
+    best = None
+    for dth in np.radians(_PITCH_RESTARTS_DEG):
+        x1 = np.array(x0, dtype=float)
+        x1[0] += dth
+        xt, rt, okt = _solve(fun, x1)
+        upright = bool(np.all(np.abs(xt) < 0.5 * math.pi))
+        if okt and rt < _RES_TOL and upright and (best is None or abs(xt[0] - x0[0]) < abs(best[0][0] - x0[0])):
+            best = (xt, rt, okt)
+    return best if best is not None else (x, res, False)
 
 
 def moored_equilibria(ship: Airship, wind_speed: float, wind_from_deg: float = 0.0, *,
@@ -329,8 +365,10 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
             def f(x):
                 r = prob.evaluate(psi, x[0], x[1])
                 return r[:2]
+            x, res, ok = _solve_pitch_restarts(f, guess)
+            return x, ok
         x, res, ok = _solve(f, guess)
-        return x, ok
+        return x, ok and res < _RES_TOL
 
     def full(x):
         if hold:
@@ -359,13 +397,13 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
         Ns, lats = [], []
         # start at head to wind and walk both ways, carrying the guess
         order = np.argsort(np.abs(betas), kind="stable")
-        sol = {}
+        sol, lat_ok = {}, {}
         for i in order:
             b = betas[i]
             near = min(sol, key=lambda j: abs(betas[j] - b)) if sol else None
             g = sol[near] if near is not None else guess
             x, ok = lateral(b, g)
-            sol[i] = x
+            sol[i], lat_ok[i] = x, ok
         for i in range(len(betas)):
             x = sol[i]
             if hold:
@@ -379,7 +417,9 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
         Ns = np.array(Ns)
         xs = []
         for i in range(len(betas) - 1):
-            small = abs(Ns[i]) < 1e-9          # on a symmetric heading (head or tail to wind)
+            # on a symmetric heading (head or tail to wind) N is zero to the lateral solve's
+            # accuracy, its sign whatever that solve's last digits make it
+            small = lat_ok[i] and abs(Ns[i]) < _RES_TOL
             if small or Ns[i] * Ns[i + 1] < 0.0:
                 w = 0.0 if small else Ns[i] / (Ns[i] - Ns[i + 1])
                 b = betas[i] + w * (betas[i + 1] - betas[i])
@@ -388,7 +428,7 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
     eqs = []
     for x0 in xs:
         x, res, ok = _solve(full, x0)
-        if not hold and not (ok and res < 1e-7):
+        if not hold and not (ok and res < _RES_TOL):
             # the hull's pitch stiffness on the mast can be near zero at theta = 0 (head to a
             # strong wind: the Munk moment against the cross-flow drag, which grows as
             # alpha^2); start the pitch off zero on either side
@@ -396,7 +436,7 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
                 x1 = np.array(x0, dtype=float)
                 x1[1] = th
                 xt, rt, okt = _solve(full, x1)
-                if okt and rt < 1e-7:
+                if okt and rt < _RES_TOL:
                     x, res, ok = xt, rt, okt
                     break
         psi, theta, phi, cmd = unpack(x)
@@ -404,7 +444,7 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
         if any(abs(_wrap(math.degrees(beta - e.beta))) < 0.05 for e in eqs):
             continue
         full(x)                                   # leave the ship at the solution
-        ok = ok and res < 1e-7
+        ok = ok and res < _RES_TOL
         converged &= ok
         e = MooredEquilibrium(psi=psi, theta=theta, phi=phi, beta=beta, mast_force=static_mast_force(ship),
                               wind_from_deg=wind_from_deg, commands=cmd, residual=res * prob.scale,
