@@ -137,14 +137,17 @@ def _struct_layout() -> tuple:
     """The ``mjData`` and ``mjContact`` offsets, found on a probe model (a sphere resting on a
     plane: one contact, its constraint rows)."""
     from hla_mj.simulation.kernel_packing import _header_order, _struct_words
-    from hla_mj.vehicle.mjcf import compile_spec
-    # compiled with MuJoCo's callbacks detached: a Python route's dispatcher installed by a live
-    # vehicle must not see the compiler's bare data
-    m = compile_spec(mujoco.MjSpec.from_string(
-        '<mujoco><worldbody><geom type="plane" size="5 5 .1"/><body pos="0 0 0.09"><freejoint/>'
-        '<geom type="sphere" size=".1"/></body></worldbody></mujoco>'))
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
+
+    # the probe is no vehicle: MuJoCo's control and activation callbacks (hla_mj's kernel
+    # when every live vehicle runs it, which reads a vehicle's userdata) are detached
+    # while it is compiled (MuJoCo runs forward on it) and run forward
+    from hla_mj.vehicle.mjcf import callbacks_detached
+    with callbacks_detached():
+        m = mujoco.MjModel.from_xml_string(
+            '<mujoco><worldbody><geom type="plane" size="5 5 .1"/><body pos="0 0 0.09"><freejoint/>'
+            '<geom type="sphere" size=".1"/></body></worldbody></mujoco>')
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
     if d.ncon < 1 or d.nefc < 1:
         raise RuntimeError("mjData: the probe model made no contact")
     efc = [int(x) for x in constraint_offsets(m, d)]

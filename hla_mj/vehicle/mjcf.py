@@ -34,6 +34,7 @@ callbacks read ``data.ctrl``, so ``mjd_transitionFD`` gives their columns.
 """
 from __future__ import annotations
 
+import contextlib
 import re
 from pathlib import Path
 
@@ -48,7 +49,7 @@ from hla_mj.forces.mixer import COMMANDS, CONTROL_NAMES, FIN_CONTROL_NAMES, SPEE
 from hla_mj.forces.rotor import TPP_STATE_NAMES
 from hla_mj.vehicle.definition import CONFIGURATIONS, Vehicle
 
-__all__ = ["CTRL_NAMES", "DRIVE_TRAIN_ACTUATORS", "TPP_ACTUATORS", "state_actuators", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "mjcf_path", "scene_path",
+__all__ = ["CTRL_NAMES", "DRIVE_TRAIN_ACTUATORS", "TPP_ACTUATORS", "state_actuators", "GUST_NAMES", "EXTRA_CTRL", "build_spec", "build_model", "compile_spec", "callbacks_detached", "mjcf_path", "scene_path",
            "hull_mesh", "tail_panel_mesh", "INITIAL_ALTITUDE_M", "add_mast", "MOORING_EQUALITY"]
 
 #: Name of the nose coupling's equality constraint in the moored model.
@@ -249,20 +250,29 @@ def build_model(vehicle: Vehicle, config: str = "unloaded", **kw) -> mujoco.MjMo
     return compile_spec(build_spec(vehicle, config, **kw))
 
 
+@contextlib.contextmanager
+def callbacks_detached():
+    """MuJoCo's control and activation-dynamics callbacks detached inside the block (and
+    restored after): for models that are not hla_mj vehicles, compiled or run forward while
+    vehicles (and their callbacks) live."""
+    prev, prev_act = mujoco.get_mjcb_control(), mujoco.get_mjcb_act_dyn()
+    mujoco.set_mjcb_control(None)
+    mujoco.set_mjcb_act_dyn(None)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_control(prev)
+        mujoco.set_mjcb_act_dyn(prev_act)
+
+
 def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
     """Compile with MuJoCo's control callback detached.
 
     Compilation runs MuJoCo's forward dynamics on bare, temporary data; the
     Python callback hla_mj installs for its simulators must not see it.
     """
-    prev, prev_act = mujoco.get_mjcb_control(), mujoco.get_mjcb_act_dyn()
-    mujoco.set_mjcb_control(None)
-    mujoco.set_mjcb_act_dyn(None)
-    try:
+    with callbacks_detached():
         return spec.compile()
-    finally:
-        mujoco.set_mjcb_control(prev)
-        mujoco.set_mjcb_act_dyn(prev_act)
 
 
 def _set_hull(spec: mujoco.MjSpec, v: Vehicle, altitude_m: float) -> None:
