@@ -22,10 +22,14 @@ into a new folder; the cluster's start is timed apart. Per run:
 * ``CPU a run got``: the rows' process CPU time over their wall time (on a
   machine shared with other work, below 1: then the speed-up measures the
   machine, not the engine);
-* ``scheduling + writing``: the campaign's wall time times the workers over
-  the runs, less the mean ``wall_s`` (what a worker slot spends not running
-  a task: dispatch, result transfer, the client's Parquet writes, idling at
-  the end).
+* ``scheduling`` and ``writing``: the means of the rows' ``cost_scheduling_s`` (a worker's
+  idle time before each batch since its previous one, its first batch's round trip less
+  its time in the worker; the wait behind other batches for a busy worker is not in it)
+  and ``cost_writing_s`` (the client's handling of the results: transfer, Parquet writes);
+* ``a slot's time outside the runs``: the campaign's wall time times the workers over
+  the runs, less the mean ``wall_s`` (the estimate before the columns: what a worker
+  slot spends not running a run, with, beyond the two columns, the campaign's start
+  and final merge and the slots idle at the end while the last batches finish).
 """
 from __future__ import annotations
 
@@ -162,6 +166,7 @@ def main(argv=None) -> int:
         wall = statistics.median(walls)
         costs = {k: df[f"cost_{k}_s"].mean() for k in ("build", "trim", "setup", "loop")}
         split = {k: df[f"cost_{k}_s"].mean() for k in ("stepping", "recording")}
+        engine = {k: df[f"cost_{k}_s"].mean() for k in ("scheduling", "writing")}
         rest = (df["wall_s"] - sum(df[f"cost_{k}_s"] for k in costs)).mean()
         slot = wall * w / a.runs - df["wall_s"].mean()
         rate[w] = a.runs / wall * 3600
@@ -173,7 +178,10 @@ def main(argv=None) -> int:
               f"{statistics.median(ratios):.2f} (goal >= 0.6)")
         print("  per run: " + ", ".join(f"{k} {1e3 * v:.1f} ms" for k, v in costs.items())
               + f" (of it stepping {1e3 * split['stepping']:.1f} ms, recording {1e3 * split['recording']:.1f} ms)"
-              + f", in-worker rest {1e3 * rest:.1f} ms, scheduling + writing {1e3 * slot:.1f} ms")
+              + f", in-worker rest {1e3 * rest:.1f} ms")
+        print("  engine per run (the rows' columns): " + ", ".join(f"{k} {1e3 * v:.1f} ms" for k, v in engine.items())
+              + f"; a slot's time outside the runs {1e3 * slot:.1f} ms (wall x workers / runs - mean wall_s: "
+              f"also the campaign's start and merge, and the slots idle at the end)")
         print(f"  CPU a run got: {share[w]:.2f} of a core (below 1: the machine's cores were shared with "
               f"other work)")
     if 1 in rate and 2 in rate:

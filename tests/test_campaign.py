@@ -183,12 +183,52 @@ def test_same_rows_with_two_worker_processes(client, tmp_path):
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as lc, \
             Client(lc) as c2:
         c2.wait_for_workers(2)             # both processes up before the runs go out (a loaded machine)
-        run_campaign(camp, tmp_path / "two", client=c2, summary=False)
+        rep = run_campaign(camp, tmp_path / "two", client=c2, summary=False)
     a, b = _rows(tmp_path / "one"), _rows(tmp_path / "two")
+    _check_costs(b, rep["wall_s"])
     cols = ["run_id", "gusts.0.peak_ft_s", "gusts.0.direction", "status", "peak_pitch_deg",
             "peak_q_deg_s", "theta_at_1_deg"]
-    pd.testing.assert_frame_equal(a[cols], b[cols])
+    pd.testing.assert_frame_equal(a[cols], b[cols])     # the cost_*_s columns are timings: not compared
     assert b["worker"].nunique() == 2
+
+
+def _check_costs(df, wall_s):
+    """Every run's costs finite and >= 0, its own within its wall time; a worker's runs with
+    their scheduling within the campaign's wall time (a worker runs one at a time), and the
+    client's writing too."""
+    from hla_mj.experiments.campaign.worker import COSTS
+    costs = df[[f"cost_{k}_s" for k in COSTS]].to_numpy(dtype=float)
+    assert np.isfinite(costs).all() and (costs >= 0).all()
+    own = df[[f"cost_{k}_s" for k in ("build", "trim", "setup", "loop")]].sum(axis=1)
+    assert (own <= df["wall_s"]).all()
+    per_worker = (df["wall_s"] + df["cost_scheduling_s"]).groupby(df["worker"]).sum()
+    assert (per_worker <= wall_s).all(), (per_worker, wall_s)
+    assert df["cost_writing_s"].sum() <= wall_s
+
+
+def test_scheduling_and_writing_costs_fit_in_the_wall_time(client, tmp_path):
+    """Invariant: every run has a finite cost_scheduling_s and cost_writing_s >= 0 (a batch's
+    in equal shares: equal within a batch), and a worker's runs (wall_s) with their
+    scheduling sum to no more than the campaign's wall time, the writing likewise (the
+    runs, 60 s of flight, are most of it: a scheduling measured from the submission, the
+    wait behind the other batches in it, sums to about twice the wall time and fails);
+    summary.md lists them."""
+    from hla_mj.experiments.campaign import write_summary
+    from hla_mj.experiments.campaign.engine import batches
+    t = _table(runs=8)
+    t["set"]["experiment.duration_s"] = 60.0
+    camp = campaign_from_dict(t, base_dir=EXPERIMENTS)
+    rep = run_campaign(camp, tmp_path, client=client, summary=False)
+    df = _rows(tmp_path)
+    assert len(df) == 8 and (df["status"] == "ok").all()
+    _check_costs(df, rep["wall_s"])
+    write_summary(tmp_path, camp)
+    groups = batches([{"case": camp.case(r)} for r in camp.plan()], 1)
+    assert len(groups) > 2
+    for g in groups:
+        assert df.loc[g, "cost_scheduling_s"].nunique() == 1 and df.loc[g, "cost_writing_s"].nunique() == 1
+    text = (tmp_path / "summary.md").read_text()
+    assert "| `cost_scheduling_s` | 8 |" in text and "| `cost_writing_s` | 8 |" in text
 
 
 def _die_once(marker):

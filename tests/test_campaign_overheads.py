@@ -95,3 +95,33 @@ def test_model_key_follows_an_edit_of_the_vehicle_files(tmp_path):
         assert runner._model_key(exp) not in (k1, k2)
     finally:
         derive.resolve_vehicle_file = orig
+
+
+def test_scheduling_leaves_out_the_wait_for_a_busy_worker():
+    """Closed form: a worker's batches of one session ending at 1.0 and starting at 1.25 s
+    have 0.25 s of idle time between them (overlapping ones 0); a worker's first batch
+    (no previous one, or another session's) takes its client round trip less its task
+    time (3.5 - 3.0 = 0.5 s; a round trip below the task time gives 0), never the time
+    it waited for a busy worker, which the worker's busy time covers."""
+    import math
+
+    from hla_mj.experiments.campaign import worker
+    from hla_mj.experiments.campaign.engine import TaskClock, batch_scheduling_s
+    s, other = "test-session-a", "test-session-b"
+    assert worker._idle_before(s, 0.0) is None
+    worker._batch_ended(s, 1.0)
+    assert math.isclose(worker._idle_before(s, 1.25), 0.25) and worker._idle_before(s, 0.5) == 0.0
+    assert worker._idle_before(other, 1.25) is None and worker._idle_before(None, 1.25) is None
+    worker._batch_ended(s, 0.8)                   # a batch of another thread that ended earlier
+    assert math.isclose(worker._idle_before(s, 1.25), 0.25)
+    c = TaskClock()
+    c.submitted(0, t=10.0)
+    assert math.isnan(c.round_trip_s(0))
+    c.finished(0, t=13.5)
+    c.finished(0, t=20.0)                         # a second report (the yield after the callback): ignored
+    assert c.round_trip_s(0) == 3.5
+    assert batch_scheduling_s(3.0, None, c.round_trip_s(0)) == 0.5
+    assert batch_scheduling_s(3.0, 0.25, c.round_trip_s(0)) == 0.25
+    assert batch_scheduling_s(4.0, None, 3.5) == 0.0
+    for k in (s, other):
+        worker._LAST_END.pop(k, None)

@@ -12,7 +12,9 @@ core) and writes, in the output folder:
   input value under its dotted path, ``status`` ``ok`` / ``diverged`` /
   ``failed``, ``reason``, every metric, ``wall_s``, ``sim_s``, ``cpu_s``, ``worker``,
   the run's costs ``cost_build_s``, ``cost_trim_s``, ``cost_setup_s``, ``cost_loop_s`` and its
-  split ``cost_stepping_s`` + ``cost_recording_s``),
+  split ``cost_stepping_s`` + ``cost_recording_s``, and the engine's, ``cost_scheduling_s``
+  and ``cost_writing_s``: :data:`~hla_mj.experiments.campaign.worker.COST_TEXT`, also in the
+  file's schema metadata),
   rewritten as runs finish; the rows are first written as part files in
   ``parts/`` (merged into ``runs.parquet`` at the end), so a crash loses at
   most the runs still in flight;

@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -14,7 +15,7 @@ from hla_mj.experiments.campaign.store import RunStore
 from hla_mj.experiments.campaign.summary import write_summary
 from hla_mj.experiments.campaign.worker import STATUSES, execute_runs
 
-__all__ = ["run_campaign", "dask_session", "as_finished", "interleaved"]
+__all__ = ["run_campaign", "dask_session", "as_finished", "interleaved", "TaskClock", "batch_scheduling_s"]
 
 
 # ---------------------------------------------------------------------------- Dask
@@ -81,24 +82,84 @@ def dask_session(workers: int | None = None, scheduler: str | None = None, clien
         yield c
 
 
-def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task") -> Iterator[tuple[int, Any, BaseException | None]]:
+class TaskClock:
+    """Each task's round trip and result transfer in :func:`as_finished`, on the client's
+    clock (durations only: a cluster may be on other machines, no other process's clock
+    is read).
+
+    A round trip runs from the task's submission to its completion (a done callback;
+    the yield's time if that has not run yet); the transfer is ``Future.result()``, the
+    result fetched from its worker after.
+    """
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._submitted: dict[int, float] = {}
+        self._done: dict[int, float] = {}
+        self.transfer_s: dict[int, float] = {}
+
+    def submitted(self, i: int, t: float | None = None) -> None:
+        self._submitted[i] = time.perf_counter() if t is None else t
+
+    def finished(self, i: int, t: float | None = None) -> None:
+        """Task ``i`` completed (now, or at ``t``); the first call counts."""
+        t = time.perf_counter() if t is None else t
+        with self._lock:
+            self._done.setdefault(i, t)
+
+    def transferred(self, i: int, seconds: float) -> None:
+        self.transfer_s[i] = float(seconds)
+
+    def round_trip_s(self, i: int) -> float:
+        """Task ``i``'s submission to completion (s; NaN until it completed)."""
+        with self._lock:
+            return self._done.get(i, math.nan) - self._submitted.get(i, math.nan)
+
+
+def batch_scheduling_s(task_s: float, idle_s: float | None, round_trip_s: float) -> float:
+    """The engine's scheduling cost of a batch (s): the worker's idle time before it since
+    its previous batch of the campaign ended (result hand-off, the wait for the scheduler
+    to send the next batch; the wait of a batch behind others for a busy worker is not
+    in it: the worker was busy); for a worker's first batch, which has no previous one,
+    the client's round trip less the batch's wall time in the worker (dispatch, the
+    completion's notice; clipped at 0)."""
+    if idle_s is not None:
+        return float(idle_s)
+    return max(0.0, round_trip_s - task_s)
+
+
+def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task", *,
+                clock: TaskClock | None = None) -> Iterator[tuple[int, Any, BaseException | None]]:
     """Run ``fn(task)`` for every task on the cluster; yield ``(index, result, None)``, or
     ``(index, None, error)`` for a task that raised (or whose worker died more often
     than the scheduler allows: Dask reschedules a dead worker's tasks), in the order
     they finish. Leaving early (an interrupt) cancels the tasks not yet finished.
+    ``clock`` is given each task's submission, completion and result transfer
+    (:class:`TaskClock`) before the task is yielded.
     """
     from distributed import as_completed
     token = os.urandom(4).hex()     # this call's task keys (a scheduler may remember older ones)
-    futures = [client.submit(fn, t, key=f"{name}-{token}-{i}", pure=False) for i, t in enumerate(tasks)]
+    futures = []
+    for i, t in enumerate(tasks):
+        futures.append(client.submit(fn, t, key=f"{name}-{token}-{i}", pure=False))
+        if clock is not None:
+            clock.submitted(i)
+            futures[-1].add_done_callback(lambda _f, i=i: clock.finished(i))
     index = {f.key: i for i, f in enumerate(futures)}
     try:
         for f in as_completed(futures):
+            i = index[f.key]
+            if clock is not None:
+                clock.finished(i)        # the done callback's earlier time if it ran (it usually has)
+            t0 = time.perf_counter()
             try:
                 res, err = f.result(), None
             except Exception as e:
                 res, err = None, e
+            if clock is not None:
+                clock.transferred(i, time.perf_counter() - t0)
             f.release()
-            yield index[f.key], res, err
+            yield i, res, err
     finally:
         for f in futures:
             if not f.done():
@@ -251,9 +312,10 @@ def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_fail
     counts = {s: 0 for s in STATUSES}
     if todo:
         metrics = list(camp.metrics)
+        session = os.urandom(8).hex()       # a worker's batches of this call (its idle time between them)
         tasks = [{"run_id": r.run_id, "point": r.point, "sample": r.sample, "case": camp.case(r),
                   "base_dir": str(camp.base_dir), "metrics": metrics, "simulate": camp.simulates,
-                  "histories": keep} for r in todo]
+                  "histories": keep, "session": session} for r in todo]
         for w in store.warnings:            # said before the runs, not only in the result
             if announce is not None:
                 announce(f"warning: {w}")
@@ -262,24 +324,34 @@ def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_fail
             with dask_session(workers, scheduler, client, connect_timeout=connect_timeout, host=host,
                               announce=announce) as c:
                 groups = batches(tasks, _workers_of(c))
+                clock = TaskClock()
                 for b, got, err in as_finished(c, execute_runs, [[tasks[i] for i in g] for g in groups],
-                                               f"{camp.name}-runs"):
+                                               f"{camp.name}-runs", clock=clock):
+                    tw = time.perf_counter()
+                    n = len(groups[b])
+                    sched = math.nan if err is not None else \
+                        batch_scheduling_s(got["task_s"], got["idle_s"], clock.round_trip_s(b)) / n
+                    rows = []
                     for j, i in enumerate(groups[b]):
                         r = todo[i]
                         if err is None:
-                            row, hist = got[j]["row"], got[j]["history"]
+                            row, hist = got["runs"][j]["row"], got["runs"][j]["history"]
                         else:   # the task itself failed (e.g. its worker died too often)
                             row = {"run_id": r.run_id, "point": r.point, "sample": r.sample, "status": "failed",
                                    "reason": f"{type(err).__name__}: {err}", "notes": "", "wall_s": math.nan,
                                    "sim_s": math.nan, "cpu_s": math.nan, "worker": ""}
                             hist = None
                         row.update(r.inputs)
+                        row["cost_scheduling_s"] = sched
                         store.add(row, hist)
+                        rows.append(row)
                         counts[row["status"]] += 1
                         bar.update(1)
                     bar.set_postfix(ok=counts["ok"], diverged=counts["diverged"], failed=counts["failed"],
                                     refresh=False)
                     store.maybe_flush()
+                    handled = clock.transfer_s.get(b, 0.0) + time.perf_counter() - tw
+                    store.amend([row["run_id"] for row in rows], cost_writing_s=handled / n)
         finally:
             bar.close()
             with signals_deferred():     # a second Ctrl-C / SIGTERM waits for the rows

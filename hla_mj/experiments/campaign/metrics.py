@@ -18,7 +18,7 @@ MODE_QUANTITIES = ("zeta", "omega_rad_s", "inv_T_1_s", "real_1_s", "period_s")
 #: Columns every row has besides the inputs and the metrics.
 META_COLUMNS = ("run_id", "point", "sample", "status", "reason", "notes", "wall_s", "sim_s", "cpu_s",
                 "worker", "cost_build_s", "cost_trim_s", "cost_setup_s", "cost_loop_s",
-                "cost_stepping_s", "cost_recording_s")
+                "cost_stepping_s", "cost_recording_s", "cost_scheduling_s", "cost_writing_s")
 
 
 # ---------------------------------------------------------------------------- metrics

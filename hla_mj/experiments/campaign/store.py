@@ -37,6 +37,7 @@ class RunStore:
         self.hist = self.out / "runs"
         self.warnings: list[str] = []
         self._rebuilt = False
+        self._amended = False        # a row changed after its part file was written
         check_writable_dir(self.out, "--out")        # a file, a read-only folder: one line, before any run
         if self.meta_path.exists() and not restart:
             old = self._read_meta()
@@ -96,11 +97,12 @@ class RunStore:
         fields += [pa.field("wall_s", pa.float64()), pa.field("sim_s", pa.float64()),
                    pa.field("cpu_s", pa.float64()),
                    pa.field("worker", pa.string())]
-        from hla_mj.experiments.campaign.worker import COSTS
+        from hla_mj.experiments.campaign.worker import COST_TEXT, COSTS
         fields += [pa.field(f"cost_{k}_s", pa.float64()) for k in COSTS]
         return pa.schema(fields, metadata={"hla_mj_campaign": json.dumps(
             {"name": self.camp.name, "hash": self.hash,
-             "metrics": {m.name: m.description or m.kind for m in self.camp.metrics}})})
+             "metrics": {m.name: m.description or m.kind for m in self.camp.metrics},
+             "costs": {f"cost_{k}_s": f"{COST_TEXT[k]}, s" for k in COSTS}})})
 
     def _read_existing(self) -> list[dict]:
         """The rows of an earlier session: ``runs.parquet`` then every part (the last row of a
@@ -154,6 +156,16 @@ class RunStore:
         self.rows[int(row["run_id"])] = row
         self.pending.append(row)
 
+    def amend(self, run_ids, **values) -> None:
+        """Set ``values`` in rows already added (a cost known only once they are written):
+        the next ``runs.parquet`` has them, and the final compaction rewrites the part
+        files written before (until then a part holds the row without them)."""
+        pending = {id(r) for r in self.pending}
+        for i in run_ids:
+            row = self.rows[int(i)]
+            row.update(values)
+            self._amended = self._amended or id(row) not in pending
+
     def maybe_flush(self, every_s: float = 2.0) -> None:
         if self.pending and time.monotonic() - self.last_flush >= every_s:
             self.flush()
@@ -187,11 +199,12 @@ class RunStore:
         self.last_flush = time.monotonic()
         if compact and self.parts.is_dir():
             old = sorted(self.parts.glob("part-*.parquet"))
-            if len(old) > 1 or (rows and not old):
+            if len(old) > 1 or (rows and not old) or (old and self._amended):
                 keep = self._write_part(rows)
                 for p in old:
                     if p != keep:
                         p.unlink()
+                self._amended = False
 
     def dataframe(self):
         import pyarrow.parquet as pq

@@ -10,7 +10,7 @@ import numpy as np
 from hla_mj.experiments.campaign.metrics import Metric
 from hla_mj.experiments.campaign.spec import Campaign, _thaw
 from hla_mj.experiments.campaign.statistics import describe, exceedance, mean_interval
-from hla_mj.experiments.campaign.worker import STATUSES
+from hla_mj.experiments.campaign.worker import COST_TEXT, COSTS, STATUSES
 
 __all__ = ["write_summary"]
 
@@ -106,6 +106,7 @@ def write_summary(out: str | Path, camp: Campaign) -> Path:
     figs = _figures(out, camp, ok, groups)
     if figs:
         L += ["## Figures", ""] + [f"![{t}]({p.name})" for t, p in figs] + [""]
+    L += _costs(df)
     bad = df[df["status"] != "ok"].sort_values("run_id")
     if len(bad):
         L += ["## Runs not ok", "", "| run | status | reason |", "|---|---|---|"]
@@ -117,6 +118,23 @@ def write_summary(out: str | Path, camp: Campaign) -> Path:
     path = out / "summary.md"
     path.write_text("\n".join(L))
     return path
+
+
+def _costs(df) -> list[str]:
+    """The ``## Costs`` section: each cost column's mean per run and total, over the runs
+    that have it (a failed task's runs have none)."""
+    cols = [("wall_s", "a run's wall time in its worker (all the run costs and the rest: parsing, metrics)")]
+    cols += [(f"cost_{k}_s", COST_TEXT[k]) for k in COSTS]
+    cols = [(c, t) for c, t in cols if c in df.columns]
+    if not cols:
+        return []
+    L = ["## Costs", "", "Wall time per run, over the runs that have it (s; `runs.parquet` has each run's).", "",
+         "| column | runs | mean per run | total | what |", "|---|---|---|---|---|"]
+    for c, t in cols:
+        x = df[c].to_numpy(dtype=float)
+        x = x[np.isfinite(x)]
+        L.append(f"| `{c}` | {x.size} | {_fmt(float(x.mean())) if x.size else '—'} | {_fmt(float(x.sum()))} | {t} |")
+    return L + [""]
 
 
 def _metric_text(m: Metric) -> str:

@@ -3,7 +3,9 @@
 A worker builds each vehicle model once and reuses it for its later runs of the same
 vehicle file, overrides and configuration (``run_experiment(..., reuse_model=True)``:
 cached by the file's content hash, reset to its initial state, trims reused), so a
-run's cost is its stepping; the row reports the build, trim, set-up and loop costs.
+run's cost is its stepping; the row reports the build, trim, set-up and loop costs, and
+the batch reports its own wall time and its worker's idle time before it (the client
+makes the scheduling cost of them).
 
 MuJoCo's force callback is process-global: :data:`SIM_LOCK` lets one
 simulation run at a time in a process, whatever the worker's thread count.
@@ -20,13 +22,38 @@ from typing import Mapping
 
 from hla_mj.experiments.campaign.metrics import META_COLUMNS, Metric, metric_value
 
-__all__ = ["execute_run", "execute_runs", "SIM_LOCK", "STATUSES"]
+__all__ = ["execute_run", "execute_runs", "SIM_LOCK", "STATUSES", "COSTS", "RUN_COSTS", "ENGINE_COSTS"]
 
 STATUSES = ("ok", "diverged", "failed")
-#: Per-run costs in a run's row (``cost_<name>_s``, from the run's ``summary["cost_s"]``): the
-#: model build (near zero when the worker reuses its model), the trim (zero when reused),
-#: the set-up of wind, schedules and recorder, and the loop (stepping, control, recording).
+#: Per-run costs in a run's row (``cost_<name>_s``): see :data:`RUN_COSTS` and :data:`ENGINE_COSTS`.
 COSTS = tuple(c[5:-2] for c in META_COLUMNS if c.startswith("cost_"))
+#: The engine's costs around the runs (:func:`~hla_mj.experiments.campaign.engine.batch_scheduling_s`):
+#: ``scheduling`` (a worker's idle time before a batch since its previous one; for its
+#: first, the client's round trip less the batch's wall time in the worker; the wait
+#: behind other batches for a busy worker not in it) and ``writing`` (the client's
+#: handling of the batch's results: transfer, history files, part files, ``runs.parquet``),
+#: each a batch's cost in equal shares to its runs.
+ENGINE_COSTS = ("scheduling", "writing")
+#: The costs a run measures itself (from its ``summary["cost_s"]``): the model build (near
+#: zero when the worker reuses its model), the trim (zero when reused), the set-up of wind,
+#: schedules and recorder, and the loop (stepping, control, recording) with its split
+#: stepping / recording.
+RUN_COSTS = tuple(k for k in COSTS if k not in ENGINE_COSTS)
+#: What each ``cost_<name>_s`` column holds (also in ``runs.parquet``'s schema metadata, ``costs``).
+COST_TEXT = {
+    "build": "the vehicle model's build (near zero when the worker reuses its model)",
+    "trim": "the trim (zero when the worker reuses its trims)",
+    "setup": "the set-up of wind, schedules and recorder",
+    "loop": "the run loop: stepping, control and recording",
+    "stepping": "the loop less its recording",
+    "recording": "the recording of the samples (evaluations, channels, rows)",
+    "scheduling": "the engine's overhead before the run's batch (Dask task): its worker's idle time since "
+                  "the worker's previous batch ended (for its first batch: the client's round trip less the "
+                  "batch's wall time in the worker); the wait behind other batches for a busy worker not "
+                  "counted; in equal shares to the batch's runs",
+    "writing": "the client's handling of the batch's results (their transfer from the worker, history "
+               "files, part files, runs.parquet), in equal shares to the batch's runs",
+}
 SIM_LOCK = threading.Lock()  #: one MuJoCo simulation at a time per process
 
 
@@ -68,7 +95,7 @@ def execute_run(task: Mapping) -> dict:
     metrics: list[Metric] = list(task["metrics"])
     row = {"run_id": task["run_id"], "point": task["point"], "sample": task["sample"],
            "status": "failed", "reason": "", "notes": "", "sim_s": math.nan,
-           "worker": f"{socket.gethostname()}:{os.getpid()}", **{m.name: math.nan for m in metrics},
+           "worker": _worker_name(), **{m.name: math.nan for m in metrics},
            **{f"cost_{k}_s": math.nan for k in COSTS}}
     history = None
     with SIM_LOCK:
@@ -79,7 +106,7 @@ def execute_run(task: Mapping) -> dict:
                 res = run_experiment(exp, video=False, progress=False, reuse_model=True)
                 row["sim_s"] = float(res.summary["wall_time_s"])
                 cost = res.summary.get("cost_s", {})
-                for k in COSTS:
+                for k in RUN_COSTS:
                     row[f"cost_{k}_s"] = float(cost.get(k, math.nan))
                 if not res.completed:
                     reason = res.stop_reason
@@ -99,11 +126,49 @@ def execute_run(task: Mapping) -> dict:
     return {"row": row, "history": history}
 
 
-def execute_runs(tasks) -> list[dict]:
+def execute_runs(tasks) -> dict:
     """Several runs back to back in one Dask task (a batch: one scheduling round trip and one
-    result transfer for all of them; the worker's model reused across them): the results
-    of :func:`execute_run`, in order."""
-    return [execute_run(t) for t in tasks]
+    result transfer for all of them; the worker's model reused across them).
+
+    Returns ``runs``, the results of :func:`execute_run` in order; ``task_s``, the batch's
+    wall time in this worker; ``idle_s``, this worker's idle time before the batch since
+    its previous batch of the same campaign session (the tasks' ``session``) ended, None
+    for its first; and ``worker``, this process. Both times are durations on this
+    process's clock (the client subtracts ``task_s`` from its own round trip of a
+    worker's first batch: no clock is compared across processes)."""
+    session = tasks[0].get("session") if tasks else None
+    t0 = time.perf_counter()
+    idle = _idle_before(session, t0)
+    runs = [execute_run(t) for t in tasks]
+    t1 = time.perf_counter()
+    _batch_ended(session, t1)
+    return {"runs": runs, "task_s": t1 - t0, "idle_s": idle, "worker": _worker_name()}
+
+
+_LAST_END: dict = {}            #: session -> when this process's last batch of it ended (its clock)
+_LAST_LOCK = threading.Lock()
+_SESSIONS_KEPT = 16
+
+
+def _idle_before(session, t: float) -> float | None:
+    """The idle time of this worker before a batch starting at ``t`` since its previous
+    batch of ``session`` ended (0 if they overlapped: several threads), None for its first."""
+    with _LAST_LOCK:
+        last = _LAST_END.get(session) if session is not None else None
+    return None if last is None else max(0.0, t - last)
+
+
+def _batch_ended(session, t: float) -> None:
+    if session is None:
+        return
+    with _LAST_LOCK:
+        _LAST_END[session] = max(t, _LAST_END.get(session, t))
+        while len(_LAST_END) > _SESSIONS_KEPT:        # the oldest campaigns of a long-lived worker
+            _LAST_END.pop(next(iter(_LAST_END)))
+
+
+def _worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
 
 
 def _recording_bytes(rec) -> bytes:
