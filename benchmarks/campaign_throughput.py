@@ -25,7 +25,7 @@ into a new folder; the cluster's start is timed apart. Per run:
 * ``scheduling`` and ``writing``: the means of the rows' ``cost_scheduling_s`` (a worker's
   idle time before each batch since its previous one, its first batch's round trip less
   its time in the worker; the wait behind other batches for a busy worker is not in it)
-  and ``cost_writing_s`` (the client's handling of the results: transfer, Parquet writes);
+  and ``cost_writing_s`` (the client's writing of the results: rows, Parquet files);
 * ``a slot's time outside the runs``: the campaign's wall time times the workers over
   the runs, less the mean ``wall_s`` (the estimate before the columns: what a worker
   slot spends not running a run, with, beyond the two columns, the campaign's start

@@ -194,25 +194,27 @@ def test_same_rows_with_two_worker_processes(client, tmp_path):
 
 def _check_costs(df, wall_s):
     """Every run's costs finite and >= 0, its own within its wall time; a worker's runs with
-    their scheduling within the campaign's wall time (a worker runs one at a time), and the
-    client's writing too."""
+    their scheduling within the campaign's wall time (a worker runs one batch at a time) and
+    one run's loop (its first batch's completion notice may wait for the compiled loop of
+    its next, which holds the GIL: the documented bias of the first batch's round trip),
+    and the client's writing within the wall time."""
     from hla_mj.experiments.campaign.worker import COSTS
     costs = df[[f"cost_{k}_s" for k in COSTS]].to_numpy(dtype=float)
     assert np.isfinite(costs).all() and (costs >= 0).all()
     own = df[[f"cost_{k}_s" for k in ("build", "trim", "setup", "loop")]].sum(axis=1)
     assert (own <= df["wall_s"]).all()
     per_worker = (df["wall_s"] + df["cost_scheduling_s"]).groupby(df["worker"]).sum()
-    assert (per_worker <= wall_s).all(), (per_worker, wall_s)
+    assert (per_worker <= wall_s + df["cost_loop_s"].max()).all(), (per_worker, wall_s)
     assert df["cost_writing_s"].sum() <= wall_s
 
 
 def test_scheduling_and_writing_costs_fit_in_the_wall_time(client, tmp_path):
     """Invariant: every run has a finite cost_scheduling_s and cost_writing_s >= 0 (a batch's
     in equal shares: equal within a batch), and a worker's runs (wall_s) with their
-    scheduling sum to no more than the campaign's wall time, the writing likewise (the
-    runs, 60 s of flight, are most of it: a scheduling measured from the submission, the
-    wait behind the other batches in it, sums to about twice the wall time and fails);
-    summary.md lists them."""
+    scheduling sum to no more than the campaign's wall time (and one run's loop: see
+    _check_costs), the writing likewise (the runs, 60 s of flight, are most of it: a
+    scheduling measured from the submission, the wait behind the other batches in it,
+    sums to about three times the wall time and fails); summary.md lists them."""
     from hla_mj.experiments.campaign import write_summary
     from hla_mj.experiments.campaign.engine import batches
     t = _table(runs=8)

@@ -83,20 +83,17 @@ def dask_session(workers: int | None = None, scheduler: str | None = None, clien
 
 
 class TaskClock:
-    """Each task's round trip and result transfer in :func:`as_finished`, on the client's
-    clock (durations only: a cluster may be on other machines, no other process's clock
-    is read).
-
-    A round trip runs from the task's submission to its completion (a done callback;
-    the yield's time if that has not run yet); the transfer is ``Future.result()``, the
-    result fetched from its worker after.
-    """
+    """Each task's round trip in :func:`as_finished`, on the client's clock (durations
+    only: a cluster may be on other machines, no other process's clock is read): from
+    its submission to its completion (a done callback; the yield's time if that has not
+    run yet). The result's transfer after it (``Future.result()``) is not in it: a worker
+    busy in the compiled loop of its next batch answers at the loop's end, a wait of the
+    client that costs the campaign nothing while the worker works."""
 
     def __init__(self):
         self._lock = threading.Lock()
         self._submitted: dict[int, float] = {}
         self._done: dict[int, float] = {}
-        self.transfer_s: dict[int, float] = {}
 
     def submitted(self, i: int, t: float | None = None) -> None:
         self._submitted[i] = time.perf_counter() if t is None else t
@@ -106,9 +103,6 @@ class TaskClock:
         t = time.perf_counter() if t is None else t
         with self._lock:
             self._done.setdefault(i, t)
-
-    def transferred(self, i: int, seconds: float) -> None:
-        self.transfer_s[i] = float(seconds)
 
     def round_trip_s(self, i: int) -> float:
         """Task ``i``'s submission to completion (s; NaN until it completed)."""
@@ -122,7 +116,9 @@ def batch_scheduling_s(task_s: float, idle_s: float | None, round_trip_s: float)
     to send the next batch; the wait of a batch behind others for a busy worker is not
     in it: the worker was busy); for a worker's first batch, which has no previous one,
     the client's round trip less the batch's wall time in the worker (dispatch, the
-    completion's notice; clipped at 0)."""
+    completion's notice; clipped at 0). That notice can wait up to one run's loop when
+    the worker has already started its next batch (the compiled loop holds the GIL):
+    a bias of the first batch alone, a worker's later batches timed by the worker."""
     if idle_s is not None:
         return float(idle_s)
     return max(0.0, round_trip_s - task_s)
@@ -134,8 +130,8 @@ def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task", *,
     ``(index, None, error)`` for a task that raised (or whose worker died more often
     than the scheduler allows: Dask reschedules a dead worker's tasks), in the order
     they finish. Leaving early (an interrupt) cancels the tasks not yet finished.
-    ``clock`` is given each task's submission, completion and result transfer
-    (:class:`TaskClock`) before the task is yielded.
+    ``clock`` is given each task's submission and completion (:class:`TaskClock`) before
+    the task is yielded.
     """
     from distributed import as_completed
     token = os.urandom(4).hex()     # this call's task keys (a scheduler may remember older ones)
@@ -151,13 +147,10 @@ def as_finished(client, fn: Callable, tasks: Sequence, name: str = "task", *,
             i = index[f.key]
             if clock is not None:
                 clock.finished(i)        # the done callback's earlier time if it ran (it usually has)
-            t0 = time.perf_counter()
             try:
                 res, err = f.result(), None
             except Exception as e:
                 res, err = None, e
-            if clock is not None:
-                clock.transferred(i, time.perf_counter() - t0)
             f.release()
             yield i, res, err
     finally:
@@ -350,8 +343,7 @@ def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_fail
                     bar.set_postfix(ok=counts["ok"], diverged=counts["diverged"], failed=counts["failed"],
                                     refresh=False)
                     store.maybe_flush()
-                    handled = clock.transfer_s.get(b, 0.0) + time.perf_counter() - tw
-                    store.amend([row["run_id"] for row in rows], cost_writing_s=handled / n)
+                    store.amend([row["run_id"] for row in rows], cost_writing_s=(time.perf_counter() - tw) / n)
         finally:
             bar.close()
             with signals_deferred():     # a second Ctrl-C / SIGTERM waits for the rows

@@ -31,7 +31,7 @@ COSTS = tuple(c[5:-2] for c in META_COLUMNS if c.startswith("cost_"))
 #: ``scheduling`` (a worker's idle time before a batch since its previous one; for its
 #: first, the client's round trip less the batch's wall time in the worker; the wait
 #: behind other batches for a busy worker not in it) and ``writing`` (the client's
-#: handling of the batch's results: transfer, history files, part files, ``runs.parquet``),
+#: writing of the batch's results: rows, history files, part files, ``runs.parquet``),
 #: each a batch's cost in equal shares to its runs.
 ENGINE_COSTS = ("scheduling", "writing")
 #: The costs a run measures itself (from its ``summary["cost_s"]``): the model build (near
@@ -51,8 +51,8 @@ COST_TEXT = {
                   "the worker's previous batch ended (for its first batch: the client's round trip less the "
                   "batch's wall time in the worker); the wait behind other batches for a busy worker not "
                   "counted; in equal shares to the batch's runs",
-    "writing": "the client's handling of the batch's results (their transfer from the worker, history "
-               "files, part files, runs.parquet), in equal shares to the batch's runs",
+    "writing": "the client's writing of the batch's results once received (rows, history files, part "
+               "files, runs.parquet), in equal shares to the batch's runs",
 }
 SIM_LOCK = threading.Lock()  #: one MuJoCo simulation at a time per process
 
