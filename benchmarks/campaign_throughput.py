@@ -26,10 +26,11 @@ into a new folder; the cluster's start is timed apart. Per run:
   idle time before each batch since its previous one, its first batch's round trip less
   its time in the worker; the wait behind other batches for a busy worker is not in it)
   and ``cost_writing_s`` (the client's writing of the results: rows, Parquet files);
-* ``a slot's time outside the runs``: the campaign's wall time times the workers over
-  the runs, less the mean ``wall_s`` (the estimate before the columns: what a worker
-  slot spends not running a run, with, beyond the two columns, the campaign's start
-  and final merge and the slots idle at the end while the last batches finish).
+* ``a slot's time outside the runs``: a round's wall time times the workers over the
+  runs, less the round's mean ``wall_s``, the median of the rounds (the estimate before
+  the columns: what a worker slot spends not running a run, with, beyond the two
+  columns, the campaign's start and final merge and the slots idle at the end while the
+  last batches finish).
 """
 from __future__ import annotations
 
@@ -168,7 +169,7 @@ def main(argv=None) -> int:
         split = {k: df[f"cost_{k}_s"].mean() for k in ("stepping", "recording")}
         engine = {k: df[f"cost_{k}_s"].mean() for k in ("scheduling", "writing")}
         rest = (df["wall_s"] - sum(df[f"cost_{k}_s"] for k in costs)).mean()
-        slot = wall * w / a.runs - df["wall_s"].mean()
+        slot = statistics.median(wr * w / a.runs - f["wall_s"].mean() for wr, f in zip(walls, frames))
         rate[w] = a.runs / wall * 3600
         share[w] = df["cpu_s"].sum() / df["wall_s"].sum()
         print(f"\n{w} worker(s): cluster start {t_start:.1f} s; {a.rounds} rounds of {a.runs} runs, each between "
@@ -180,8 +181,8 @@ def main(argv=None) -> int:
               + f" (of it stepping {1e3 * split['stepping']:.1f} ms, recording {1e3 * split['recording']:.1f} ms)"
               + f", in-worker rest {1e3 * rest:.1f} ms")
         print("  engine per run (the rows' columns): " + ", ".join(f"{k} {1e3 * v:.1f} ms" for k, v in engine.items())
-              + f"; a slot's time outside the runs {1e3 * slot:.1f} ms (wall x workers / runs - mean wall_s: "
-              f"also the campaign's start and merge, and the slots idle at the end)")
+              + f"; a slot's time outside the runs {1e3 * slot:.1f} ms (a round's wall x workers / runs - its mean "
+              f"wall_s, median of the rounds: also the campaign's start and merge, and the slots idle at the end)")
         print(f"  CPU a run got: {share[w]:.2f} of a core (below 1: the machine's cores were shared with "
               f"other work)")
     if 1 in rate and 2 in rate:
