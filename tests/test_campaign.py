@@ -274,6 +274,25 @@ def test_rows_survive_a_crash_before_the_merge(tmp_path):
     assert again.rows[1]["peak_pitch_deg"] == pytest.approx(0.1)
 
 
+def test_amended_rows_reach_the_parts_at_the_merge(tmp_path):
+    """Regression (a row's writing cost is known after its part file was written): an
+    amended row is in the next runs.parquet, and the final compaction rewrites the part it
+    was in, so a resume (parts win over runs.parquet) keeps the value."""
+    import pyarrow.parquet as pq
+
+    from hla_mj.experiments.campaign import RunStore
+    camp = _camp(runs=2)
+    st = RunStore(tmp_path, camp)
+    st.add({"run_id": 0, "point": 0, "sample": 0, "status": "ok", "reason": "", "notes": "", "wall_s": 1.0,
+            "sim_s": 1.0, "worker": "w", **camp.plan()[0].inputs})
+    st.flush()
+    st.amend([0], cost_writing_s=0.25)
+    st.flush(compact=True)
+    parts = sorted((tmp_path / "parts").glob("part-*.parquet"))
+    assert len(parts) == 1 and pq.read_table(parts[0]).to_pylist()[0]["cost_writing_s"] == 0.25
+    assert RunStore(tmp_path, camp).rows[0]["cost_writing_s"] == 0.25
+
+
 def test_event_time_metric_reads_the_event_log(client, tmp_path):
     """event_time with event = "release" is the time the run logged the sling's release (the
     payload_release experiment, hover, slung): the swept release time, to the step."""
