@@ -2,8 +2,10 @@
 
 For each example experiment (``examples/experiments/*.toml``, the file's own channels
 at 20 Hz, no video) this runs :func:`hla_mj.experiments.runner.run_experiment` and, in
-turn, the same vehicle (same configuration, trim, wind, gusts and turbulence) through
-:meth:`hla_mj.simulation.airship.Airship.step` for the same number of steps, and prints
+turn, the same vehicle (same configuration, trim, wind, gusts and turbulence, and the
+experiment's commanded events at their times: a release or hook-up, so that the peer's
+physics is the run's, e.g. the released container resting on the ground with its contacts)
+through :meth:`hla_mj.simulation.airship.Airship.step` for the same number of steps, and prints
 both as simulated seconds per wall second and their ratio (the issue-25 goal: 0.8 or
 more). ``--all-channels`` adds, for the slung Fig. 7d run, every channel at 20 Hz
 (goal 0.5 or more).
@@ -18,6 +20,7 @@ recording (``cost_s["stepping"]``: stepping, control, events, progress, streamin
 each sample's force evaluation, channels and row; timed inside the compiled loop).
 
     python benchmarks/experiment_cost.py [--rounds 3] [--only fig8_open_loop,...] [--all-channels]
+                                         [--no-peer-events]
 
 This is a benchmark, not a test: it prints figures and asserts nothing. The machine's
 other load moves absolute figures by up to 2x; the ratios come from runs interleaved in
@@ -26,6 +29,7 @@ one process (the median over ``--rounds``).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -51,9 +55,19 @@ def _experiment(name: str, channels=None):
     return exp
 
 
-def _peer(exp):
-    """The experiment's vehicle, trimmed and with its wind, stepped by Airship.step alone:
-    (build + trim s, stepping s, steps, dt s)."""
+def _commanded(exp, ship):
+    """The experiment's commanded events at a time (release, hookup), in time order, as
+    (time s, the Airship call); those on a condition (``when``) need the recorded channels
+    and are left out."""
+    calls = {"release": ship.release_sling, "hookup": ship.hookup_sling}
+    return sorted(((e.at, calls[e.action]) for e in exp.events if e.at is not None), key=lambda x: x[0])
+
+
+def _peer(exp, events=True):
+    """The experiment's vehicle, trimmed and with its wind, stepped by Airship.step alone
+    (``events``: with the experiment's commanded events at their times, the run's own
+    physics: a release lets the container fall and rest on the ground, its contacts in every
+    step after): (build + trim s, stepping s, steps, dt s)."""
     import numpy as np
 
     from hla_mj.analysis.trim import trim
@@ -75,9 +89,18 @@ def _peer(exp):
         point.apply(ship)
         set_experiment_wind(exp, ship, point)
         t1 = time.perf_counter()
-        n = int(round(exp.duration / ship.model.opt.timestep))
+        dt = ship.model.opt.timestep
+        n = int(round(exp.duration / dt))
         try:
-            ship.step(n)
+            k = 0
+            for at, fire in _commanded(exp, ship) if events else ():
+                # before the first step at or after the event's time, as the runner fires it
+                k_ev = min(n, k + max(0, math.ceil((at - 1e-9 - ship.data.time) / dt)))
+                ship.step(k_ev - k)
+                k = k_ev
+                if k < n:
+                    fire()
+            ship.step(n - k)
         except Exception:           # a diverging peer (never expected): time what ran
             pass
         t2 = time.perf_counter()
@@ -102,6 +125,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--only", default="")
     ap.add_argument("--all-channels", action="store_true", help="also every channel, slung, 20 Hz")
+    ap.add_argument("--no-peer-events", action="store_true",
+                    help="step the peer without the experiment's commanded events (a release: the container "
+                         "then hangs on the sling all run instead of resting on the ground)")
     ap.add_argument("--no-examples", action="store_true", help="only the all-channel case")
     ap.add_argument("--one-hour", action="store_true",
                     help="the peak resident memory of a one-hour all-channel slung run (closed loop, light "
@@ -120,7 +146,8 @@ def main(argv=None) -> int:
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                          text=True).stdout.strip()
     print(f"experiment cost vs Airship.step, {a.rounds} interleaved rounds (median), commit {rev}; "
-          f"cores {os.cpu_count()}; load average {os.getloadavg()[0]:.2f} at start")
+          f"cores {os.cpu_count()}; load average {os.getloadavg()[0]:.2f} at start; the peer "
+          f"{'without' if a.no_peer_events else 'with'} the commanded events")
     for _, n, ch in cases:             # warm-up: compile caches, imports, file caches
         exp = _experiment(n, ch)
         exp.duration = min(exp.duration, 2.0)
@@ -133,7 +160,7 @@ def main(argv=None) -> int:
         for _ in range(a.rounds):
             exp = _experiment(n, ch)
             whole, loop, steps, t_end, nch, rec = _run(exp)
-            setup, stepping, n_peer, dt = _peer(_experiment(n, ch))
+            setup, stepping, n_peer, dt = _peer(_experiment(n, ch), events=not a.no_peer_events)
             if loop is None:
                 loop = whole - setup
             peer_rate = n_peer * dt / stepping
