@@ -153,3 +153,28 @@ def test_recorded_work_closes_the_energy_balance():
     assert np.all(np.abs((E - E[0]) - col["work_total_ft_lb"]) <= 1e-6 * scale + 1e-9)
     total = sum(col[n] for n in works)
     np.testing.assert_allclose(total, col["work_total_ft_lb"], rtol=1e-12, atol=1e-9)
+
+
+def test_one_stage_integrator_adds_h_times_the_step_start_power():
+    """Closed form of the quadrature with a one-stage integrator ([simulation] integrator =
+    "Euler"): after n steps and one more evaluation, the work is sum_k h P(x_k), the power of
+    the evaluation at each step's start (MuJoCo's Euler takes the rates there), summed here
+    from the load powers the evaluations wrote."""
+    from hla_mj.vehicle import load_vehicle
+    s = Airship(load_vehicle().with_overrides({"simulation": {"integrator": "Euler"}}), config="unloaded")
+    try:
+        m, d, out = s.model, s.data, s._forces.out
+        assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+        _disturb(s)
+        s.reset_work()
+        h = m.opt.timestep
+        ref = np.zeros_like(np.array(out.work))
+        for _ in range(50):
+            mujoco.mj_forward(m, d)             # the state the step starts from, as it evaluates it
+            ref += h * (np.array(out.load_power) - np.r_[out.apparent_mass_power[0], np.zeros(len(ref) - 1)])
+            mujoco.mj_step(m, d)
+        mujoco.mj_forward(m, d)                 # the evaluation one step later adds the last step
+        np.testing.assert_allclose(np.array(out.work), ref, rtol=1e-12, atol=1e-9)
+        assert abs(ref[0]) > 1.0
+    finally:
+        s.close()
