@@ -224,6 +224,11 @@ def test_scheduling_and_writing_costs_fit_in_the_wall_time(client, tmp_path):
     df = _rows(tmp_path)
     assert len(df) == 8 and (df["status"] == "ok").all()
     _check_costs(df, rep["wall_s"])
+    # the report's per-run means are the rows' (the CLI's --json prints them)
+    means = rep["cost_per_run_s"]
+    assert {"wall_s", "cost_build_s", "cost_scheduling_s", "cost_writing_s"} <= set(means)
+    for c, v in means.items():
+        assert v == pytest.approx(float(df[c].mean()), rel=1e-5, abs=1e-6)
     write_summary(tmp_path, camp)
     groups = batches([{"case": camp.case(r)} for r in camp.plan()], 1)
     assert len(groups) > 2

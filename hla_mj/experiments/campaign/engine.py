@@ -12,7 +12,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 from hla_mj.experiments.campaign.spec import MAX_PLAN_RUNS, Campaign, check_plan_size, load_campaign
 from hla_mj.experiments.campaign.store import RunStore
-from hla_mj.experiments.campaign.summary import write_summary
+from hla_mj.experiments.campaign.summary import cost_means, write_summary
 from hla_mj.experiments.campaign.worker import STATUSES, execute_runs
 
 __all__ = ["run_campaign", "dask_session", "as_finished", "interleaved", "TaskClock", "batch_scheduling_s"]
@@ -249,7 +249,8 @@ def run_campaign(campaign: Campaign | str | Path, out: str | Path, *, workers: i
     dict
         ``runs`` (planned), ``ran`` (now), ``skipped`` (finished before),
         ``failed`` and ``diverged`` (of those run now), ``remaining`` (not
-        yet run), ``out``, ``wall_s``.
+        yet run), ``out``, ``wall_s``, ``cost_per_run_s`` (each of runs.parquet's cost
+        columns, ``wall_s`` and ``cost_<name>_s``, averaged over the runs run now, s).
 
     Notes
     -----
@@ -353,8 +354,13 @@ def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_fail
     if summary:
         write_summary(store.out, camp)
     n_done = len(store.finished() & {r.run_id for r in plan})
+    costs = {}
+    df = store.dataframe() if todo else None
+    if df is not None:
+        costs = cost_means(df[df["run_id"].isin({r.run_id for r in todo})])
     return {"runs": len(plan), "ran": len(todo), "skipped": len(done), "failed": counts["failed"],
             "diverged": counts["diverged"], "remaining": len(plan) - n_done, "out": str(store.out),
-            "wall_s": round(time.perf_counter() - t0, 3), "warnings": list(store.warnings)}
+            "wall_s": round(time.perf_counter() - t0, 3),
+            "cost_per_run_s": {k: round(v, 6) for k, v in costs.items()}, "warnings": list(store.warnings)}
 
 

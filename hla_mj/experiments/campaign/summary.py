@@ -120,12 +120,29 @@ def write_summary(out: str | Path, camp: Campaign) -> Path:
     return path
 
 
+def _cost_columns(df) -> list[tuple[str, str]]:
+    """``runs.parquet``'s cost columns in ``df`` (``wall_s``, then ``cost_<name>_s``), each with
+    what it measures."""
+    cols = [("wall_s", "a run's wall time in its worker (all the run costs and the rest: parsing, metrics)")]
+    cols += [(f"cost_{k}_s", COST_TEXT[k]) for k in COSTS]
+    return [(c, t) for c, t in cols if c in df.columns]
+
+
+def cost_means(df) -> dict[str, float]:
+    """Each cost column's mean per run (s) over the rows of ``df`` that have it (a failed
+    task's runs have none); NaN where none does."""
+    out = {}
+    for c, _ in _cost_columns(df):
+        x = df[c].to_numpy(dtype=float)
+        x = x[np.isfinite(x)]
+        out[c] = float(x.mean()) if x.size else math.nan
+    return out
+
+
 def _costs(df) -> list[str]:
     """The ``## Costs`` section: each cost column's mean per run and total, over the runs
     that have it (a failed task's runs have none)."""
-    cols = [("wall_s", "a run's wall time in its worker (all the run costs and the rest: parsing, metrics)")]
-    cols += [(f"cost_{k}_s", COST_TEXT[k]) for k in COSTS]
-    cols = [(c, t) for c, t in cols if c in df.columns]
+    cols = _cost_columns(df)
     if not cols:
         return []
     L = ["## Costs", "", "Wall time per run, over the runs that have it (s; `runs.parquet` has each run's).", "",
