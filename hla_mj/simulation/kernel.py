@@ -404,7 +404,7 @@ def evaluate(B, U, S, qvel, xmat, xpos, ctrl, t, qfp, ten_length, ten_velocity, 
     for i in range(nv):
         qfp[i] = qf[i]
     # ---- each component's power and work (hla_mj.simulation.work)
-    component_powers(B, U, S, R, vo0, vo1, vo2, w0, w1, w2, qvel, xmat, ten_velocity)
+    component_powers(B, U, S, bv0, bv1, bv2, w0, w1, w2, qvel, xmat, ten_velocity)
     integrate_work(B, U, t)
 
     # ---- 4. the apparent mass into MuJoCo's own mass matrix, once per position stage

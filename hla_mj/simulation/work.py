@@ -64,11 +64,11 @@ def _frame_term_power(A, u, v, w, p, q, r, F, M):
 
 
 @njit(cache=True, error_model="numpy")
-def component_powers(B, U, S, R, vo0, vo1, vo2, w0, w1, w2, qvel, xmat, ten_velocity):
+def component_powers(B, U, S, bv0, bv1, bv2, w0, w1, w2, qvel, xmat, ten_velocity):
     """Each component's load power of this evaluation into ``U.load_power`` (W).
 
-    ``R`` the hull's rotation (body FLU -> world), ``vo`` its origin's world velocity,
-    ``w`` its body rates (FLU); the point loads ``U.force_b``, ``U.moment_b`` (paper axes),
+    ``bv`` the hull origin's inertial velocity in its body axes (FLU, ``R^T v_o``, as the
+    evaluation computed it), ``w`` its body rates (FLU); the point loads ``U.force_b``, ``U.moment_b`` (paper axes),
     the container's ``U.payload_force_b``, ``U.payload_moment_b`` (its paper axes) and the
     cable tensions ``U.cable_tension`` as this evaluation wrote them.
     """
@@ -79,9 +79,6 @@ def component_powers(B, U, S, R, vo0, vo1, vo2, w0, w1, w2, qvel, xmat, ten_velo
     am_on = B.added_mass_on != 0.0
     Fp, Mp = U.force_b, U.moment_b
     if B.hull_free != 0:
-        bv0 = vo0 * R[0, 0] + vo1 * R[1, 0] + vo2 * R[2, 0]          # R^T v_o
-        bv1 = vo0 * R[0, 1] + vo1 * R[1, 1] + vo2 * R[2, 1]
-        bv2 = vo0 * R[0, 2] + vo1 * R[1, 2] + vo2 * R[2, 2]
         for i in range(min(B.n_points, W_PAYLOAD)):
             rx, ry, rz = B.r_flu[i, 0], B.r_flu[i, 1], B.r_flu[i, 2]
             u0 = bv0 + (w1 * rz - w2 * ry)                  # the point's velocity, paper axes
