@@ -355,9 +355,10 @@ def _run(camp, store, t0, keep, workers, scheduler, client, max_runs, retry_fail
         write_summary(store.out, camp)
     n_done = len(store.finished() & {r.run_id for r in plan})
     costs = {}
-    df = store.dataframe() if todo else None
-    if df is not None:
-        costs = cost_means(df[df["run_id"].isin({r.run_id for r in todo})])
+    ran = [store.rows[r.run_id] for r in todo if r.run_id in store.rows]
+    if ran:                             # the rows of this call, as written (costs amended)
+        import pandas as pd
+        costs = cost_means(pd.DataFrame(ran))
     return {"runs": len(plan), "ran": len(todo), "skipped": len(done), "failed": counts["failed"],
             "diverged": counts["diverged"], "remaining": len(plan) - n_done, "out": str(store.out),
             "wall_s": round(time.perf_counter() - t0, 3),

@@ -128,13 +128,18 @@ def _cost_columns(df) -> list[tuple[str, str]]:
     return [(c, t) for c, t in cols if c in df.columns]
 
 
+def _finite(df, c: str) -> np.ndarray:
+    """Column ``c``'s finite values (a failed task's runs have no costs)."""
+    x = df[c].to_numpy(dtype=float)
+    return x[np.isfinite(x)]
+
+
 def cost_means(df) -> dict[str, float]:
-    """Each cost column's mean per run (s) over the rows of ``df`` that have it (a failed
-    task's runs have none); NaN where none does."""
+    """Each cost column's mean per run (s) over the rows of ``df`` that have it; NaN where
+    none does."""
     out = {}
     for c, _ in _cost_columns(df):
-        x = df[c].to_numpy(dtype=float)
-        x = x[np.isfinite(x)]
+        x = _finite(df, c)
         out[c] = float(x.mean()) if x.size else math.nan
     return out
 
@@ -148,8 +153,7 @@ def _costs(df) -> list[str]:
     L = ["## Costs", "", "Wall time per run, over the runs that have it (s; `runs.parquet` has each run's).", "",
          "| column | runs | mean per run | total | what |", "|---|---|---|---|---|"]
     for c, t in cols:
-        x = df[c].to_numpy(dtype=float)
-        x = x[np.isfinite(x)]
+        x = _finite(df, c)
         L.append(f"| `{c}` | {x.size} | {_fmt(float(x.mean())) if x.size else '—'} | {_fmt(float(x.sum()))} | {t} |")
     return L + [""]
 
