@@ -34,13 +34,14 @@ def _mark(ok) -> str:
     return {True: "within", False: "**OUTSIDE**", None: "-"}[ok]
 
 
-def _num(x, fmt: str = ".4g") -> str:
+def _num(x, fmt: str = ".4g", missing: str = "n/a") -> str:
+    """``x`` with format ``fmt`` (lists element by element); ``missing`` for None, NaN, inf."""
     if x is None:
-        return "n/a"
+        return missing
     if isinstance(x, bool):
         return "yes" if x else "no"
     if isinstance(x, (list, tuple)):
-        return "[" + ", ".join(_num(v, fmt) for v in x) + "]"
+        return "[" + ", ".join(_num(v, fmt, missing) for v in x) + "]"
     if isinstance(x, (int, float, np.floating)):
-        return format(float(x), fmt) if math.isfinite(float(x)) else "n/a"
+        return format(float(x), fmt) if math.isfinite(float(x)) else missing
     return str(x)

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from hla_mj.core import units
+from hla_mj.paper.formatting import _num
 
 __all__ = ["stage_interference_mixing", "markdown_interference_mixing", "with_without",
            "INTERFERENCE_ON", "INTERFERENCE_CASES"]
@@ -109,9 +110,7 @@ def with_without(v, quick: bool = False, cases=None, speeds=None) -> dict:
 
 
 def _f(x, fmt=".3g"):
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "-"
-    return format(x, fmt)
+    return _num(x, fmt, missing="-")
 
 
 def short_control(name) -> str:

@@ -26,6 +26,8 @@ import math
 
 import numpy as np
 
+from hla_mj.paper.formatting import _num
+
 __all__ = ["stage_turbulence_study", "markdown_turbulence_study", "STUDY_CAMPAIGNS", "paired_difference"]
 
 #: The study's campaign files (installed examples), in report order.
@@ -136,7 +138,7 @@ def stage_turbulence_study(out: str, vpath, st: dict) -> dict:
 
 
 def _g(x, fmt=".4g") -> str:
-    return "-" if x is None or not np.isfinite(x) else format(x, fmt)
+    return _num(x, fmt, missing="-")
 
 
 def markdown_turbulence_study(r: dict, a, table) -> None:
