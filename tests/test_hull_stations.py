@@ -240,17 +240,6 @@ def test_energy_by_component(slung):
         other.close()
 
 
-def _without_constraints(ship):
-    """The station loads as the force evaluation alone gives them (before the constraints' part)."""
-    st = ship._forces.block.hull_stations
-    st.on = 1.0
-    try:
-        mujoco.mj_forward(ship.model, ship.data)
-    finally:
-        st.on = 0.0
-    return np.array(ship._forces.out.hull_stations[:, :int(st.count)])
-
-
 def test_moored_hull_closes_with_the_mast_load():
     """Closed form: the moored hull, riding its mast in a 30 ft/s wind with a yaw rate and a
     pitch offset (large constrained accelerations), is a free-free beam again once the mast's
@@ -268,7 +257,7 @@ def test_moored_hull_closes_with_the_mast_load():
         d.qvel[a + 3:a + 6] += [0.01, -0.02, 0.03]
         mujoco.mj_forward(ship.model, d)
         assert np.linalg.norm(ship.mast_force()) > 1000.0 * units.LBF
-        raw = _without_constraints(ship)
+        raw = np.array(ship.hull_station_loads(constraints=False))   # before the constraints' part
         raw_rel = np.array(ship._forces.out.hull_relief)
         L, rel = _evaluate(ship)
         # the constraint component is the mast's force (on the hull) from the fitting's cut aft;

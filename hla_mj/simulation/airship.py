@@ -642,9 +642,16 @@ class Airship(SlingAndGround):
         self.data.eq_active[self._eq_id] = 0
         mujoco.mj_forward(self.model, self.data)
 
-    def hull_station_loads(self) -> np.ndarray:
+    def hull_station_loads(self, constraints: bool = True) -> np.ndarray:
         """The hull's running structural loads at the current state (:mod:`hla_mj.forces.hull_stations`):
         one force evaluation (``mj_forward``) with the station loads on.
+
+        Parameters
+        ----------
+        constraints : bool
+            Add the mast's and the ground contacts' part (after MuJoCo's constraint solve:
+            :mod:`hla_mj.simulation.constraint_loads`); False: the loads as the force
+            evaluation alone gives them.
 
         Returns
         -------
@@ -667,7 +674,7 @@ class Airship(SlingAndGround):
             mujoco.mj_forward(self.model, self.data)
         finally:
             st.on = 0.0
-        if self.data.nefc:                  # the mast's and the ground's part, after the solve
+        if constraints and self.data.nefc:  # the mast's and the ground's part, after the solve
             self.constraint_reader().add_to_station_loads()
         return self._forces.out.hull_stations[:, :int(st.count)]
 
