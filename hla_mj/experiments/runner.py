@@ -97,16 +97,8 @@ class _Progress:
 
 
 @functools.lru_cache(maxsize=1)
-def _versions_cached() -> tuple:
-    return tuple(_versions_uncached().items())
-
-
-def _versions() -> dict:
+def _version_items() -> tuple:
     """The versions of hla_mj, MuJoCo, numpy, Python and pyarrow (looked up once a process)."""
-    return dict(_versions_cached())
-
-
-def _versions_uncached() -> dict:
     import platform
 
     import mujoco
@@ -119,7 +111,12 @@ def _versions_uncached() -> dict:
         out["pyarrow"] = version("pyarrow")
     except Exception:  # pragma: no cover  (noqa: BLE001: not installed, or no metadata)
         pass
-    return out
+    return tuple(out.items())
+
+
+def _versions() -> dict:
+    """:func:`_version_items` as a new dict (the caller's to keep)."""
+    return dict(_version_items())
 
 
 def _vehicle_of(exp: Experiment):
