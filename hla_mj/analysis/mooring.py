@@ -284,15 +284,21 @@ def _solve_pitch_restarts(fun, x0: np.ndarray) -> tuple[np.ndarray, float, bool]
     x, res, ok = _solve(fun, x0)
     if ok and res < _RES_TOL:
         return x, res, True
-    best = None
-    for dth in np.radians(_PITCH_RESTARTS_DEG):
+    upright = (c for c in _restarts(fun, x0, 0, np.radians(_PITCH_RESTARTS_DEG), relative=True)
+               if np.all(np.abs(c[0]) < 0.5 * math.pi))
+    best = min(upright, key=lambda c: abs(c[0][0] - x0[0]), default=None)
+    return (best[0], best[1], True) if best is not None else (x, res, False)
+
+
+def _restarts(fun, x0: np.ndarray, i: int, angles, relative: bool):
+    """The converged solves (``x``, residual) of :func:`_solve` started from ``x0`` with its
+    angle ``i`` at each of ``angles`` (rad; off ``x0[i]`` if ``relative``), in that order."""
+    for a in angles:
         x1 = np.array(x0, dtype=float)
-        x1[0] += dth
+        x1[i] = x1[i] + a if relative else a
         xt, rt, okt = _solve(fun, x1)
-        upright = bool(np.all(np.abs(xt) < 0.5 * math.pi))
-        if okt and rt < _RES_TOL and upright and (best is None or abs(xt[0] - x0[0]) < abs(best[0][0] - x0[0])):
-            best = (xt, rt, okt)
-    return best if best is not None else (x, res, False)
+        if okt and rt < _RES_TOL:
+            yield xt, rt
 
 
 def moored_equilibria(ship: Airship, wind_speed: float, wind_from_deg: float = 0.0, *,
@@ -432,13 +438,9 @@ def _equilibria(ship: Airship, wind_speed: float, wind_from_deg: float, step_deg
             # the hull's pitch stiffness on the mast can be near zero at theta = 0 (head to a
             # strong wind: the Munk moment against the cross-flow drag, which grows as
             # alpha^2); start the pitch off zero on either side
-            for th in np.radians([-1.0, 1.0, -2.0, 2.0, -4.0, 4.0]):
-                x1 = np.array(x0, dtype=float)
-                x1[1] = th
-                xt, rt, okt = _solve(full, x1)
-                if okt and rt < _RES_TOL:
-                    x, res, ok = xt, rt, okt
-                    break
+            for xt, rt in _restarts(full, x0, 1, np.radians([-1.0, 1.0, -2.0, 2.0, -4.0, 4.0]), relative=False):
+                x, res, ok = xt, rt, True
+                break
         psi, theta, phi, cmd = unpack(x)
         beta = math.radians(_wrap(math.degrees(D - psi)))
         if any(abs(_wrap(math.degrees(beta - e.beta))) < 0.05 for e in eqs):
