@@ -607,9 +607,6 @@ class Airship(SlingAndGround):
                 d.act[8:16] = 0.0
             mujoco.mj_forward(m, d)
 
-    #: The former name (the drive train alone).
-    settle_drive_train = settle_rotor_states
-
     def reset(self) -> None:
         """Back to the initial state (time 0), the sling attached."""
         self._sling_attached = self.payload_free
